@@ -1,0 +1,2 @@
+//! The `delmesh` command.
+fn main() {}

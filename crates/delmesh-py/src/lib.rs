@@ -1,0 +1,7 @@
+//! Python bindings for delmesh.
+use pyo3::prelude::*;
+
+#[pymodule]
+fn _delmesh(_m: &Bound<'_, PyModule>) -> PyResult<()> {
+    Ok(())
+}

@@ -1,0 +1,49 @@
+//! Errors, one enum per layer, with the ids of the offending elements in the payload.
+//!
+//! Every front end turns these into one line: the CLI prints it and exits non-zero, Python raises
+//! it as a `ValueError` subclass, Rust callers get a `Result`.
+
+use thiserror::Error;
+
+/// Bad `(V, F)` arrays handed in by a caller.
+#[derive(Debug, Error, Clone, PartialEq)]
+pub enum IndexError {
+    /// A coordinate is NaN or infinite.
+    #[error("vertex {row} has a non-finite coordinate {value:?}")]
+    NonFinite {
+        /// The vertex row.
+        row: usize,
+        /// Its coordinates.
+        value: [f64; 3],
+    },
+    /// A triangle refers to a vertex that does not exist.
+    #[error("triangle {row} {triangle:?} refers to a vertex outside 0..{vertices}")]
+    OutOfRange {
+        /// The triangle row.
+        row: usize,
+        /// Its indices.
+        triangle: [u32; 3],
+        /// How many vertices there are.
+        vertices: usize,
+    },
+}
+
+/// Any delmesh error.
+#[derive(Debug, Error)]
+pub enum Error {
+    /// Bad arrays.
+    #[error(transparent)]
+    Index(#[from] IndexError),
+    /// A file could not be read.
+    #[error(transparent)]
+    Read(#[from] crate::io::ReadError),
+    /// A file could not be written.
+    #[error(transparent)]
+    Write(#[from] crate::io::WriteError),
+    /// A soup could not be made into a manifold mesh.
+    #[error(transparent)]
+    Soup(#[from] crate::soup::SoupError),
+    /// The halfedge mesh could not be built.
+    #[error(transparent)]
+    Build(#[from] crate::mesh::BuildError),
+}

@@ -1,0 +1,1 @@
+//! Mesh generators. (Being written: see the soup helper.)

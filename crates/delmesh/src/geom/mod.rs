@@ -1,0 +1,143 @@
+//! Small geometric kernels shared by metrics, construction and simplification.
+//!
+//! Angles are computed with `atan2(|a x b|, a . b)`, which stays accurate for the nearly flat
+//! and nearly degenerate triangles that CAD exports are full of (`acos` of a dot product loses
+//! all precision near 0 and pi).
+
+pub use glam::DVec3;
+
+/// The tolerance of the local Delaunay test: an interior edge is non-locally-Delaunay (NLD)
+/// when the two angles opposite it sum to more than `PI + NLD_TOLERANCE`.
+pub const NLD_TOLERANCE: f64 = 1e-9;
+
+/// Converts a position array to a vector.
+#[inline]
+pub fn v3(p: [f64; 3]) -> DVec3 {
+    DVec3::from_array(p)
+}
+
+/// The angle between two vectors, in [0, pi]; 0 when either is zero.
+#[inline]
+pub fn angle_between(a: DVec3, b: DVec3) -> f64 {
+    a.cross(b).length().atan2(a.dot(b))
+}
+
+/// The interior angle at `apex` of the triangle (`apex`, `b`, `c`).
+#[inline]
+pub fn angle_at(apex: DVec3, b: DVec3, c: DVec3) -> f64 {
+    angle_between(b - apex, c - apex)
+}
+
+/// The three interior angles of triangle (a, b, c), at a, b and c.
+#[inline]
+pub fn triangle_angles(a: DVec3, b: DVec3, c: DVec3) -> [f64; 3] {
+    [angle_at(a, b, c), angle_at(b, c, a), angle_at(c, a, b)]
+}
+
+/// Twice the vector area of triangle (a, b, c): its direction is the normal, counter-clockwise.
+#[inline]
+pub fn doubled_area_vector(a: DVec3, b: DVec3, c: DVec3) -> DVec3 {
+    (b - a).cross(c - a)
+}
+
+/// The area of triangle (a, b, c).
+#[inline]
+pub fn triangle_area(a: DVec3, b: DVec3, c: DVec3) -> f64 {
+    0.5 * doubled_area_vector(a, b, c).length()
+}
+
+/// The cotangent of the angle at `apex` of triangle (`apex`, `b`, `c`); infinite when the
+/// triangle is degenerate.
+#[inline]
+pub fn cot_at(apex: DVec3, b: DVec3, c: DVec3) -> f64 {
+    let (u, w) = (b - apex, c - apex);
+    u.dot(w) / u.cross(w).length()
+}
+
+/// The sum of the angles that the apexes `k` and `g` subtend over the edge (`i`, `j`): the
+/// local Delaunay test's quantity.
+#[inline]
+pub fn opposite_angle_sum(i: DVec3, j: DVec3, k: DVec3, g: DVec3) -> f64 {
+    angle_at(k, i, j) + angle_at(g, i, j)
+}
+
+/// Whether an interior edge with this opposite-angle sum is non-locally-Delaunay.
+#[inline]
+pub fn is_nld(angle_sum: f64) -> bool {
+    angle_sum > std::f64::consts::PI + NLD_TOLERANCE
+}
+
+/// The shape quality `2 sqrt(3) A / (p h)` of a triangle: `A` its area, `p` its half-perimeter,
+/// `h` its longest edge; 1 for an equilateral triangle, 0 for a degenerate one.
+#[inline]
+pub fn shape_quality(a: DVec3, b: DVec3, c: DVec3) -> f64 {
+    let (la, lb, lc) = ((b - c).length(), (c - a).length(), (a - b).length());
+    let p = 0.5 * (la + lb + lc);
+    let h = la.max(lb).max(lc);
+    if p * h == 0.0 {
+        return 0.0;
+    }
+    2.0 * 3f64.sqrt() * triangle_area(a, b, c) / (p * h)
+}
+
+/// The circumcentre of triangle (a, b, c) in its plane; `None` when it is degenerate.
+#[inline]
+pub fn circumcenter(a: DVec3, b: DVec3, c: DVec3) -> Option<DVec3> {
+    let (u, w) = (b - a, c - a);
+    let n = u.cross(w);
+    let d = 2.0 * n.length_squared();
+    if d == 0.0 {
+        return None;
+    }
+    Some(a + (u.length_squared() * w.cross(n) + w.length_squared() * n.cross(u)) / d)
+}
+
+/// The signed volume of the tetrahedron (origin, a, b, c), `(a x b) . c / 6`.
+#[inline]
+pub fn signed_volume(a: DVec3, b: DVec3, c: DVec3) -> f64 {
+    a.cross(b).dot(c) / 6.0
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::f64::consts::PI;
+
+    #[test]
+    fn equilateral_triangle_has_unit_quality_and_sixty_degree_angles() {
+        let (a, b, c) = (
+            DVec3::ZERO,
+            DVec3::X,
+            DVec3::new(0.5, 3f64.sqrt() / 2.0, 0.0),
+        );
+        assert!((shape_quality(a, b, c) - 1.0).abs() < 1e-12);
+        for t in triangle_angles(a, b, c) {
+            assert!((t - PI / 3.0).abs() < 1e-12);
+        }
+        let o = circumcenter(a, b, c).expect("not degenerate");
+        assert!(((o - a).length() - (o - b).length()).abs() < 1e-12);
+        assert!(((o - a).length() - (o - c).length()).abs() < 1e-12);
+    }
+
+    #[test]
+    fn square_diagonal_is_on_the_delaunay_threshold() {
+        let (i, j) = (DVec3::ZERO, DVec3::new(1.0, 1.0, 0.0));
+        let (k, g) = (DVec3::X, DVec3::Y);
+        let s = opposite_angle_sum(i, j, k, g);
+        assert!((s - PI).abs() < 1e-12);
+        assert!(!is_nld(s));
+        // Pull the apexes towards the diagonal: the opposite angles open up beyond pi.
+        assert!(is_nld(opposite_angle_sum(
+            i,
+            j,
+            DVec3::new(0.7, 0.3, 0.0),
+            DVec3::new(0.3, 0.7, 0.0)
+        )));
+    }
+
+    #[test]
+    fn degenerate_triangle_has_no_circumcenter() {
+        assert!(circumcenter(DVec3::ZERO, DVec3::X, 2.0 * DVec3::X).is_none());
+        assert_eq!(shape_quality(DVec3::ZERO, DVec3::X, 2.0 * DVec3::X), 0.0);
+    }
+}

@@ -1,0 +1,21 @@
+//! delmesh: Delaunay mesh construction and simplification by minimal volume destruction.
+//!
+//! The data flows soup -> mesh -> algorithm -> report -> writer:
+//!
+//! - [`io`] reads OBJ, OFF, PLY and STL files into a [`Soup`] and writes [`IndexedMesh`]es;
+//! - [`soup`] repairs a polygon soup into a clean, oriented, manifold [`IndexedMesh`];
+//! - [`mesh`] is the mutable halfedge [`mesh::Mesh`] with checked edits;
+//! - [`metrics`] measures a mesh (counts, NLD edges, angles, volume, area, Hausdorff);
+//! - [`generate`] makes the meshes that the demo, tests and benchmarks use;
+//! - [`geom`] holds the small geometric kernels shared by all of them.
+
+pub mod error;
+pub mod generate;
+pub mod geom;
+pub mod io;
+pub mod mesh;
+pub mod metrics;
+pub mod soup;
+
+pub use error::Error;
+pub use soup::{IndexedMesh, Soup};

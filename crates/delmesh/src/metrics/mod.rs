@@ -1,0 +1,1 @@
+//! Mesh metrics. (Being written: see the metrics helper.)

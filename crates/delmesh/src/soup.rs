@@ -1,0 +1,111 @@
+//! Polygon soups and the clean triangle arrays built from them.
+
+mod repair;
+
+pub use repair::*;
+
+/// A polygon soup as read from a file: positions and polygons of any size, with every index
+/// already checked to be in range by the reader, and every coordinate finite.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Soup {
+    /// Vertex positions, `#V x 3`.
+    pub positions: Vec<[f64; 3]>,
+    /// The polygons' vertex indices, one polygon after another.
+    pub indices: Vec<u32>,
+    /// `offsets[f]..offsets[f + 1]` is polygon `f` in `indices`; `offsets[0] == 0`.
+    pub offsets: Vec<u32>,
+}
+
+impl Soup {
+    /// An empty soup.
+    pub fn new() -> Self {
+        Self {
+            positions: Vec::new(),
+            indices: Vec::new(),
+            offsets: vec![0],
+        }
+    }
+
+    /// The number of polygons.
+    pub fn n_faces(&self) -> usize {
+        self.offsets.len().saturating_sub(1)
+    }
+
+    /// The vertex indices of polygon `f`.
+    pub fn face(&self, f: usize) -> &[u32] {
+        &self.indices[self.offsets[f] as usize..self.offsets[f + 1] as usize]
+    }
+
+    /// Iterates over the polygons.
+    pub fn faces(&self) -> impl Iterator<Item = &[u32]> + '_ {
+        self.offsets
+            .windows(2)
+            .map(move |w| &self.indices[w[0] as usize..w[1] as usize])
+    }
+
+    /// Appends a polygon. The caller guarantees its indices are in range.
+    pub fn push_face(&mut self, face: &[u32]) {
+        if self.offsets.is_empty() {
+            self.offsets.push(0);
+        }
+        self.indices.extend_from_slice(face);
+        self.offsets.push(self.indices.len() as u32);
+    }
+
+    /// A soup of triangles.
+    pub fn from_triangles(positions: Vec<[f64; 3]>, triangles: &[[u32; 3]]) -> Self {
+        let mut soup = Self {
+            positions,
+            ..Self::new()
+        };
+        for t in triangles {
+            soup.push_face(t);
+        }
+        soup
+    }
+}
+
+/// A triangle mesh as flat arrays (libigl's `(V, F)`): what readers produce after repair, what
+/// writers consume, and what metrics measure.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct IndexedMesh {
+    /// Vertex positions, `#V x 3`.
+    pub positions: Vec<[f64; 3]>,
+    /// Triangles as vertex indices, `#F x 3`, counter-clockwise seen from outside.
+    pub triangles: Vec<[u32; 3]>,
+}
+
+impl IndexedMesh {
+    /// Builds from arrays, checking that every index is in range.
+    ///
+    /// # Errors
+    /// [`crate::error::IndexError`] naming the first bad triangle.
+    pub fn new(
+        positions: Vec<[f64; 3]>,
+        triangles: Vec<[u32; 3]>,
+    ) -> Result<Self, crate::error::IndexError> {
+        let n = positions.len();
+        if let Some((row, p)) = positions
+            .iter()
+            .enumerate()
+            .find(|(_, p)| !p.iter().all(|c| c.is_finite()))
+        {
+            return Err(crate::error::IndexError::NonFinite { row, value: *p });
+        }
+        if let Some((row, t)) = triangles
+            .iter()
+            .enumerate()
+            .find(|(_, t)| t.iter().any(|&i| i as usize >= n))
+        {
+            return Err(crate::error::IndexError::OutOfRange {
+                row,
+                triangle: *t,
+                vertices: n,
+            });
+        }
+        Ok(Self {
+            positions,
+            triangles,
+        })
+    }
+}
