@@ -7,10 +7,12 @@
 //! - [`mesh`] is the mutable halfedge [`mesh::Mesh`] with checked edits;
 //! - [`metrics`] measures a mesh (counts, NLD edges, angles, volume, area, Hausdorff);
 //! - [`generate`] makes the meshes that the demo, tests and benchmarks use;
+//! - [`delaunay`] makes a mesh Delaunay (the paper's Algorithm 1);
 //! - [`geom`] holds the small geometric kernels shared by all of them.
 
 pub mod error;
 pub mod generate;
+pub mod delaunay;
 pub mod geom;
 pub mod io;
 pub mod mesh;

@@ -1,0 +1,645 @@
+//! The worker of Algorithm 1 (paper section 3.2): queue, improved vertex inserting,
+//! narrow-triangle collapse, shape guard, bounds. See the module docs of [`super`].
+
+use super::insertion::{apex_distances, foot_parameter, Choice, Quad};
+use super::queue::EdgeQueue;
+use super::report::{edge_angle_sum, stats, ConstructReport, Progress};
+use super::{edge_and_angle_extremes, ConstructError, ConstructOptions, Delta};
+use crate::geom::{angle_between, doubled_area_vector, is_nld, DVec3};
+use crate::mesh::{EdgeId, FaceId, HalfedgeId, Mesh, VertexId};
+use rayon::prelude::*;
+use std::time::Instant;
+
+/// How often (in queue pops) the progress callback runs.
+const PROGRESS_EVERY: usize = 4096;
+
+/// Parameters of one improved vertex insertion ([`insert_on_edge`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct InsertParams {
+    /// The narrow-triangle threshold `delta`: an apex closer than this to the insertion point
+    /// is collapsed onto the edge instead of split off; 0 = never collapse.
+    pub delta: f64,
+    /// A collapse whose estimated surface move exceeds this (mesh units) is refused and the
+    /// edge split instead.
+    pub max_deviation: f64,
+}
+
+/// What [`insert_on_edge`] did.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum InsertOutcome {
+    /// The edge was split; the new vertex lies on the old edge.
+    Split,
+    /// One narrow triangle was collapsed: its apex now lies on the old edge.
+    CollapsedOne,
+    /// Both triangles were narrow: both apexes merged into one point on the old edge.
+    CollapsedBoth,
+}
+
+/// The result of [`insert_on_edge`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Inserted {
+    /// The vertex now on the old edge (new for a split, the surviving apex for a collapse).
+    pub vertex: VertexId,
+    /// What was done.
+    pub outcome: InsertOutcome,
+    /// The parameter along `e.halfedge(0)` (from its tail) where the vertex was placed.
+    pub t: f64,
+    /// How the point was chosen.
+    pub choice: Choice,
+    /// The estimated surface move of the collapse (0 for a split).
+    pub deviation: f64,
+    /// Collapses refused by the deviation bound or the mesh's checks before falling back.
+    pub refused: usize,
+}
+
+/// The improved vertex inserting of paper section 3.2 as a reusable operation (the
+/// simplification calls it for type-I vertices): split the NLD edge `e` at the point that
+/// makes both halves Delaunay, or, where an apex is within `delta` of that point, collapse its
+/// narrow triangle onto the edge (when legal and within `max_deviation`).
+///
+/// Works on any interior edge; an edge that is already Delaunay is split too (at the point of
+/// its exact interval, which then covers most of the edge).
+///
+/// # Errors
+/// [`ConstructError::NotInterior`] for a dead or boundary edge, [`ConstructError::Degenerate`]
+/// when no insertion point exists, [`ConstructError::Edit`] when the split is refused by the
+/// mesh (the mesh is then unchanged).
+pub fn insert_on_edge(
+    mesh: &mut Mesh,
+    e: EdgeId,
+    params: &InsertParams,
+) -> Result<Inserted, ConstructError> {
+    let mut no_errors = Vec::new();
+    insert_core(mesh, e, params, &mut no_errors, false)
+}
+
+/// The four vertices `[i, j, k, g]` of interior edge `e`: `i -> j` is `e.halfedge(0)`, `k` its
+/// face's apex, `g` the twin face's apex.
+fn quad_vertices(mesh: &Mesh, e: EdgeId) -> Option<[VertexId; 4]> {
+    let h = e.halfedge(0);
+    let k = mesh.opposite_vertex(h)?;
+    let g = mesh.opposite_vertex(h.twin())?;
+    Some([mesh.tail(h), mesh.head(h), k, g])
+}
+
+fn quad_of(mesh: &Mesh, v: [VertexId; 4]) -> Quad {
+    Quad {
+        i: mesh.position(v[0]),
+        j: mesh.position(v[1]),
+        k: mesh.position(v[2]),
+        g: mesh.position(v[3]),
+    }
+}
+
+/// The shortest edge at `v`.
+fn shortest_star_edge(mesh: &Mesh, v: VertexId) -> f64 {
+    let p = mesh.position(v);
+    mesh.one_ring(v)
+        .map(|w| (mesh.position(w) - p).length())
+        .fold(f64::INFINITY, f64::min)
+}
+
+/// The per-vertex accumulated guard error; missing entries are 0.
+#[inline]
+fn err_of(errors: &[f64], v: VertexId) -> f64 {
+    errors.get(v.index()).copied().unwrap_or(0.0)
+}
+
+fn raise_err(errors: &mut Vec<f64>, v: VertexId, value: f64) {
+    if v.index() >= errors.len() {
+        errors.resize(v.index() + 1, 0.0);
+    }
+    errors[v.index()] = errors[v.index()].max(value);
+}
+
+/// One improved insertion; `track` says whether `errors` carries accumulated guard errors
+/// that bound the allowed deviation (Algorithm 1) or the bound is per operation.
+fn insert_core(
+    mesh: &mut Mesh,
+    e: EdgeId,
+    params: &InsertParams,
+    errors: &mut Vec<f64>,
+    track: bool,
+) -> Result<Inserted, ConstructError> {
+    if !mesh.is_live_edge(e) {
+        return Err(ConstructError::NotInterior(e.0));
+    }
+    let vs = quad_vertices(mesh, e).ok_or(ConstructError::NotInterior(e.0))?;
+    let [vi, vj, vk, vg] = vs;
+    let q = quad_of(mesh, vs);
+    let (li, lj) = (shortest_star_edge(mesh, vi), shortest_star_edge(mesh, vj));
+    let ins = q
+        .choose_insertion(li, lj)
+        .ok_or(ConstructError::Degenerate(e.0))?;
+    let h = e.halfedge(0);
+    let mut refused = 0;
+    if params.delta > 0.0 {
+        let (dk, dg) = apex_distances(&q, ins.t);
+        let (nk, ng) = (dk <= params.delta, dg <= params.delta);
+        let len = (q.j - q.i).length();
+        let (w_lo, w_hi) = (0.5 * li / len, 1.0 - 0.5 * lj / len);
+        let clip = |t: f64| t.clamp(w_lo.min(w_hi), w_hi.max(w_lo)).clamp(1e-3, 1.0 - 1e-3);
+        // Try the narrow triangles; each attempt either succeeds or leaves the mesh as it was.
+        // Parameters along e.halfedge(0); the twin's base runs the other way.
+        let t_k = if ng { ins.t } else { clip(foot_parameter(q.i, q.j, q.k)) };
+        let t_g = if nk { ins.t } else { clip(foot_parameter(q.i, q.j, q.g)) };
+        let attempts: [(bool, HalfedgeId, VertexId, f64); 2] =
+            [(nk, h, vk, t_k), (ng, h.twin(), vg, 1.0 - t_g)];
+        for (narrow, base, apex, t) in attempts {
+            if !narrow {
+                continue;
+            }
+            match collapse_apex(mesh, base, apex, t, params, errors, track) {
+                Ok((p, dev)) => {
+                    let mut outcome = InsertOutcome::CollapsedOne;
+                    let mut deviation = dev;
+                    // Both narrow: the other apex merges into the same point.
+                    let other = if apex == vk { vg } else { vk };
+                    if nk && ng {
+                        if let Some(dev2) = merge_into(mesh, other, p, params, errors, track) {
+                            outcome = InsertOutcome::CollapsedBoth;
+                            deviation = deviation.max(dev2);
+                        } else {
+                            refused += 1;
+                        }
+                    }
+                    // The parameter along e.halfedge(0) where p sits.
+                    let t_h0 = if base == h { t } else { 1.0 - t };
+                    return Ok(Inserted {
+                        vertex: p,
+                        outcome,
+                        t: t_h0,
+                        choice: ins.choice,
+                        deviation,
+                        refused,
+                    });
+                }
+                Err(()) => refused += 1,
+            }
+        }
+    }
+    let s = mesh.split_edge(e, ins.t)?;
+    if track {
+        let v = err_of(errors, vi).max(err_of(errors, vj));
+        raise_err(errors, s, v);
+    }
+    Ok(Inserted {
+        vertex: s,
+        outcome: InsertOutcome::Split,
+        t: ins.t,
+        choice: ins.choice,
+        deviation: 0.0,
+        refused,
+    })
+}
+
+/// Collapses the triangle left of `base` onto it: its apex merges with the point at `t` along
+/// `base` (paper section 3.2, Figure 4c). Checks boundary and the shape guard first, then the
+/// mesh's own checks. Returns the surviving vertex and the estimated deviation.
+fn collapse_apex(
+    mesh: &mut Mesh,
+    base: HalfedgeId,
+    apex: VertexId,
+    t: f64,
+    params: &InsertParams,
+    errors: &mut Vec<f64>,
+    track: bool,
+) -> Result<(VertexId, f64), ()> {
+    if mesh.is_boundary_vertex(apex) {
+        return Err(());
+    }
+    let f = mesh.face(base).ok_or(())?;
+    let (a, b) = (mesh.tail(base), mesh.head(base));
+    let p = mesh.position(a).lerp(mesh.position(b), t);
+    // The far triangle (b, a, g) is split at p into two coplanar halves: part of the new fan.
+    let far = mesh.opposite_vertex(base.twin()).ok_or(())?;
+    let extra = [
+        [p, mesh.position(far), mesh.position(a)],
+        [p, mesh.position(b), mesh.position(far)],
+    ];
+    let dev = fan_deviation(mesh, apex, p, Some(f), None, &extra).ok_or(())?;
+    let acc = accumulated(mesh, errors, apex, &[a, b], track);
+    if acc + dev > params.max_deviation {
+        return Err(());
+    }
+    let v = mesh.collapse_triangle(f, base, t).map_err(|_| ())?;
+    if track {
+        spread_err(mesh, errors, v, acc + dev);
+    }
+    Ok((v, dev))
+}
+
+/// Merges vertex `v` into its neighbour `p` (which keeps its position), with the same checks.
+fn merge_into(
+    mesh: &mut Mesh,
+    v: VertexId,
+    p: VertexId,
+    params: &InsertParams,
+    errors: &mut Vec<f64>,
+    track: bool,
+) -> Option<f64> {
+    if mesh.is_boundary_vertex(v) {
+        return None;
+    }
+    let h = mesh.find_halfedge(v, p)?;
+    let target = mesh.position(p);
+    let dev = fan_deviation(mesh, v, target, None, Some(p), &[])?;
+    let acc = accumulated(mesh, errors, v, &[p], track);
+    if acc + dev > params.max_deviation {
+        return None;
+    }
+    let w = mesh.collapse_edge(h, target).ok()?;
+    if track {
+        spread_err(mesh, errors, w, acc + dev);
+    }
+    Some(dev)
+}
+
+/// The largest accumulated error around `apex` (its one-ring and `also`).
+fn accumulated(mesh: &Mesh, errors: &[f64], apex: VertexId, also: &[VertexId], track: bool) -> f64 {
+    if !track {
+        return 0.0;
+    }
+    let mut acc = err_of(errors, apex);
+    for w in mesh.one_ring(apex) {
+        acc = acc.max(err_of(errors, w));
+    }
+    for &w in also {
+        acc = acc.max(err_of(errors, w));
+    }
+    acc
+}
+
+fn spread_err(mesh: &Mesh, errors: &mut Vec<f64>, v: VertexId, value: f64) {
+    raise_err(errors, v, value);
+    let ring: smallvec_ring::Ring = mesh.one_ring(v).collect();
+    for w in ring.iter() {
+        raise_err(errors, *w, value);
+    }
+}
+
+/// A tiny fixed-capacity collection for one-rings, so the hot path does not allocate.
+mod smallvec_ring {
+    use crate::mesh::VertexId;
+
+    /// Up to 32 vertices inline, spilling to the heap beyond (rare: valence > 32).
+    pub(super) enum Ring {
+        Inline([VertexId; 32], usize),
+        Heap(Vec<VertexId>),
+    }
+
+    impl FromIterator<VertexId> for Ring {
+        fn from_iter<I: IntoIterator<Item = VertexId>>(iter: I) -> Self {
+            let mut buf = [VertexId(0); 32];
+            let mut n = 0;
+            let mut it = iter.into_iter();
+            for v in it.by_ref() {
+                if n == 32 {
+                    let mut heap = buf.to_vec();
+                    heap.push(v);
+                    heap.extend(it);
+                    return Ring::Heap(heap);
+                }
+                buf[n] = v;
+                n += 1;
+            }
+            Ring::Inline(buf, n)
+        }
+    }
+
+    impl Ring {
+        pub(super) fn iter(&self) -> std::slice::Iter<'_, VertexId> {
+            match self {
+                Ring::Inline(buf, n) => buf[..*n].iter(),
+                Ring::Heap(v) => v.iter(),
+            }
+        }
+    }
+}
+
+/// Estimates how far the surface moves when vertex `v` moves to `p` with its fan re-attached:
+/// old fan = faces of `v`; new fan = each old face `(v, a, b)` as `(p, a, b)`, minus the
+/// face `skip` and faces containing `drop` (they vanish), plus `extra` triangles. Returns the
+/// larger of the old apex's distance to the new fan and the new triangles' centroids' and
+/// `p`-edge midpoints' distances to the old fan; `None` when a new triangle would turn over
+/// (its normal against the old one's).
+fn fan_deviation(
+    mesh: &Mesh,
+    v: VertexId,
+    p: DVec3,
+    skip: Option<FaceId>,
+    drop: Option<VertexId>,
+    extra: &[[DVec3; 3]],
+) -> Option<f64> {
+    let pv = mesh.position(v);
+    let mut old: [[DVec3; 3]; 32] = [[DVec3::ZERO; 3]; 32];
+    let mut new: [[DVec3; 3]; 34] = [[DVec3::ZERO; 3]; 34];
+    let (mut n_old, mut n_new) = (0usize, 0usize);
+    for h in mesh.outgoing_halfedges(v) {
+        let Some(f) = mesh.face(h) else { continue };
+        let a = mesh.head(h);
+        let b = mesh.head(mesh.next(h));
+        let (pa, pb) = (mesh.position(a), mesh.position(b));
+        if n_old == old.len() || n_new + extra.len() >= new.len() {
+            return None; // valence > 32: too unusual to be worth a collapse
+        }
+        old[n_old] = [pv, pa, pb];
+        n_old += 1;
+        if Some(f) == skip || Some(a) == drop || Some(b) == drop {
+            continue;
+        }
+        let (n0, n1) = (doubled_area_vector(pv, pa, pb), doubled_area_vector(p, pa, pb));
+        if n0.dot(n1) <= 0.0 || angle_between(n0, n1) > std::f64::consts::FRAC_PI_2 {
+            return None;
+        }
+        new[n_new] = [p, pa, pb];
+        n_new += 1;
+    }
+    for t in extra {
+        new[n_new] = *t;
+        n_new += 1;
+    }
+    let (old, new) = (&old[..n_old], &new[..n_new]);
+    let dist_to = |x: DVec3, fan: &[[DVec3; 3]]| {
+        fan.iter()
+            .map(|t| (closest_point_on_triangle(x, t[0], t[1], t[2]) - x).length())
+            .fold(f64::INFINITY, f64::min)
+    };
+    let mut dev = dist_to(pv, new);
+    for t in new {
+        dev = dev.max(dist_to((t[0] + t[1] + t[2]) / 3.0, old));
+        dev = dev.max(dist_to(0.5 * (t[0] + t[1]), old));
+        dev = dev.max(dist_to(0.5 * (t[0] + t[2]), old));
+    }
+    dev.is_finite().then_some(dev)
+}
+
+/// The point of triangle `(a, b, c)` closest to `p` (Ericson, Real-Time Collision Detection,
+/// 5.1.5): Voronoi regions of the vertices, edges and face.
+pub(crate) fn closest_point_on_triangle(p: DVec3, a: DVec3, b: DVec3, c: DVec3) -> DVec3 {
+    let (ab, ac, ap) = (b - a, c - a, p - a);
+    let (d1, d2) = (ab.dot(ap), ac.dot(ap));
+    if d1 <= 0.0 && d2 <= 0.0 {
+        return a;
+    }
+    let bp = p - b;
+    let (d3, d4) = (ab.dot(bp), ac.dot(bp));
+    if d3 >= 0.0 && d4 <= d3 {
+        return b;
+    }
+    let vc = d1 * d4 - d3 * d2;
+    if vc <= 0.0 && d1 >= 0.0 && d3 <= 0.0 {
+        return a + ab * (d1 / (d1 - d3));
+    }
+    let cp = p - c;
+    let (d5, d6) = (ab.dot(cp), ac.dot(cp));
+    if d6 >= 0.0 && d5 <= d6 {
+        return c;
+    }
+    let vb = d5 * d2 - d1 * d6;
+    if vb <= 0.0 && d2 >= 0.0 && d6 <= 0.0 {
+        return a + ac * (d2 / (d2 - d6));
+    }
+    let va = d3 * d6 - d5 * d4;
+    if va <= 0.0 && (d4 - d3) >= 0.0 && (d5 - d6) >= 0.0 {
+        return b + (c - b) * ((d4 - d3) / ((d4 - d3) + (d5 - d6)));
+    }
+    let denom = va + vb + vc;
+    if denom.abs() < f64::MIN_POSITIVE {
+        // Degenerate triangle: fall back to the nearest vertex.
+        return [a, b, c]
+            .into_iter()
+            .min_by(|x, y| (*x - p).length_squared().total_cmp(&(*y - p).length_squared()))
+            .unwrap_or(a);
+    }
+    let (v, w) = (vb / denom, vc / denom);
+    a + ab * v + ac * w
+}
+
+/// Pushes `e` if it is an interior NLD edge.
+#[inline]
+fn retest(mesh: &Mesh, queue: &mut EdgeQueue, e: EdgeId) {
+    if let Some(sum) = edge_angle_sum(mesh, e) {
+        if is_nld(sum) {
+            queue.push(e.0, sum);
+        }
+    }
+}
+
+/// Re-tests the star and the link of `v`: every edge whose opposite angles an edit at `v` can
+/// have changed.
+fn retest_around(mesh: &Mesh, queue: &mut EdgeQueue, v: VertexId) {
+    for h in mesh.outgoing_halfedges(v) {
+        retest(mesh, queue, h.edge());
+        if mesh.face(h).is_some() {
+            retest(mesh, queue, mesh.next(h).edge());
+        }
+    }
+}
+
+/// Whether the two triangles of `q` are coplanar (and not folded onto each other).
+fn is_coplanar(q: &Quad, tolerance: f64) -> bool {
+    let n1 = doubled_area_vector(q.i, q.j, q.k);
+    let n2 = doubled_area_vector(q.j, q.i, q.g);
+    angle_between(n1, n2) <= tolerance
+}
+
+fn check(
+    mesh: &Mesh,
+    opts: &ConstructOptions,
+    edits: usize,
+) -> Result<(), ConstructError> {
+    if opts.check_invariants {
+        mesh.validate()
+            .map_err(|source| ConstructError::Invariant { edit: edits, source })?;
+    }
+    Ok(())
+}
+
+/// Algorithm 1.
+pub(super) fn run(
+    mesh: &mut Mesh,
+    opts: &ConstructOptions,
+    progress: &mut dyn FnMut(Progress),
+) -> Result<ConstructReport, ConstructError> {
+    let t_measure = Instant::now();
+    if !(opts.max_hausdorff_rel >= 0.0 && opts.max_hausdorff_rel.is_finite()) {
+        return Err(ConstructError::InvalidOption {
+            name: "max_hausdorff_rel",
+            value: opts.max_hausdorff_rel,
+            why: "must be finite and >= 0",
+        });
+    }
+    if !(opts.coplanar_tolerance >= 0.0 && opts.coplanar_tolerance.is_finite()) {
+        return Err(ConstructError::InvalidOption {
+            name: "coplanar_tolerance",
+            value: opts.coplanar_tolerance,
+            why: "must be finite and >= 0",
+        });
+    }
+    if opts.check_invariants {
+        mesh.validate().map_err(ConstructError::InvalidInput)?;
+    }
+    let input = mesh.to_indexed();
+    let before = stats(mesh);
+    let (vertices_in, faces_in) = (mesh.n_vertices(), mesh.n_faces());
+    let measure_before_ms = t_measure.elapsed().as_secs_f64() * 1e3;
+
+    let t0 = Instant::now();
+    let diag = mesh.bounding_box_diagonal();
+    let (mean_edge, l_min, theta_min) = edge_and_angle_extremes(mesh);
+    let delta = match opts.delta {
+        Delta::Default => 2.0 * mean_edge * 15f64.to_radians().sin(),
+        Delta::Absolute(d) => d,
+        Delta::Factor(k) => k * l_min * theta_min.sin(),
+    };
+    if !(delta >= 0.0 && delta.is_finite()) {
+        return Err(ConstructError::InvalidOption {
+            name: "delta",
+            value: delta,
+            why: "must resolve to a finite length >= 0",
+        });
+    }
+    let split_floor = (1e-3 * l_min).max(1e-9 * diag);
+    let max_insertions = opts.max_insertions.unwrap_or(8 * vertices_in + 1000);
+    let max_edits = 2 * max_insertions + 4 * mesh.n_edges();
+    let params = InsertParams {
+        delta,
+        max_deviation: opts.max_hausdorff_rel * diag,
+    };
+
+    // The initial scan is the one O(n) pass over all edges: in parallel.
+    let edges: Vec<EdgeId> = mesh.edges().collect();
+    let initial: Vec<(u32, f64)> = {
+        let m: &Mesh = mesh;
+        edges
+            .par_iter()
+            .filter_map(|&e| edge_angle_sum(m, e).filter(|&s| is_nld(s)).map(|s| (e.0, s)))
+            .collect()
+    };
+    let mut queue = EdgeQueue::from_entries(mesh.edge_capacity(), initial);
+    let mut errors = vec![0.0; mesh.vertex_capacity()];
+    let (mut insertions, mut collapses, mut flips, mut pops) = (0usize, 0usize, 0usize, 0usize);
+    let (mut stuck, mut guard_refusals) = (0usize, 0usize);
+    let mut stopped_short = None;
+
+    while let Some((e, _)) = queue.pop() {
+        pops += 1;
+        if pops % PROGRESS_EVERY == 0 {
+            progress(Progress {
+                pops,
+                queue_len: queue.len(),
+                vertices: mesh.n_vertices(),
+            });
+        }
+        let e = EdgeId(e);
+        if !mesh.is_live_edge(e) {
+            continue;
+        }
+        let Some(vs) = quad_vertices(mesh, e) else {
+            continue;
+        };
+        let q = quad_of(mesh, vs);
+        if !is_nld(q.angle_sum()) {
+            continue;
+        }
+        let edits = insertions + collapses + flips;
+        if edits >= max_edits {
+            stopped_short = Some(format!("edit budget of {max_edits} reached"));
+            break;
+        }
+        if opts.flip_coplanar && is_coplanar(&q, opts.coplanar_tolerance) && mesh.flip(e).is_ok()
+        {
+            flips += 1;
+            check(mesh, opts, edits + 1)?;
+            for v in vs {
+                retest_around(mesh, &mut queue, v);
+            }
+            continue;
+        }
+        if (q.j - q.i).length() < split_floor {
+            stuck += 1;
+            continue;
+        }
+        if insertions >= max_insertions {
+            stopped_short = Some(format!("insertion budget of {max_insertions} reached"));
+            break;
+        }
+        match insert_core(mesh, e, &params, &mut errors, true) {
+            Ok(done) => {
+                guard_refusals += done.refused;
+                match done.outcome {
+                    InsertOutcome::Split => insertions += 1,
+                    InsertOutcome::CollapsedOne => collapses += 1,
+                    InsertOutcome::CollapsedBoth => collapses += 2,
+                }
+                check(mesh, opts, insertions + collapses + flips)?;
+                retest_around(mesh, &mut queue, done.vertex);
+            }
+            Err(ConstructError::Edit(_) | ConstructError::Degenerate(_)) => stuck += 1,
+            Err(other) => return Err(other),
+        }
+    }
+    let time_ms = t0.elapsed().as_secs_f64() * 1e3;
+
+    let t_after = Instant::now();
+    let after = stats(mesh);
+    let output = mesh.to_indexed();
+    let hausdorff_rel = if opts.measure_hausdorff {
+        hausdorff_rel(&input, &output, diag)
+    } else {
+        None
+    };
+    if stopped_short.is_none() && after.nld > 0 {
+        stopped_short = Some(format!(
+            "{} NLD edges could not be split ({} stuck pops: shorter than the floor, degenerate or refused)",
+            after.nld, stuck
+        ));
+    }
+    let guard_error_rel = if diag > 0.0 {
+        errors.iter().copied().fold(0.0, f64::max) / diag
+    } else {
+        0.0
+    };
+    let volume_change_rel = (before.closed && after.closed && before.volume.abs() > 0.0)
+        .then(|| (after.volume - before.volume) / before.volume);
+    let area_change_rel = if before.area > 0.0 {
+        (after.area - before.area) / before.area
+    } else {
+        0.0
+    };
+    Ok(ConstructReport {
+        vertices_in,
+        vertices_out: mesh.n_vertices(),
+        faces_in,
+        faces_out: mesh.n_faces(),
+        insertions,
+        collapses,
+        flips,
+        queue_pops: pops,
+        stuck,
+        guard_refusals,
+        nld_before: before.nld,
+        nld_after: after.nld,
+        min_angle_before_deg: before.min_angle_deg,
+        min_angle_after_deg: after.min_angle_deg,
+        frac_below_5_before: before.frac_below_5,
+        frac_below_5_after: after.frac_below_5,
+        max_angle_sum_after_deg: after.max_angle_sum_deg,
+        hausdorff_rel,
+        guard_error_rel,
+        volume_change_rel,
+        area_change_rel,
+        delta,
+        split_floor,
+        stopped_short,
+        time_ms,
+        measure_ms: measure_before_ms + t_after.elapsed().as_secs_f64() * 1e3,
+    })
+}
+
+/// The symmetric Hausdorff distance between `a` and `b` over `diag` (placeholder until
+/// `metrics` lands: `None`).
+fn hausdorff_rel(_a: &crate::IndexedMesh, _b: &crate::IndexedMesh, _diag: f64) -> Option<f64> {
+    None
+}

@@ -1,0 +1,267 @@
+//! Delaunay mesh construction: the paper's Algorithm 1 (section 3.2, evaluated in 4.2).
+//!
+//! Turns a manifold triangle mesh, with or without boundary, into a Delaunay mesh: every
+//! interior edge's two opposite angles sum to at most `pi + 1e-9` ([`crate::geom::is_nld`]).
+//! Boundary edges are Delaunay by definition.
+//!
+//! # The algorithm as implemented
+//!
+//! ```text
+//! delta <- options.delta                                   (section 4.2; 0 = collapses off)
+//! Q     <- every NLD interior edge, keyed on its opposite-angle sum, largest first
+//! while e_ij <- pop(Q):                                    (stale entries are skipped)
+//!     if e_ij is no longer NLD: continue                   (re-checked at every pop)
+//!     if its two triangles are coplanar: flip it; re-test its quad; continue     (deviation 1)
+//!     if |e_ij| < split floor: count it stuck; continue                          (termination)
+//!     s <- choose_insertion(v_i, v_j, v_k, v_g, l_i, l_j)  (section 3.2, Figure 3)
+//!     d_k, d_g <- |s - v_k|, |s - v_g|
+//!     if d_k <= delta and d_g <= delta: merge v_k and v_g into s     (both narrow: one vertex)
+//!     elif d_k <= delta: merge v_k into its foot on e_ij            (collapseTriangle(t_ijk))
+//!     elif d_g <= delta: likewise v_g                               (collapseTriangle(t_ijg))
+//!     -- every collapse must pass the mesh's checks (link condition, no triangle flips, no
+//!     -- degenerate faces), leave boundary vertices alone, and pass the shape guard;
+//!     -- a refused collapse falls back to the split
+//!     else: split e_ij at s
+//!     push every NLD edge of the surviving vertex's star and link D(v)
+//! ```
+//!
+//! # Readings of the paper (where it is vague)
+//!
+//! - **Insertion point (3.2).** The paper keeps `s` within `[l/2, l]` of an endpoint, `l`
+//!   that endpoint's shortest edge, and takes the midpoint of the two endpoints' ranges when
+//!   they overlap; otherwise it "repeats the process". We compute the exact interval
+//!   `[t2, t1]` where both halves are Delaunay (see [`insertion`]). When the paper's ranges
+//!   overlap (their overlap always lies inside `[t2, t1]`), their midpoint is taken, as in
+//!   the paper. When they do not, we take the midpoint of `[t2, t1]` clipped to the window
+//!   `[l_i/2, L - l_j/2]`, which is never empty: it makes both halves Delaunay at once where
+//!   the paper's repetition would take several splits to reach that same set. The chosen
+//!   point is kept only with a margin `pi - max(sum1, sum2) >= 1e-8` where possible, so the
+//!   result is Delaunay robustly, not only up to round-off.
+//! - **`d_k` (3.2, Algorithm 1 line 7).** The distance from the apex `v_k` to the insertion
+//!   point `s`, as the text defines `d`; it is at least the height of `v_k` over `e_ij`.
+//! - **collapseTriangle (3.2, Figure 4c).** "The final narrow triangle compressed into a single
+//!   edge": the apex merges with a point of `e_ij` (the mesh's `collapse_triangle`). With one
+//!   narrow triangle the apex goes to its foot on `e_ij` (clipped to the spacing window), which
+//!   moves it by its height only; with two, both apexes go to `s`, removing one vertex. The
+//!   pseudo-code then still splits `e_ij`; after a collapse `e_ij` no longer exists, so we
+//!   re-queue the neighbourhood instead.
+//! - **delta (3.2, 4.2).** [`Delta::Default`] is 4.2's `2 * mean edge length * sin 15 deg`;
+//!   [`Delta::Factor`]`(k)` is 3.2's `k * l_min * sin(theta_min)` of the input (`k = 1` is the
+//!   theoretical lower bound of 4.2); [`Delta::Absolute`] is a length. `delta = 0` turns
+//!   collapses off: the output surface is then exactly the input surface.
+//! - **Re-tested edges (Algorithm 1 lines 26-29).** The paper pushes the link `D(v_s)`; we
+//!   re-test the star and the link of the surviving vertex, which after a split are the 4
+//!   edges of the old quad plus the 4 new ones and after a collapse every edge whose opposite
+//!   angles changed.
+//! - **Boundaries (3.1 assumes closed meshes).** Boundary edges are never queued; a boundary
+//!   vertex is never collapsed (it would leave its boundary line); splits of interior edges
+//!   create interior vertices. So the boundary, its loops and the Euler characteristic are
+//!   unchanged.
+//!
+//! # Deviation: coplanar flips
+//!
+//! An NLD edge whose two triangles are coplanar (normals within
+//! [`ConstructOptions::coplanar_tolerance`] radians) is flipped instead of split: the surface
+//! does not move, no vertex is added, and on the flat faces of CAD meshes (full of slivers)
+//! this is Lawson's flip algorithm. An NLD edge's unfolded quad is always convex, so the flip
+//! is valid. Turn it off with `flip_coplanar: false`; results with and without it are in
+//! `bench/construct/results.md`.
+//!
+//! # Shape guard
+//!
+//! A collapse moves the surface; `delta` alone bounds the move by `delta` (half an edge),
+//! which on a fine curved mesh is far above 0.1% of the bounding-box diagonal. Every collapse
+//! therefore estimates the distance between the old and the new fan around the moved apex
+//! (the old apex to the new triangles, the new triangles' centroids and edge midpoints to the
+//! old ones) and adds the error already accumulated by the vertices involved (each vertex
+//! carries an upper estimate of how far the surface around it has moved). A collapse that
+//! would push this beyond [`ConstructOptions::max_hausdorff_rel`] times the diagonal is
+//! refused and the edge is split instead (splits and coplanar flips do not move the surface).
+//!
+//! # Termination
+//!
+//! - Splits are bounded by [`ConstructOptions::max_insertions`] (default `8 V + 1000`).
+//! - All edits together are bounded by `2 * max_insertions + 4 E` (flips and collapses
+//!   included); queue pushes are at most a constant per edit, so pops are bounded too.
+//! - An edge shorter than the split floor (`1e-3 * ` the shortest input edge, and at least
+//!   `1e-9 *` the diagonal) is never split.
+//!
+//! Hitting a bound is not an error: the report says `stopped_short` and counts the NLD edges
+//! left. Memory is proportional to the input plus the insertions.
+//!
+//! # Performance
+//!
+//! O((n + insertions) log n): one pass to fill the queue, O(1) work per pop (valence-bounded
+//! neighbourhoods), no allocation in the loop except the queue's and the mesh's growth.
+
+mod construct;
+pub mod insertion;
+mod queue;
+mod report;
+
+pub use construct::{insert_on_edge, InsertOutcome, InsertParams, Inserted};
+pub use insertion::{Choice, Insertion, Quad};
+pub use report::{ConstructReport, Progress};
+
+use crate::mesh::{EditError, Mesh, ValidationError};
+
+/// The narrow-triangle threshold `delta` of Algorithm 1 (paper sections 3.2 and 4.2).
+#[derive(Clone, Copy, Debug, PartialEq, Default, serde::Serialize)]
+pub enum Delta {
+    /// `2 * mean edge length * sin 15 deg` of the input: the paper's empirical choice (4.2).
+    #[default]
+    Default,
+    /// A length in mesh units; 0 turns collapses off.
+    Absolute(f64),
+    /// `k * l_min * sin(theta_min)` of the input, the paper's `delta = k l_min sin(theta_0)`
+    /// (3.2); `k = 1` is the theoretical lower bound (4.2).
+    Factor(f64),
+}
+
+/// Options of [`construct`].
+#[derive(Clone, Debug, PartialEq)]
+pub struct ConstructOptions {
+    /// The narrow-triangle threshold.
+    pub delta: Delta,
+    /// At most this many splits; `None` = `8 * input vertices + 1000`.
+    pub max_insertions: Option<usize>,
+    /// The shape guard: refuse a collapse whose estimated surface move (accumulated) exceeds
+    /// this fraction of the input's bounding-box diagonal. Default `5e-4`, half the 0.1% the
+    /// measured Hausdorff distance must stay under.
+    pub max_hausdorff_rel: f64,
+    /// Flip NLD edges whose two triangles are coplanar (see the module docs). Default on.
+    pub flip_coplanar: bool,
+    /// The angle (radians) between the two triangles' normals under which they count as
+    /// coplanar. Default `1e-10`.
+    pub coplanar_tolerance: f64,
+    /// Run `Mesh::validate` after every edit (slow: O(n) each). On in debug builds.
+    pub check_invariants: bool,
+    /// Measure the Hausdorff distance to the input for the report (O(n log n)). Default on.
+    pub measure_hausdorff: bool,
+}
+
+impl Default for ConstructOptions {
+    fn default() -> Self {
+        Self {
+            delta: Delta::Default,
+            max_insertions: None,
+            max_hausdorff_rel: 5e-4,
+            flip_coplanar: true,
+            coplanar_tolerance: 1e-10,
+            check_invariants: cfg!(debug_assertions),
+            measure_hausdorff: true,
+        }
+    }
+}
+
+/// A construction that could not run or broke an invariant. Hitting a bound is not an error
+/// (see [`ConstructReport::stopped_short`]).
+#[derive(Debug, thiserror::Error)]
+pub enum ConstructError {
+    /// An option is out of range.
+    #[error("option {name} = {value} is invalid: {why}")]
+    InvalidOption {
+        /// The option.
+        name: &'static str,
+        /// Its value.
+        value: f64,
+        /// What it must be.
+        why: &'static str,
+    },
+    /// The input mesh failed validation before the construction started.
+    #[error("input mesh is invalid: {0}")]
+    InvalidInput(ValidationError),
+    /// The mesh failed validation after an edit (`check_invariants`): a bug, reported with the
+    /// number of edits done so far.
+    #[error("mesh invalid after edit {edit}: {source}")]
+    Invariant {
+        /// How many edits had been done.
+        edit: usize,
+        /// What broke.
+        source: ValidationError,
+    },
+    /// An edit on the edge asked for could not be done ([`insert_on_edge`] only).
+    #[error("edit refused: {0}")]
+    Edit(#[from] EditError),
+    /// The edge asked for is not an interior edge with two triangles ([`insert_on_edge`]).
+    #[error("edge {0} is not a live interior edge")]
+    NotInterior(u32),
+    /// The edge's quad is degenerate: no insertion point exists ([`insert_on_edge`]).
+    #[error("edge {0} has a degenerate quad")]
+    Degenerate(u32),
+}
+
+/// Makes `mesh` a Delaunay mesh in place (paper Algorithm 1; see the [module docs](self)).
+///
+/// # Errors
+/// [`ConstructError::InvalidOption`] for a negative or non-finite delta or guard bound;
+/// [`ConstructError::InvalidInput`] / [`ConstructError::Invariant`] when `check_invariants` is
+/// on and validation fails. A bound being hit is reported in the report, not as an error.
+///
+/// # Performance
+/// O((n + insertions) log n); a 100k-face mesh takes well under a second in release builds.
+/// See `bench/construct/results.md`.
+///
+/// # Example
+/// ```
+/// use delmesh::delaunay::{construct, ConstructOptions};
+/// use delmesh::mesh::Mesh;
+/// use delmesh::IndexedMesh;
+/// // A flat quad whose diagonal is NLD: the two apexes sit close to it.
+/// let quad = IndexedMesh::new(
+///     vec![[0.0, 0.0, 0.0], [2.0, 0.0, 0.0], [1.0, 0.4, 0.0], [1.0, -0.4, 0.0]],
+///     vec![[0, 1, 2], [1, 0, 3]],
+/// ).unwrap();
+/// let mut mesh = Mesh::from_indexed(&quad).unwrap();
+/// let opts = ConstructOptions { flip_coplanar: false, ..Default::default() };
+/// let report = construct(&mut mesh, &opts).unwrap();
+/// assert!(report.is_complete());
+/// assert_eq!(report.nld_after, 0);
+/// ```
+pub fn construct(
+    mesh: &mut Mesh,
+    opts: &ConstructOptions,
+) -> Result<ConstructReport, ConstructError> {
+    construct_with_progress(mesh, opts, &mut |_| {})
+}
+
+/// [`construct`], calling `progress` every few thousand queue pops (for progress bars).
+///
+/// # Errors
+/// As [`construct`].
+pub fn construct_with_progress(
+    mesh: &mut Mesh,
+    opts: &ConstructOptions,
+    progress: &mut dyn FnMut(Progress),
+) -> Result<ConstructReport, ConstructError> {
+    construct::run(mesh, opts, progress)
+}
+
+/// The mean edge length, the shortest edge and the smallest triangle angle (radians) of a mesh.
+pub(crate) fn edge_and_angle_extremes(mesh: &Mesh) -> (f64, f64, f64) {
+    let (mut sum, mut n, mut l_min) = (0.0, 0usize, f64::INFINITY);
+    for e in mesh.edges() {
+        let [a, b] = mesh.edge_vertices(e);
+        let l = (mesh.position(a) - mesh.position(b)).length();
+        sum += l;
+        n += 1;
+        l_min = l_min.min(l);
+    }
+    let mut theta_min = f64::INFINITY;
+    for f in mesh.faces() {
+        let [a, b, c] = mesh.face_positions(f);
+        for t in crate::geom::triangle_angles(a, b, c) {
+            theta_min = theta_min.min(t);
+        }
+    }
+    let mean = if n > 0 { sum / n as f64 } else { 0.0 };
+    (
+        mean,
+        if l_min.is_finite() { l_min } else { 0.0 },
+        if theta_min.is_finite() {
+            theta_min
+        } else {
+            0.0
+        },
+    )
+}

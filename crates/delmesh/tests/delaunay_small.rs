@@ -1,0 +1,299 @@
+//! Quick construction tests on tiny hand-made meshes and random height fields (debug-fast).
+
+use delmesh::delaunay::{construct, ConstructOptions, Delta};
+use delmesh::geom::{is_nld, opposite_angle_sum, DVec3};
+use delmesh::mesh::Mesh;
+use delmesh::IndexedMesh;
+use proptest::prelude::*;
+
+fn mesh_of(positions: Vec<[f64; 3]>, triangles: Vec<[u32; 3]>) -> Mesh {
+    let im = IndexedMesh::new(positions, triangles).expect("valid arrays");
+    Mesh::from_indexed(&im).expect("valid mesh")
+}
+
+/// Counts NLD interior edges directly from the arrays (independent of the module's own count).
+fn count_nld(m: &IndexedMesh) -> usize {
+    use std::collections::HashMap;
+    let mut apex: HashMap<(u32, u32), Vec<u32>> = HashMap::new();
+    for t in &m.triangles {
+        for c in 0..3 {
+            let (a, b, k) = (t[c], t[(c + 1) % 3], t[(c + 2) % 3]);
+            apex.entry((a.min(b), a.max(b))).or_default().push(k);
+        }
+    }
+    let p = |v: u32| DVec3::from_array(m.positions[v as usize]);
+    apex.iter()
+        .filter(|(_, ks)| ks.len() == 2)
+        .filter(|((a, b), ks)| is_nld(opposite_angle_sum(p(*a), p(*b), p(ks[0]), p(ks[1]))))
+        .count()
+}
+
+fn exact_opts() -> ConstructOptions {
+    ConstructOptions {
+        delta: Delta::Absolute(0.0),
+        flip_coplanar: false,
+        check_invariants: true,
+        ..Default::default()
+    }
+}
+
+#[test]
+fn a_single_nld_quad_gets_exactly_one_insertion_at_the_expected_point() {
+    // Flat diamond: the diagonal (0,1) sees two 136-degree angles.
+    let mut m = mesh_of(
+        vec![
+            [0.0, 0.0, 0.0],
+            [2.0, 0.0, 0.0],
+            [1.0, 0.4, 0.0],
+            [1.0, -0.4, 0.0],
+        ],
+        vec![[0, 1, 2], [1, 0, 3]],
+    );
+    let r = construct(&mut m, &exact_opts()).expect("runs");
+    assert_eq!(r.nld_before, 1);
+    assert_eq!(r.insertions, 1);
+    assert_eq!(r.collapses, 0);
+    assert_eq!(r.nld_after, 0);
+    assert!(r.is_complete(), "{}", r.summary());
+    // Shortest star edges |ik| = |jk| = 1.077 > L/2: the paper's ranges overlap around the
+    // midpoint, which is the chosen point.
+    let out = m.to_indexed();
+    assert_eq!(out.positions.len(), 5);
+    let s = DVec3::from_array(out.positions[4]);
+    assert!((s - DVec3::new(1.0, 0.0, 0.0)).length() < 1e-12, "{s}");
+    assert_eq!(count_nld(&out), 0);
+}
+
+#[test]
+fn the_default_options_keep_boundary_apexes_and_flip_coplanar_quads() {
+    let quad = || {
+        mesh_of(
+            vec![
+                [0.0, 0.0, 0.0],
+                [2.0, 0.0, 0.0],
+                [1.0, 0.4, 0.0],
+                [1.0, -0.4, 0.0],
+            ],
+            vec![[0, 1, 2], [1, 0, 3]],
+        )
+    };
+    // Both apexes are within delta of the insertion point but lie on the boundary: no
+    // collapse, a split.
+    let mut m = quad();
+    let opts = ConstructOptions {
+        flip_coplanar: false,
+        check_invariants: true,
+        ..Default::default()
+    };
+    let r = construct(&mut m, &opts).expect("runs");
+    assert!(r.delta > 0.4, "delta {}", r.delta);
+    assert_eq!((r.insertions, r.collapses), (1, 0));
+    assert_eq!(r.nld_after, 0);
+    // With coplanar flips (default) the quad is flipped instead: no vertex is added.
+    let mut m = quad();
+    let r = construct(
+        &mut m,
+        &ConstructOptions {
+            check_invariants: true,
+            ..Default::default()
+        },
+    )
+    .expect("runs");
+    assert_eq!((r.insertions, r.collapses, r.flips), (0, 0, 1));
+    assert_eq!(r.vertices_out, 4);
+    assert_eq!(r.nld_after, 0);
+}
+
+#[test]
+fn a_narrow_triangle_is_collapsed_once_onto_its_edge() {
+    // k = 3 sits 0.1 above the edge (0, 1) and is interior (fan 0-1-4-5).
+    //   5 ------- 4
+    //   | \     / |
+    //   |   3     |
+    //   0 ------- 1
+    //    \       /
+    //        2
+    let mut m = mesh_of(
+        vec![
+            [0.0, 0.0, 0.0],
+            [2.0, 0.0, 0.0],
+            [1.0, -1.0, 0.0],
+            [1.0, 0.1, 0.0],
+            [2.0, 1.0, 0.0],
+            [0.0, 1.0, 0.0],
+        ],
+        vec![[0, 1, 3], [1, 0, 2], [1, 4, 3], [4, 5, 3], [5, 0, 3]],
+    );
+    let opts = ConstructOptions {
+        delta: Delta::Absolute(0.5),
+        flip_coplanar: false,
+        check_invariants: true,
+        ..Default::default()
+    };
+    let r = construct(&mut m, &opts).expect("runs");
+    assert_eq!(r.nld_before, 1);
+    assert_eq!((r.collapses, r.insertions), (1, 0), "{}", r.summary());
+    assert_eq!(r.nld_after, 0);
+    assert_eq!(r.vertices_out, 6);
+    // The apex went to its foot on the edge.
+    let out = m.to_indexed();
+    assert!(out
+        .positions
+        .iter()
+        .any(|p| (DVec3::from_array(*p) - DVec3::new(1.0, 0.0, 0.0)).length() < 1e-12));
+    assert_eq!(count_nld(&out), 0);
+    assert_eq!(m.euler_characteristic(), 1);
+    assert_eq!(m.n_boundary_loops(), 1);
+}
+
+/// A random height field over a jittered grid: open, one boundary loop, many NLD edges.
+fn height_field(n: usize, seed: u64, jitter: f64, amp: f64) -> IndexedMesh {
+    use rand::{Rng, SeedableRng};
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+    let mut positions = Vec::new();
+    for y in 0..=n {
+        for x in 0..=n {
+            let (mut px, mut py) = (x as f64, y as f64);
+            if x > 0 && x < n && y > 0 && y < n {
+                px += rng.random_range(-jitter..jitter);
+                py += rng.random_range(-jitter..jitter);
+            }
+            let z = amp * ((px * 0.7).sin() + (py * 0.5).cos());
+            positions.push([px / n as f64, py / n as f64, z / n as f64]);
+        }
+    }
+    let id = |x: usize, y: usize| (y * (n + 1) + x) as u32;
+    let mut triangles = Vec::new();
+    for y in 0..n {
+        for x in 0..n {
+            let (a, b, c, d) = (id(x, y), id(x + 1, y), id(x + 1, y + 1), id(x, y + 1));
+            if rng.random_bool(0.5) {
+                triangles.push([a, b, c]);
+                triangles.push([a, c, d]);
+            } else {
+                triangles.push([a, b, d]);
+                triangles.push([b, c, d]);
+            }
+        }
+    }
+    IndexedMesh::new(positions, triangles).expect("valid grid")
+}
+
+fn point_segment_distance(p: DVec3, a: DVec3, b: DVec3) -> f64 {
+    let d = b - a;
+    let t = ((p - a).dot(d) / d.length_squared()).clamp(0.0, 1.0);
+    (a + t * d - p).length()
+}
+
+/// With delta = 0 and no flips the surface is the input surface: old vertices do not move and
+/// every new vertex lies on an input edge.
+fn check_exact(input: &IndexedMesh, output: &IndexedMesh) {
+    for (a, b) in input.positions.iter().zip(&output.positions) {
+        assert_eq!(a, b, "an original vertex moved");
+    }
+    let mut edges = Vec::new();
+    for t in &input.triangles {
+        for c in 0..3 {
+            let (a, b) = (t[c], t[(c + 1) % 3]);
+            if a < b {
+                edges.push((a, b));
+            }
+        }
+    }
+    let p = |v: u32| DVec3::from_array(input.positions[v as usize]);
+    let scale = 1.0;
+    for q in &output.positions[input.positions.len()..] {
+        let q = DVec3::from_array(*q);
+        let d = edges
+            .iter()
+            .map(|&(a, b)| point_segment_distance(q, p(a), p(b)))
+            .fold(f64::INFINITY, f64::min);
+        assert!(d < 1e-12 * scale, "new vertex {q} is {d} off every input edge");
+    }
+}
+
+#[test]
+fn height_field_exact_mode_keeps_the_surface_and_reaches_zero_nld() {
+    let input = height_field(12, 3, 0.35, 0.8);
+    let mut m = Mesh::from_indexed(&input).expect("valid");
+    let (chi, loops) = (m.euler_characteristic(), m.n_boundary_loops());
+    let r = construct(&mut m, &exact_opts()).expect("runs");
+    assert!(r.nld_before > 0);
+    assert!(r.is_complete(), "{}", r.summary());
+    assert_eq!(r.collapses, 0);
+    m.validate().expect("valid mesh");
+    assert_eq!((m.euler_characteristic(), m.n_boundary_loops()), (chi, loops));
+    let out = m.to_indexed();
+    assert_eq!(count_nld(&out), 0);
+    check_exact(&input, &out);
+}
+
+#[test]
+fn a_too_small_budget_stops_short_and_says_so() {
+    let input = height_field(12, 5, 0.4, 0.8);
+    let mut m = Mesh::from_indexed(&input).expect("valid");
+    let opts = ConstructOptions {
+        max_insertions: Some(2),
+        ..exact_opts()
+    };
+    let r = construct(&mut m, &opts).expect("runs");
+    assert!(r.insertions <= 2);
+    assert!(!r.is_complete());
+    let why = r.stopped_short.as_deref().unwrap_or("");
+    assert!(why.contains("budget"), "{why}");
+    assert!(r.nld_after > 0);
+    m.validate().expect("valid mesh");
+}
+
+#[test]
+fn bad_options_are_errors_not_panics() {
+    let mut m = Mesh::from_indexed(&height_field(3, 1, 0.2, 0.5)).expect("valid");
+    for opts in [
+        ConstructOptions {
+            delta: Delta::Absolute(-1.0),
+            ..Default::default()
+        },
+        ConstructOptions {
+            delta: Delta::Factor(f64::NAN),
+            ..Default::default()
+        },
+        ConstructOptions {
+            max_hausdorff_rel: f64::INFINITY,
+            ..Default::default()
+        },
+    ] {
+        assert!(construct(&mut m, &opts).is_err());
+    }
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 24, ..ProptestConfig::default() })]
+
+    /// Random height fields with the default options: Delaunay, valid, same topology, and the
+    /// shape guard's bound respected.
+    #[test]
+    fn random_height_fields_become_delaunay(seed in 0u64..1_000_000, n in 2usize..9,
+                                             jitter in 0.0f64..0.45, amp in 0.0f64..1.5) {
+        let input = height_field(n, seed, jitter, amp);
+        let mut m = Mesh::from_indexed(&input).expect("valid");
+        let (chi, loops) = (m.euler_characteristic(), m.n_boundary_loops());
+        let opts = ConstructOptions { check_invariants: true, ..Default::default() };
+        let r = construct(&mut m, &opts).expect("runs");
+        prop_assert!(r.is_complete(), "{}", r.summary());
+        prop_assert_eq!(count_nld(&m.to_indexed()), 0);
+        prop_assert_eq!(m.euler_characteristic(), chi);
+        prop_assert_eq!(m.n_boundary_loops(), loops);
+        prop_assert!(r.guard_error_rel <= opts.max_hausdorff_rel + 1e-15);
+    }
+
+    /// Exact mode on random height fields: the surface does not move.
+    #[test]
+    fn exact_mode_never_moves_the_surface(seed in 0u64..1_000_000, n in 2usize..8,
+                                         jitter in 0.0f64..0.45) {
+        let input = height_field(n, seed, jitter, 1.0);
+        let mut m = Mesh::from_indexed(&input).expect("valid");
+        let r = construct(&mut m, &exact_opts()).expect("runs");
+        prop_assert!(r.is_complete(), "{}", r.summary());
+        check_exact(&input, &m.to_indexed());
+    }
+}
