@@ -154,7 +154,7 @@ fn height_field(n: usize, seed: u64, jitter: f64, amp: f64) -> IndexedMesh {
     for y in 0..=n {
         for x in 0..=n {
             let (mut px, mut py) = (x as f64, y as f64);
-            if x > 0 && x < n && y > 0 && y < n {
+            if jitter > 0.0 && x > 0 && x < n && y > 0 && y < n {
                 px += rng.random_range(-jitter..jitter);
                 py += rng.random_range(-jitter..jitter);
             }
@@ -185,30 +185,48 @@ fn point_segment_distance(p: DVec3, a: DVec3, b: DVec3) -> f64 {
     (a + t * d - p).length()
 }
 
-/// With delta = 0 and no flips the surface is the input surface: old vertices do not move and
-/// every new vertex lies on an input edge.
-fn check_exact(input: &IndexedMesh, output: &IndexedMesh) {
+fn point_triangle_distance(p: DVec3, a: DVec3, b: DVec3, c: DVec3) -> f64 {
+    let n = (b - a).cross(c - a);
+    let n2 = n.length_squared();
+    if n2 > 0.0 {
+        // Barycentric coordinates of the projection.
+        let q = p - n * ((p - a).dot(n) / n2);
+        let u = (b - q).cross(c - q).dot(n) / n2;
+        let v = (c - q).cross(a - q).dot(n) / n2;
+        if u >= 0.0 && v >= 0.0 && u + v <= 1.0 {
+            return (p - q).length();
+        }
+    }
+    point_segment_distance(p, a, b)
+        .min(point_segment_distance(p, b, c))
+        .min(point_segment_distance(p, c, a))
+}
+
+/// Original vertices unmoved (bit for bit) and the new ones within `tol` of an input edge
+/// (`on_edges`) or of an input triangle.
+fn check_exact(input: &IndexedMesh, output: &IndexedMesh, on_edges: bool, tol: f64) {
     for (a, b) in input.positions.iter().zip(&output.positions) {
         assert_eq!(a, b, "an original vertex moved");
     }
-    let mut edges = Vec::new();
-    for t in &input.triangles {
-        for c in 0..3 {
-            let (a, b) = (t[c], t[(c + 1) % 3]);
-            if a < b {
-                edges.push((a, b));
-            }
-        }
-    }
     let p = |v: u32| DVec3::from_array(input.positions[v as usize]);
-    let scale = 1.0;
     for q in &output.positions[input.positions.len()..] {
         let q = DVec3::from_array(*q);
-        let d = edges
+        let d = input
+            .triangles
             .iter()
-            .map(|&(a, b)| point_segment_distance(q, p(a), p(b)))
+            .map(|t| {
+                let [a, b, c] = t.map(p);
+                if on_edges {
+                    point_segment_distance(q, a, b)
+                        .min(point_segment_distance(q, b, c))
+                        .min(point_segment_distance(q, c, a))
+                } else {
+                    point_triangle_distance(q, a, b, c)
+                }
+            })
             .fold(f64::INFINITY, f64::min);
-        assert!(d < 1e-12 * scale, "new vertex {q} is {d} off every input edge");
+        let what = if on_edges { "edge" } else { "triangle" };
+        assert!(d < tol, "new vertex {q} is {d} off every input {what}");
     }
 }
 
@@ -225,7 +243,24 @@ fn height_field_exact_mode_keeps_the_surface_and_reaches_zero_nld() {
     assert_eq!((m.euler_characteristic(), m.n_boundary_loops()), (chi, loops));
     let out = m.to_indexed();
     assert_eq!(count_nld(&out), 0);
-    check_exact(&input, &out);
+    // Splits of edges made by earlier splits put vertices inside input triangles.
+    check_exact(&input, &out, false, 1e-12);
+}
+
+#[test]
+fn with_coplanar_flips_exact_mode_puts_new_vertices_on_input_edges() {
+    // Edges inside an input triangle have coplanar triangles: flipped, never split.
+    let input = height_field(12, 3, 0.35, 0.8);
+    let mut m = Mesh::from_indexed(&input).expect("valid");
+    let opts = ConstructOptions {
+        flip_coplanar: true,
+        coplanar_tolerance: 1e-8,
+        ..exact_opts()
+    };
+    let r = construct(&mut m, &opts).expect("runs");
+    assert!(r.is_complete(), "{}", r.summary());
+    assert!(r.flips > 0);
+    check_exact(&input, &m.to_indexed(), true, 1e-12);
 }
 
 #[test]
@@ -294,6 +329,6 @@ proptest! {
         let mut m = Mesh::from_indexed(&input).expect("valid");
         let r = construct(&mut m, &exact_opts()).expect("runs");
         prop_assert!(r.is_complete(), "{}", r.summary());
-        check_exact(&input, &m.to_indexed());
+        check_exact(&input, &m.to_indexed(), false, 1e-12);
     }
 }

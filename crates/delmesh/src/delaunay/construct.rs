@@ -213,11 +213,10 @@ fn collapse_apex(
     let p = mesh.position(a).lerp(mesh.position(b), t);
     // The far triangle (b, a, g) is split at p into two coplanar halves: part of the new fan.
     let far = mesh.opposite_vertex(base.twin()).ok_or(())?;
-    let extra = [
-        [p, mesh.position(far), mesh.position(a)],
-        [p, mesh.position(b), mesh.position(far)],
-    ];
-    let dev = fan_deviation(mesh, apex, p, Some(f), None, &extra).ok_or(())?;
+    let (pa, pb, pf) = (mesh.position(a), mesh.position(b), mesh.position(far));
+    let extra_new = [[p, pf, pa], [p, pb, pf]];
+    let extra_old = [[pb, pa, pf]];
+    let dev = fan_deviation(mesh, apex, p, Some(f), None, &extra_new, &extra_old).ok_or(())?;
     let acc = accumulated(mesh, errors, apex, &[a, b], track);
     if acc + dev > params.max_deviation {
         return Err(());
@@ -243,7 +242,7 @@ fn merge_into(
     }
     let h = mesh.find_halfedge(v, p)?;
     let target = mesh.position(p);
-    let dev = fan_deviation(mesh, v, target, None, Some(p), &[])?;
+    let dev = fan_deviation(mesh, v, target, None, Some(p), &[], &[])?;
     let acc = accumulated(mesh, errors, v, &[p], track);
     if acc + dev > params.max_deviation {
         return None;
@@ -319,7 +318,8 @@ mod smallvec_ring {
 
 /// Estimates how far the surface moves when vertex `v` moves to `p` with its fan re-attached:
 /// old fan = faces of `v`; new fan = each old face `(v, a, b)` as `(p, a, b)`, minus the
-/// face `skip` and faces containing `drop` (they vanish), plus `extra` triangles. Returns the
+/// face `skip` and faces containing `drop` (they vanish), plus `extra_new` triangles; the old
+/// surface nearby is the old fan plus `extra_old`. Returns the
 /// larger of the old apex's distance to the new fan and the new triangles' centroids' and
 /// `p`-edge midpoints' distances to the old fan; `None` when a new triangle would turn over
 /// (its normal against the old one's).
@@ -329,18 +329,19 @@ fn fan_deviation(
     p: DVec3,
     skip: Option<FaceId>,
     drop: Option<VertexId>,
-    extra: &[[DVec3; 3]],
+    extra_new: &[[DVec3; 3]],
+    extra_old: &[[DVec3; 3]],
 ) -> Option<f64> {
     let pv = mesh.position(v);
-    let mut old: [[DVec3; 3]; 32] = [[DVec3::ZERO; 3]; 32];
-    let mut new: [[DVec3; 3]; 34] = [[DVec3::ZERO; 3]; 34];
+    let mut old: [[DVec3; 3]; 36] = [[DVec3::ZERO; 3]; 36];
+    let mut new: [[DVec3; 3]; 36] = [[DVec3::ZERO; 3]; 36];
     let (mut n_old, mut n_new) = (0usize, 0usize);
     for h in mesh.outgoing_halfedges(v) {
         let Some(f) = mesh.face(h) else { continue };
         let a = mesh.head(h);
         let b = mesh.head(mesh.next(h));
         let (pa, pb) = (mesh.position(a), mesh.position(b));
-        if n_old == old.len() || n_new + extra.len() >= new.len() {
+        if n_old + extra_old.len() >= old.len() || n_new + extra_new.len() >= new.len() {
             return None; // valence > 32: too unusual to be worth a collapse
         }
         old[n_old] = [pv, pa, pb];
@@ -355,9 +356,13 @@ fn fan_deviation(
         new[n_new] = [p, pa, pb];
         n_new += 1;
     }
-    for t in extra {
+    for t in extra_new {
         new[n_new] = *t;
         n_new += 1;
+    }
+    for t in extra_old {
+        old[n_old] = *t;
+        n_old += 1;
     }
     let (old, new) = (&old[..n_old], &new[..n_new]);
     let dist_to = |x: DVec3, fan: &[[DVec3; 3]]| {

@@ -44,6 +44,7 @@ pub struct EdgeQueue {
 
 impl EdgeQueue {
     /// An empty queue with room for `edges` edge slots.
+    #[cfg_attr(not(test), allow(dead_code))]
     pub fn with_capacity(edges: usize) -> Self {
         Self {
             heap: BinaryHeap::with_capacity(edges / 8 + 16),
@@ -84,6 +85,7 @@ impl EdgeQueue {
     }
 
     /// Makes every queued entry of `edge` stale (the edge was removed or changed).
+    #[cfg_attr(not(test), allow(dead_code))]
     pub fn invalidate(&mut self, edge: u32) {
         self.bump(edge);
     }
@@ -115,6 +117,7 @@ impl EdgeQueue {
     }
 
     /// Whether the heap holds no entries at all.
+    #[cfg_attr(not(test), allow(dead_code))]
     pub fn is_empty(&self) -> bool {
         self.heap.is_empty()
     }
