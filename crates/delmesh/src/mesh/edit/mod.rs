@@ -1,17 +1,16 @@
 //! Topological edits, each paired with its `can_*` check (PMP's `is_collapse_ok` + `collapse`).
 //! An edit runs its check first and does nothing when it fails.
 
-// mod collapse;
-// mod collapse_triangle;
-// mod flip;
-// mod remove_vertex;
-// mod split;
+mod collapse;
+mod collapse_triangle;
+mod flip;
+mod remove_vertex;
+mod split;
 
 use super::ids::INVALID;
 use super::{EdgeId, EditError, Element, FaceId, HalfedgeId, Mesh, VertexId};
 use crate::geom::DVec3;
 
-#[allow(dead_code)] // TEMP: used by the edit submodules landing next
 impl Mesh {
     pub(crate) fn check_vertex(&self, v: VertexId) -> Result<(), EditError> {
         if self.is_live_vertex(v) {

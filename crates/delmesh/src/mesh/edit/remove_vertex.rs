@@ -1,0 +1,249 @@
+//! Vertex removal with a caller-supplied hole patch (the paper's improved vertex collapsing,
+//! section 3.3: the hole left by `v` is re-triangulated, e.g. by Delaunay hole patching).
+//!
+//! ```text
+//!      r3 ---- r2            r3 ---- r2
+//!     /  \    /  \          /  `.      \        k = valence(v) faces and edges around v die;
+//!   r4 -- v ---- r1   ==>  r4     `.    r1      the patch adds k - 2 faces and k - 3 edges,
+//!     \  /    \  /          \       `.  /       reusing the ids of the first k - 2 faces and
+//!      r5 ---- r0            r5 ---- r0         first k - 3 edges (v, r_i) in ccw order.
+//! ```
+
+use super::super::{EdgeId, EditError, FaceId, HalfedgeId, Mesh, VertexId};
+
+/// The hole of `v` with its patch checked: everything `remove_vertex` needs.
+struct Plan {
+    /// Outgoing halfedges `v -> r_i`, ccw.
+    out: Vec<HalfedgeId>,
+    /// Per patch triangle, its ring indices.
+    tris: Vec<[usize; 3]>,
+    /// Interior patch edges `(i, j)` with `i < j`, sorted.
+    interior: Vec<(usize, usize)>,
+}
+
+impl Mesh {
+    fn plan_removal(&self, v: VertexId, patch: &[[VertexId; 3]]) -> Result<Plan, EditError> {
+        self.check_vertex(v)?;
+        if self.is_boundary_vertex(v) {
+            return Err(EditError::BoundaryVertex { vertex: v });
+        }
+        let out: Vec<HalfedgeId> = self.outgoing_halfedges(v).collect();
+        let k = out.len();
+        if patch.len() + 2 != k {
+            return Err(EditError::BadPatch {
+                reason: "the patch must have exactly valence - 2 triangles",
+            });
+        }
+        // ring vertex -> ring index, by binary search on a sorted copy
+        let mut ring: Vec<(VertexId, usize)> = out
+            .iter()
+            .enumerate()
+            .map(|(i, &h)| (self.head(h), i))
+            .collect();
+        ring.sort_unstable();
+        let index_of = |x: VertexId| -> Result<usize, EditError> {
+            ring.binary_search_by_key(&x, |&(r, _)| r)
+                .map(|pos| ring[pos].1)
+                .map_err(|_| EditError::BadPatch {
+                    reason: "a patch vertex is not on the one-ring",
+                })
+        };
+        let mut tris = Vec::with_capacity(patch.len());
+        // directed edges (i, j, triangle)
+        let mut directed: Vec<(usize, usize, usize)> = Vec::with_capacity(3 * patch.len());
+        for (ti, tri) in patch.iter().enumerate() {
+            let idx = [index_of(tri[0])?, index_of(tri[1])?, index_of(tri[2])?];
+            if idx[0] == idx[1] || idx[1] == idx[2] || idx[2] == idx[0] {
+                return Err(EditError::BadPatch {
+                    reason: "a patch triangle repeats a vertex",
+                });
+            }
+            for s in 0..3 {
+                directed.push((idx[s], idx[(s + 1) % 3], ti));
+            }
+            tris.push(idx);
+        }
+        directed.sort_unstable();
+        if directed
+            .windows(2)
+            .any(|w| (w[0].0, w[0].1) == (w[1].0, w[1].1))
+        {
+            return Err(EditError::BadPatch {
+                reason: "a directed edge is used twice (overlap or inconsistent orientation)",
+            });
+        }
+        let find = |i: usize, j: usize| {
+            directed
+                .binary_search_by_key(&(i, j), |&(a, b, _)| (a, b))
+                .ok()
+                .map(|pos| directed[pos].2)
+        };
+        let mut n_boundary = 0;
+        let mut interior = Vec::new();
+        for &(i, j, _) in &directed {
+            if j == (i + 1) % k {
+                n_boundary += 1;
+            } else if i == (j + 1) % k {
+                return Err(EditError::BadPatch {
+                    reason: "a patch triangle is oriented against the hole boundary",
+                });
+            } else {
+                if find(j, i).is_none() {
+                    return Err(EditError::BadPatch {
+                        reason: "an interior patch edge is not shared by two triangles",
+                    });
+                }
+                if i < j {
+                    let (a, b) = (self.head(out[i]), self.head(out[j]));
+                    if self.find_halfedge(a, b).is_some() {
+                        return Err(EditError::EdgeExists { a, b });
+                    }
+                    interior.push((i, j));
+                }
+            }
+        }
+        if n_boundary != k {
+            return Err(EditError::BadPatch {
+                reason: "a hole boundary edge is not covered",
+            });
+        }
+        // One fan per ring vertex: walking from the boundary edge (i, i+1) through triangles
+        // (i, y, z) -> (i, z, ..) must reach the edge (i-1, i) and visit every triangle at i.
+        let mut at_vertex = vec![0usize; k];
+        for t in &tris {
+            for &i in t {
+                at_vertex[i] += 1;
+            }
+        }
+        for (i, &count) in at_vertex.iter().enumerate() {
+            let last = (i + k - 1) % k;
+            let mut y = (i + 1) % k;
+            let mut steps = 0;
+            loop {
+                let Some(ti) = find(i, y) else {
+                    return Err(EditError::BadPatch {
+                        reason: "the patch is not a disk (a vertex fan is broken)",
+                    });
+                };
+                steps += 1;
+                let t = tris[ti];
+                let s = t.iter().position(|&x| x == i).unwrap_or(0);
+                let z = t[(s + 2) % 3];
+                if z == last || steps > count {
+                    break;
+                }
+                y = z;
+            }
+            if steps != count {
+                return Err(EditError::BadPatch {
+                    reason: "the patch is not a disk (a vertex has two fans)",
+                });
+            }
+        }
+        // A triangle hole whose other side is a single face: the result would be a doubled
+        // triangle (the tetrahedron case).
+        if k == 3 {
+            let g: Vec<Option<FaceId>> = out
+                .iter()
+                .map(|&h| self.face(self.next(h).twin()))
+                .collect();
+            if g[0].is_some() && g[0] == g[1] && g[1] == g[2] {
+                return Err(EditError::TopologyChange {
+                    reason: "the patch would duplicate the triangle on the other side",
+                });
+            }
+        }
+        Ok(Plan {
+            out,
+            tris,
+            interior,
+        })
+    }
+
+    /// Whether [`Mesh::remove_vertex`] would succeed with this patch.
+    ///
+    /// The patch must triangulate the hole bounded by `v`'s one-ring: exactly `valence - 2`
+    /// triangles of ring vertices, oriented like the hole boundary (counter-clockwise, as the
+    /// faces were), covering each hole boundary edge once, every other patch edge used twice in
+    /// opposite directions, forming a disk (one fan per ring vertex), and with no interior
+    /// patch edge already in the mesh. No geometric check is made: the caller chooses the patch.
+    ///
+    /// # Errors
+    /// `NotLive`, `BoundaryVertex`, `BadPatch` (saying what is wrong), `EdgeExists`,
+    /// `TopologyChange`.
+    pub fn can_remove_vertex(&self, v: VertexId, patch: &[[VertexId; 3]]) -> Result<(), EditError> {
+        self.plan_removal(v, patch).map(|_| ())
+    }
+
+    /// Removes interior vertex `v` and fills its hole with `patch`; returns the new faces in
+    /// patch order (they reuse the ids of the first `valence - 2` faces around `v` in ccw
+    /// order from [`Mesh::vertex_halfedge`]; the interior patch edges reuse the ids of the first
+    /// `valence - 3` edges `(v, r_i)`). O(valence log valence).
+    ///
+    /// # Errors
+    /// As [`Mesh::can_remove_vertex`]; the mesh is unchanged on error.
+    pub fn remove_vertex(
+        &mut self,
+        v: VertexId,
+        patch: &[[VertexId; 3]],
+    ) -> Result<Vec<FaceId>, EditError> {
+        let plan = self.plan_removal(v, patch)?;
+        let k = plan.out.len();
+        let ring: Vec<VertexId> = plan.out.iter().map(|&h| self.head(h)).collect();
+        let link: Vec<HalfedgeId> = plan.out.iter().map(|&h| self.next(h)).collect();
+        let old_faces: Vec<FaceId> = plan
+            .out
+            .iter()
+            .map(|&h| {
+                self.face(h)
+                    .unwrap_or_else(|| unreachable!("interior vertex"))
+            })
+            .collect();
+        let old_edges: Vec<EdgeId> = plan.out.iter().map(|&h| h.edge()).collect();
+        // ring vertices leaving through r_i -> v now leave through the link halfedge r_i -> r_i+1
+        for i in 0..k {
+            if self.vertex_halfedge(ring[i]) == plan.out[i].twin() {
+                self.v_halfedge[ring[i].index()] = link[i].0;
+            }
+        }
+        for &e in &old_edges {
+            self.kill_edge(e);
+        }
+        for &f in &old_faces {
+            self.kill_face(f);
+        }
+        self.kill_vertex(v);
+        // interior edges: reuse edge ids, halfedge(0) = r_i -> r_j (i < j)
+        for (n, &(i, j)) in plan.interior.iter().enumerate() {
+            let e = old_edges[n];
+            self.set_tail(e.halfedge(0), ring[i]);
+            self.set_tail(e.halfedge(1), ring[j]);
+            self.n_edges += 1;
+        }
+        let halfedge_of = |i: usize, j: usize| -> HalfedgeId {
+            if j == (i + 1) % k {
+                return link[i];
+            }
+            let (lo, hi) = (i.min(j), i.max(j));
+            let pos = plan
+                .interior
+                .binary_search(&(lo, hi))
+                .unwrap_or_else(|_| unreachable!("checked interior edge"));
+            old_edges[pos].halfedge(usize::from(i > j))
+        };
+        let mut new_faces = Vec::with_capacity(k - 2);
+        for (n, t) in plan.tris.iter().enumerate() {
+            let f = old_faces[n];
+            self.f_halfedge[f.index()] = 0; // revive; set_triangle fills it
+            self.n_faces += 1;
+            let hs = [
+                halfedge_of(t[0], t[1]),
+                halfedge_of(t[1], t[2]),
+                halfedge_of(t[2], t[0]),
+            ];
+            self.set_triangle(f, hs);
+            new_faces.push(f);
+        }
+        Ok(new_faces)
+    }
+}
