@@ -1,0 +1,250 @@
+//! Writers: a temporary file in the target's directory, buffered, renamed into place.
+
+use std::fs::File;
+use std::io::{BufWriter, Write};
+use std::path::{Path, PathBuf};
+
+use tempfile::NamedTempFile;
+
+use super::{obj, off, ply, stl, Format};
+use crate::soup::IndexedMesh;
+
+/// How [`write_mesh`] and [`write_ply_with_scalar`] may write.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct WriteOptions {
+    /// Replace an existing file (default `false`: refuse).
+    pub overwrite: bool,
+    /// Paths that are never replaced, even with `overwrite` (the inputs); compared after
+    /// canonicalisation, so `./a/../in.obj` and `in.obj` are the same file.
+    pub protected: Vec<PathBuf>,
+    /// Binary PLY (little endian) and binary STL (default `true`); ascii otherwise. OBJ and OFF
+    /// are always text.
+    pub binary: bool,
+}
+
+impl Default for WriteOptions {
+    fn default() -> Self {
+        Self {
+            overwrite: false,
+            protected: Vec::new(),
+            binary: true,
+        }
+    }
+}
+
+/// A file could not be written. Every variant names the path.
+#[derive(Debug, thiserror::Error)]
+pub enum WriteError {
+    /// The extension is not `.obj`, `.off`, `.ply` or `.stl`.
+    #[error("{path}: unknown mesh file extension (expected .obj, .off, .ply or .stl)")]
+    UnknownExtension {
+        /// The target path.
+        path: PathBuf,
+    },
+    /// The file exists and `overwrite` is off.
+    #[error("{path}: refusing to overwrite an existing file (allow overwriting to replace it)")]
+    Exists {
+        /// The target path.
+        path: PathBuf,
+    },
+    /// The file is one of the protected inputs.
+    #[error("{path}: refusing to overwrite an input file")]
+    Protected {
+        /// The target path.
+        path: PathBuf,
+    },
+    /// The mesh or the extra data cannot be written as asked.
+    #[error("{path}: {problem}")]
+    Invalid {
+        /// The target path.
+        path: PathBuf,
+        /// What is wrong.
+        problem: String,
+    },
+    /// The operating system refused.
+    #[error("{path}: {source}")]
+    Io {
+        /// The target path (or its temporary sibling's directory).
+        path: PathBuf,
+        /// The underlying error.
+        source: std::io::Error,
+    },
+}
+
+/// Writes `mesh` to `path` in the format of its extension (case-insensitive).
+///
+/// Text formats print floats in shortest round-trip form, so reading back gives the same
+/// `f64`s; binary PLY stores `f64` (exact); binary STL stores `f32` (exact only for values that
+/// are `f32`s).
+///
+/// The data goes to a temporary file in `path`'s directory, which is renamed over `path` only
+/// once complete; on any failure the temporary file is removed and `path` is untouched.
+///
+/// # Errors
+/// [`WriteError::UnknownExtension`]; [`WriteError::Protected`] if `path` is one of
+/// `opts.protected` (even with `overwrite`); [`WriteError::Exists`] if `path` exists and
+/// `opts.overwrite` is off; [`WriteError::Invalid`] for an index out of range or a non-finite
+/// coordinate; [`WriteError::Io`] for file-system failures.
+pub fn write_mesh(path: &Path, mesh: &IndexedMesh, opts: &WriteOptions) -> Result<(), WriteError> {
+    let format = Format::from_path(path).ok_or_else(|| WriteError::UnknownExtension {
+        path: path.to_path_buf(),
+    })?;
+    check_mesh(path, mesh)?;
+    write_atomic(path, opts, |w| match format {
+        Format::Obj => obj::write(w, mesh),
+        Format::Off => off::write(w, mesh),
+        Format::Ply => ply::write(w, mesh, None, opts.binary),
+        Format::Stl => stl::write(w, mesh, opts.binary),
+    })
+}
+
+/// Writes `mesh` as PLY with one extra per-vertex `double` property `name` holding `values`
+/// (e.g. a distance field), binary little endian unless `!opts.binary`.
+///
+/// # Errors
+/// As [`write_mesh`], plus [`WriteError::Invalid`] if `path` is not `.ply`, if
+/// `values.len() != mesh.positions.len()`, if a value is not finite, or if `name` is empty,
+/// contains whitespace or non-ASCII, or is `x`, `y` or `z`.
+pub fn write_ply_with_scalar(
+    path: &Path,
+    mesh: &IndexedMesh,
+    name: &str,
+    values: &[f64],
+    opts: &WriteOptions,
+) -> Result<(), WriteError> {
+    let invalid = |problem: String| WriteError::Invalid {
+        path: path.to_path_buf(),
+        problem,
+    };
+    if Format::from_path(path) != Some(Format::Ply) {
+        return Err(invalid(
+            "a per-vertex scalar can only be written to a .ply file".into(),
+        ));
+    }
+    if name.is_empty()
+        || !name.bytes().all(|b| b.is_ascii_graphic())
+        || ["x", "y", "z"].contains(&name)
+    {
+        return Err(invalid(format!(
+            "{name:?} is not a usable PLY property name (non-empty printable ASCII without spaces, not x, y or z)"
+        )));
+    }
+    if values.len() != mesh.positions.len() {
+        return Err(invalid(format!(
+            "{} values for {} vertices",
+            values.len(),
+            mesh.positions.len()
+        )));
+    }
+    if let Some(v) = values.iter().position(|v| !v.is_finite()) {
+        return Err(invalid(format!(
+            "value of vertex {v} is {}, not finite",
+            values[v]
+        )));
+    }
+    check_mesh(path, mesh)?;
+    write_atomic(path, opts, |w| {
+        ply::write(w, mesh, Some((name, values)), opts.binary)
+    })
+}
+
+fn check_mesh(path: &Path, mesh: &IndexedMesh) -> Result<(), WriteError> {
+    let invalid = |problem: String| WriteError::Invalid {
+        path: path.to_path_buf(),
+        problem,
+    };
+    if let Some(v) = mesh
+        .positions
+        .iter()
+        .position(|p| !p.iter().all(|c| c.is_finite()))
+    {
+        return Err(invalid(format!(
+            "vertex {v} has a non-finite coordinate {:?}",
+            mesh.positions[v]
+        )));
+    }
+    let n = mesh.positions.len();
+    if let Some(t) = mesh
+        .triangles
+        .iter()
+        .position(|t| t.iter().any(|&i| i as usize >= n))
+    {
+        return Err(invalid(format!(
+            "triangle {t} {:?} refers to a vertex outside 0..{n}",
+            mesh.triangles[t]
+        )));
+    }
+    Ok(())
+}
+
+/// `path` made absolute with symlinks resolved, also when the file does not exist yet.
+fn canonical(path: &Path) -> Option<PathBuf> {
+    if let Ok(p) = path.canonicalize() {
+        return Some(p);
+    }
+    let parent = match path.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p,
+        _ => Path::new("."),
+    };
+    Some(parent.canonicalize().ok()?.join(path.file_name()?))
+}
+
+fn write_atomic(
+    path: &Path,
+    opts: &WriteOptions,
+    body: impl FnOnce(&mut BufWriter<&mut File>) -> std::io::Result<()>,
+) -> Result<(), WriteError> {
+    let io = |source: std::io::Error| WriteError::Io {
+        path: path.to_path_buf(),
+        source,
+    };
+    let target = canonical(path);
+    let is_protected = opts
+        .protected
+        .iter()
+        .any(|p| p.as_path() == path || (target.is_some() && canonical(p) == target));
+    if is_protected {
+        return Err(WriteError::Protected {
+            path: path.to_path_buf(),
+        });
+    }
+    if !opts.overwrite && path.symlink_metadata().is_ok() {
+        return Err(WriteError::Exists {
+            path: path.to_path_buf(),
+        });
+    }
+    let dir = match path.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p,
+        _ => Path::new("."),
+    };
+    // Dropping `tmp` on any early return deletes the temporary file.
+    let mut tmp = NamedTempFile::new_in(dir).map_err(io)?;
+    {
+        let mut w = BufWriter::with_capacity(1 << 16, tmp.as_file_mut());
+        body(&mut w).map_err(io)?;
+        w.flush().map_err(io)?;
+    }
+    #[cfg(unix)]
+    {
+        // NamedTempFile creates the file 0600; a mesh is an ordinary document.
+        use std::os::unix::fs::PermissionsExt;
+        tmp.as_file()
+            .set_permissions(std::fs::Permissions::from_mode(0o644))
+            .map_err(io)?;
+    }
+    let persisted = if opts.overwrite {
+        tmp.persist(path).map(drop)
+    } else {
+        // Also catches a file created between the check above and now.
+        tmp.persist_noclobber(path).map(drop)
+    };
+    persisted.map_err(|e| {
+        if e.error.kind() == std::io::ErrorKind::AlreadyExists {
+            WriteError::Exists {
+                path: path.to_path_buf(),
+            }
+        } else {
+            io(e.error)
+        }
+    })
+}
