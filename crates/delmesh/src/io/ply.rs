@@ -124,8 +124,9 @@ impl Source for Ascii<'_> {
             return fail(self.0.loc(), format!("file ends inside {}", what()));
         };
         let loc = self.0.loc();
+        // Parse first; build the message (an allocation) only on failure.
+        let text = std::str::from_utf8(tok).unwrap_or("");
         if t.is_int() {
-            let v = parse_i64(tok, loc, &what())?;
             let (lo, hi) = match t {
                 Scalar::I8 => (i8::MIN as i64, i8::MAX as i64),
                 Scalar::U8 => (0, u8::MAX as i64),
@@ -134,12 +135,16 @@ impl Source for Ascii<'_> {
                 Scalar::I32 => (i32::MIN as i64, i32::MAX as i64),
                 _ => (0, u32::MAX as i64),
             };
-            if v < lo || v > hi {
-                return fail(loc, format!("{}: {v} does not fit its type {t:?}", what()));
+            match text.parse::<i64>() {
+                Ok(v) if (lo..=hi).contains(&v) => Ok(v as f64),
+                Ok(v) => fail(loc, format!("{}: {v} does not fit its type {t:?}", what())),
+                Err(_) => parse_i64(tok, loc, &what()).map(|v| v as f64),
             }
-            Ok(v as f64)
         } else {
-            parse_f64(tok, loc, &what())
+            match text.parse::<f64>() {
+                Ok(v) if v.is_finite() => Ok(v),
+                _ => parse_f64(tok, loc, &format!("value in {}", what())),
+            }
         }
     }
 
@@ -201,7 +206,7 @@ impl Source for Binary<'_> {
         if !v.is_finite() {
             return fail(
                 Location::Byte(at),
-                format!("{} is {v}, not a finite number", what()),
+                format!("value in {} is {v}, not a finite number", what()),
             );
         }
         Ok(v)
@@ -347,15 +352,11 @@ fn parse_header(data: &[u8]) -> PResult<Header> {
 
 pub(crate) fn parse(data: &[u8]) -> PResult<Soup> {
     let header = parse_header(data)?;
-    let body = &data[header.body..];
     match header.encoding {
         Encoding::Ascii => {
-            check_utf8(body).map_err(|mut f| {
-                if let Location::Line(l) = f.location {
-                    f.location = Location::Line(l + header.body_line - 1);
-                }
-                f
-            })?;
+            // The header is text already, so the first bad byte of the whole file is in the body;
+            // checking the whole file gives absolute line numbers.
+            check_utf8(data)?;
             let cursor = Cursor::new(data, header.body, header.body_line);
             read_body(&mut Ascii(cursor), &header)
         }
@@ -397,7 +398,7 @@ fn read_body(src: &mut impl Source, header: &Header) -> PResult<Soup> {
         if el.count > holds {
             let problem = match header.encoding {
                 Encoding::Ascii => format!("PLY header says {} '{el_name}' rows, but the rest of the file can hold at most {holds}", el.count),
-                _ => format!("binary PLY body truncated: header says {} '{el_name}' rows of at least {min_row} bytes, file holds {holds}", el.count),
+                _ => format!("binary PLY body truncated: header says {} '{el_name}' rows of at least {min_row} bytes, file holds room for {holds}", el.count),
             };
             return fail(src.loc(), problem);
         }

@@ -27,15 +27,24 @@ pub(crate) fn parse(data: &[u8]) -> PResult<Soup> {
         .get(..5)
         .is_some_and(|w| w.eq_ignore_ascii_case(b"solid"));
     if starts_solid {
-        return parse_ascii(data).map_err(|mut f| {
-            if let (Some(n), Some(expected)) = (count, expected) {
-                f.problem = format!(
-                    "{} (read as ascii STL; as binary, the header's {n} triangles would need {expected} bytes, the file has {len})",
-                    f.problem
-                );
-            }
-            f
-        });
+        if let Err(not_text) = check_utf8(data) {
+            let bad_byte = std::str::from_utf8(data)
+                .err()
+                .map_or(0, |e| e.valid_up_to());
+            // Text that is not text: most likely a binary file whose header starts with "solid"
+            // and whose length does not match its count, if the bad byte is past the 80-byte header.
+            return match (count, expected) {
+                (Some(n), Some(expected)) if expected > len && bad_byte >= 80 => {
+                    let holds = (len - 84) / 50;
+                    fail(
+                        Location::Byte(84 + 50 * holds),
+                        format!("binary STL body truncated: header says {n} triangles, file holds {holds} (the file starts with 'solid' but is not ascii STL: {})", not_text.problem),
+                    )
+                }
+                _ => Err(not_text),
+            };
+        }
+        return parse_ascii(data);
     }
     match (count, expected) {
         (Some(n), Some(expected)) if expected > len => {
