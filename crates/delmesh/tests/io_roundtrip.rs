@@ -1,0 +1,254 @@
+//! Round trips of every format and encoding, and the writers' refusals.
+
+use std::path::Path;
+
+use delmesh::io::{read_soup, write_mesh, write_ply_with_scalar, WriteError, WriteOptions};
+use delmesh::{IndexedMesh, Soup};
+
+/// A tetrahedron with awkward coordinates (thirds, tiny and huge magnitudes, negative zero).
+fn awkward() -> IndexedMesh {
+    IndexedMesh::new(
+        vec![
+            [0.1, 1.0 / 3.0, -2.0 / 7.0],
+            [1e-300, 123456789.123456789, -0.0],
+            [1e300, -5e-324, std::f64::consts::PI],
+            [0.0, 1.0, 2.5],
+        ],
+        vec![[0, 1, 2], [0, 3, 1], [1, 3, 2], [2, 3, 0]],
+    )
+    .expect("valid mesh")
+}
+
+/// Coordinates that are exactly `f32`s, for binary STL.
+fn f32_exact() -> IndexedMesh {
+    IndexedMesh::new(
+        vec![
+            [0.5, 0.25, -1.0],
+            [3.0, 1e-3f32 as f64, 0.0],
+            [0.1f32 as f64, 2.0, 1e20f32 as f64],
+            [0.0, 1.0, 7.0],
+        ],
+        vec![[0, 1, 2], [0, 3, 1], [1, 3, 2], [2, 3, 0]],
+    )
+    .expect("valid mesh")
+}
+
+fn to_mesh(s: &Soup) -> IndexedMesh {
+    let tris = s
+        .faces()
+        .map(|f| {
+            assert_eq!(f.len(), 3);
+            [f[0], f[1], f[2]]
+        })
+        .collect();
+    IndexedMesh::new(s.positions.clone(), tris).expect("reader guarantees valid indices")
+}
+
+/// STL duplicates corners: the expected soup positions are the triangles' corners in order.
+fn corners(m: &IndexedMesh) -> Vec<[f64; 3]> {
+    m.triangles
+        .iter()
+        .flatten()
+        .map(|&i| m.positions[i as usize])
+        .collect()
+}
+
+fn read(p: &Path) -> Soup {
+    read_soup(p).unwrap_or_else(|e| panic!("{e}"))
+}
+
+fn opts(binary: bool) -> WriteOptions {
+    WriteOptions {
+        overwrite: true,
+        binary,
+        ..WriteOptions::default()
+    }
+}
+
+#[test]
+fn indexed_formats_round_trip_exactly() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let m = awkward();
+    for (name, binary) in [
+        ("a.obj", true),
+        ("a.off", true),
+        ("a.ply", true),
+        ("a.ply", false),
+    ] {
+        let p = dir.path().join(name);
+        write_mesh(&p, &m, &opts(binary)).unwrap_or_else(|e| panic!("{e}"));
+        let first = read(&p);
+        let back = to_mesh(&first);
+        for (a, b) in back.positions.iter().zip(&m.positions) {
+            for k in 0..3 {
+                assert_eq!(
+                    a[k].to_bits(),
+                    b[k].to_bits(),
+                    "{name} binary={binary}: {a:?} vs {b:?}"
+                );
+            }
+        }
+        assert_eq!(back, m, "{name} binary={binary}");
+        // Second generation is identical too.
+        write_mesh(&p, &back, &opts(binary)).unwrap_or_else(|e| panic!("{e}"));
+        assert_eq!(read(&p), first, "{name} binary={binary}");
+    }
+}
+
+#[test]
+fn stl_round_trips() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let p = dir.path().join("a.stl");
+    // ascii keeps full f64 precision
+    let m = awkward();
+    write_mesh(&p, &m, &opts(false)).unwrap_or_else(|e| panic!("{e}"));
+    let s = read(&p);
+    assert_eq!(s.positions, corners(&m));
+    assert_eq!(s.n_faces(), 4);
+    let bytes = std::fs::read(&p).expect("written");
+    assert!(bytes.starts_with(b"solid"));
+    // binary: exact for f32 values
+    let m = f32_exact();
+    write_mesh(&p, &m, &opts(true)).unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!(std::fs::metadata(&p).expect("written").len(), 84 + 50 * 4);
+    let s = read(&p);
+    assert_eq!(s.positions, corners(&m));
+    let again = to_mesh(&s);
+    write_mesh(&p, &again, &opts(true)).unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!(read(&p), s);
+}
+
+#[test]
+fn ply_with_scalar_reads_back_and_carries_the_property() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let m = awkward();
+    let values = [0.0, 0.5, 1.0 / 3.0, 2.0];
+    for binary in [true, false] {
+        let p = dir.path().join(format!("d{binary}.ply"));
+        write_ply_with_scalar(&p, &m, "distance", &values, &opts(binary))
+            .unwrap_or_else(|e| panic!("{e}"));
+        assert_eq!(to_mesh(&read(&p)), m);
+        let text = std::fs::read(&p).expect("written");
+        let header_end = text
+            .windows(10)
+            .position(|w| w == b"end_header")
+            .expect("header");
+        assert!(String::from_utf8_lossy(&text[..header_end]).contains("property double distance"));
+        if !binary {
+            let body = String::from_utf8_lossy(&text[header_end..]).into_owned();
+            let first_vertex = body.lines().nth(1).expect("a vertex line");
+            assert!(first_vertex.ends_with(" 0.0"), "{first_vertex}");
+        }
+    }
+    let p = dir.path().join("bad.ply");
+    for (name, vals) in [
+        ("x", &values[..]),
+        ("two words", &values[..]),
+        ("d", &values[..3]),
+    ] {
+        let e = write_ply_with_scalar(&p, &m, name, vals, &opts(true)).expect_err("refused");
+        assert!(matches!(e, WriteError::Invalid { .. }), "{e}");
+    }
+    assert!(!p.exists());
+}
+
+fn entries(dir: &Path) -> Vec<String> {
+    let mut v: Vec<String> = std::fs::read_dir(dir)
+        .expect("dir")
+        .map(|e| e.expect("entry").file_name().to_string_lossy().into_owned())
+        .collect();
+    v.sort();
+    v
+}
+
+#[test]
+fn write_refusals_leave_no_temporary_file() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let m = awkward();
+    let out = dir.path().join("out.obj");
+    write_mesh(&out, &m, &WriteOptions::default()).unwrap_or_else(|e| panic!("{e}"));
+    let before = std::fs::read(&out).expect("written");
+
+    // Existing file without overwrite.
+    let e = write_mesh(&out, &f32_exact(), &WriteOptions::default()).expect_err("exists");
+    assert!(matches!(e, WriteError::Exists { .. }), "{e}");
+    assert!(e.to_string().contains("out.obj") && e.to_string().contains("refusing to overwrite"));
+
+    // Protected input, even with overwrite, also when named differently.
+    let sub = dir.path().join("sub");
+    std::fs::create_dir(&sub).expect("mkdir");
+    let other_name = sub.join("..").join("out.obj");
+    let protect = WriteOptions {
+        overwrite: true,
+        protected: vec![other_name],
+        binary: true,
+    };
+    let e = write_mesh(&out, &m, &protect).expect_err("protected");
+    assert!(matches!(e, WriteError::Protected { .. }), "{e}");
+    assert!(e.to_string().contains("input"), "{e}");
+
+    // Unknown extension.
+    let e = write_mesh(&dir.path().join("out.xyz"), &m, &opts(true)).expect_err("ext");
+    assert!(
+        matches!(e, WriteError::UnknownExtension { .. }) && e.to_string().contains("out.xyz"),
+        "{e}"
+    );
+
+    // A mesh with a bad index.
+    let broken = IndexedMesh {
+        positions: m.positions.clone(),
+        triangles: vec![[0, 1, 9]],
+    };
+    let e = write_mesh(&dir.path().join("broken.off"), &broken, &opts(true)).expect_err("invalid");
+    assert!(matches!(e, WriteError::Invalid { .. }), "{e}");
+
+    // Directory that does not exist: an io error naming the path.
+    let e = write_mesh(&dir.path().join("nope/out.ply"), &m, &opts(true)).expect_err("io");
+    assert!(
+        matches!(e, WriteError::Io { .. }) && e.to_string().contains("nope"),
+        "{e}"
+    );
+
+    // The rename fails after the temporary file is written (the target is a directory): the
+    // temporary file must be gone.
+    let as_dir = dir.path().join("adir.obj");
+    std::fs::create_dir(&as_dir).expect("mkdir");
+    let e = write_mesh(&as_dir, &m, &opts(true)).expect_err("rename onto a directory");
+    assert!(matches!(e, WriteError::Io { .. }), "{e}");
+    std::fs::remove_dir(&as_dir).expect("rmdir");
+
+    assert_eq!(
+        std::fs::read(&out).expect("still there"),
+        before,
+        "refusals must not touch the file"
+    );
+    assert_eq!(
+        entries(dir.path()),
+        vec!["out.obj".to_string(), "sub".to_string()],
+        "no temporary file left"
+    );
+
+    // With overwrite (and not protected) it is replaced.
+    write_mesh(&out, &f32_exact(), &opts(true)).unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!(to_mesh(&read(&out)), f32_exact());
+    assert_eq!(
+        entries(dir.path()),
+        vec!["out.obj".to_string(), "sub".to_string()]
+    );
+}
+
+#[test]
+fn relative_path_in_current_directory_is_protected_by_its_absolute_name() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let abs = dir.path().join("in.off");
+    write_mesh(&abs, &awkward(), &opts(true)).unwrap_or_else(|e| panic!("{e}"));
+    // Compare a path with a `.` component against the plain one.
+    let dotted = dir.path().join(".").join("in.off");
+    let o = WriteOptions {
+        overwrite: true,
+        protected: vec![abs.clone()],
+        binary: true,
+    };
+    let e = write_mesh(&dotted, &awkward(), &o).expect_err("protected");
+    assert!(matches!(e, WriteError::Protected { .. }), "{e}");
+}
