@@ -50,9 +50,11 @@
 //!
 //! # Performance
 //!
-//! One pass over the bytes with hand-rolled line and token splitting and `str::parse::<f64>`;
-//! measured on generated ~1M-face files (see `tests/io_speed.rs`, run with `--release
-//! --ignored`): well under a second for OFF, OBJ and binary PLY on one core.
+//! One pass over the bytes with hand-rolled line and token splitting and `str::parse::<f64>`.
+//! Measured with `tests/io_speed.rs` (`cargo test --release -p delmesh --test io_speed --
+//! --ignored --nocapture`) on a generated grid of 501,264 vertices and 999,698 triangles, one
+//! core of a shared 2-core machine, file read included: OFF (48 MB) 0.30 s, OBJ (49 MB) 0.32 s,
+//! binary PLY (25 MB) 0.06 s, ascii PLY 0.37 s, binary STL 0.13 s.
 
 mod obj;
 mod off;

@@ -142,6 +142,7 @@ pub(crate) fn write(w: &mut impl Write, mesh: &IndexedMesh) -> std::io::Result<(
 }
 
 #[cfg(test)]
+#[allow(clippy::unwrap_used)] // a failed unwrap is a failed test
 mod tests {
     use super::*;
 

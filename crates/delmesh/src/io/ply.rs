@@ -394,7 +394,9 @@ fn read_body(src: &mut impl Source, header: &Header) -> PResult<Soup> {
         }
         // A header whose count the rest of the file cannot hold is refused before any work.
         let min_row = el.min_row_bytes(header.encoding) as u64;
-        let holds = src.remaining() as u64 / min_row;
+        // (+1: the last ascii value of the file needs no separator after it.)
+        let slack = u64::from(header.encoding == Encoding::Ascii);
+        let holds = (src.remaining() as u64 + slack) / min_row;
         if el.count > holds {
             let problem = match header.encoding {
                 Encoding::Ascii => format!("PLY header says {} '{el_name}' rows, but the rest of the file can hold at most {holds}", el.count),
@@ -628,6 +630,7 @@ pub(crate) fn write(
 }
 
 #[cfg(test)]
+#[allow(clippy::unwrap_used)] // a failed unwrap is a failed test
 mod tests {
     use super::*;
 
@@ -639,6 +642,12 @@ mod tests {
         .unwrap();
         assert_eq!(s.positions[2], [0.0, 1.0, 0.0]);
         assert_eq!(s.face(0), &[0, 1, 2]);
+    }
+
+    #[test]
+    fn ascii_last_value_without_newline() {
+        let s = parse(b"ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\nproperty float y\nproperty float z\nelement e 1\nproperty uchar a\nend_header\n1 2 3\n7").unwrap();
+        assert_eq!(s.positions, vec![[1.0, 2.0, 3.0]]);
     }
 
     #[test]

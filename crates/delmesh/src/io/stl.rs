@@ -253,6 +253,7 @@ pub(crate) fn write(w: &mut impl Write, mesh: &IndexedMesh, binary: bool) -> std
 }
 
 #[cfg(test)]
+#[allow(clippy::unwrap_used)] // a failed unwrap is a failed test
 mod tests {
     use super::*;
 
