@@ -218,3 +218,60 @@ fn specific_locations() {
     assert_eq!(loc("stl_truncated.stl"), Location::Byte(84 + 3 * 50));
     assert_eq!(loc("stl_bin_nan.stl"), Location::Byte(84 + 24));
 }
+
+/// Every prefix and many one-byte corruptions of small valid files: never a panic, and what
+/// parses keeps the readers' promises.
+#[test]
+fn prefixes_and_corruptions_never_panic() {
+    use delmesh::io::{parse_soup, Format};
+    let dir = tempfile::tempdir().expect("tempdir");
+    let m = delmesh::IndexedMesh::new(
+        vec![
+            [0.0, 0.0, 0.0],
+            [1.0, 0.0, 0.0],
+            [0.0, 1.0, 0.0],
+            [0.0, 0.0, 1.0],
+        ],
+        vec![[0, 2, 1], [0, 1, 3], [1, 2, 3], [2, 0, 3]],
+    )
+    .expect("valid");
+    let mut files = Vec::new();
+    for (name, binary) in [
+        ("a.obj", true),
+        ("a.off", true),
+        ("a.ply", true),
+        ("b.ply", false),
+        ("a.stl", true),
+        ("b.stl", false),
+    ] {
+        let p = dir.path().join(name);
+        let opts = delmesh::io::WriteOptions {
+            binary,
+            ..Default::default()
+        };
+        delmesh::io::write_mesh(&p, &m, &opts).unwrap_or_else(|e| panic!("{e}"));
+        let format = Format::from_path(&p).expect("known");
+        files.push((std::fs::read(&p).expect("written"), format));
+    }
+    let check = |bytes: &[u8], format: Format| match parse_soup(bytes, format, "t") {
+        Ok(s) => {
+            assert!(s.positions.iter().flatten().all(|c| c.is_finite()));
+            assert!(s
+                .faces()
+                .all(|f| f.len() >= 3 && f.iter().all(|&i| (i as usize) < s.positions.len())));
+        }
+        Err(e) => assert!(!e.to_string().contains('\n')),
+    };
+    for (bytes, format) in &files {
+        for len in 0..bytes.len() {
+            check(&bytes[..len], *format);
+        }
+        for at in 0..bytes.len() {
+            for b in [0u8, 0xff, b'9', b'-', b' ', b'\n'] {
+                let mut c = bytes.clone();
+                c[at] = b;
+                check(&c, *format);
+            }
+        }
+    }
+}
