@@ -1,0 +1,161 @@
+//! The construction benchmark (`bench/construct/run.sh` runs it in release): every shared mesh
+//! and generated perturbed spheres, one Markdown table row each. `#[ignore]`d: not part of the
+//! quick suite.
+//!
+//! Environment: `DELMESH_BENCH_SIZES` (comma-separated face counts of the generated spheres,
+//! default `100000,1000000,2000000`), `DELMESH_BENCH_OUT` (a file to append the rows to),
+//! `DELMESH_BENCH_FLIP` (`0` turns coplanar flips off).
+
+use delmesh::delaunay::{construct, ConstructOptions, ConstructReport};
+use delmesh::mesh::Mesh;
+use delmesh::IndexedMesh;
+use std::io::Write;
+use std::path::PathBuf;
+
+fn meshes_dir() -> Option<PathBuf> {
+    let local = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../../shared/meshes");
+    [local, PathBuf::from("/work/shared/meshes")]
+        .into_iter()
+        .find(|p| p.is_dir())
+}
+
+/// The input as the CLI would read it: the reader, then repair (STL welded).
+fn load(path: &std::path::Path) -> Option<IndexedMesh> {
+    let soup = match delmesh::io::read_soup(path) {
+        Ok(s) => s,
+        Err(e) => {
+            eprintln!("SKIP {}: {e}", path.display());
+            return None;
+        }
+    };
+    let is_stl = path
+        .extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("stl"));
+    let opts = delmesh::soup::RepairOptions {
+        weld: is_stl,
+        ..Default::default()
+    };
+    match delmesh::soup::repair(&soup, &opts) {
+        Ok((m, _)) => Some(m),
+        Err(e) => {
+            eprintln!("SKIP {}: {e}", path.display());
+            None
+        }
+    }
+}
+
+/// Liu et al. 2015's splitting, as quoted in the issue: (vertices out, NLD left).
+fn liu(name: &str) -> &'static str {
+    match name {
+        "bumpy.off" => "1250",
+        "elephant.obj" => "7396",
+        "fertility.off" => "7507",
+        "bunny.off" => "5298",
+        "fandisk.off" => "7306",
+        "camelhead.off" => "42348",
+        "cross.stl" => "12541",
+        "rounded_cube.stl" => "31833 (199 NLD left)",
+        _ => "",
+    }
+}
+
+fn row(name: &str, r: &ConstructReport, nld_check: usize) -> String {
+    let fps = r.faces_in as f64 / (r.time_ms / 1e3).max(1e-9);
+    format!(
+        "| {name} | {} | {} | {} | {} | {} | {} | {} / {} | {:.2} / {:.2} | {:.3} / {:.3} | {} | {:.1} | {:.2e} | {:.1} | {} |",
+        r.vertices_in,
+        r.vertices_out,
+        liu(name),
+        r.insertions,
+        r.collapses,
+        r.flips,
+        r.nld_before,
+        nld_check,
+        r.min_angle_before_deg,
+        r.min_angle_after_deg,
+        100.0 * r.frac_below_5_before,
+        100.0 * r.frac_below_5_after,
+        r.hausdorff_rel.map_or("-".into(), |h| format!("{:.5}%", 100.0 * h)),
+        r.time_ms,
+        fps,
+        r.max_angle_sum_after_deg,
+        r.stopped_short.as_deref().unwrap_or(""),
+    )
+}
+
+const HEADER: &str = "| mesh | V in | V out | Liu 2015 V out | insertions | collapses | flips | NLD in / out | min angle in / out (deg) | % tris < 5 deg in / out | Hausdorff (% diag) | time (ms) | faces/s | max angle sum (deg) | stopped short |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|";
+
+fn run_one(name: &str, input: &IndexedMesh, opts: &ConstructOptions, out: &mut Vec<String>) {
+    let mut mesh = match Mesh::from_indexed(input) {
+        Ok(m) => m,
+        Err(e) => {
+            eprintln!("SKIP {name}: {e}");
+            return;
+        }
+    };
+    match construct(&mut mesh, opts) {
+        Ok(r) => {
+            let nld = delmesh::metrics::compute(&mesh.to_indexed()).nld_edges;
+            let line = row(name, &r, nld);
+            println!("{line}");
+            eprintln!("{name}: {}", r.summary());
+            out.push(line);
+        }
+        Err(e) => eprintln!("FAIL {name}: {e}"),
+    }
+}
+
+#[test]
+#[ignore = "benchmark: run by bench/construct/run.sh in release"]
+fn construct_benchmark() {
+    let flip = std::env::var("DELMESH_BENCH_FLIP").map_or(true, |v| v != "0");
+    let opts = ConstructOptions {
+        check_invariants: false,
+        flip_coplanar: flip,
+        ..Default::default()
+    };
+    let mut rows = vec![HEADER.to_string()];
+    println!("{HEADER}");
+    match meshes_dir() {
+        Some(dir) => {
+            let mut names: Vec<_> = std::fs::read_dir(&dir)
+                .map(|rd| {
+                    rd.filter_map(|e| e.ok())
+                        .map(|e| e.file_name().to_string_lossy().into_owned())
+                        .filter(|n| !n.ends_with(".md"))
+                        .collect()
+                })
+                .unwrap_or_default();
+            names.sort();
+            for name in names {
+                if let Some(m) = load(&dir.join(&name)) {
+                    run_one(&name, &m, &opts, &mut rows);
+                }
+            }
+        }
+        None => eprintln!("SKIP: ../shared/meshes absent"),
+    }
+    let sizes = std::env::var("DELMESH_BENCH_SIZES")
+        .unwrap_or_else(|_| "100000,1000000,2000000".into());
+    for faces in sizes.split(',').filter_map(|s| s.trim().parse::<usize>().ok()) {
+        let m = delmesh::generate::generate(
+            delmesh::generate::Kind::PerturbedIcosphere,
+            &delmesh::generate::GenerateOptions {
+                faces,
+                ..Default::default()
+            },
+        );
+        let name = format!("perturbed icosphere {}k faces", m.triangles.len() / 1000);
+        run_one(&name, &m, &opts, &mut rows);
+    }
+    if let Ok(path) = std::env::var("DELMESH_BENCH_OUT") {
+        let written = std::fs::OpenOptions::new()
+            .create(true)
+            .append(true)
+            .open(&path)
+            .and_then(|mut f| writeln!(f, "{}", rows.join("\n")));
+        if let Err(e) = written {
+            eprintln!("could not write {path}: {e}");
+        }
+    }
+}
