@@ -1,11 +1,11 @@
 //! The worker of Algorithm 1 (paper section 3.2): queue, improved vertex inserting,
 //! narrow-triangle collapse, shape guard, bounds. See the module docs of [`super`].
 
-use super::insertion::{apex_distances, foot_parameter, Choice, Quad};
+use super::insertion::{apex_distances, foot_parameter, Choice, Outer, Quad};
 use super::queue::EdgeQueue;
 use super::report::{edge_angle_sum, stats, ConstructReport, Progress};
 use super::{edge_and_angle_extremes, ConstructError, ConstructOptions, Delta};
-use crate::geom::{angle_between, doubled_area_vector, is_nld, DVec3};
+use crate::geom::{angle_between, doubled_area_vector, is_nld, triangle_angles, DVec3};
 use crate::mesh::{EdgeId, FaceId, HalfedgeId, Mesh, VertexId};
 use rayon::prelude::*;
 use std::time::Instant;
@@ -69,8 +69,7 @@ pub fn insert_on_edge(
     e: EdgeId,
     params: &InsertParams,
 ) -> Result<Inserted, ConstructError> {
-    let mut no_errors = Vec::new();
-    insert_core(mesh, e, params, &mut no_errors, false)
+    insert_core(mesh, e, params, &mut Track::default())
 }
 
 /// The four vertices `[i, j, k, g]` of interior edge `e`: `i -> j` is `e.halfedge(0)`, `k` its
@@ -99,27 +98,130 @@ fn shortest_star_edge(mesh: &Mesh, v: VertexId) -> f64 {
         .fold(f64::INFINITY, f64::min)
 }
 
-/// The per-vertex accumulated guard error; missing entries are 0.
-#[inline]
-fn err_of(errors: &[f64], v: VertexId) -> f64 {
-    errors.get(v.index()).copied().unwrap_or(0.0)
+/// Per-vertex state of a construction: the shape guard's accumulated error estimate and how
+/// many collapses moved the vertex. Disabled (all zero, nothing recorded) for one-off
+/// [`insert_on_edge`] calls, where the deviation bound is per operation.
+#[derive(Debug, Default)]
+pub(crate) struct Track {
+    enabled: bool,
+    err: Vec<f64>,
+    moves: Vec<u8>,
 }
 
-fn raise_err(errors: &mut Vec<f64>, v: VertexId, value: f64) {
-    if v.index() >= errors.len() {
-        errors.resize(v.index() + 1, 0.0);
+/// A vertex moved by this many collapses is not collapsed again: collapses cannot cycle.
+const MAX_MOVES: u8 = 2;
+
+impl Track {
+    pub(crate) fn new(vertices: usize) -> Self {
+        Self {
+            enabled: true,
+            err: vec![0.0; vertices],
+            moves: vec![0; vertices],
+        }
     }
-    errors[v.index()] = errors[v.index()].max(value);
+
+    fn err(&self, v: VertexId) -> f64 {
+        self.err.get(v.index()).copied().unwrap_or(0.0)
+    }
+
+    fn moves(&self, v: VertexId) -> u8 {
+        self.moves.get(v.index()).copied().unwrap_or(0)
+    }
+
+    fn grow(&mut self, v: VertexId) {
+        if v.index() >= self.err.len() {
+            let n = (v.index() + 1).max(self.err.len() + self.err.len() / 2);
+            self.err.resize(n, 0.0);
+            self.moves.resize(n, 0);
+        }
+    }
+
+    fn raise_err(&mut self, v: VertexId, value: f64) {
+        if self.enabled {
+            self.grow(v);
+            self.err[v.index()] = self.err[v.index()].max(value);
+        }
+    }
+
+    fn set_moves(&mut self, v: VertexId, n: u8) {
+        if self.enabled {
+            self.grow(v);
+            self.moves[v.index()] = n;
+        }
+    }
+
+    /// Whether `v` may still be moved by a collapse.
+    fn may_move(&self, v: VertexId) -> bool {
+        !self.enabled || self.moves(v) < MAX_MOVES
+    }
+
+    /// The largest accumulated error around `apex` (its one-ring and `also`).
+    fn accumulated(&self, mesh: &Mesh, apex: VertexId, also: &[VertexId]) -> f64 {
+        if !self.enabled {
+            return 0.0;
+        }
+        let mut acc = self.err(apex);
+        for w in mesh.one_ring(apex) {
+            acc = acc.max(self.err(w));
+        }
+        for &w in also {
+            acc = acc.max(self.err(w));
+        }
+        acc
+    }
+
+    /// After a collapse into `v`: `v` and its one-ring carry the new accumulated error.
+    fn spread(&mut self, mesh: &Mesh, v: VertexId, value: f64) {
+        if !self.enabled {
+            return;
+        }
+        self.raise_err(v, value);
+        let ring: smallvec_ring::Ring = mesh.one_ring(v).collect();
+        for w in ring.iter() {
+            self.raise_err(*w, value);
+        }
+    }
+
+    /// The largest accumulated error.
+    pub(crate) fn max_err(&self) -> f64 {
+        self.err.iter().copied().fold(0.0, f64::max)
+    }
 }
 
-/// One improved insertion; `track` says whether `errors` carries accumulated guard errors
-/// that bound the allowed deviation (Algorithm 1) or the bound is per operation.
-fn insert_core(
+/// The smallest angle of the four triangles a split of the quad at `t` would make.
+fn split_min_angle(q: &Quad, t: f64) -> f64 {
+    let s = q.point(t);
+    [
+        triangle_angles(q.i, s, q.k),
+        triangle_angles(s, q.j, q.k),
+        triangle_angles(s, q.i, q.g),
+        triangle_angles(q.j, s, q.g),
+    ]
+    .into_iter()
+    .flatten()
+    .fold(f64::INFINITY, f64::min)
+}
+
+/// The vertices across the quad's outer edges (see [`Outer`]).
+fn outer_of(mesh: &Mesh, e: EdgeId) -> Outer {
+    let h = e.halfedge(0);
+    let t = h.twin();
+    let across = |x: HalfedgeId| mesh.opposite_vertex(x.twin()).map(|v| mesh.position(v));
+    Outer {
+        ik: across(mesh.prev(h)),
+        kj: across(mesh.next(h)),
+        ig: across(mesh.next(t)),
+        gj: across(mesh.prev(t)),
+    }
+}
+
+/// One improved insertion (paper section 3.2): choose the point, collapse a narrow triangle
+/// when that is legal, within the guard and no worse in angles than the split, else split.
+pub(crate) fn insert_core(
     mesh: &mut Mesh,
     e: EdgeId,
     params: &InsertParams,
-    errors: &mut Vec<f64>,
-    track: bool,
+    track: &mut Track,
 ) -> Result<Inserted, ConstructError> {
     if !mesh.is_live_edge(e) {
         return Err(ConstructError::NotInterior(e.0));
@@ -129,60 +231,59 @@ fn insert_core(
     let q = quad_of(mesh, vs);
     let (li, lj) = (shortest_star_edge(mesh, vi), shortest_star_edge(mesh, vj));
     let ins = q
-        .choose_insertion(li, lj)
+        .choose_insertion_with(li, lj, &outer_of(mesh, e))
         .ok_or(ConstructError::Degenerate(e.0))?;
     let h = e.halfedge(0);
     let mut refused = 0;
     if params.delta > 0.0 {
         let (dk, dg) = apex_distances(&q, ins.t);
         let (nk, ng) = (dk <= params.delta, dg <= params.delta);
-        let len = (q.j - q.i).length();
-        let (w_lo, w_hi) = (0.5 * li / len, 1.0 - 0.5 * lj / len);
-        let clip = |t: f64| t.clamp(w_lo.min(w_hi), w_hi.max(w_lo)).clamp(1e-3, 1.0 - 1e-3);
-        // Try the narrow triangles; each attempt either succeeds or leaves the mesh as it was.
-        // Parameters along e.halfedge(0); the twin's base runs the other way.
-        let t_k = if ng { ins.t } else { clip(foot_parameter(q.i, q.j, q.k)) };
-        let t_g = if nk { ins.t } else { clip(foot_parameter(q.i, q.j, q.g)) };
-        let attempts: [(bool, HalfedgeId, VertexId, f64); 2] =
-            [(nk, h, vk, t_k), (ng, h.twin(), vg, 1.0 - t_g)];
-        for (narrow, base, apex, t) in attempts {
-            if !narrow {
-                continue;
-            }
-            match collapse_apex(mesh, base, apex, t, params, errors, track) {
-                Ok((p, dev)) => {
-                    let mut outcome = InsertOutcome::CollapsedOne;
-                    let mut deviation = dev;
-                    // Both narrow: the other apex merges into the same point.
-                    let other = if apex == vk { vg } else { vk };
-                    if nk && ng {
-                        if let Some(dev2) = merge_into(mesh, other, p, params, errors, track) {
-                            outcome = InsertOutcome::CollapsedBoth;
-                            deviation = deviation.max(dev2);
-                        } else {
-                            refused += 1;
-                        }
-                    }
-                    // The parameter along e.halfedge(0) where p sits.
-                    let t_h0 = if base == h { t } else { 1.0 - t };
-                    return Ok(Inserted {
-                        vertex: p,
-                        outcome,
-                        t: t_h0,
-                        choice: ins.choice,
-                        deviation,
-                        refused,
-                    });
+        if nk || ng {
+            let len = (q.j - q.i).length();
+            let (w_lo, w_hi) = (0.5 * li / len, 1.0 - 0.5 * lj / len);
+            let clip = |t: f64| t.clamp(w_lo.min(w_hi), w_hi.max(w_lo)).clamp(1e-3, 1.0 - 1e-3);
+            // A collapse must not make the angles worse than the split it replaces.
+            let min_angle = split_min_angle(&q, ins.t);
+            // Parameters along e.halfedge(0); the twin's base runs the other way.
+            let t_k = if ng { ins.t } else { clip(foot_parameter(q.i, q.j, q.k)) };
+            let t_g = if nk { ins.t } else { clip(foot_parameter(q.i, q.j, q.g)) };
+            let attempts: [(bool, HalfedgeId, VertexId, f64); 2] =
+                [(nk, h, vk, t_k), (ng, h.twin(), vg, 1.0 - t_g)];
+            for (narrow, base, apex, t) in attempts {
+                if !narrow {
+                    continue;
                 }
-                Err(()) => refused += 1,
+                let Ok((p, dev)) = collapse_apex(mesh, base, apex, t, params, min_angle, track)
+                else {
+                    refused += 1;
+                    continue;
+                };
+                let mut outcome = InsertOutcome::CollapsedOne;
+                let mut deviation = dev;
+                // Both narrow: the other apex merges into the same point.
+                let other = if apex == vk { vg } else { vk };
+                if nk && ng {
+                    if let Some(dev2) = merge_into(mesh, other, p, params, min_angle, track) {
+                        outcome = InsertOutcome::CollapsedBoth;
+                        deviation = deviation.max(dev2);
+                    } else {
+                        refused += 1;
+                    }
+                }
+                return Ok(Inserted {
+                    vertex: p,
+                    outcome,
+                    t: if base == h { t } else { 1.0 - t },
+                    choice: ins.choice,
+                    deviation,
+                    refused,
+                });
             }
         }
     }
     let s = mesh.split_edge(e, ins.t)?;
-    if track {
-        let v = err_of(errors, vi).max(err_of(errors, vj));
-        raise_err(errors, s, v);
-    }
+    let v = track.err(vi).max(track.err(vj));
+    track.raise_err(s, v);
     Ok(Inserted {
         vertex: s,
         outcome: InsertOutcome::Split,
@@ -194,18 +295,19 @@ fn insert_core(
 }
 
 /// Collapses the triangle left of `base` onto it: its apex merges with the point at `t` along
-/// `base` (paper section 3.2, Figure 4c). Checks boundary and the shape guard first, then the
-/// mesh's own checks. Returns the surviving vertex and the estimated deviation.
+/// `base` (paper section 3.2, Figure 4c). Checks the boundary, the move count, the shape guard
+/// and the angles first, then the mesh's own checks. Returns the surviving vertex and the
+/// estimated deviation.
 fn collapse_apex(
     mesh: &mut Mesh,
     base: HalfedgeId,
     apex: VertexId,
     t: f64,
     params: &InsertParams,
-    errors: &mut Vec<f64>,
-    track: bool,
+    min_angle: f64,
+    track: &mut Track,
 ) -> Result<(VertexId, f64), ()> {
-    if mesh.is_boundary_vertex(apex) {
+    if mesh.is_boundary_vertex(apex) || !track.may_move(apex) {
         return Err(());
     }
     let f = mesh.face(base).ok_or(())?;
@@ -216,15 +318,16 @@ fn collapse_apex(
     let (pa, pb, pf) = (mesh.position(a), mesh.position(b), mesh.position(far));
     let extra_new = [[p, pf, pa], [p, pb, pf]];
     let extra_old = [[pb, pa, pf]];
-    let dev = fan_deviation(mesh, apex, p, Some(f), None, &extra_new, &extra_old).ok_or(())?;
-    let acc = accumulated(mesh, errors, apex, &[a, b], track);
-    if acc + dev > params.max_deviation {
+    let (dev, angle) =
+        fan_deviation(mesh, apex, p, Some(f), None, &extra_new, &extra_old).ok_or(())?;
+    let acc = track.accumulated(mesh, apex, &[a, b]);
+    if acc + dev > params.max_deviation || angle < min_angle {
         return Err(());
     }
+    let moves = track.moves(apex);
     let v = mesh.collapse_triangle(f, base, t).map_err(|_| ())?;
-    if track {
-        spread_err(mesh, errors, v, acc + dev);
-    }
+    track.spread(mesh, v, acc + dev);
+    track.set_moves(v, moves + 1);
     Ok((v, dev))
 }
 
@@ -234,47 +337,24 @@ fn merge_into(
     v: VertexId,
     p: VertexId,
     params: &InsertParams,
-    errors: &mut Vec<f64>,
-    track: bool,
+    min_angle: f64,
+    track: &mut Track,
 ) -> Option<f64> {
-    if mesh.is_boundary_vertex(v) {
+    if mesh.is_boundary_vertex(v) || !track.may_move(v) {
         return None;
     }
     let h = mesh.find_halfedge(v, p)?;
     let target = mesh.position(p);
-    let dev = fan_deviation(mesh, v, target, None, Some(p), &[], &[])?;
-    let acc = accumulated(mesh, errors, v, &[p], track);
-    if acc + dev > params.max_deviation {
+    let (dev, angle) = fan_deviation(mesh, v, target, None, Some(p), &[], &[])?;
+    let acc = track.accumulated(mesh, v, &[p]);
+    if acc + dev > params.max_deviation || angle < min_angle {
         return None;
     }
+    let moves = track.moves(v).max(track.moves(p));
     let w = mesh.collapse_edge(h, target).ok()?;
-    if track {
-        spread_err(mesh, errors, w, acc + dev);
-    }
+    track.spread(mesh, w, acc + dev);
+    track.set_moves(w, moves + 1);
     Some(dev)
-}
-
-/// The largest accumulated error around `apex` (its one-ring and `also`).
-fn accumulated(mesh: &Mesh, errors: &[f64], apex: VertexId, also: &[VertexId], track: bool) -> f64 {
-    if !track {
-        return 0.0;
-    }
-    let mut acc = err_of(errors, apex);
-    for w in mesh.one_ring(apex) {
-        acc = acc.max(err_of(errors, w));
-    }
-    for &w in also {
-        acc = acc.max(err_of(errors, w));
-    }
-    acc
-}
-
-fn spread_err(mesh: &Mesh, errors: &mut Vec<f64>, v: VertexId, value: f64) {
-    raise_err(errors, v, value);
-    let ring: smallvec_ring::Ring = mesh.one_ring(v).collect();
-    for w in ring.iter() {
-        raise_err(errors, *w, value);
-    }
 }
 
 /// A tiny fixed-capacity collection for one-rings, so the hot path does not allocate.
@@ -321,8 +401,8 @@ mod smallvec_ring {
 /// face `skip` and faces containing `drop` (they vanish), plus `extra_new` triangles; the old
 /// surface nearby is the old fan plus `extra_old`. Returns the
 /// larger of the old apex's distance to the new fan and the new triangles' centroids' and
-/// `p`-edge midpoints' distances to the old fan; `None` when a new triangle would turn over
-/// (its normal against the old one's).
+/// `p`-edge midpoints' distances to the old fan, and the new fan's smallest angle; `None`
+/// when a new triangle would turn over (its normal against the old one's).
 fn fan_deviation(
     mesh: &Mesh,
     v: VertexId,
@@ -331,7 +411,7 @@ fn fan_deviation(
     drop: Option<VertexId>,
     extra_new: &[[DVec3; 3]],
     extra_old: &[[DVec3; 3]],
-) -> Option<f64> {
+) -> Option<(f64, f64)> {
     let pv = mesh.position(v);
     let mut old: [[DVec3; 3]; 36] = [[DVec3::ZERO; 3]; 36];
     let mut new: [[DVec3; 3]; 36] = [[DVec3::ZERO; 3]; 36];
@@ -376,7 +456,11 @@ fn fan_deviation(
         dev = dev.max(dist_to(0.5 * (t[0] + t[1]), old));
         dev = dev.max(dist_to(0.5 * (t[0] + t[2]), old));
     }
-    dev.is_finite().then_some(dev)
+    let min_angle = new
+        .iter()
+        .flat_map(|t| triangle_angles(t[0], t[1], t[2]))
+        .fold(f64::INFINITY, f64::min);
+    dev.is_finite().then_some((dev, min_angle))
 }
 
 /// The point of triangle `(a, b, c)` closest to `p` (Ericson, Real-Time Collision Detection,
@@ -523,7 +607,7 @@ pub(super) fn run(
             .collect()
     };
     let mut queue = EdgeQueue::from_entries(mesh.edge_capacity(), initial);
-    let mut errors = vec![0.0; mesh.vertex_capacity()];
+    let mut track = Track::new(mesh.vertex_capacity());
     let (mut insertions, mut collapses, mut flips, mut pops) = (0usize, 0usize, 0usize, 0usize);
     let (mut stuck, mut guard_refusals) = (0usize, 0usize);
     let mut stopped_short = None;
@@ -570,7 +654,7 @@ pub(super) fn run(
             stopped_short = Some(format!("insertion budget of {max_insertions} reached"));
             break;
         }
-        match insert_core(mesh, e, &params, &mut errors, true) {
+        match insert_core(mesh, e, &params, &mut track) {
             Ok(done) => {
                 guard_refusals += done.refused;
                 match done.outcome {
@@ -602,7 +686,7 @@ pub(super) fn run(
         ));
     }
     let guard_error_rel = if diag > 0.0 {
-        errors.iter().copied().fold(0.0, f64::max) / diag
+        track.max_err() / diag
     } else {
         0.0
     };

@@ -59,6 +59,27 @@ pub enum Choice {
     /// Round-off spoilt the closed form: the point where `sum1 = sum2` (largest margin), found
     /// by bisection and clipped to the spacing window.
     Balanced,
+    /// Look-ahead: the midpoint of the part of `[t2, t1]` (in the spacing window) where the
+    /// quad's four outer edges stay Delaunay too, or, when no point keeps all four, where the
+    /// fewest of them become NLD. `violations` is that number.
+    Lookahead {
+        /// How many of the four outer edges the split makes NLD (by the closed form).
+        violations: u8,
+    },
+}
+
+/// The vertices across the quad's four outer edges, `None` for a boundary edge (Delaunay by
+/// definition): across `(i, k)`, `(k, j)`, `(i, g)` and `(g, j)`.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Outer {
+    /// Across the edge `(i, k)`.
+    pub ik: Option<DVec3>,
+    /// Across the edge `(k, j)`.
+    pub kj: Option<DVec3>,
+    /// Across the edge `(i, g)`.
+    pub ig: Option<DVec3>,
+    /// Across the edge `(g, j)`.
+    pub gj: Option<DVec3>,
 }
 
 /// A chosen insertion point on the edge `(i, j)`.
@@ -184,6 +205,77 @@ impl Quad {
         better(candidate, ins)
     }
 
+    /// Bounds on `t` that keep the outer edges Delaunay after the split: `t >= lower[m]`
+    /// keeps `(i, k)` (m = 0) and `(i, g)` (m = 1), `t <= upper[m]` keeps `(k, j)` and `(g, j)`.
+    ///
+    /// After the split the angle opposite `(i, k)` inside the quad is `angle(i s k)`, which
+    /// shrinks as `s` moves towards `j`; the edge is Delaunay once `s` leaves the circle
+    /// through `i`, `k` and the vertex across `(i, k)` (unfolded into the triangle's plane).
+    pub fn outer_bounds(&self, outer: &Outer) -> ([f64; 2], [f64; 2]) {
+        let lo = |apex, across: Option<DVec3>| {
+            across.map_or(0.0, |a| outer_bound(self.i, self.j, apex, a))
+        };
+        let hi = |apex, across: Option<DVec3>| {
+            across.map_or(1.0, |a| 1.0 - outer_bound(self.j, self.i, apex, a))
+        };
+        (
+            [lo(self.k, outer.ik), lo(self.g, outer.ig)],
+            [hi(self.k, outer.kj), hi(self.g, outer.gj)],
+        )
+    }
+
+    /// [`Quad::choose_insertion`] with look-ahead: prefer, inside the exact interval and the
+    /// spacing window, the points that also keep the four outer edges Delaunay (so the split
+    /// does not cascade), or the fewest of them NLD ([`Choice::Lookahead`]). Falls back to
+    /// [`Quad::choose_insertion`] when that point lacks margin.
+    pub fn choose_insertion_with(
+        &self,
+        shortest_i: f64,
+        shortest_j: f64,
+        outer: &Outer,
+    ) -> Option<Insertion> {
+        let len = (self.j - self.i).length();
+        if !(len > 0.0 && len.is_finite()) || !self.k.is_finite() || !self.g.is_finite() {
+            return None;
+        }
+        let la = (shortest_i / len).clamp(0.0, 1.0);
+        let lb = (shortest_j / len).clamp(0.0, 1.0);
+        if let Some((t2, t1)) = self.delaunay_interval() {
+            let (lo0, hi0) = (t2.max(0.5 * la), t1.min(1.0 - 0.5 * lb));
+            if lo0 < hi0 {
+                let (lower, upper) = self.outer_bounds(outer);
+                let mut cuts = [lo0, hi0, lower[0], lower[1], upper[0], upper[1]];
+                cuts.sort_by(f64::total_cmp);
+                let mut best: Option<(u8, f64, f64)> = None;
+                for w in cuts.windows(2) {
+                    let (a, b) = (w[0].max(lo0), w[1].min(hi0));
+                    if !(b > a) {
+                        continue;
+                    }
+                    let m = 0.5 * (a + b);
+                    let violations = lower.iter().filter(|&&x| x > m).count()
+                        + upper.iter().filter(|&&x| x < m).count();
+                    let cand = (violations as u8, b - a, m);
+                    if best.is_none_or(|bst| (cand.0, -cand.1) < (bst.0, -bst.1)) {
+                        best = Some(cand);
+                    }
+                }
+                if let Some((violations, _, t)) = best {
+                    let ins = Insertion {
+                        t: interior(t),
+                        sum1: self.sum1(interior(t)),
+                        sum2: self.sum2(interior(t)),
+                        choice: Choice::Lookahead { violations },
+                    };
+                    if ins.margin() >= MIN_MARGIN {
+                        return Some(ins);
+                    }
+                }
+            }
+        }
+        self.choose_insertion(shortest_i, shortest_j)
+    }
+
     /// The parameter where `sum1 = sum2`: the split with the largest margin on both halves.
     /// Bisection on the monotone `sum1 - sum2`.
     pub fn balanced_point(&self) -> f64 {
@@ -232,6 +324,38 @@ fn circle_crossing(kx: f64, ky: f64, gx: f64, gy: f64) -> Option<f64> {
     let num = gy * (kx * kx + ky * ky) + ky * (gx * gx + gy * gy);
     let x = num / den;
     (den > 0.0 && ky > 0.0 && gy > 0.0 && x.is_finite()).then_some(x)
+}
+
+/// The fraction of the way from `from` to `to` beyond which the outer edge `(from, apex)` is
+/// Delaunay after a split at `s`: `angle(from s apex) + angle(from across apex) <= pi`. The
+/// triangle `(from, to, apex)` is laid out in 2-D with `from` at the origin and `to` on +x;
+/// `across` is unfolded about the line `(from, apex)` to the side away from `to`; the circle
+/// through `from`, `apex`, `across'` meets the x-axis again at the returned distance. 0 when
+/// the edge stays Delaunay everywhere or the layout is degenerate.
+fn outer_bound(from: DVec3, to: DVec3, apex: DVec3, across: DVec3) -> f64 {
+    let d = to - from;
+    let len = d.length();
+    if !(len > 0.0) {
+        return 0.0;
+    }
+    let (ax, ay) = planar(apex - from, d / len);
+    let la = (ax * ax + ay * ay).sqrt();
+    if !(ay > 0.0 && la > 0.0) {
+        return 0.0;
+    }
+    let c = across - from;
+    let e = (apex - from) / la;
+    let cpar = c.dot(e);
+    let cperp = (c - cpar * e).length();
+    let (cx, cy) = ((cpar * ax - cperp * ay) / la, (cpar * ay + cperp * ax) / la);
+    let den = ax * cy - cx * ay;
+    let num = la * la * cy - (cx * cx + cy * cy) * ay;
+    let x = num / den;
+    if den > 0.0 && x.is_finite() {
+        (x / len).clamp(0.0, 1.0)
+    } else {
+        0.0
+    }
 }
 
 /// The shortest of the new edges from an insertion point `s` to the two apexes, `d_k` and
@@ -395,6 +519,59 @@ mod tests {
         // Still a usable point: the balanced split.
         let ins = q.choose_insertion(1.0, 1.0).expect("non-degenerate edge");
         assert!(ins.t > 0.0 && ins.t < 1.0);
+    }
+
+    #[test]
+    fn outer_bound_matches_a_hand_computed_circle() {
+        // Apex (1, 1), across (0, 1) sees (i, k) at 90 degrees: angle(i s k) <= 90 needs x >= 1.
+        let b = outer_bound(
+            DVec3::ZERO,
+            DVec3::new(2.0, 0.0, 0.0),
+            DVec3::new(1.0, 1.0, 0.0),
+            DVec3::new(0.0, 1.0, 0.0),
+        );
+        assert!((b - 0.5).abs() < 1e-14, "{b}");
+    }
+
+    /// On random folded configurations, the closed-form outer bounds agree with the angles.
+    #[test]
+    fn outer_bounds_agree_with_the_angles() {
+        use rand::{Rng, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(11);
+        let mut r = |lo: f64, hi: f64| rng.random_range(lo..hi);
+        let mut checked = 0;
+        for _ in 0..5000 {
+            let q = quad([r(0.2, 1.8), r(0.05, 1.0), r(-0.3, 0.3)], [r(0.2, 1.8), -r(0.05, 1.0), r(-0.3, 0.3)]);
+            // Across (i, k): beyond the line ik, away from j.
+            let ik = q.i + (q.k - q.i) * r(0.2, 0.8) + DVec3::new(-r(0.05, 1.0), r(0.0, 0.5), r(-0.3, 0.3));
+            let outer = Outer { ik: Some(ik), ..Outer::default() };
+            let (lower, upper) = q.outer_bounds(&outer);
+            assert_eq!(upper, [1.0, 1.0]);
+            let phi = angle_at(ik, q.i, q.k);
+            // The condition is intrinsic: the across triangle is unfolded to the far side.
+            checked += 1;
+            for n in 1..40 {
+                let t = n as f64 / 40.0;
+                let ok = angle_at(q.point(t), q.i, q.k) + phi <= PI + 1e-9;
+                if (t - lower[0]).abs() > 1e-6 {
+                    assert_eq!(ok, t > lower[0], "t {t} bound {}", lower[0]);
+                }
+            }
+        }
+        assert!(checked > 1000);
+    }
+
+    #[test]
+    fn lookahead_keeps_outer_edges_delaunay_when_it_can() {
+        let q = quad([1.0, 0.5, 0.0], [1.0, -0.5, 0.0]);
+        // Across (i, k) forces t >= 0.55; nothing else constrains.
+        let ik = DVec3::new(0.0, 1.2, 0.0);
+        let outer = Outer { ik: Some(ik), ..Outer::default() };
+        let (lower, _) = q.outer_bounds(&outer);
+        let ins = q.choose_insertion_with(1.0, 1.0, &outer).expect("valid");
+        assert_eq!(ins.choice, Choice::Lookahead { violations: 0 });
+        assert!(ins.t >= lower[0] && ins.margin() > 0.0);
+        assert!(angle_at(q.point(ins.t), q.i, q.k) + angle_at(ik, q.i, q.k) <= PI);
     }
 
     #[test]
