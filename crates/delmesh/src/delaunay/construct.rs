@@ -188,20 +188,6 @@ impl Track {
     }
 }
 
-/// The smallest angle of the four triangles a split of the quad at `t` would make.
-fn split_min_angle(q: &Quad, t: f64) -> f64 {
-    let s = q.point(t);
-    [
-        triangle_angles(q.i, s, q.k),
-        triangle_angles(s, q.j, q.k),
-        triangle_angles(s, q.i, q.g),
-        triangle_angles(q.j, s, q.g),
-    ]
-    .into_iter()
-    .flatten()
-    .fold(f64::INFINITY, f64::min)
-}
-
 /// The vertices across the quad's outer edges (see [`Outer`]).
 fn outer_of(mesh: &Mesh, e: EdgeId) -> Outer {
     let h = e.halfedge(0);
@@ -243,7 +229,7 @@ pub(crate) fn insert_core(
             let (w_lo, w_hi) = (0.5 * li / len, 1.0 - 0.5 * lj / len);
             let clip = |t: f64| t.clamp(w_lo.min(w_hi), w_hi.max(w_lo)).clamp(1e-3, 1.0 - 1e-3);
             // A collapse must not make the angles worse than the split it replaces.
-            let min_angle = split_min_angle(&q, ins.t);
+            let min_angle = q.split_min_angle(ins.t);
             // Parameters along e.halfedge(0); the twin's base runs the other way.
             let t_k = if ng { ins.t } else { clip(foot_parameter(q.i, q.j, q.k)) };
             let t_g = if nk { ins.t } else { clip(foot_parameter(q.i, q.j, q.g)) };

@@ -29,7 +29,7 @@
 //! The new edges `e_sk`, `e_sg` are always locally Delaunay: their opposite angles are the
 //! angles of the old triangles at `i` and `j`, which sum to `pi - angle(i k j) < pi`.
 
-use crate::geom::{angle_at, DVec3};
+use crate::geom::{angle_at, triangle_angles, DVec3};
 use std::f64::consts::PI;
 
 /// The four points of an interior edge `(i, j)` and its two triangles: `k` is the apex of
@@ -246,7 +246,7 @@ impl Quad {
                 let (lower, upper) = self.outer_bounds(outer);
                 let mut cuts = [lo0, hi0, lower[0], lower[1], upper[0], upper[1]];
                 cuts.sort_by(f64::total_cmp);
-                let mut best: Option<(u8, f64, f64)> = None;
+                let mut best: Option<(u8, f64, f64, f64)> = None;
                 for w in cuts.windows(2) {
                     let (a, b) = (w[0].max(lo0), w[1].min(hi0));
                     if !(b > a) {
@@ -255,16 +255,27 @@ impl Quad {
                     let m = 0.5 * (a + b);
                     let violations = lower.iter().filter(|&&x| x > m).count()
                         + upper.iter().filter(|&&x| x < m).count();
-                    let cand = (violations as u8, b - a, m);
+                    let cand = (violations as u8, b - a, a, b);
                     if best.is_none_or(|bst| (cand.0, -cand.1) < (bst.0, -bst.1)) {
                         best = Some(cand);
                     }
                 }
-                if let Some((violations, _, t)) = best {
+                if let Some((violations, w, a, b)) = best {
+                    // Inside the chosen piece, the point whose split has the largest smallest
+                    // angle, among the midpoint and the apexes' feet (a split at an apex's
+                    // foot keeps that side's angles no smaller than the old triangle's).
+                    let (fa, fb) = (a + 0.1 * w, b - 0.1 * w);
+                    let fk = foot_parameter(self.i, self.j, self.k).clamp(fa, fb);
+                    let fg = foot_parameter(self.i, self.j, self.g).clamp(fa, fb);
+                    let t = [0.5 * (a + b), fk, fg, 0.5 * (fk + fg)]
+                        .into_iter()
+                        .map(|t| (self.split_min_angle(interior(t)), interior(t)))
+                        .fold((f64::NEG_INFINITY, 0.5), |x, y| if y.0 > x.0 { y } else { x })
+                        .1;
                     let ins = Insertion {
-                        t: interior(t),
-                        sum1: self.sum1(interior(t)),
-                        sum2: self.sum2(interior(t)),
+                        t,
+                        sum1: self.sum1(t),
+                        sum2: self.sum2(t),
                         choice: Choice::Lookahead { violations },
                     };
                     if ins.margin() >= MIN_MARGIN {
@@ -274,6 +285,20 @@ impl Quad {
             }
         }
         self.choose_insertion(shortest_i, shortest_j)
+    }
+
+    /// The smallest angle of the four triangles a split at `t` makes.
+    pub fn split_min_angle(&self, t: f64) -> f64 {
+        let s = self.point(t);
+        [
+            triangle_angles(self.i, s, self.k),
+            triangle_angles(s, self.j, self.k),
+            triangle_angles(s, self.i, self.g),
+            triangle_angles(self.j, s, self.g),
+        ]
+        .into_iter()
+        .flatten()
+        .fold(f64::INFINITY, f64::min)
     }
 
     /// The parameter where `sum1 = sum2`: the split with the largest margin on both halves.
