@@ -4,9 +4,10 @@
 //!
 //! Environment: `DELMESH_BENCH_SIZES` (comma-separated face counts of the generated spheres,
 //! default `100000,1000000,2000000`), `DELMESH_BENCH_OUT` (a file to append the rows to),
-//! `DELMESH_BENCH_FLIP` (`0` turns coplanar flips off).
+//! `DELMESH_BENCH_FLIP` (`0` turns coplanar flips off), `DELMESH_BENCH_DELTA` (an absolute
+//! delta; `0` turns collapses off).
 
-use delmesh::delaunay::{construct, ConstructOptions, ConstructReport};
+use delmesh::delaunay::{construct, ConstructOptions, ConstructReport, Delta};
 use delmesh::mesh::Mesh;
 use delmesh::IndexedMesh;
 use std::io::Write;
@@ -109,9 +110,14 @@ fn run_one(name: &str, input: &IndexedMesh, opts: &ConstructOptions, out: &mut V
 #[ignore = "benchmark: run by bench/construct/run.sh in release"]
 fn construct_benchmark() {
     let flip = std::env::var("DELMESH_BENCH_FLIP").map_or(true, |v| v != "0");
+    let delta = std::env::var("DELMESH_BENCH_DELTA")
+        .ok()
+        .and_then(|v| v.parse::<f64>().ok())
+        .map_or(Delta::Default, Delta::Absolute);
     let opts = ConstructOptions {
         check_invariants: false,
         flip_coplanar: flip,
+        delta,
         ..Default::default()
     };
     let mut rows = vec![HEADER.to_string()];
