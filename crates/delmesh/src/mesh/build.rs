@@ -22,7 +22,8 @@ impl Mesh {
     /// position, or more elements than `u32` ids can hold.
     ///
     /// # Performance
-    /// O(V + F), about 0.3 s for 2M faces in release on one core (see the report in the tests).
+    /// O(V + F) with flat allocations only; 0.55 s for a 2M-face sphere in release on a shared
+    /// 2-core machine (`tests/mesh_speed.rs`).
     pub fn from_indexed(m: &IndexedMesh) -> Result<Mesh, BuildError> {
         let nv = m.positions.len();
         let nf = m.triangles.len();
