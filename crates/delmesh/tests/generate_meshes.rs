@@ -1,5 +1,6 @@
 //! Generators: topology (closed, manifold, oriented, Euler characteristic), geometry (volumes,
 //! slivers, NLD edges), determinism and face counts.
+#![allow(clippy::unwrap_used)] // a test failing on an unexpected Err is the point
 
 use std::collections::{HashMap, HashSet};
 use std::f64::consts::PI;

@@ -1,5 +1,6 @@
 //! Soup repair: tiny hand-made soups with exact expected reports, the output guarantee checked
 //! by an independent validator, and a property test on shuffled and flipped closed meshes.
+#![allow(clippy::unwrap_used)] // a test failing on an unexpected Err is the point
 
 use std::collections::{HashMap, HashSet};
 
@@ -550,4 +551,30 @@ proptest! {
         prop_assert!(v1 > 0.0 && (v1 - v0).abs() < 1e-9 * v0.abs());
         prop_assert_eq!(r.closed_components, 1);
     }
+}
+
+#[test]
+fn duplicate_polygon_in_another_rotation_and_direction_is_dropped() {
+    let p = [[0., 0., 0.], [2., 0., 0.], [2., 1., 0.], [0., 1., 0.]];
+    let (m, r) = repair(&soup(&p, &[&[0, 1, 2, 3], &[2, 1, 0, 3]]), &defaults()).unwrap();
+    assert_eq!(
+        r,
+        RepairReport {
+            triangulated_polygons: 1,
+            dropped_duplicate_faces: 1,
+            ..base(&r)
+        }
+    );
+    assert_eq!(m.triangles.len(), 2);
+}
+
+#[test]
+fn self_intersecting_polygon_falls_back_to_a_fan_and_says_so() {
+    // A figure-eight quad: its Newell normal vanishes, so there is no plane to clip in.
+    let p = [[0., 0., 0.], [1., 1., 0.], [1., 0., 0.], [0., 1., 0.]];
+    let (m, r) = repair(&soup(&p, &[&[0, 1, 2, 3]]), &defaults()).unwrap();
+    assert_eq!(r.fan_fallback_polygons, 1);
+    assert_eq!(r.triangulated_polygons, 1);
+    assert_eq!(m.triangles, vec![[0, 1, 2], [0, 2, 3]]);
+    assert!(r.lines().iter().any(|l| l.contains("fan")));
 }
