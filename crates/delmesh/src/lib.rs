@@ -10,9 +10,9 @@
 //! - [`delaunay`] makes a mesh Delaunay (the paper's Algorithm 1);
 //! - [`geom`] holds the small geometric kernels shared by all of them.
 
+pub mod delaunay;
 pub mod error;
 pub mod generate;
-pub mod delaunay;
 pub mod geom;
 pub mod io;
 pub mod mesh;

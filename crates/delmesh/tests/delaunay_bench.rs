@@ -141,9 +141,12 @@ fn construct_benchmark() {
         }
         None => eprintln!("SKIP: ../shared/meshes absent"),
     }
-    let sizes = std::env::var("DELMESH_BENCH_SIZES")
-        .unwrap_or_else(|_| "100000,1000000,2000000".into());
-    for faces in sizes.split(',').filter_map(|s| s.trim().parse::<usize>().ok()) {
+    let sizes =
+        std::env::var("DELMESH_BENCH_SIZES").unwrap_or_else(|_| "100000,1000000,2000000".into());
+    for faces in sizes
+        .split(',')
+        .filter_map(|s| s.trim().parse::<usize>().ok())
+    {
         let m = delmesh::generate::generate(
             delmesh::generate::Kind::PerturbedIcosphere,
             &delmesh::generate::GenerateOptions {

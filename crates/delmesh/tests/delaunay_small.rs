@@ -240,7 +240,10 @@ fn height_field_exact_mode_keeps_the_surface_and_reaches_zero_nld() {
     assert!(r.is_complete(), "{}", r.summary());
     assert_eq!(r.collapses, 0);
     m.validate().expect("valid mesh");
-    assert_eq!((m.euler_characteristic(), m.n_boundary_loops()), (chi, loops));
+    assert_eq!(
+        (m.euler_characteristic(), m.n_boundary_loops()),
+        (chi, loops)
+    );
     let out = m.to_indexed();
     assert_eq!(count_nld(&out), 0);
     // Splits of edges made by earlier splits put vertices inside input triangles.

@@ -227,12 +227,23 @@ pub(crate) fn insert_core(
         if nk || ng {
             let len = (q.j - q.i).length();
             let (w_lo, w_hi) = (0.5 * li / len, 1.0 - 0.5 * lj / len);
-            let clip = |t: f64| t.clamp(w_lo.min(w_hi), w_hi.max(w_lo)).clamp(1e-3, 1.0 - 1e-3);
+            let clip = |t: f64| {
+                t.clamp(w_lo.min(w_hi), w_hi.max(w_lo))
+                    .clamp(1e-3, 1.0 - 1e-3)
+            };
             // A collapse must not make the angles worse than the split it replaces.
             let min_angle = q.split_min_angle(ins.t);
             // Parameters along e.halfedge(0); the twin's base runs the other way.
-            let t_k = if ng { ins.t } else { clip(foot_parameter(q.i, q.j, q.k)) };
-            let t_g = if nk { ins.t } else { clip(foot_parameter(q.i, q.j, q.g)) };
+            let t_k = if ng {
+                ins.t
+            } else {
+                clip(foot_parameter(q.i, q.j, q.k))
+            };
+            let t_g = if nk {
+                ins.t
+            } else {
+                clip(foot_parameter(q.i, q.j, q.g))
+            };
             let attempts: [(bool, HalfedgeId, VertexId, f64); 2] =
                 [(nk, h, vk, t_k), (ng, h.twin(), vg, 1.0 - t_g)];
             for (narrow, base, apex, t) in attempts {
@@ -415,7 +426,10 @@ fn fan_deviation(
         if Some(f) == skip || Some(a) == drop || Some(b) == drop {
             continue;
         }
-        let (n0, n1) = (doubled_area_vector(pv, pa, pb), doubled_area_vector(p, pa, pb));
+        let (n0, n1) = (
+            doubled_area_vector(pv, pa, pb),
+            doubled_area_vector(p, pa, pb),
+        );
         if n0.dot(n1) <= 0.0 || angle_between(n0, n1) > std::f64::consts::FRAC_PI_2 {
             return None;
         }
@@ -484,7 +498,11 @@ pub(crate) fn closest_point_on_triangle(p: DVec3, a: DVec3, b: DVec3, c: DVec3) 
         // Degenerate triangle: fall back to the nearest vertex.
         return [a, b, c]
             .into_iter()
-            .min_by(|x, y| (*x - p).length_squared().total_cmp(&(*y - p).length_squared()))
+            .min_by(|x, y| {
+                (*x - p)
+                    .length_squared()
+                    .total_cmp(&(*y - p).length_squared())
+            })
             .unwrap_or(a);
     }
     let (v, w) = (vb / denom, vc / denom);
@@ -519,14 +537,13 @@ fn is_coplanar(q: &Quad, tolerance: f64) -> bool {
     angle_between(n1, n2) <= tolerance
 }
 
-fn check(
-    mesh: &Mesh,
-    opts: &ConstructOptions,
-    edits: usize,
-) -> Result<(), ConstructError> {
+fn check(mesh: &Mesh, opts: &ConstructOptions, edits: usize) -> Result<(), ConstructError> {
     if opts.check_invariants {
         mesh.validate()
-            .map_err(|source| ConstructError::Invariant { edit: edits, source })?;
+            .map_err(|source| ConstructError::Invariant {
+                edit: edits,
+                source,
+            })?;
     }
     Ok(())
 }
@@ -589,7 +606,11 @@ pub(super) fn run(
         let m: &Mesh = mesh;
         edges
             .par_iter()
-            .filter_map(|&e| edge_angle_sum(m, e).filter(|&s| is_nld(s)).map(|s| (e.0, s)))
+            .filter_map(|&e| {
+                edge_angle_sum(m, e)
+                    .filter(|&s| is_nld(s))
+                    .map(|s| (e.0, s))
+            })
             .collect()
     };
     let mut queue = EdgeQueue::from_entries(mesh.edge_capacity(), initial);
@@ -623,8 +644,7 @@ pub(super) fn run(
             stopped_short = Some(format!("edit budget of {max_edits} reached"));
             break;
         }
-        if opts.flip_coplanar && is_coplanar(&q, opts.coplanar_tolerance) && mesh.flip(e).is_ok()
-        {
+        if opts.flip_coplanar && is_coplanar(&q, opts.coplanar_tolerance) && mesh.flip(e).is_ok() {
             flips += 1;
             check(mesh, opts, edits + 1)?;
             for v in vs {

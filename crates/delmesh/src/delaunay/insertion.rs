@@ -270,7 +270,10 @@ impl Quad {
                     let t = [0.5 * (a + b), fk, fg, 0.5 * (fk + fg)]
                         .into_iter()
                         .map(|t| (self.split_min_angle(interior(t)), interior(t)))
-                        .fold((f64::NEG_INFINITY, 0.5), |x, y| if y.0 > x.0 { y } else { x })
+                        .fold(
+                            (f64::NEG_INFINITY, 0.5),
+                            |x, y| if y.0 > x.0 { y } else { x },
+                        )
                         .1;
                     let ins = Insertion {
                         t,
@@ -566,10 +569,18 @@ mod tests {
         let mut r = |lo: f64, hi: f64| rng.random_range(lo..hi);
         let mut checked = 0;
         for _ in 0..5000 {
-            let q = quad([r(0.2, 1.8), r(0.05, 1.0), r(-0.3, 0.3)], [r(0.2, 1.8), -r(0.05, 1.0), r(-0.3, 0.3)]);
+            let q = quad(
+                [r(0.2, 1.8), r(0.05, 1.0), r(-0.3, 0.3)],
+                [r(0.2, 1.8), -r(0.05, 1.0), r(-0.3, 0.3)],
+            );
             // Across (i, k): beyond the line ik, away from j.
-            let ik = q.i + (q.k - q.i) * r(0.2, 0.8) + DVec3::new(-r(0.05, 1.0), r(0.0, 0.5), r(-0.3, 0.3));
-            let outer = Outer { ik: Some(ik), ..Outer::default() };
+            let ik = q.i
+                + (q.k - q.i) * r(0.2, 0.8)
+                + DVec3::new(-r(0.05, 1.0), r(0.0, 0.5), r(-0.3, 0.3));
+            let outer = Outer {
+                ik: Some(ik),
+                ..Outer::default()
+            };
             let (lower, upper) = q.outer_bounds(&outer);
             assert_eq!(upper, [1.0, 1.0]);
             let phi = angle_at(ik, q.i, q.k);
@@ -591,7 +602,10 @@ mod tests {
         let q = quad([1.0, 0.5, 0.0], [1.0, -0.5, 0.0]);
         // Across (i, k) forces t >= 0.55; nothing else constrains.
         let ik = DVec3::new(0.0, 1.2, 0.0);
-        let outer = Outer { ik: Some(ik), ..Outer::default() };
+        let outer = Outer {
+            ik: Some(ik),
+            ..Outer::default()
+        };
         let (lower, _) = q.outer_bounds(&outer);
         let ins = q.choose_insertion_with(1.0, 1.0, &outer).expect("valid");
         assert_eq!(ins.choice, Choice::Lookahead { violations: 0 });

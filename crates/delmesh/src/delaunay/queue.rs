@@ -93,7 +93,8 @@ impl EdgeQueue {
     fn bump(&mut self, edge: u32) -> u32 {
         let e = edge as usize;
         if e >= self.generation.len() {
-            self.generation.resize((e + 1).max(2 * self.generation.len()), 0);
+            self.generation
+                .resize((e + 1).max(2 * self.generation.len()), 0);
         }
         self.generation[e] = self.generation[e].wrapping_add(1);
         self.generation[e]

@@ -1,0 +1,202 @@
+//! Construction on the mesh zoo: generated meshes by category (closed, genus > 0, CAD-like
+//! slivers) and every shared mesh in `../shared/meshes` (skipped visibly when absent).
+//!
+//! Every run checks: 0 NLD edges recounted independently from the output arrays, `validate()`,
+//! Euler characteristic and boundary loops unchanged, the report complete, and the symmetric
+//! Hausdorff distance to the input within 0.1% of the bounding-box diagonal.
+
+use delmesh::delaunay::{construct, ConstructOptions, ConstructReport, Delta};
+use delmesh::generate::{cad_box_with_hole, cad_cylinder, generate, GenerateOptions, Kind};
+use delmesh::geom::{is_nld, opposite_angle_sum, DVec3};
+use delmesh::mesh::Mesh;
+use delmesh::IndexedMesh;
+use std::collections::HashMap;
+use std::path::PathBuf;
+
+/// NLD interior edges counted from the arrays alone.
+fn count_nld(m: &IndexedMesh) -> usize {
+    let mut apex: HashMap<(u32, u32), Vec<u32>> = HashMap::new();
+    for t in &m.triangles {
+        for c in 0..3 {
+            let (a, b, k) = (t[c], t[(c + 1) % 3], t[(c + 2) % 3]);
+            apex.entry((a.min(b), a.max(b))).or_default().push(k);
+        }
+    }
+    let p = |v: u32| DVec3::from_array(m.positions[v as usize]);
+    apex.iter()
+        .filter(|(_, ks)| ks.len() == 2)
+        .filter(|((a, b), ks)| is_nld(opposite_angle_sum(p(*a), p(*b), p(ks[0]), p(ks[1]))))
+        .count()
+}
+
+fn check(name: &str, input: &IndexedMesh, opts: &ConstructOptions) -> ConstructReport {
+    let mut m = Mesh::from_indexed(input).unwrap_or_else(|e| panic!("{name}: {e}"));
+    let (chi, loops) = (m.euler_characteristic(), m.n_boundary_loops());
+    let r = construct(&mut m, opts).unwrap_or_else(|e| panic!("{name}: {e}"));
+    eprintln!("{name}: {}", r.summary());
+    m.validate().unwrap_or_else(|e| panic!("{name}: {e}"));
+    assert!(r.is_complete(), "{name}: {}", r.summary());
+    let out = m.to_indexed();
+    assert_eq!(count_nld(&out), 0, "{name}");
+    assert_eq!(r.nld_after, 0, "{name}");
+    assert_eq!(
+        m.euler_characteristic(),
+        chi,
+        "{name}: Euler characteristic"
+    );
+    assert_eq!(m.n_boundary_loops(), loops, "{name}: boundary loops");
+    if let Some(h) = r.hausdorff_rel {
+        assert!(h <= 1e-3, "{name}: Hausdorff {h} of the diagonal");
+    }
+    assert!(
+        r.guard_error_rel <= opts.max_hausdorff_rel + 1e-15,
+        "{name}"
+    );
+    r
+}
+
+fn checked() -> ConstructOptions {
+    ConstructOptions {
+        check_invariants: true,
+        ..Default::default()
+    }
+}
+
+fn gen(kind: Kind, faces: usize, seed: u64) -> IndexedMesh {
+    generate(
+        kind,
+        &GenerateOptions {
+            faces,
+            seed,
+            ..Default::default()
+        },
+    )
+}
+
+#[test]
+fn closed_smooth_generated_meshes() {
+    for (kind, seed) in [
+        (Kind::PerturbedIcosphere, 1),
+        (Kind::PerturbedIcosphere, 2),
+        (Kind::PerturbedUvSphere, 3),
+        (Kind::UvSphere, 0),
+        (Kind::Icosphere, 0),
+    ] {
+        let r = check(kind.name(), &gen(kind, 1500, seed), &checked());
+        if kind == Kind::Icosphere {
+            assert_eq!(r.insertions + r.collapses + r.flips, 0, "already Delaunay");
+        }
+    }
+}
+
+#[test]
+fn genus_one_generated_meshes() {
+    check(
+        "perturbed torus",
+        &gen(Kind::PerturbedTorus, 1500, 4),
+        &checked(),
+    );
+    check("torus", &gen(Kind::Torus, 1500, 0), &checked());
+}
+
+#[test]
+fn cad_like_generated_meshes() {
+    for (name, m) in [
+        ("cad cylinder", cad_cylinder(24, 3)),
+        ("cad box with hole", cad_box_with_hole(16)),
+        ("cad cylinder via generate", gen(Kind::CadCylinder, 800, 0)),
+        ("cad box via generate", gen(Kind::CadBoxWithHole, 800, 0)),
+    ] {
+        // The cylinder's fan caps are concyclic (every sum exactly pi): no NLD to fix there.
+        let r = check(name, &m, &checked());
+        if name.contains("box") {
+            assert!(r.nld_before > 0, "{name}: expected slivers");
+        }
+    }
+}
+
+#[test]
+fn exact_mode_on_a_perturbed_sphere_keeps_the_surface() {
+    let input = gen(Kind::PerturbedIcosphere, 1500, 9);
+    let opts = ConstructOptions {
+        delta: Delta::Absolute(0.0),
+        ..checked()
+    };
+    let mut m = Mesh::from_indexed(&input).expect("valid");
+    let r = construct(&mut m, &opts).expect("runs");
+    assert!(r.is_complete(), "{}", r.summary());
+    assert_eq!(r.collapses, 0);
+    let out = m.to_indexed();
+    for (a, b) in input.positions.iter().zip(&out.positions) {
+        assert_eq!(a, b, "an original vertex moved");
+    }
+    assert_eq!(count_nld(&out), 0);
+    if let Some(h) = r.hausdorff_rel {
+        assert!(h < 1e-9, "exact mode moved the surface by {h}");
+    }
+}
+
+fn meshes_dir() -> Option<PathBuf> {
+    let local = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../../shared/meshes");
+    [local, PathBuf::from("/work/shared/meshes")]
+        .into_iter()
+        .find(|p| p.is_dir())
+}
+
+/// A shared mesh as the CLI reads it (STL welded), or `None` with a visible SKIP.
+fn shared(name: &str) -> Option<IndexedMesh> {
+    let Some(dir) = meshes_dir() else {
+        eprintln!("SKIP: ../shared/meshes absent");
+        return None;
+    };
+    let path = dir.join(name);
+    if !path.is_file() {
+        eprintln!("SKIP: {} absent", path.display());
+        return None;
+    }
+    let soup = delmesh::io::read_soup(&path).unwrap_or_else(|e| panic!("{name}: {e}"));
+    let opts = delmesh::soup::RepairOptions {
+        weld: name.ends_with(".stl"),
+        ..Default::default()
+    };
+    let (m, _) = delmesh::soup::repair(&soup, &opts).unwrap_or_else(|e| panic!("{name}: {e}"));
+    Some(m)
+}
+
+macro_rules! shared_mesh_tests {
+    ($($test:ident => $file:literal),* $(,)?) => {$(
+        #[test]
+        fn $test() {
+            if let Some(m) = shared($file) {
+                // Per-edit validation is O(n) per edit: too slow for the bigger meshes in
+                // debug builds; validate() still runs at the end.
+                let opts = ConstructOptions { check_invariants: false, ..Default::default() };
+                check($file, &m, &opts);
+            }
+        }
+    )*};
+}
+
+shared_mesh_tests! {
+    shared_3holes => "3holes.off",
+    shared_bumpy => "bumpy.off",
+    shared_bunny => "bunny.off",
+    shared_camelhead => "camelhead.off",
+    shared_cheburashka => "cheburashka.off",
+    shared_cross => "cross.stl",
+    shared_decimated_knight => "decimated-knight.off",
+    shared_elephant => "elephant.obj",
+    shared_fandisk => "fandisk.off",
+    shared_fertility => "fertility.off",
+    shared_halftunnel => "halftunnel.off",
+    shared_rounded_cube => "rounded_cube.stl",
+}
+
+#[test]
+fn small_shared_meshes_with_per_edit_validation() {
+    for name in ["decimated-knight.off", "cross.stl", "halftunnel.off"] {
+        if let Some(m) = shared(name) {
+            check(name, &m, &checked());
+        }
+    }
+}
