@@ -45,6 +45,23 @@ fn load(path: &std::path::Path) -> Option<IndexedMesh> {
     }
 }
 
+/// NLD interior edges counted from the output arrays alone (independent of the report).
+fn count_nld(m: &IndexedMesh) -> usize {
+    use delmesh::geom::{is_nld, opposite_angle_sum, DVec3};
+    let mut apex: std::collections::HashMap<(u32, u32), Vec<u32>> = Default::default();
+    for t in &m.triangles {
+        for c in 0..3 {
+            let (a, b, k) = (t[c], t[(c + 1) % 3], t[(c + 2) % 3]);
+            apex.entry((a.min(b), a.max(b))).or_default().push(k);
+        }
+    }
+    let p = |v: u32| DVec3::from_array(m.positions[v as usize]);
+    apex.iter()
+        .filter(|(_, ks)| ks.len() == 2)
+        .filter(|((a, b), ks)| is_nld(opposite_angle_sum(p(*a), p(*b), p(ks[0]), p(ks[1]))))
+        .count()
+}
+
 /// Liu et al. 2015's splitting, as quoted in the issue: (vertices out, NLD left).
 fn liu(name: &str) -> &'static str {
     match name {
@@ -96,7 +113,7 @@ fn run_one(name: &str, input: &IndexedMesh, opts: &ConstructOptions, out: &mut V
     };
     match construct(&mut mesh, opts) {
         Ok(r) => {
-            let nld = delmesh::metrics::compute(&mesh.to_indexed()).nld_edges;
+            let nld = count_nld(&mesh.to_indexed());
             let line = row(name, &r, nld);
             println!("{line}");
             eprintln!("{name}: {}", r.summary());

@@ -165,7 +165,7 @@ impl Quad {
     /// non-finite points).
     pub fn choose_insertion(&self, shortest_i: f64, shortest_j: f64) -> Option<Insertion> {
         let len = (self.j - self.i).length();
-        if !(len > 0.0 && len.is_finite()) || !self.k.is_finite() || !self.g.is_finite() {
+        if !(len > 0.0 && len.is_finite() && self.k.is_finite() && self.g.is_finite()) {
             return None;
         }
         let la = (shortest_i / len).clamp(0.0, 1.0);
@@ -235,7 +235,7 @@ impl Quad {
         outer: &Outer,
     ) -> Option<Insertion> {
         let len = (self.j - self.i).length();
-        if !(len > 0.0 && len.is_finite()) || !self.k.is_finite() || !self.g.is_finite() {
+        if !(len > 0.0 && len.is_finite() && self.k.is_finite() && self.g.is_finite()) {
             return None;
         }
         let la = (shortest_i / len).clamp(0.0, 1.0);
@@ -249,7 +249,7 @@ impl Quad {
                 let mut best: Option<(u8, f64, f64, f64)> = None;
                 for w in cuts.windows(2) {
                     let (a, b) = (w[0].max(lo0), w[1].min(hi0));
-                    if !(b > a) {
+                    if b <= a || b.is_nan() || a.is_nan() {
                         continue;
                     }
                     let m = 0.5 * (a + b);
@@ -363,7 +363,7 @@ fn circle_crossing(kx: f64, ky: f64, gx: f64, gy: f64) -> Option<f64> {
 fn outer_bound(from: DVec3, to: DVec3, apex: DVec3, across: DVec3) -> f64 {
     let d = to - from;
     let len = d.length();
-    if !(len > 0.0) {
+    if len.is_nan() || len <= 0.0 {
         return 0.0;
     }
     let (ax, ay) = planar(apex - from, d / len);
