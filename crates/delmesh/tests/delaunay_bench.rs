@@ -5,7 +5,7 @@
 //! Environment: `DELMESH_BENCH_SIZES` (comma-separated face counts of the generated spheres,
 //! default `100000,1000000,2000000`), `DELMESH_BENCH_OUT` (a file to append the rows to),
 //! `DELMESH_BENCH_FLIP` (`0` turns coplanar flips off), `DELMESH_BENCH_DELTA` (an absolute
-//! delta; `0` turns collapses off).
+//! delta; `0` turns collapses off), `DELMESH_BENCH_SHARED` (`0` skips the shared meshes).
 
 use delmesh::delaunay::{construct, ConstructOptions, ConstructReport, Delta};
 use delmesh::mesh::Mesh;
@@ -139,7 +139,8 @@ fn construct_benchmark() {
     };
     let mut rows = vec![HEADER.to_string()];
     println!("{HEADER}");
-    match meshes_dir() {
+    let shared = std::env::var("DELMESH_BENCH_SHARED").map_or(true, |v| v != "0");
+    match meshes_dir().filter(|_| shared) {
         Some(dir) => {
             let mut names: Vec<_> = std::fs::read_dir(&dir)
                 .map(|rd| {
