@@ -1,11 +1,11 @@
 //! The worker of Algorithm 1 (paper section 3.2): queue, improved vertex inserting,
 //! narrow-triangle collapse, shape guard, bounds. See the module docs of [`super`].
 
-use super::insertion::{apex_distances, foot_parameter, Choice, Outer, Quad};
+use super::insertion::{apex_distances, foot_parameter, sin_min_angle, Choice, Outer, Quad};
 use super::queue::EdgeQueue;
-use super::report::{edge_angle_sum, stats, ConstructReport, Progress};
-use super::{edge_and_angle_extremes, ConstructError, ConstructOptions, Delta};
-use crate::geom::{angle_between, doubled_area_vector, is_nld, triangle_angles, DVec3};
+use super::report::{nld_sum, stats, ConstructReport, Progress};
+use super::{edge_extremes, min_angle, ConstructError, ConstructOptions, Delta};
+use crate::geom::{angle_between, doubled_area_vector, is_nld, DVec3};
 use crate::mesh::{EdgeId, FaceId, HalfedgeId, Mesh, VertexId};
 use rayon::prelude::*;
 use std::time::Instant;
@@ -398,7 +398,7 @@ mod smallvec_ring {
 /// face `skip` and faces containing `drop` (they vanish), plus `extra_new` triangles; the old
 /// surface nearby is the old fan plus `extra_old`. Returns the
 /// larger of the old apex's distance to the new fan and the new triangles' centroids' and
-/// `p`-edge midpoints' distances to the old fan, and the new fan's smallest angle; `None`
+/// `p`-edge midpoints' distances to the old fan, and the sine of the new fan's smallest angle; `None`
 /// when a new triangle would turn over (its normal against the old one's).
 fn fan_deviation(
     mesh: &Mesh,
@@ -458,7 +458,7 @@ fn fan_deviation(
     }
     let min_angle = new
         .iter()
-        .flat_map(|t| triangle_angles(t[0], t[1], t[2]))
+        .map(|t| sin_min_angle(t[0], t[1], t[2]))
         .fold(f64::INFINITY, f64::min);
     dev.is_finite().then_some((dev, min_angle))
 }
@@ -512,10 +512,8 @@ pub(crate) fn closest_point_on_triangle(p: DVec3, a: DVec3, b: DVec3, c: DVec3) 
 /// Pushes `e` if it is an interior NLD edge.
 #[inline]
 fn retest(mesh: &Mesh, queue: &mut EdgeQueue, e: EdgeId) {
-    if let Some(sum) = edge_angle_sum(mesh, e) {
-        if is_nld(sum) {
-            queue.push(e.0, sum);
-        }
+    if let Some(sum) = nld_sum(mesh, e) {
+        queue.push(e.0, sum);
     }
 }
 
@@ -579,11 +577,11 @@ pub(super) fn run(
 
     let t0 = Instant::now();
     let diag = mesh.bounding_box_diagonal();
-    let (mean_edge, l_min, theta_min) = edge_and_angle_extremes(mesh);
+    let (mean_edge, l_min) = edge_extremes(mesh);
     let delta = match opts.delta {
         Delta::Default => 2.0 * mean_edge * 15f64.to_radians().sin(),
         Delta::Absolute(d) => d,
-        Delta::Factor(k) => k * l_min * theta_min.sin(),
+        Delta::Factor(k) => k * l_min * min_angle(mesh).sin(),
     };
     if !(delta >= 0.0 && delta.is_finite()) {
         return Err(ConstructError::InvalidOption {
@@ -606,11 +604,7 @@ pub(super) fn run(
         let m: &Mesh = mesh;
         edges
             .par_iter()
-            .filter_map(|&e| {
-                edge_angle_sum(m, e)
-                    .filter(|&s| is_nld(s))
-                    .map(|s| (e.0, s))
-            })
+            .filter_map(|&e| nld_sum(m, e).map(|s| (e.0, s)))
             .collect()
     };
     let mut queue = EdgeQueue::from_entries(mesh.edge_capacity(), initial);

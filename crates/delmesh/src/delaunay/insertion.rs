@@ -29,7 +29,7 @@
 //! The new edges `e_sk`, `e_sg` are always locally Delaunay: their opposite angles are the
 //! angles of the old triangles at `i` and `j`, which sum to `pi - angle(i k j) < pi`.
 
-use crate::geom::{angle_at, triangle_angles, DVec3};
+use crate::geom::{angle_at, DVec3};
 use std::f64::consts::PI;
 
 /// The four points of an interior edge `(i, j)` and its two triangles: `k` is the apex of
@@ -290,18 +290,14 @@ impl Quad {
         self.choose_insertion(shortest_i, shortest_j)
     }
 
-    /// The smallest angle of the four triangles a split at `t` makes.
+    /// The sine of the smallest angle of the four triangles a split at `t` makes (monotone in
+    /// the angle, which is at most 60 degrees; see [`sin_min_angle`]).
     pub fn split_min_angle(&self, t: f64) -> f64 {
         let s = self.point(t);
-        [
-            triangle_angles(self.i, s, self.k),
-            triangle_angles(s, self.j, self.k),
-            triangle_angles(s, self.i, self.g),
-            triangle_angles(self.j, s, self.g),
-        ]
-        .into_iter()
-        .flatten()
-        .fold(f64::INFINITY, f64::min)
+        sin_min_angle(self.i, s, self.k)
+            .min(sin_min_angle(s, self.j, self.k))
+            .min(sin_min_angle(s, self.i, self.g))
+            .min(sin_min_angle(self.j, s, self.g))
     }
 
     /// The parameter where `sum1 = sum2`: the split with the largest margin on both halves.
@@ -381,6 +377,28 @@ fn outer_bound(from: DVec3, to: DVec3, apex: DVec3, across: DVec3) -> f64 {
     let x = num / den;
     if den > 0.0 && x.is_finite() {
         (x / len).clamp(0.0, 1.0)
+    } else {
+        0.0
+    }
+}
+
+/// The sine of the smallest angle of triangle `(a, b, c)`: twice its area over the product of
+/// its two longest sides (the smallest angle lies between them). No `atan2`; 0 when degenerate.
+#[inline]
+pub fn sin_min_angle(a: DVec3, b: DVec3, c: DVec3) -> f64 {
+    let dbl_area = (b - a).cross(c - a).length();
+    let (x, y, z) = ((b - c).length(), (c - a).length(), (a - b).length());
+    let (lo, hi) = if x < y { (x, y) } else { (y, x) };
+    let (mid, max) = if z > hi {
+        (hi, z)
+    } else if z > lo {
+        (z, hi)
+    } else {
+        (lo, hi)
+    };
+    let den = mid * max;
+    if den > 0.0 {
+        (dbl_area / den).min(1.0)
     } else {
         0.0
     }
@@ -611,6 +629,21 @@ mod tests {
         assert_eq!(ins.choice, Choice::Lookahead { violations: 0 });
         assert!(ins.t >= lower[0] && ins.margin() > 0.0);
         assert!(angle_at(q.point(ins.t), q.i, q.k) + angle_at(ik, q.i, q.k) <= PI);
+    }
+
+    #[test]
+    fn sin_min_angle_is_the_sine_of_the_smallest_angle() {
+        use crate::geom::triangle_angles;
+        use rand::{Rng, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
+        for _ in 0..1000 {
+            let mut p = || DVec3::new(rng.random(), rng.random(), rng.random());
+            let (a, b, c) = (p(), p(), p());
+            let m = triangle_angles(a, b, c)
+                .into_iter()
+                .fold(f64::INFINITY, f64::min);
+            assert!((sin_min_angle(a, b, c) - m.sin()).abs() < 1e-9);
+        }
     }
 
     #[test]

@@ -237,8 +237,8 @@ pub fn construct_with_progress(
     construct::run(mesh, opts, progress)
 }
 
-/// The mean edge length, the shortest edge and the smallest triangle angle (radians) of a mesh.
-pub(crate) fn edge_and_angle_extremes(mesh: &Mesh) -> (f64, f64, f64) {
+/// The mean and the shortest edge length of a mesh (0 for an empty one).
+pub(crate) fn edge_extremes(mesh: &Mesh) -> (f64, f64) {
     let (mut sum, mut n, mut l_min) = (0.0, 0usize, f64::INFINITY);
     for e in mesh.edges() {
         let [a, b] = mesh.edge_vertices(e);
@@ -247,21 +247,22 @@ pub(crate) fn edge_and_angle_extremes(mesh: &Mesh) -> (f64, f64, f64) {
         n += 1;
         l_min = l_min.min(l);
     }
-    let mut theta_min = f64::INFINITY;
-    for f in mesh.faces() {
-        let [a, b, c] = mesh.face_positions(f);
-        for t in crate::geom::triangle_angles(a, b, c) {
-            theta_min = theta_min.min(t);
-        }
-    }
     let mean = if n > 0 { sum / n as f64 } else { 0.0 };
-    (
-        mean,
-        if l_min.is_finite() { l_min } else { 0.0 },
-        if theta_min.is_finite() {
-            theta_min
-        } else {
-            0.0
-        },
-    )
+    (mean, if l_min.is_finite() { l_min } else { 0.0 })
+}
+
+/// The smallest triangle angle of a mesh, radians (0 for an empty one).
+pub(crate) fn min_angle(mesh: &Mesh) -> f64 {
+    let m = mesh
+        .faces()
+        .flat_map(|f| {
+            let [a, b, c] = mesh.face_positions(f);
+            crate::geom::triangle_angles(a, b, c)
+        })
+        .fold(f64::INFINITY, f64::min);
+    if m.is_finite() {
+        m
+    } else {
+        0.0
+    }
 }

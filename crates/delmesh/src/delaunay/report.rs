@@ -170,3 +170,31 @@ pub(crate) fn edge_angle_sum(mesh: &Mesh, e: crate::mesh::EdgeId) -> Option<f64>
         mesh.position(g),
     ))
 }
+
+/// `sin(alpha + beta)` below this proves an edge's sum is within 1e-7 rad of pi or beyond.
+const CLEARLY_LD_SIN: f64 = 1e-7;
+
+/// The opposite-angle sum of interior edge `e` if it is NLD, `None` if it is Delaunay or on
+/// the boundary. Most edges are clearly Delaunay: `sin(alpha + beta) >= 1e-7` (from cross and
+/// dot products, no `atan2`) proves the sum is below `pi - 1e-7`; only the others get the exact
+/// [`opposite_angle_sum`], so the answer is always that of [`is_nld`].
+#[inline]
+pub(crate) fn nld_sum(mesh: &Mesh, e: crate::mesh::EdgeId) -> Option<f64> {
+    let h = e.halfedge(0);
+    let k = mesh.opposite_vertex(h)?;
+    let g = mesh.opposite_vertex(h.twin())?;
+    let (pi, pj) = (mesh.position(mesh.tail(h)), mesh.position(mesh.head(h)));
+    let (pk, pg) = (mesh.position(k), mesh.position(g));
+    let (u, w) = (pi - pk, pj - pk);
+    let (u2, w2) = (pi - pg, pj - pg);
+    let (ck, dk) = (u.cross(w).length(), u.dot(w));
+    let (cg, dg) = (u2.cross(w2).length(), u2.dot(w2));
+    let scale =
+        (u.length_squared() * w.length_squared() * u2.length_squared() * w2.length_squared())
+            .sqrt();
+    if ck * dg + dk * cg >= CLEARLY_LD_SIN * scale {
+        return None;
+    }
+    let sum = opposite_angle_sum(pi, pj, pk, pg);
+    is_nld(sum).then_some(sum)
+}

@@ -1,0 +1,50 @@
+#!/usr/bin/env bash
+# Construction benchmark: every shared mesh and perturbed icospheres of ~100k, 1M and 2M faces,
+# default options, release build, one core for the construction itself (the initial NLD scan
+# uses rayon). Writes bench/construct/results.md.
+#
+#   bench/construct/run.sh                 # all sizes
+#   SIZES=100000 bench/construct/run.sh    # quicker
+set -euo pipefail
+cd "$(dirname "$0")/../.."
+out=bench/construct/results.md
+sizes="${SIZES:-100000,1000000,2000000}"
+export CARGO_TARGET_DIR="${CARGO_TARGET_DIR:-target}"
+cmd="cargo test --release -p delmesh --test delaunay_bench -- --ignored --nocapture --test-threads 1"
+cargo test --release -p delmesh --test delaunay_bench --no-run >/dev/null 2>&1
+
+{
+  echo "# Construction benchmark (Algorithm 1)"
+  echo
+  echo "Produced by \`bench/construct/run.sh\` (\`SIZES=$sizes\`), i.e."
+  echo "\`DELMESH_BENCH_SIZES=$sizes $cmd\`, on $(date -u +%Y-%m-%d), $(nproc) cores ($(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2 | xargs))."
+  echo "Default options: delta = 2 * mean edge * sin 15 deg, shape guard 5e-4 of the diagonal, coplanar flips on."
+  echo "\`time\` is the construction alone; faces/s = input faces / time. Hausdorff is the symmetric"
+  echo "distance to the input (delmesh::metrics::compare), in % of the bounding-box diagonal."
+  echo "The Liu 2015 column is the vertex count of Liu et al.'s splitting as quoted in the issue."
+  echo
+  echo "## Default options"
+  echo
+} > "$out"
+tmp=$(mktemp)
+DELMESH_BENCH_SIZES="$sizes" DELMESH_BENCH_OUT="$tmp" $cmd >/dev/null
+cat "$tmp" >> "$out"; rm -f "$tmp"
+
+{
+  echo
+  echo "## Without coplanar flips (DELMESH_BENCH_FLIP=0), shared meshes only"
+  echo
+} >> "$out"
+tmp=$(mktemp)
+DELMESH_BENCH_FLIP=0 DELMESH_BENCH_SIZES="" DELMESH_BENCH_OUT="$tmp" $cmd >/dev/null
+cat "$tmp" >> "$out"; rm -f "$tmp"
+
+{
+  echo
+  echo "## Exact mode: delta = 0 (no collapses; the surface does not move), shared meshes only"
+  echo
+} >> "$out"
+tmp=$(mktemp)
+DELMESH_BENCH_DELTA=0 DELMESH_BENCH_SIZES="" DELMESH_BENCH_OUT="$tmp" $cmd >/dev/null
+cat "$tmp" >> "$out"; rm -f "$tmp"
+echo "wrote $out"
