@@ -253,17 +253,21 @@ fn height_field_exact_mode_keeps_the_surface_and_reaches_zero_nld() {
 #[test]
 fn with_coplanar_flips_exact_mode_puts_new_vertices_on_input_edges() {
     // Edges inside an input triangle have coplanar triangles: flipped, never split.
-    let input = height_field(12, 3, 0.35, 0.8);
-    let mut m = Mesh::from_indexed(&input).expect("valid");
-    let opts = ConstructOptions {
-        flip_coplanar: true,
-        coplanar_tolerance: 1e-8,
-        ..exact_opts()
-    };
-    let r = construct(&mut m, &opts).expect("runs");
-    assert!(r.is_complete(), "{}", r.summary());
-    assert!(r.flips > 0);
-    check_exact(&input, &m.to_indexed(), true, 1e-12);
+    let mut flips = 0;
+    for seed in 0..8 {
+        let input = height_field(12, seed, 0.4, 0.8);
+        let mut m = Mesh::from_indexed(&input).expect("valid");
+        let opts = ConstructOptions {
+            flip_coplanar: true,
+            coplanar_tolerance: 1e-8,
+            ..exact_opts()
+        };
+        let r = construct(&mut m, &opts).expect("runs");
+        assert!(r.is_complete(), "{}", r.summary());
+        flips += r.flips;
+        check_exact(&input, &m.to_indexed(), true, 1e-12);
+    }
+    assert!(flips > 0, "the flip path was not exercised");
 }
 
 #[test]
