@@ -98,6 +98,84 @@ pub fn signed_volume(a: DVec3, b: DVec3, c: DVec3) -> f64 {
     a.cross(b).dot(c) / 6.0
 }
 
+/// The point of the closed segment (`a`, `b`) closest to `p`; `a` when the segment is a point.
+#[inline]
+pub fn closest_point_on_segment(p: DVec3, a: DVec3, b: DVec3) -> DVec3 {
+    let ab = b - a;
+    let l2 = ab.length_squared();
+    if l2 <= 0.0 {
+        return a;
+    }
+    a + ab * ((p - a).dot(ab) / l2).clamp(0.0, 1.0)
+}
+
+/// The point of the closed triangle (`a`, `b`, `c`) closest to `p`.
+///
+/// Ericson's Voronoi-region method (Real-Time Collision Detection, 5.1.5): vertex regions,
+/// then edge regions, then the face. A degenerate triangle (collinear or coincident corners)
+/// has no face region; it is then the nearest of its three edges, so the answer is always
+/// finite for finite input.
+#[inline]
+pub fn closest_point_on_triangle(p: DVec3, a: DVec3, b: DVec3, c: DVec3) -> DVec3 {
+    let (ab, ac, ap) = (b - a, c - a, p - a);
+    let (d1, d2) = (ab.dot(ap), ac.dot(ap));
+    if d1 <= 0.0 && d2 <= 0.0 {
+        return a;
+    }
+    let bp = p - b;
+    let (d3, d4) = (ab.dot(bp), ac.dot(bp));
+    if d3 >= 0.0 && d4 <= d3 {
+        return b;
+    }
+    let vc = d1 * d4 - d3 * d2;
+    if vc <= 0.0 && d1 >= 0.0 && d3 <= 0.0 {
+        let den = d1 - d3;
+        if den > 0.0 {
+            return a + ab * (d1 / den);
+        }
+    }
+    let cp = p - c;
+    let (d5, d6) = (ab.dot(cp), ac.dot(cp));
+    if d6 >= 0.0 && d5 <= d6 {
+        return c;
+    }
+    let vb = d5 * d2 - d1 * d6;
+    if vb <= 0.0 && d2 >= 0.0 && d6 <= 0.0 {
+        let den = d2 - d6;
+        if den > 0.0 {
+            return a + ac * (d2 / den);
+        }
+    }
+    let va = d3 * d6 - d5 * d4;
+    if va <= 0.0 && (d4 - d3) >= 0.0 && (d5 - d6) >= 0.0 {
+        let den = (d4 - d3) + (d5 - d6);
+        if den > 0.0 {
+            return b + (c - b) * ((d4 - d3) / den);
+        }
+    }
+    let den = va + vb + vc;
+    // `den` is |ab x ac|^2 in exact arithmetic; tiny or non-positive means no usable face.
+    if den > f64::MIN_POSITIVE && den.is_finite() {
+        let (v, w) = (vb / den, vc / den);
+        let q = a + ab * v + ac * w;
+        if q.is_finite() {
+            return q;
+        }
+    }
+    let candidates = [
+        closest_point_on_segment(p, a, b),
+        closest_point_on_segment(p, b, c),
+        closest_point_on_segment(p, c, a),
+    ];
+    let mut best = candidates[0];
+    for q in &candidates[1..] {
+        if (*q - p).length_squared() < (best - p).length_squared() {
+            best = *q;
+        }
+    }
+    best
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -1,0 +1,261 @@
+//! Comparing a mesh with a reference: relative changes of `r`, volume and area, and the
+//! symmetric Hausdorff and mean surface distances (the paper's shape-preservation measures).
+//!
+//! Distances are exact point-to-triangle distances ([`SurfaceDistance`]) from sample points of
+//! each surface to the other: every vertex of the surface, plus `samples` points drawn
+//! uniformly by area with a ChaCha8 generator seeded from [`CompareOptions::seed`], one stream
+//! per chunk of samples so that the draw does not depend on the number of threads.
+
+use super::{compute, is_valid_triangle, par_chunked, Sum, SurfaceDistance};
+use crate::geom::{v3, DVec3};
+use crate::IndexedMesh;
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use serde::Serialize;
+
+/// The fewest random samples per surface chosen automatically.
+pub const MIN_AUTO_SAMPLES: usize = 100_000;
+/// The most random samples per surface chosen automatically.
+pub const MAX_AUTO_SAMPLES: usize = 2_000_000;
+
+/// Samples per chunk of work (and per random stream).
+const SAMPLE_CHUNK: usize = 1 << 12;
+
+/// How [`compare`] samples the surfaces.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct CompareOptions {
+    /// Area-uniform random samples per surface, on top of its vertices. 0 (the default) means
+    /// automatic: `max(MIN_AUTO_SAMPLES, 4 x the larger face count)`, at most
+    /// `MAX_AUTO_SAMPLES`.
+    pub samples: usize,
+    /// The seed of the sample generator: the same seed gives the same numbers.
+    pub seed: u64,
+}
+
+impl Default for CompareOptions {
+    fn default() -> Self {
+        Self {
+            samples: 0,
+            seed: 0x00de_1a07_5eed,
+        }
+    }
+}
+
+impl CompareOptions {
+    /// The number of random samples per surface for meshes with these face counts.
+    pub fn samples_for(&self, faces_a: usize, faces_b: usize) -> usize {
+        if self.samples > 0 {
+            self.samples
+        } else {
+            faces_a
+                .max(faces_b)
+                .saturating_mul(4)
+                .clamp(MIN_AUTO_SAMPLES, MAX_AUTO_SAMPLES)
+        }
+    }
+}
+
+/// How a mesh differs from a reference. Relative distances are fractions of the REFERENCE's
+/// bounding box diagonal.
+#[derive(Serialize, Clone, Debug, PartialEq)]
+pub struct Comparison {
+    /// `|r - r_ref| / |r_ref|`; `None` unless both have an `r`.
+    pub delta_r: Option<f64>,
+    /// `(volume - volume_ref) / |volume_ref|`; `None` unless both are closed and the
+    /// reference's volume is not 0.
+    pub volume_change_rel: Option<f64>,
+    /// `(area - area_ref) / area_ref`; 0 when both areas are 0, infinite (JSON `null`) when
+    /// only the reference's is.
+    pub area_change_rel: f64,
+    /// The symmetric Hausdorff distance: the largest distance from a sample of either surface
+    /// to the other surface. Infinite (JSON `null`) when exactly one surface is empty.
+    pub hausdorff: f64,
+    /// `hausdorff / bbox_diagonal(reference)`.
+    pub hausdorff_rel: f64,
+    /// The mean of those distances over all samples of both surfaces.
+    pub mean_distance: f64,
+    /// `mean_distance / bbox_diagonal(reference)`.
+    pub mean_distance_rel: f64,
+    /// The random samples drawn on each surface (on top of its vertices).
+    pub samples_per_surface: usize,
+}
+
+/// Compares `mesh` with `reference`. Never panics; empty or invalid triangles are skipped.
+///
+/// # Performance
+/// Builds a [`SurfaceDistance`] for each mesh and runs one exact nearest-point query per
+/// sample, all in parallel; two one-million-face meshes take a few seconds on two cores with
+/// the automatic sample count (see `tests/metrics_timing.rs`).
+pub fn compare(mesh: &IndexedMesh, reference: &IndexedMesh, opts: &CompareOptions) -> Comparison {
+    let ((m, r), (dm, dr)) = rayon::join(
+        || rayon::join(|| compute(mesh), || compute(reference)),
+        || {
+            rayon::join(
+                || SurfaceDistance::new(mesh),
+                || SurfaceDistance::new(reference),
+            )
+        },
+    );
+    let samples = opts.samples_for(mesh.triangles.len(), reference.triangles.len());
+    let (to_ref, to_mesh) = rayon::join(
+        || one_way(mesh, &dr, samples, opts.seed, 0),
+        || one_way(reference, &dm, samples, opts.seed, 1),
+    );
+    let hausdorff = to_ref.max.max(to_mesh.max);
+    let count = to_ref.count + to_mesh.count;
+    let mut sum = to_ref.sum;
+    sum.merge(to_mesh.sum);
+    let mean_distance = if count > 0 {
+        sum.value() / count as f64
+    } else {
+        0.0
+    };
+    let diag = r.bbox_diagonal;
+    let rel = |x: f64| {
+        if diag > 0.0 {
+            x / diag
+        } else if x == 0.0 {
+            0.0
+        } else {
+            f64::INFINITY
+        }
+    };
+    let delta_r = match (m.r, r.r) {
+        (Some(a), Some(b)) if b != 0.0 => Some((a - b).abs() / b.abs()),
+        _ => None,
+    };
+    let volume_change_rel = match (m.volume, r.volume) {
+        (Some(a), Some(b)) if b != 0.0 => Some((a - b) / b.abs()),
+        _ => None,
+    };
+    let area_change_rel = if r.area > 0.0 {
+        (m.area - r.area) / r.area
+    } else if m.area == 0.0 {
+        0.0
+    } else {
+        f64::INFINITY
+    };
+    Comparison {
+        delta_r,
+        volume_change_rel,
+        area_change_rel,
+        hausdorff,
+        hausdorff_rel: rel(hausdorff),
+        mean_distance,
+        mean_distance_rel: rel(mean_distance),
+        samples_per_surface: samples,
+    }
+}
+
+/// Distances from the samples of one surface to another.
+struct OneWay {
+    max: f64,
+    sum: Sum,
+    count: usize,
+}
+
+impl OneWay {
+    fn add(&mut self, d: f64) {
+        self.max = self.max.max(d);
+        self.sum.add(d);
+        self.count += 1;
+    }
+
+    fn merge(&mut self, o: &OneWay) {
+        self.max = self.max.max(o.max);
+        self.sum.merge(o.sum);
+        self.count += o.count;
+    }
+}
+
+/// Samples `from` (its vertices and `samples` random points) and measures each sample's
+/// distance to `to`. `side` separates the random streams of the two directions.
+fn one_way(
+    from: &IndexedMesh,
+    to: &SurfaceDistance,
+    samples: usize,
+    seed: u64,
+    side: u64,
+) -> OneWay {
+    let pos = &from.positions;
+    let n = pos.len();
+    // Triangles worth sampling, with their cumulative areas.
+    let tris: Vec<[DVec3; 3]> = from
+        .triangles
+        .iter()
+        .filter(|t| is_valid_triangle(t, n))
+        .map(|t| t.map(|i| v3(pos[i as usize])))
+        .filter(|c| c.iter().all(|p| p.is_finite()))
+        .collect();
+    let mut used = vec![false; n];
+    for t in from.triangles.iter().filter(|t| is_valid_triangle(t, n)) {
+        for &i in t {
+            used[i as usize] = true;
+        }
+    }
+    let vertices: Vec<DVec3> = pos
+        .iter()
+        .zip(&used)
+        .filter(|(p, &u)| u && p.iter().all(|c| c.is_finite()))
+        .map(|(p, _)| v3(*p))
+        .collect();
+    let mut total = Sum::default();
+    let cdf: Vec<f64> = tris
+        .iter()
+        .map(|[a, b, c]| {
+            total.add(crate::geom::triangle_area(*a, *b, *c));
+            total.value()
+        })
+        .collect();
+    let total = total.value();
+    // All-degenerate surfaces are sampled by triangle instead of by area.
+    let by_area = total > 0.0 && total.is_finite();
+    let samples = if tris.is_empty() { 0 } else { samples };
+
+    let mut acc = OneWay {
+        max: 0.0,
+        sum: Sum::default(),
+        count: 0,
+    };
+    let parts = par_chunked(vertices.len(), SAMPLE_CHUNK, |_, range| {
+        let mut part = OneWay {
+            max: 0.0,
+            sum: Sum::default(),
+            count: 0,
+        };
+        for &p in &vertices[range] {
+            part.add(to.distance(p));
+        }
+        part
+    });
+    for p in &parts {
+        acc.merge(p);
+    }
+    let parts = par_chunked(samples, SAMPLE_CHUNK, |chunk, range| {
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        rng.set_stream((side << 48) ^ chunk as u64);
+        let mut part = OneWay {
+            max: 0.0,
+            sum: Sum::default(),
+            count: 0,
+        };
+        for _ in range {
+            let f = if by_area {
+                let x = rng.random::<f64>() * total;
+                cdf.partition_point(|&c| c <= x).min(tris.len() - 1)
+            } else {
+                rng.random_range(0..tris.len())
+            };
+            let [a, b, c] = tris[f];
+            let (r1, r2): (f64, f64) = (rng.random(), rng.random());
+            let s = r1.sqrt();
+            let p = a * (1.0 - s) + b * (s * (1.0 - r2)) + c * (s * r2);
+            part.add(to.distance(p));
+        }
+        part
+    });
+    for p in &parts {
+        acc.merge(p);
+    }
+    acc
+}

@@ -1,0 +1,295 @@
+//! Exact point-to-surface distance through a bounding volume hierarchy over the triangles.
+//!
+//! # Why hand-written and not parry3d-f64
+//!
+//! parry3d-f64 0.31 was evaluated first: its `TriMesh` builds a BVH and projects points
+//! exactly, and it handles collinear triangles (it projects on their longest edge). It was
+//! rejected on measurement, in a scratch crate on this 2-core machine: it adds about thirty
+//! crates (simba, wide, glamx with a second glam version, spade, rstar, ...) and 70 s to a
+//! cold release build, and one million parallel `distance_to_local_point` queries against a
+//! one-million-triangle height field took 22 s, far from the budget of `compare` (two 1M-face
+//! meshes in a few seconds). The hierarchy below is about 200 lines: a median split on the
+//! longest axis of the centroids (balanced, so its node layout is known in advance and both
+//! halves build in parallel in place), leaves of at most [`LEAF_SIZE`] triangles, and a
+//! pruned depth-first nearest query that visits the nearer child first. The per-triangle
+//! test is [`geom::closest_point_on_triangle`] (Ericson's region method, with a fallback to
+//! the edges for degenerate triangles).
+//!
+//! [`geom::closest_point_on_triangle`]: crate::geom::closest_point_on_triangle
+
+use crate::geom::{closest_point_on_triangle, v3, DVec3};
+use crate::IndexedMesh;
+
+/// The most triangles in a leaf.
+pub const LEAF_SIZE: usize = 4;
+
+/// Subtrees smaller than this are built serially.
+const PARALLEL_CUTOFF: usize = 1 << 14;
+
+#[derive(Clone, Copy, Debug)]
+struct Node {
+    min: DVec3,
+    max: DVec3,
+    /// Leaf: the first triangle slot. Internal: the index of the right child (the left child
+    /// follows its parent).
+    first: u32,
+    /// Leaf: the number of triangles, 1..=LEAF_SIZE. Internal: 0.
+    count: u32,
+}
+
+impl Node {
+    const EMPTY: Node = Node {
+        min: DVec3::ZERO,
+        max: DVec3::ZERO,
+        first: 0,
+        count: 0,
+    };
+
+    /// The squared distance from `p` to this node's box; 0 inside.
+    #[inline]
+    fn distance_squared(&self, p: DVec3) -> f64 {
+        let d = (self.min - p).max(p - self.max).max(DVec3::ZERO);
+        d.length_squared()
+    }
+}
+
+/// A surface prepared for exact closest-point queries: build once, query from many threads.
+///
+/// Triangles whose indices are out of range or whose corners are not finite are left out;
+/// degenerate triangles (segments, points) stay in, since they are part of the surface.
+///
+/// # Performance
+/// Building is O(n log n) and parallel (rayon); one million triangles take about a tenth of a
+/// second. A query costs O(log n) for points near the surface; it stays correct, but slows
+/// down, for points far from it.
+///
+/// # Example
+/// ```
+/// use delmesh::{metrics::SurfaceDistance, IndexedMesh, geom::DVec3};
+/// let square = IndexedMesh {
+///     positions: vec![[0., 0., 0.], [1., 0., 0.], [1., 1., 0.], [0., 1., 0.]],
+///     triangles: vec![[0, 1, 2], [0, 2, 3]],
+/// };
+/// let surface = SurfaceDistance::new(&square);
+/// assert_eq!(surface.distance(DVec3::new(0.5, 0.5, 2.0)), 2.0);
+/// let (q, d, _) = surface.closest_point(DVec3::new(2.0, 0.5, 0.0)).expect("not empty");
+/// assert_eq!((q, d), (DVec3::new(1.0, 0.5, 0.0), 1.0));
+/// ```
+#[derive(Clone, Debug)]
+pub struct SurfaceDistance {
+    nodes: Vec<Node>,
+    /// Triangle corners in leaf order.
+    corners: Vec<[DVec3; 3]>,
+    /// The mesh's index of the triangle in each slot.
+    ids: Vec<u32>,
+}
+
+/// The number of nodes of the tree over `n >= 1` triangles.
+fn node_count(n: usize) -> usize {
+    if n <= LEAF_SIZE {
+        1
+    } else {
+        1 + node_count(n / 2) + node_count(n - n / 2)
+    }
+}
+
+impl SurfaceDistance {
+    /// Builds the hierarchy over the mesh's triangles.
+    pub fn new(mesh: &IndexedMesh) -> Self {
+        let n_vertices = mesh.positions.len();
+        let mut corners: Vec<[DVec3; 3]> = Vec::with_capacity(mesh.triangles.len());
+        let mut ids: Vec<u32> = Vec::with_capacity(mesh.triangles.len());
+        for (f, t) in mesh.triangles.iter().enumerate() {
+            if t.iter().any(|&i| i as usize >= n_vertices) {
+                continue;
+            }
+            let c = t.map(|i| v3(mesh.positions[i as usize]));
+            if c.iter().all(|p| p.is_finite()) {
+                corners.push(c);
+                ids.push(f as u32);
+            }
+        }
+        if corners.is_empty() {
+            return Self {
+                nodes: Vec::new(),
+                corners,
+                ids,
+            };
+        }
+        let centroids: Vec<DVec3> = corners.iter().map(|c| (c[0] + c[1] + c[2]) / 3.0).collect();
+        let mut order: Vec<u32> = (0..corners.len() as u32).collect();
+        let mut nodes = vec![Node::EMPTY; node_count(order.len())];
+        build(&mut nodes, 0, &mut order, 0, &centroids, &corners);
+        let corners = order.iter().map(|&i| corners[i as usize]).collect();
+        let ids = order.iter().map(|&i| ids[i as usize]).collect();
+        Self {
+            nodes,
+            corners,
+            ids,
+        }
+    }
+
+    /// The number of triangles in the hierarchy.
+    pub fn len(&self) -> usize {
+        self.ids.len()
+    }
+
+    /// Whether there is no triangle to measure against.
+    pub fn is_empty(&self) -> bool {
+        self.ids.is_empty()
+    }
+
+    /// The distance from `p` to the surface; infinite when the surface is empty.
+    #[inline]
+    pub fn distance(&self, p: DVec3) -> f64 {
+        self.closest_point(p).map_or(f64::INFINITY, |(_, d, _)| d)
+    }
+
+    /// The closest point of the surface to `p`, its distance, and the mesh index of the
+    /// triangle it lies on (on ties, the same one every time); `None` when the surface is empty
+    /// or `p` is not finite.
+    pub fn closest_point(&self, p: DVec3) -> Option<(DVec3, f64, u32)> {
+        if self.nodes.is_empty() || !p.is_finite() {
+            return None;
+        }
+        let mut best_d2 = f64::INFINITY;
+        let mut best = (p, u32::MAX);
+        // The median split keeps the depth at most log2(n) + 1, so this stack cannot overflow.
+        let mut stack: [(u32, f64); 72] = [(0, 0.0); 72];
+        let mut top = 0usize;
+        let mut node = 0usize;
+        loop {
+            let nd = &self.nodes[node];
+            if nd.count > 0 {
+                let first = nd.first as usize;
+                for s in first..first + nd.count as usize {
+                    let [a, b, c] = self.corners[s];
+                    let q = closest_point_on_triangle(p, a, b, c);
+                    let d2 = (q - p).length_squared();
+                    if d2 < best_d2 {
+                        best_d2 = d2;
+                        best = (q, self.ids[s]);
+                    }
+                }
+            } else {
+                let (l, r) = (node + 1, nd.first as usize);
+                let (dl, dr) = (
+                    self.nodes[l].distance_squared(p),
+                    self.nodes[r].distance_squared(p),
+                );
+                let ((near, dn), (far, df)) = if dl <= dr {
+                    ((l, dl), (r, dr))
+                } else {
+                    ((r, dr), (l, dl))
+                };
+                if df < best_d2 {
+                    stack[top] = (far as u32, df);
+                    top += 1;
+                }
+                if dn < best_d2 {
+                    node = near;
+                    continue;
+                }
+            }
+            // Pop the next subtree that can still hold something nearer.
+            loop {
+                if top == 0 {
+                    return Some((best.0, best_d2.sqrt(), best.1));
+                }
+                top -= 1;
+                let (n, d2) = stack[top];
+                if d2 < best_d2 {
+                    node = n as usize;
+                    break;
+                }
+            }
+        }
+    }
+}
+
+/// Builds the subtree over `order` into `nodes` (exactly `node_count(order.len())` long, its
+/// root at `nodes[0]`, which has the global index `base`); `slot` is the global position of
+/// `order[0]` in leaf order. Returns the subtree's bounds.
+fn build(
+    nodes: &mut [Node],
+    base: usize,
+    order: &mut [u32],
+    slot: usize,
+    centroids: &[DVec3],
+    corners: &[[DVec3; 3]],
+) -> (DVec3, DVec3) {
+    let n = order.len();
+    if n <= LEAF_SIZE {
+        let (mut lo, mut hi) = (DVec3::INFINITY, DVec3::NEG_INFINITY);
+        for &t in order.iter() {
+            for &c in &corners[t as usize] {
+                lo = lo.min(c);
+                hi = hi.max(c);
+            }
+        }
+        nodes[0] = Node {
+            min: lo,
+            max: hi,
+            first: slot as u32,
+            count: n as u32,
+        };
+        return (lo, hi);
+    }
+    let (mut lo, mut hi) = (DVec3::INFINITY, DVec3::NEG_INFINITY);
+    for &t in order.iter() {
+        let c = centroids[t as usize];
+        lo = lo.min(c);
+        hi = hi.max(c);
+    }
+    let ext = hi - lo;
+    let axis = if ext.x >= ext.y && ext.x >= ext.z {
+        0
+    } else if ext.y >= ext.z {
+        1
+    } else {
+        2
+    };
+    let mid = n / 2;
+    order.select_nth_unstable_by(mid, |&a, &b| {
+        centroids[a as usize][axis].total_cmp(&centroids[b as usize][axis])
+    });
+    let (left_order, right_order) = order.split_at_mut(mid);
+    let (root, rest) = nodes.split_at_mut(1);
+    let (left_nodes, right_nodes) = rest.split_at_mut(node_count(mid));
+    let right_base = base + 1 + left_nodes.len();
+    let (l, r) = if n >= PARALLEL_CUTOFF {
+        rayon::join(
+            || build(left_nodes, base + 1, left_order, slot, centroids, corners),
+            || {
+                build(
+                    right_nodes,
+                    right_base,
+                    right_order,
+                    slot + mid,
+                    centroids,
+                    corners,
+                )
+            },
+        )
+    } else {
+        (
+            build(left_nodes, base + 1, left_order, slot, centroids, corners),
+            build(
+                right_nodes,
+                right_base,
+                right_order,
+                slot + mid,
+                centroids,
+                corners,
+            ),
+        )
+    };
+    let (lo, hi) = (l.0.min(r.0), l.1.max(r.1));
+    root[0] = Node {
+        min: lo,
+        max: hi,
+        first: right_base as u32,
+        count: 0,
+    };
+    (lo, hi)
+}
