@@ -111,12 +111,27 @@ pub fn closest_point_on_segment(p: DVec3, a: DVec3, b: DVec3) -> DVec3 {
 
 /// The point of the closed triangle (`a`, `b`, `c`) closest to `p`.
 ///
-/// Ericson's Voronoi-region method (Real-Time Collision Detection, 5.1.5): vertex regions,
-/// then edge regions, then the face. A degenerate triangle (collinear or coincident corners)
-/// has no face region; it is then the nearest of its three edges, so the answer is always
-/// finite for finite input.
+/// Well-shaped triangles take Ericson's Voronoi-region method (Real-Time Collision Detection,
+/// 5.1.5). Its region tests divide by `|ab x ac|^2`, which cancels for slivers, so a triangle
+/// whose corner at `a` has `sin^2 <= 1e-8` (every nearly degenerate triangle has) is handled
+/// by projecting on its plane and testing the projection against each edge with the explicit
+/// normal, else taking the nearest point of the three edges. Degenerate triangles (segments,
+/// points) thus get their exact nearest point, and the answer is finite for finite input.
 #[inline]
 pub fn closest_point_on_triangle(p: DVec3, a: DVec3, b: DVec3, c: DVec3) -> DVec3 {
+    let (ab, ac) = (b - a, c - a);
+    let n = ab.cross(ac);
+    let n2 = n.length_squared();
+    if n2 > 1e-8 * ab.length_squared() * ac.length_squared() {
+        closest_point_ericson(p, a, b, c)
+    } else {
+        closest_point_sliver(p, a, b, c, n, n2)
+    }
+}
+
+/// Ericson's region method; `a`, `b`, `c` must not be nearly collinear.
+#[inline]
+fn closest_point_ericson(p: DVec3, a: DVec3, b: DVec3, c: DVec3) -> DVec3 {
     let (ab, ac, ap) = (b - a, c - a, p - a);
     let (d1, d2) = (ab.dot(ap), ac.dot(ap));
     if d1 <= 0.0 && d2 <= 0.0 {
@@ -129,10 +144,7 @@ pub fn closest_point_on_triangle(p: DVec3, a: DVec3, b: DVec3, c: DVec3) -> DVec
     }
     let vc = d1 * d4 - d3 * d2;
     if vc <= 0.0 && d1 >= 0.0 && d3 <= 0.0 {
-        let den = d1 - d3;
-        if den > 0.0 {
-            return a + ab * (d1 / den);
-        }
+        return a + ab * (d1 / (d1 - d3));
     }
     let cp = p - c;
     let (d5, d6) = (ab.dot(cp), ac.dot(cp));
@@ -141,24 +153,25 @@ pub fn closest_point_on_triangle(p: DVec3, a: DVec3, b: DVec3, c: DVec3) -> DVec
     }
     let vb = d5 * d2 - d1 * d6;
     if vb <= 0.0 && d2 >= 0.0 && d6 <= 0.0 {
-        let den = d2 - d6;
-        if den > 0.0 {
-            return a + ac * (d2 / den);
-        }
+        return a + ac * (d2 / (d2 - d6));
     }
     let va = d3 * d6 - d5 * d4;
     if va <= 0.0 && (d4 - d3) >= 0.0 && (d5 - d6) >= 0.0 {
-        let den = (d4 - d3) + (d5 - d6);
-        if den > 0.0 {
-            return b + (c - b) * ((d4 - d3) / den);
-        }
+        return b + (c - b) * ((d4 - d3) / ((d4 - d3) + (d5 - d6)));
     }
     let den = va + vb + vc;
-    // `den` is |ab x ac|^2 in exact arithmetic; tiny or non-positive means no usable face.
-    if den > f64::MIN_POSITIVE && den.is_finite() {
-        let (v, w) = (vb / den, vc / den);
-        let q = a + ab * v + ac * w;
-        if q.is_finite() {
+    a + ab * (vb / den) + ac * (vc / den)
+}
+
+/// The nearest point of a sliver or degenerate triangle with normal `n` (`n2 = |n|^2`).
+#[inline]
+fn closest_point_sliver(p: DVec3, a: DVec3, b: DVec3, c: DVec3, n: DVec3, n2: f64) -> DVec3 {
+    if n2 > 0.0 {
+        let q = p - n * (n.dot(p - a) / n2);
+        let inside = (b - a).cross(q - a).dot(n) >= 0.0
+            && (c - b).cross(q - b).dot(n) >= 0.0
+            && (a - c).cross(q - c).dot(n) >= 0.0;
+        if inside && q.is_finite() {
             return q;
         }
     }

@@ -6,7 +6,7 @@
 //! uniformly by area with a ChaCha8 generator seeded from [`CompareOptions::seed`], one stream
 //! per chunk of samples so that the draw does not depend on the number of threads.
 
-use super::{compute, is_valid_triangle, par_chunked, Sum, SurfaceDistance};
+use super::{compute, is_valid_triangle, par_chunked, Metrics, QueryHint, Sum, SurfaceDistance};
 use crate::geom::{v3, DVec3};
 use crate::IndexedMesh;
 use rand::{Rng, SeedableRng};
@@ -16,10 +16,10 @@ use serde::Serialize;
 /// The fewest random samples per surface chosen automatically.
 pub const MIN_AUTO_SAMPLES: usize = 100_000;
 /// The most random samples per surface chosen automatically.
-pub const MAX_AUTO_SAMPLES: usize = 2_000_000;
+pub const MAX_AUTO_SAMPLES: usize = 1_000_000;
 
 /// Samples per chunk of work (and per random stream).
-const SAMPLE_CHUNK: usize = 1 << 12;
+const SAMPLE_CHUNK: usize = 1 << 16;
 
 /// How [`compare`] samples the surfaces.
 #[derive(Clone, Debug, PartialEq, Eq)]
@@ -87,14 +87,22 @@ pub struct Comparison {
 /// sample, all in parallel; two one-million-face meshes take a few seconds on two cores with
 /// the automatic sample count (see `tests/metrics_timing.rs`).
 pub fn compare(mesh: &IndexedMesh, reference: &IndexedMesh, opts: &CompareOptions) -> Comparison {
-    let ((m, r), (dm, dr)) = rayon::join(
-        || rayon::join(|| compute(mesh), || compute(reference)),
-        || {
-            rayon::join(
-                || SurfaceDistance::new(mesh),
-                || SurfaceDistance::new(reference),
-            )
-        },
+    let (m, r) = rayon::join(|| compute(mesh), || compute(reference));
+    compare_with_metrics(mesh, &m, reference, &r, opts)
+}
+
+/// [`compare`] for callers that already hold both meshes' [`Metrics`] (from [`compute`] on
+/// these same arrays), which it would otherwise compute again.
+pub fn compare_with_metrics(
+    mesh: &IndexedMesh,
+    m: &Metrics,
+    reference: &IndexedMesh,
+    r: &Metrics,
+    opts: &CompareOptions,
+) -> Comparison {
+    let (dm, dr) = rayon::join(
+        || SurfaceDistance::new(mesh),
+        || SurfaceDistance::new(reference),
     );
     let samples = opts.samples_for(mesh.triangles.len(), reference.triangles.len());
     let (to_ref, to_mesh) = rayon::join(
@@ -223,8 +231,9 @@ fn one_way(
             sum: Sum::default(),
             count: 0,
         };
+        let mut hint = QueryHint::default();
         for &p in &vertices[range] {
-            part.add(to.distance(p));
+            part.add(to.distance_with_hint(p, &mut hint));
         }
         part
     });
@@ -239,18 +248,28 @@ fn one_way(
             sum: Sum::default(),
             count: 0,
         };
-        for _ in range {
-            let f = if by_area {
-                let x = rng.random::<f64>() * total;
-                cdf.partition_point(|&c| c <= x).min(tris.len() - 1)
+        // Draw the chunk, then visit it in area order (= mesh order): each triangle lookup is a
+        // short forward search in the cumulative areas, and nearby queries reuse the last
+        // answer. Sorting iid draws does not change their distribution.
+        let mut draws: Vec<(f64, f64, f64)> = range
+            .map(|_| (rng.random::<f64>(), rng.random(), rng.random()))
+            .collect();
+        draws.sort_unstable_by(|x, y| x.0.total_cmp(&y.0).then(x.1.total_cmp(&y.1)));
+        let mut f = 0usize;
+        let draws = draws.into_iter().map(|(x, r1, r2)| {
+            if by_area {
+                f = next_at_or_after(&cdf, f, x * total);
             } else {
-                rng.random_range(0..tris.len())
-            };
+                f = ((x * tris.len() as f64) as usize).min(tris.len() - 1);
+            }
+            (f, r1, r2)
+        });
+        let mut hint = QueryHint::default();
+        for (f, r1, r2) in draws {
             let [a, b, c] = tris[f];
-            let (r1, r2): (f64, f64) = (rng.random(), rng.random());
             let s = r1.sqrt();
             let p = a * (1.0 - s) + b * (s * (1.0 - r2)) + c * (s * r2);
-            part.add(to.distance(p));
+            part.add(to.distance_with_hint(p, &mut hint));
         }
         part
     });
@@ -258,4 +277,18 @@ fn one_way(
         acc.merge(p);
     }
     acc
+}
+
+/// The first index `i >= from` with `cdf[i] > x` (clamped to the last one), by galloping: the
+/// cost is logarithmic in the distance walked, so a sorted batch costs O(k log(n / k)).
+fn next_at_or_after(cdf: &[f64], from: usize, x: f64) -> usize {
+    let last = cdf.len() - 1;
+    let (mut lo, mut step) = (from.min(last), 1usize);
+    let mut hi = lo;
+    while hi < last && cdf[hi] <= x {
+        lo = hi;
+        hi = (hi + step).min(last);
+        step *= 2;
+    }
+    (lo + cdf[lo..hi].partition_point(|&c| c <= x)).min(last)
 }

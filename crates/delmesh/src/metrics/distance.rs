@@ -59,9 +59,9 @@ impl Node {
 /// degenerate triangles (segments, points) stay in, since they are part of the surface.
 ///
 /// # Performance
-/// Building is O(n log n) and parallel (rayon); one million triangles take about a tenth of a
-/// second. A query costs O(log n) for points near the surface; it stays correct, but slows
-/// down, for points far from it.
+/// Building is O(n log n) and parallel (rayon): about half a second for one million triangles
+/// on two busy cores. A query costs O(log n) for points near the surface, under a microsecond
+/// at one million triangles; it stays exact, but slows down, for points far from it.
 ///
 /// # Example
 /// ```
@@ -146,15 +146,42 @@ impl SurfaceDistance {
     }
 
     /// The closest point of the surface to `p`, its distance, and the mesh index of the
-    /// triangle it lies on (on ties, the same one every time); `None` when the surface is empty
-    /// or `p` is not finite.
+    /// triangle it lies on (on ties, the same one every time); `None` when the surface is
+    /// empty or `p` is not finite.
     pub fn closest_point(&self, p: DVec3) -> Option<(DVec3, f64, u32)> {
+        self.nearest(p, None)
+            .map(|(q, d2, slot)| (q, d2.sqrt(), self.ids[slot]))
+    }
+
+    /// [`distance`](Self::distance) for a stream of nearby points: `hint` remembers where the
+    /// last answer was, and its triangle's distance bounds the search for the next point.
+    /// The result is exactly the same distance; only the work changes. Sorting queries
+    /// spatially (mesh order is usually good enough) makes a hint pay off.
+    #[inline]
+    pub fn distance_with_hint(&self, p: DVec3, hint: &mut QueryHint) -> f64 {
+        match self.nearest(p, hint.0.map(|s| s as usize)) {
+            Some((_, d2, slot)) => {
+                hint.0 = Some(slot as u32);
+                d2.sqrt()
+            }
+            None => f64::INFINITY,
+        }
+    }
+
+    /// The nearest point, its squared distance and its triangle slot.
+    fn nearest(&self, p: DVec3, hint: Option<usize>) -> Option<(DVec3, f64, usize)> {
         if self.nodes.is_empty() || !p.is_finite() {
             return None;
         }
-        let mut best_d2 = f64::INFINITY;
-        let mut best = (p, u32::MAX);
-        // The median split keeps the depth at most log2(n) + 1, so this stack cannot overflow.
+        let (mut best_d2, mut best) = (f64::INFINITY, (p, usize::MAX));
+        if let Some(s) = hint.filter(|&s| s < self.corners.len()) {
+            let [a, b, c] = self.corners[s];
+            let q = closest_point_on_triangle(p, a, b, c);
+            best_d2 = (q - p).length_squared();
+            best = (q, s);
+        }
+        // The median split keeps the depth at most log2(n) + 1, and the stack holds at most
+        // one sibling per level, so it cannot overflow.
         let mut stack: [(u32, f64); 72] = [(0, 0.0); 72];
         let mut top = 0usize;
         let mut node = 0usize;
@@ -168,7 +195,7 @@ impl SurfaceDistance {
                     let d2 = (q - p).length_squared();
                     if d2 < best_d2 {
                         best_d2 = d2;
-                        best = (q, self.ids[s]);
+                        best = (q, s);
                     }
                 }
             } else {
@@ -194,7 +221,8 @@ impl SurfaceDistance {
             // Pop the next subtree that can still hold something nearer.
             loop {
                 if top == 0 {
-                    return Some((best.0, best_d2.sqrt(), best.1));
+                    // Every box of a non-empty tree is finite, so something was found.
+                    return (best.1 != usize::MAX).then_some((best.0, best_d2, best.1));
                 }
                 top -= 1;
                 let (n, d2) = stack[top];
@@ -206,6 +234,12 @@ impl SurfaceDistance {
         }
     }
 }
+
+/// Where the last query of a stream ended, for [`SurfaceDistance::distance_with_hint`].
+/// Start from `QueryHint::default()`; a hint from another `SurfaceDistance` is harmless (it
+/// only costs a wasted bound).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct QueryHint(Option<u32>);
 
 /// Builds the subtree over `order` into `nodes` (exactly `node_count(order.len())` long, its
 /// root at `nodes[0]`, which has the global index `base`); `slot` is the global position of

@@ -19,8 +19,10 @@ mod compare;
 mod distance;
 mod topology;
 
-pub use compare::{compare, CompareOptions, Comparison, MAX_AUTO_SAMPLES, MIN_AUTO_SAMPLES};
-pub use distance::{SurfaceDistance, LEAF_SIZE};
+pub use compare::{
+    compare, compare_with_metrics, CompareOptions, Comparison, MAX_AUTO_SAMPLES, MIN_AUTO_SAMPLES,
+};
+pub use distance::{QueryHint, SurfaceDistance, LEAF_SIZE};
 
 use crate::geom::{cot_at, is_nld, shape_quality, signed_volume, triangle_angles, v3, DVec3};
 use crate::IndexedMesh;
@@ -125,9 +127,12 @@ pub struct Report {
 impl Report {
     /// Measures `mesh`, and compares it with `reference` when given.
     pub fn new(mesh: &IndexedMesh, reference: Option<&IndexedMesh>, opts: &CompareOptions) -> Self {
+        let metrics = compute(mesh);
+        let comparison =
+            reference.map(|r| compare_with_metrics(mesh, &metrics, r, &compute(r), opts));
         Self {
-            metrics: compute(mesh),
-            comparison: reference.map(|r| compare(mesh, r, opts)),
+            metrics,
+            comparison,
         }
     }
 

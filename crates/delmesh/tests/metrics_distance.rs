@@ -1,0 +1,221 @@
+//! Point-to-surface distances and the Hausdorff comparison.
+
+mod metrics_fixtures;
+
+use delmesh::geom::{closest_point_on_triangle, DVec3};
+use delmesh::metrics::{compare, CompareOptions, SurfaceDistance};
+use delmesh::IndexedMesh;
+use metrics_fixtures::*;
+
+fn p3(p: [f64; 3]) -> DVec3 {
+    DVec3::from_array(p)
+}
+
+fn opts(samples: usize, seed: u64) -> CompareOptions {
+    CompareOptions { samples, seed }
+}
+
+#[test]
+fn closest_point_on_triangle_is_never_beaten_by_a_dense_sample() {
+    let mut k = 0u64;
+    let mut rnd = || {
+        k += 1;
+        4.0 * hash01(k) - 2.0
+    };
+    for case in 0..400 {
+        let mut tri = [DVec3::ZERO; 3];
+        for c in &mut tri {
+            *c = DVec3::new(rnd(), rnd(), rnd());
+        }
+        // Some triangles are degenerate (collinear, coincident corners) or slivers.
+        match case % 8 {
+            1 => tri[2] = tri[0] + 0.4 * (tri[1] - tri[0]) + DVec3::new(0.0, 0.0, 1e-6),
+            3 => tri[2] = tri[0] + 0.7 * (tri[1] - tri[0]),
+            5 => tri[2] = tri[0] + 1.6 * (tri[1] - tri[0]) + DVec3::new(1e-9, 0.0, 0.0),
+            7 => tri[2] = tri[1],
+            _ => {}
+        }
+        let p = DVec3::new(rnd(), rnd(), rnd());
+        let q = closest_point_on_triangle(p, tri[0], tri[1], tri[2]);
+        assert!(q.is_finite());
+        let d = (q - p).length();
+        let n = 60;
+        let mut best = f64::INFINITY;
+        for i in 0..=n {
+            for j in 0..=n - i {
+                let (u, v) = (i as f64 / n as f64, j as f64 / n as f64);
+                let s = tri[0] + u * (tri[1] - tri[0]) + v * (tri[2] - tri[0]);
+                let ds = (s - p).length();
+                assert!(d <= ds + 1e-12, "case {case}: {d} > sampled {ds}");
+                best = best.min(ds);
+            }
+        }
+        // The grid is within a spacing of the true closest point.
+        let longest = (tri[1] - tri[0]).length().max((tri[2] - tri[0]).length());
+        assert!(best - d <= 2.0 * longest / n as f64 + 1e-12, "case {case}");
+    }
+}
+
+/// The brute-force distance to a mesh.
+fn brute(m: &IndexedMesh, p: DVec3) -> f64 {
+    m.triangles
+        .iter()
+        .map(|t| {
+            let [a, b, c] = t.map(|i| p3(m.positions[i as usize]));
+            (closest_point_on_triangle(p, a, b, c) - p).length()
+        })
+        .fold(f64::INFINITY, f64::min)
+}
+
+#[test]
+fn bvh_query_matches_brute_force() {
+    let mut sphere = jitter(&uv_sphere(20, 30, 1.0, [0.3, 0.0, -0.2]), 0.02);
+    // Degenerate triangles belong to the surface too.
+    sphere.positions.push([3.0, 0.0, 0.0]);
+    sphere.positions.push([4.0, 0.0, 0.0]);
+    let (a, b) = (
+        sphere.positions.len() as u32 - 2,
+        sphere.positions.len() as u32 - 1,
+    );
+    sphere.triangles.push([a, b, b]);
+    sphere.triangles.push([a, a, b]);
+    let surface = SurfaceDistance::new(&sphere);
+    assert_eq!(surface.len(), sphere.triangles.len());
+    for k in 0..2000u64 {
+        let scale = if k % 2 == 0 { 1.5 } else { 6.0 };
+        let p = DVec3::new(
+            scale * (2.0 * hash01(3 * k) - 1.0),
+            scale * (2.0 * hash01(3 * k + 1) - 1.0),
+            scale * (2.0 * hash01(3 * k + 2) - 1.0),
+        );
+        let (q, d, f) = surface.closest_point(p).expect("not empty");
+        let expected = brute(&sphere, p);
+        assert!((d - expected).abs() <= 1e-14, "{d} vs {expected} at {p}");
+        assert!(((q - p).length() - d).abs() <= 1e-14);
+        let [ta, tb, tc] = sphere.triangles[f as usize].map(|i| p3(sphere.positions[i as usize]));
+        let on = closest_point_on_triangle(p, ta, tb, tc);
+        assert!(
+            ((on - p).length() - d).abs() <= 1e-14,
+            "triangle {f} is not the nearest"
+        );
+    }
+    // The points of the segment-like triangles are on the surface.
+    assert_eq!(surface.distance(DVec3::new(3.5, 0.0, 0.0)), 0.0);
+}
+
+#[test]
+fn empty_surface_has_infinite_distance() {
+    let s = SurfaceDistance::new(&IndexedMesh::default());
+    assert!(s.is_empty());
+    assert_eq!(s.distance(DVec3::ZERO), f64::INFINITY);
+    assert!(s.closest_point(DVec3::ONE).is_none());
+    // Out-of-range triangles are left out rather than read.
+    let bad = mesh(vec![[0.0; 3]], vec![[0, 1, 2]]);
+    assert!(SurfaceDistance::new(&bad).is_empty());
+    let c = compare(&unit_cube(), &IndexedMesh::default(), &opts(100, 1));
+    assert_eq!(c.hausdorff, f64::INFINITY);
+    let both = compare(
+        &IndexedMesh::default(),
+        &IndexedMesh::default(),
+        &opts(100, 1),
+    );
+    assert_eq!((both.hausdorff, both.mean_distance), (0.0, 0.0));
+}
+
+#[test]
+fn mesh_is_at_distance_zero_from_itself() {
+    for m in [
+        unit_cube(),
+        jitter(&uv_sphere(30, 40, 2.0, [1.0, 2.0, 3.0]), 0.01),
+        jitter(&torus(40, 16, 3.0, 1.0), 0.02),
+    ] {
+        let c = compare(&m, &m, &opts(20_000, 7));
+        let diag = delmesh::metrics::compute(&m).bbox_diagonal;
+        assert!(c.hausdorff <= 1e-12 * diag, "{}", c.hausdorff);
+        assert!(c.mean_distance <= 1e-12 * diag);
+        assert_eq!(c.delta_r, Some(0.0));
+        assert_eq!(c.volume_change_rel, Some(0.0));
+        assert_eq!(c.area_change_rel, 0.0);
+        assert_eq!(c.samples_per_surface, 20_000);
+    }
+}
+
+#[test]
+fn cube_scaled_about_its_centre_is_at_the_corner_offset() {
+    let cube = unit_cube();
+    let s = 1.01;
+    let big = map_positions(&cube, |p| p.map(|c| 0.5 + s * (c - 0.5)));
+    let c = compare(&big, &cube, &opts(50_000, 3));
+    // Big corners are 0.005 out along each axis from the small cube's corners: 0.005 sqrt 3.
+    // From the small cube, every point is 0.005 from the big one: the max is the corners'.
+    let expected = 0.005 * 3f64.sqrt();
+    assert!((c.hausdorff - expected).abs() <= 1e-9, "{}", c.hausdorff);
+    assert!((c.hausdorff_rel - expected / 3f64.sqrt()).abs() <= 1e-9);
+    // Samples are at least 0.005 away (the face offset), at most the corner offset.
+    assert!(c.mean_distance >= 0.005 - 1e-12 && c.mean_distance < expected);
+    assert!((c.delta_r.expect("closed") - (1.0 - 1.0 / s)).abs() <= 1e-12);
+    assert!((c.volume_change_rel.expect("closed") - (s * s * s - 1.0)).abs() <= 1e-12);
+    assert!((c.area_change_rel - (s * s - 1.0)).abs() <= 1e-12);
+    // Swapping the roles keeps the Hausdorff distance, changes the normalisation.
+    let r = compare(&cube, &big, &opts(50_000, 3));
+    assert!((r.hausdorff - expected).abs() <= 1e-9);
+    assert!((r.hausdorff_rel - expected / (s * 3f64.sqrt())).abs() <= 1e-9);
+}
+
+#[test]
+fn plane_patch_translated_along_its_normal_is_at_that_distance() {
+    let patch = grid(10);
+    for d in [1e-3, 0.25, 3.0] {
+        let moved = map_positions(&patch, |p| [p[0], p[1], p[2] + d]);
+        let c = compare(&moved, &patch, &opts(10_000, 11));
+        assert!((c.hausdorff - d).abs() <= 1e-12, "{} vs {d}", c.hausdorff);
+        assert!(
+            (c.mean_distance - d).abs() <= 1e-12,
+            "{} vs {d}",
+            c.mean_distance
+        );
+        let diag = 200f64.sqrt();
+        assert!((c.mean_distance_rel - d / diag).abs() <= 1e-12);
+        assert_eq!(c.delta_r, None);
+        assert_eq!(c.volume_change_rel, None);
+        assert!(c.area_change_rel.abs() <= 1e-12);
+    }
+}
+
+#[test]
+fn same_seed_same_numbers_any_thread_count() {
+    let a = jitter(&uv_sphere(24, 32, 1.0, [0.0; 3]), 0.03);
+    let b = uv_sphere(24, 32, 1.0, [0.0; 3]);
+    let o = opts(30_000, 42);
+    let first = compare(&a, &b, &o);
+    assert_eq!(first, compare(&a, &b, &o));
+    let single = rayon::ThreadPoolBuilder::new()
+        .num_threads(1)
+        .build()
+        .expect("thread pool");
+    assert_eq!(first, single.install(|| compare(&a, &b, &o)));
+    assert_eq!(
+        delmesh::metrics::compute(&a),
+        single.install(|| delmesh::metrics::compute(&a))
+    );
+    // Another seed draws other points: the mean moves, the vertex-attained max may not.
+    let other = compare(&a, &b, &opts(30_000, 43));
+    assert_ne!(first.mean_distance, other.mean_distance);
+    assert!((first.mean_distance - other.mean_distance).abs() < 0.05 * first.mean_distance);
+}
+
+#[test]
+fn automatic_sample_count_follows_the_face_count() {
+    let o = CompareOptions::default();
+    assert_eq!(o.samples, 0);
+    assert_eq!(o.samples_for(10, 20), delmesh::metrics::MIN_AUTO_SAMPLES);
+    assert_eq!(o.samples_for(100_000, 30_000), 400_000);
+    assert_eq!(o.samples_for(200_000, 30_000), 800_000);
+    assert_eq!(
+        o.samples_for(10_000_000, 1),
+        delmesh::metrics::MAX_AUTO_SAMPLES
+    );
+    assert_eq!(opts(5, 0).samples_for(1_000_000, 1), 5);
+    let c = compare(&unit_cube(), &unit_cube(), &o);
+    assert_eq!(c.samples_per_surface, delmesh::metrics::MIN_AUTO_SAMPLES);
+}
