@@ -484,3 +484,63 @@ fn report_json_has_the_documented_top_level_keys() {
     assert!(alone.get("hausdorff").is_none());
     assert_eq!(alone["genus"], 0);
 }
+
+/// Edge counts, NLD edges and negative cotan weights the plain way: a map per edge.
+fn naive_edges(m: &IndexedMesh) -> (usize, usize, usize, usize, f64) {
+    use delmesh::geom::{cot_at, is_nld, opposite_angle_sum, DVec3};
+    use std::collections::HashMap;
+    let p = |i: u32| DVec3::from_array(m.positions[i as usize]);
+    let mut map: HashMap<(u32, u32), Vec<u32>> = HashMap::new();
+    for t in &m.triangles {
+        for k in 0..3 {
+            let (u, v, o) = (t[k], t[(k + 1) % 3], t[(k + 2) % 3]);
+            map.entry((u.min(v), u.max(v))).or_default().push(o);
+        }
+    }
+    let (mut boundary, mut nld, mut negative, mut max_sum) = (0, 0, 0, 0.0f64);
+    for (&(u, v), opp) in &map {
+        match opp.as_slice() {
+            [o] => {
+                boundary += 1;
+                negative += usize::from(cot_at(p(*o), p(u), p(v)) < 0.0);
+            }
+            [o1, o2] => {
+                let s = opposite_angle_sum(p(u), p(v), p(*o1), p(*o2));
+                nld += usize::from(is_nld(s));
+                max_sum = max_sum.max(s);
+                negative +=
+                    usize::from(cot_at(p(*o1), p(u), p(v)) + cot_at(p(*o2), p(u), p(v)) < 0.0);
+            }
+            _ => {}
+        }
+    }
+    (map.len(), boundary, nld, negative, max_sum)
+}
+
+#[test]
+fn edge_counts_agree_with_a_naive_edge_map() {
+    let mut holed = jitter(&uv_sphere(30, 40, 1.0, [0.0; 3]), 0.03);
+    // Remove every 17th face: boundaries, and bow-ties where two holes touch.
+    holed.triangles = holed
+        .triangles
+        .iter()
+        .enumerate()
+        .filter(|(f, _)| f % 17 != 0)
+        .map(|(_, t)| *t)
+        .collect();
+    for m in [
+        holed,
+        jitter(&grid(40), 0.3),
+        jitter(&torus(50, 20, 3.0, 1.0), 0.05),
+    ] {
+        let (edges, boundary, nld, negative, max_sum) = naive_edges(&m);
+        let got = compute(&m);
+        assert_eq!(got.edges, edges);
+        assert_eq!(got.boundary_edges, boundary);
+        assert!(nld > 0, "fixture should have NLD edges");
+        assert_eq!(got.nld_edges, nld);
+        assert_eq!(got.negative_cotan_weights, negative);
+        assert_close(got.max_angle_sum, max_sum, 1e-15);
+        assert_consistent(&got);
+    }
+}

@@ -118,3 +118,41 @@ fn time_single_thread_queries() {
         eprintln!("compute, 1 thread: {:?} ({})", t.elapsed(), m.edges);
     });
 }
+
+/// The scenario parry3d-f64 0.31 was timed on before choosing a hand-written hierarchy (see
+/// `metrics/distance.rs`): a 708 x 708 height field, one million points 0.001 above it.
+#[test]
+#[ignore = "timing run; use --release --ignored --nocapture"]
+fn time_height_field_queries() {
+    use delmesh::geom::DVec3;
+    use rayon::prelude::*;
+    let n = 708usize;
+    let mut positions = Vec::new();
+    for i in 0..=n {
+        for j in 0..=n {
+            let (x, y) = (i as f64 / n as f64, j as f64 / n as f64);
+            positions.push([x, y, 0.1 * (7.0 * x).sin() * (5.0 * y).cos()]);
+        }
+    }
+    let id = |i: usize, j: usize| (i * (n + 1) + j) as u32;
+    let mut triangles = Vec::new();
+    for i in 0..n {
+        for j in 0..n {
+            triangles.push([id(i, j), id(i + 1, j), id(i + 1, j + 1)]);
+            triangles.push([id(i, j), id(i + 1, j + 1), id(i, j + 1)]);
+        }
+    }
+    let m = mesh(positions, triangles);
+    let t = Instant::now();
+    let s = SurfaceDistance::new(&m);
+    eprintln!("{} faces: build {:?}", m.triangles.len(), t.elapsed());
+    let q: Vec<DVec3> = (0..1_000_000usize)
+        .map(|k| {
+            let (x, y) = ((k as f64 * 0.618034) % 1.0, (k as f64 * 0.7548777) % 1.0);
+            DVec3::new(x, y, 0.1 * (7.0 * x).sin() * (5.0 * y).cos() + 0.001)
+        })
+        .collect();
+    let t = Instant::now();
+    let sum: f64 = q.par_iter().map(|&p| s.distance(p)).sum();
+    eprintln!("1M queries {:?} sum {sum}", t.elapsed());
+}

@@ -84,8 +84,10 @@ pub struct Comparison {
 ///
 /// # Performance
 /// Builds a [`SurfaceDistance`] for each mesh and runs one exact nearest-point query per
-/// sample, all in parallel; two one-million-face meshes take a few seconds on two cores with
-/// the automatic sample count (see `tests/metrics_timing.rs`).
+/// sample (about 0.7 us each near the surface at 1M triangles), all in parallel. Two
+/// one-million-face tori with the automatic 1M samples per surface: 4.3 s through
+/// [`compare_with_metrics`], 7 s with the two `compute` calls, measured on two cores shared
+/// with other builds (about 4 s of CPU in all; see `tests/metrics_timing.rs`).
 pub fn compare(mesh: &IndexedMesh, reference: &IndexedMesh, opts: &CompareOptions) -> Comparison {
     let (m, r) = rayon::join(|| compute(mesh), || compute(reference));
     compare_with_metrics(mesh, &m, reference, &r, opts)

@@ -2,18 +2,23 @@
 //!
 //! # Why hand-written and not parry3d-f64
 //!
-//! parry3d-f64 0.31 was evaluated first: its `TriMesh` builds a BVH and projects points
-//! exactly, and it handles collinear triangles (it projects on their longest edge). It was
-//! rejected on measurement, in a scratch crate on this 2-core machine: it adds about thirty
-//! crates (simba, wide, glamx with a second glam version, spade, rstar, ...) and 70 s to a
-//! cold release build, and one million parallel `distance_to_local_point` queries against a
-//! one-million-triangle height field took 22 s, far from the budget of `compare` (two 1M-face
-//! meshes in a few seconds). The hierarchy below is about 200 lines: a median split on the
-//! longest axis of the centroids (balanced, so its node layout is known in advance and both
-//! halves build in parallel in place), leaves of at most [`LEAF_SIZE`] triangles, and a
-//! pruned depth-first nearest query that visits the nearer child first. The per-triangle
-//! test is [`geom::closest_point_on_triangle`] (Ericson's region method, with a fallback to
-//! the edges for degenerate triangles).
+//! parry3d-f64 0.31 was evaluated first, in a scratch crate on this 2-core machine: its
+//! `TriMesh` builds a BVH and projects points exactly, and it handles collinear triangles (it
+//! projects them on their longest edge). On the same 1M-triangle height field and the same one
+//! million points 0.001 above it (`time_height_field_queries` in `tests/metrics_timing.rs`),
+//! parry's `distance_to_local_point` and [`SurfaceDistance::distance`] gave the same sum of
+//! distances to the last digit, in 4.2 s for parry and 3.1 s here (rayon, both on a loaded
+//! machine); builds took 0.58 s and 0.35 s. So speed did not decide; weight did. parry brings
+//! about thirty crates (simba, wide, glamx with a second glam version, spade, rstar, ...)
+//! and 70 s to a cold release build for the one query we need, while the hierarchy below is
+//! about 250 lines that we control: query hints for coherent streams, thread-count-independent
+//! results, and a sliver-robust triangle test that our own tests pin down.
+//!
+//! The hierarchy: a median split on the longest axis of the centroids (balanced, so the node
+//! layout is known in advance and both halves build in parallel, in place), leaves of at most
+//! [`LEAF_SIZE`] triangles, and a pruned depth-first nearest query that visits the nearer child
+//! first. The per-triangle test is [`geom::closest_point_on_triangle`] (Ericson's region
+//! method; slivers and degenerate triangles go through the plane projection or their edges).
 //!
 //! [`geom::closest_point_on_triangle`]: crate::geom::closest_point_on_triangle
 

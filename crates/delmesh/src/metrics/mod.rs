@@ -293,9 +293,10 @@ fn finite_or_zero(x: f64) -> f64 {
 /// Measures a mesh. Never panics, whatever the arrays hold (see the module doc).
 ///
 /// # Performance
-/// O(n log n): one parallel sort of the `3F` corner edges, parallel passes over faces and
-/// edges, and three union-find passes run side by side. About a third of a second for one
-/// million faces on two cores (release build; see `tests/metrics_timing.rs`).
+/// O(n): a bucket sort of the `3F` corner edges, parallel passes over faces and edges, and
+/// three union-find passes run side by side. One million faces (a closed torus): 0.23 s on one
+/// thread, 0.5 s with two threads on a machine shared with other builds (release; see
+/// `tests/metrics_timing.rs`).
 pub fn compute(mesh: &IndexedMesh) -> Metrics {
     let pos = &mesh.positions;
     let tris = &mesh.triangles;
@@ -364,7 +365,7 @@ pub fn compute(mesh: &IndexedMesh) -> Metrics {
     }
 
     // Edges.
-    let table = EdgeTable::new(tris, &valid);
+    let table = EdgeTable::new(tris, &valid, n_vertices);
     let n_edges = table.len();
     let corner = |c: u64| -> (usize, usize) { ((c / 3) as usize, (c % 3) as usize) };
     let edge_parts: Vec<EdgeAcc> = par_chunked(n_edges, CHUNK, |_, range| {

@@ -2,8 +2,11 @@
 //!
 //! No halfedge mesh is involved, on purpose: these counts are an independent cross-check of
 //! `mesh::Mesh`. Every face corner `3f + k` contributes the edge from `t[k]` to `t[(k + 1) % 3]`,
-//! keyed by its sorted endpoints; sorting the keys (rayon `par_sort_unstable`) makes every
-//! undirected edge one run of equal keys, whose length is its number of faces.
+//! keyed by its sorted endpoints; sorting the keys makes every undirected edge one run of equal
+//! keys, whose length is its number of faces. The sort is a counting sort on the smaller
+//! endpoint (O(n), two sequential passes) followed by a sort of each vertex's short bucket, in
+//! parallel over vertex ranges: 3-4x faster than `par_sort_unstable` of the 3F entries, with the
+//! same, fully deterministic, order.
 
 use rayon::prelude::*;
 
@@ -19,21 +22,61 @@ pub(crate) struct EdgeTable {
 }
 
 impl EdgeTable {
-    /// Builds the table over the triangles for which `valid(f)` holds.
-    pub fn new(triangles: &[[u32; 3]], valid: &[bool]) -> Self {
-        let mut entries: Vec<EdgeEntry> = triangles
-            .par_iter()
-            .zip(valid.par_iter())
+    /// Builds the table over the triangles for which `valid[f]` holds; every index of a valid
+    /// triangle is below `n_vertices`.
+    pub fn new(triangles: &[[u32; 3]], valid: &[bool], n_vertices: usize) -> Self {
+        let key = |t: &[u32; 3], k: usize| {
+            let (u, v) = (t[k], t[(k + 1) % 3]);
+            (u64::from(u.min(v)) << 32) | u64::from(u.max(v))
+        };
+        // Counting sort by the smaller endpoint.
+        let mut offsets = vec![0usize; n_vertices + 1];
+        for (t, _) in triangles.iter().zip(valid).filter(|(_, &ok)| ok) {
+            for k in 0..3 {
+                offsets[(key(t, k) >> 32) as usize + 1] += 1;
+            }
+        }
+        for v in 0..n_vertices {
+            offsets[v + 1] += offsets[v];
+        }
+        let mut entries: Vec<EdgeEntry> = vec![(0, 0); offsets[n_vertices]];
+        let mut next = offsets.clone();
+        for (f, (t, _)) in triangles
+            .iter()
+            .zip(valid)
             .enumerate()
-            .flat_map_iter(|(f, (t, &ok))| {
-                (0..3usize).filter(move |_| ok).map(move |k| {
-                    let (u, v) = (t[k], t[(k + 1) % 3]);
-                    let key = (u64::from(u.min(v)) << 32) | u64::from(u.max(v));
-                    (key, 3 * f as u64 + k as u64)
-                })
-            })
-            .collect();
-        entries.par_sort_unstable();
+            .filter(|(_, (_, &ok))| ok)
+        {
+            for k in 0..3 {
+                let e = key(t, k);
+                let slot = &mut next[(e >> 32) as usize];
+                entries[*slot] = (e, 3 * f as u64 + k as u64);
+                *slot += 1;
+            }
+        }
+        // Sort each bucket, in parallel over ranges of vertices.
+        const VERTICES_PER_TASK: usize = 1 << 14;
+        let mut pieces: Vec<&mut [EdgeEntry]> = Vec::new();
+        let mut rest: &mut [EdgeEntry] = &mut entries;
+        let mut v0 = 0usize;
+        while v0 < n_vertices {
+            let v1 = (v0 + VERTICES_PER_TASK).min(n_vertices);
+            let (piece, tail) = rest.split_at_mut(offsets[v1] - offsets[v0]);
+            pieces.push(piece);
+            rest = tail;
+            v0 = v1;
+        }
+        pieces.into_par_iter().enumerate().for_each(|(i, piece)| {
+            let v0 = i * VERTICES_PER_TASK;
+            let v1 = (v0 + VERTICES_PER_TASK).min(n_vertices);
+            let base = offsets[v0];
+            for v in v0..v1 {
+                let bucket = &mut piece[offsets[v] - base..offsets[v + 1] - base];
+                if bucket.len() > 1 {
+                    bucket.sort_unstable();
+                }
+            }
+        });
         let mut starts: Vec<usize> = (0..entries.len())
             .into_par_iter()
             .filter(|&i| i == 0 || entries[i].0 != entries[i - 1].0)
