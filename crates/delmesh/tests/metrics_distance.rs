@@ -70,15 +70,15 @@ fn brute(m: &IndexedMesh, p: DVec3) -> f64 {
 #[test]
 fn bvh_query_matches_brute_force() {
     let mut sphere = jitter(&uv_sphere(20, 30, 1.0, [0.3, 0.0, -0.2]), 0.02);
-    // Degenerate triangles belong to the surface too.
+    // Degenerate triangles belong to the surface too: collinear, and with two equal corners.
     sphere.positions.push([3.0, 0.0, 0.0]);
     sphere.positions.push([4.0, 0.0, 0.0]);
-    let (a, b) = (
-        sphere.positions.len() as u32 - 2,
-        sphere.positions.len() as u32 - 1,
-    );
-    sphere.triangles.push([a, b, b]);
-    sphere.triangles.push([a, a, b]);
+    sphere.positions.push([3.25, 0.0, 0.0]);
+    sphere.positions.push([4.0, 0.0, 0.0]);
+    let n = sphere.positions.len() as u32;
+    let (a, b, c, d) = (n - 4, n - 3, n - 2, n - 1);
+    sphere.triangles.push([a, b, c]);
+    sphere.triangles.push([a, b, d]);
     let surface = SurfaceDistance::new(&sphere);
     assert_eq!(surface.len(), sphere.triangles.len());
     for k in 0..2000u64 {
@@ -109,8 +109,8 @@ fn empty_surface_has_infinite_distance() {
     assert!(s.is_empty());
     assert_eq!(s.distance(DVec3::ZERO), f64::INFINITY);
     assert!(s.closest_point(DVec3::ONE).is_none());
-    // Out-of-range triangles are left out rather than read.
-    let bad = mesh(vec![[0.0; 3]], vec![[0, 1, 2]]);
+    // Out-of-range and repeated-index triangles are left out rather than read.
+    let bad = mesh(vec![[0.0; 3], [1.0; 3]], vec![[0, 1, 2], [0, 1, 1]]);
     assert!(SurfaceDistance::new(&bad).is_empty());
     let c = compare(&unit_cube(), &IndexedMesh::default(), &opts(100, 1));
     assert_eq!(c.hausdorff, f64::INFINITY);

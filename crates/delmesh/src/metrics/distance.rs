@@ -60,8 +60,10 @@ impl Node {
 
 /// A surface prepared for exact closest-point queries: build once, query from many threads.
 ///
-/// Triangles whose indices are out of range or whose corners are not finite are left out;
-/// degenerate triangles (segments, points) stay in, since they are part of the surface.
+/// Triangle rows that [`compute`](super::compute) counts as invalid (an index out of range or
+/// repeated) and triangles with a non-finite corner are left out; geometrically degenerate
+/// triangles (distinct vertices at collinear or equal positions) stay in, since they are part
+/// of the surface.
 ///
 /// # Performance
 /// Building is O(n log n) and parallel (rayon): about half a second for one million triangles
@@ -105,7 +107,7 @@ impl SurfaceDistance {
         let mut corners: Vec<[DVec3; 3]> = Vec::with_capacity(mesh.triangles.len());
         let mut ids: Vec<u32> = Vec::with_capacity(mesh.triangles.len());
         for (f, t) in mesh.triangles.iter().enumerate() {
-            if t.iter().any(|&i| i as usize >= n_vertices) {
+            if !super::is_valid_triangle(t, n_vertices) {
                 continue;
             }
             let c = t.map(|i| v3(mesh.positions[i as usize]));
