@@ -38,6 +38,11 @@ fn check(name: &str, input: &IndexedMesh, opts: &ConstructOptions) -> ConstructR
     assert!(r.is_complete(), "{name}: {}", r.summary());
     let out = m.to_indexed();
     assert_eq!(count_nld(&out), 0, "{name}");
+    assert_eq!(
+        delmesh::metrics::compute(&out).nld_edges,
+        0,
+        "{name}: metrics recount"
+    );
     assert_eq!(r.nld_after, 0, "{name}");
     assert_eq!(
         m.euler_characteristic(),
@@ -45,9 +50,8 @@ fn check(name: &str, input: &IndexedMesh, opts: &ConstructOptions) -> ConstructR
         "{name}: Euler characteristic"
     );
     assert_eq!(m.n_boundary_loops(), loops, "{name}: boundary loops");
-    if let Some(h) = r.hausdorff_rel {
-        assert!(h <= 1e-3, "{name}: Hausdorff {h} of the diagonal");
-    }
+    let h = r.hausdorff_rel.expect("measured by default");
+    assert!(h <= 1e-3, "{name}: Hausdorff {h} of the diagonal");
     assert!(
         r.guard_error_rel <= opts.max_hausdorff_rel + 1e-15,
         "{name}"
@@ -131,9 +135,8 @@ fn exact_mode_on_a_perturbed_sphere_keeps_the_surface() {
         assert_eq!(a, b, "an original vertex moved");
     }
     assert_eq!(count_nld(&out), 0);
-    if let Some(h) = r.hausdorff_rel {
-        assert!(h < 1e-9, "exact mode moved the surface by {h}");
-    }
+    let h = r.hausdorff_rel.expect("measured by default");
+    assert!(h < 1e-9, "exact mode moved the surface by {h}");
 }
 
 fn meshes_dir() -> Option<PathBuf> {

@@ -287,6 +287,26 @@ fn a_too_small_budget_stops_short_and_says_so() {
     m.validate().expect("valid mesh");
 }
 
+/// A jittered grid whose one nearly collinear triangle is folded over in the plane: with no
+/// collapses and no flips, splitting alone refines towards the fold without end. The split
+/// floor stops it; the report says so, the mesh stays valid and the surface unmoved.
+#[test]
+fn a_folded_input_stops_short_at_the_split_floor_in_exact_mode() {
+    let input = height_field(7, 3076, 0.427881755368582, 1.0);
+    let mut m = Mesh::from_indexed(&input).expect("valid");
+    let r = construct(&mut m, &exact_opts()).expect("runs");
+    assert!(!r.is_complete());
+    assert!(r.stuck > 0 && r.nld_after > 0, "{}", r.summary());
+    assert!(r.stopped_short.is_some());
+    assert!(r.insertions < 1000, "{}", r.summary());
+    m.validate().expect("valid mesh");
+    check_exact(&input, &m.to_indexed(), false, 1e-12);
+    // The default options (coplanar flips, collapses) handle it.
+    let mut m = Mesh::from_indexed(&input).expect("valid");
+    let r = construct(&mut m, &ConstructOptions::default()).expect("runs");
+    assert!(r.is_complete(), "{}", r.summary());
+}
+
 #[test]
 fn bad_options_are_errors_not_panics() {
     let mut m = Mesh::from_indexed(&height_field(3, 1, 0.2, 0.5)).expect("valid");
@@ -328,10 +348,11 @@ proptest! {
         prop_assert!(r.guard_error_rel <= opts.max_hausdorff_rel + 1e-15);
     }
 
-    /// Exact mode on random height fields: the surface does not move.
+    /// Exact mode on random height fields: the surface does not move. (Jitter below 0.24 cannot
+    /// fold a triangle over in the plane; folded inputs are `a_folded_input_stops_short...`.)
     #[test]
     fn exact_mode_never_moves_the_surface(seed in 0u64..1_000_000, n in 2usize..8,
-                                         jitter in 0.0f64..0.45) {
+                                         jitter in 0.0f64..0.24) {
         let input = height_field(n, seed, jitter, 1.0);
         let mut m = Mesh::from_indexed(&input).expect("valid");
         let r = construct(&mut m, &exact_opts()).expect("runs");

@@ -727,8 +727,13 @@ pub(super) fn run(
     })
 }
 
-/// The symmetric Hausdorff distance between `a` and `b` over `diag` (placeholder until
-/// `metrics` lands: `None`).
-fn hausdorff_rel(_a: &crate::IndexedMesh, _b: &crate::IndexedMesh, _diag: f64) -> Option<f64> {
-    None
+/// The symmetric Hausdorff distance between `output` and `input` over `diag`, sampled by
+/// [`crate::metrics::compare`] (vertices plus area-uniform samples on both surfaces).
+fn hausdorff_rel(
+    input: &crate::IndexedMesh,
+    output: &crate::IndexedMesh,
+    diag: f64,
+) -> Option<f64> {
+    let c = crate::metrics::compare(output, input, &crate::metrics::CompareOptions::default());
+    (diag > 0.0 && c.hausdorff.is_finite()).then(|| c.hausdorff / diag)
 }
