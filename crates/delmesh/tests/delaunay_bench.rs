@@ -113,9 +113,9 @@ fn run_one(name: &str, input: &IndexedMesh, opts: &ConstructOptions, out: &mut V
     };
     match construct(&mut mesh, opts) {
         Ok(r) => {
-            let out = mesh.to_indexed();
-            let nld = count_nld(&out);
-            assert_eq!(nld, delmesh::metrics::compute(&out).nld_edges, "{name}");
+            let arrays = mesh.to_indexed();
+            let nld = count_nld(&arrays);
+            assert_eq!(nld, delmesh::metrics::compute(&arrays).nld_edges, "{name}");
             let line = row(name, &r, nld);
             println!("{line}");
             eprintln!("{name}: {}", r.summary());
