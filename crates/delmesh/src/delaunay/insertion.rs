@@ -246,35 +246,46 @@ impl Quad {
                 let (lower, upper) = self.outer_bounds(outer);
                 let mut cuts = [lo0, hi0, lower[0], lower[1], upper[0], upper[1]];
                 cuts.sort_by(f64::total_cmp);
-                let mut best: Option<(u8, f64, f64, f64)> = None;
+                // The old triangles' own smallest angle: a split that keeps every new angle at
+                // least this loses no quality locally.
+                let target = sin_min_angle(self.i, self.j, self.k)
+                    .min(sin_min_angle(self.j, self.i, self.g))
+                    * (1.0 - 1e-9);
+                let (fk0, fg0) = (
+                    foot_parameter(self.i, self.j, self.k),
+                    foot_parameter(self.i, self.j, self.g),
+                );
+                // Lexicographic: keeps the local angles, fewer outer edges made NLD, larger
+                // smallest angle.
+                let mut best: Option<(bool, u8, f64, f64)> = None;
                 for w in cuts.windows(2) {
                     let (a, b) = (w[0].max(lo0), w[1].min(hi0));
                     if b <= a || b.is_nan() || a.is_nan() {
                         continue;
                     }
                     let m = 0.5 * (a + b);
-                    let violations = lower.iter().filter(|&&x| x > m).count()
-                        + upper.iter().filter(|&&x| x < m).count();
-                    let cand = (violations as u8, b - a, a, b);
-                    if best.is_none_or(|bst| (cand.0, -cand.1) < (bst.0, -bst.1)) {
-                        best = Some(cand);
+                    let violations = (lower.iter().filter(|&&x| x > m).count()
+                        + upper.iter().filter(|&&x| x < m).count())
+                        as u8;
+                    // Candidates: the piece's midpoint and the apexes' feet (a split at an
+                    // apex's foot keeps that side's angles no smaller than the old ones).
+                    let (fa, fb) = (a + 0.1 * (b - a), b - 0.1 * (b - a));
+                    let (fk, fg) = (fk0.clamp(fa, fb), fg0.clamp(fa, fb));
+                    for t in [m, fk, fg, 0.5 * (fk + fg)] {
+                        let t = interior(t);
+                        let q = self.split_min_angle(t);
+                        let cand = (q >= target, violations, q, t);
+                        let better = match best {
+                            None => true,
+                            Some(b) => (cand.0, std::cmp::Reverse(cand.1)) > (b.0, std::cmp::Reverse(b.1))
+                                || ((cand.0, cand.1) == (b.0, b.1) && cand.2 > b.2),
+                        };
+                        if better {
+                            best = Some(cand);
+                        }
                     }
                 }
-                if let Some((violations, w, a, b)) = best {
-                    // Inside the chosen piece, the point whose split has the largest smallest
-                    // angle, among the midpoint and the apexes' feet (a split at an apex's
-                    // foot keeps that side's angles no smaller than the old triangle's).
-                    let (fa, fb) = (a + 0.1 * w, b - 0.1 * w);
-                    let fk = foot_parameter(self.i, self.j, self.k).clamp(fa, fb);
-                    let fg = foot_parameter(self.i, self.j, self.g).clamp(fa, fb);
-                    let t = [0.5 * (a + b), fk, fg, 0.5 * (fk + fg)]
-                        .into_iter()
-                        .map(|t| (self.split_min_angle(interior(t)), interior(t)))
-                        .fold(
-                            (f64::NEG_INFINITY, 0.5),
-                            |x, y| if y.0 > x.0 { y } else { x },
-                        )
-                        .1;
+                if let Some((_, violations, _, t)) = best {
                     let ins = Insertion {
                         t,
                         sum1: self.sum1(t),
