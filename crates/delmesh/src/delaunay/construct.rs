@@ -22,6 +22,21 @@ pub struct InsertParams {
     /// A collapse whose estimated surface move exceeds this (mesh units) is refused and the
     /// edge split instead.
     pub max_deviation: f64,
+    /// The sine of the smallest angle the insertion point should keep where it can; `None`
+    /// = the smallest angle of the edge's two triangles. The construction passes the input's
+    /// smallest angle.
+    pub angle_target: Option<f64>,
+}
+
+impl Default for InsertParams {
+    /// No collapses (`delta = 0`), no deviation allowed, the local angle target.
+    fn default() -> Self {
+        Self {
+            delta: 0.0,
+            max_deviation: 0.0,
+            angle_target: None,
+        }
+    }
 }
 
 /// What [`insert_on_edge`] did.
@@ -217,7 +232,7 @@ pub(crate) fn insert_core(
     let q = quad_of(mesh, vs);
     let (li, lj) = (shortest_star_edge(mesh, vi), shortest_star_edge(mesh, vj));
     let ins = q
-        .choose_insertion_with(li, lj, &outer_of(mesh, e))
+        .choose_insertion_with(li, lj, &outer_of(mesh, e), params.angle_target)
         .ok_or(ConstructError::Degenerate(e.0))?;
     let h = e.halfedge(0);
     let mut refused = 0;
@@ -593,9 +608,17 @@ pub(super) fn run(
     let split_floor = (1e-3 * l_min).max(1e-9 * diag);
     let max_insertions = opts.max_insertions.unwrap_or(8 * vertices_in + 1000);
     let max_edits = 2 * max_insertions + 4 * mesh.n_edges();
+    let input_sin_min = mesh
+        .faces()
+        .map(|f| {
+            let [a, b, c] = mesh.face_positions(f);
+            sin_min_angle(a, b, c)
+        })
+        .fold(1.0, f64::min);
     let params = InsertParams {
         delta,
         max_deviation: opts.max_hausdorff_rel * diag,
+        angle_target: Some(input_sin_min),
     };
 
     // The initial scan is the one O(n) pass over all edges: in parallel.

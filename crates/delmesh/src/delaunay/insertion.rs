@@ -228,11 +228,17 @@ impl Quad {
     /// spacing window, the points that also keep the four outer edges Delaunay (so the split
     /// does not cascade), or the fewest of them NLD ([`Choice::Lookahead`]). Falls back to
     /// [`Quad::choose_insertion`] when that point lacks margin.
+    ///
+    /// `angle_target` is the sine of the smallest angle the split should keep (the input's
+    /// smallest angle, in the construction); `None` means the two old triangles' own smallest
+    /// angle. Candidates that keep it win; among them, fewer outer edges made NLD, then the
+    /// larger smallest angle.
     pub fn choose_insertion_with(
         &self,
         shortest_i: f64,
         shortest_j: f64,
         outer: &Outer,
+        angle_target: Option<f64>,
     ) -> Option<Insertion> {
         let len = (self.j - self.i).length();
         if !(len > 0.0 && len.is_finite() && self.k.is_finite() && self.g.is_finite()) {
@@ -248,9 +254,9 @@ impl Quad {
                 cuts.sort_by(f64::total_cmp);
                 // The old triangles' own smallest angle: a split that keeps every new angle at
                 // least this loses no quality locally.
-                let target = sin_min_angle(self.i, self.j, self.k)
-                    .min(sin_min_angle(self.j, self.i, self.g))
-                    * (1.0 - 1e-9);
+                let target = angle_target.unwrap_or_else(|| {
+                    sin_min_angle(self.i, self.j, self.k).min(sin_min_angle(self.j, self.i, self.g))
+                }) * (1.0 - 1e-9);
                 let (fk0, fg0) = (
                     foot_parameter(self.i, self.j, self.k),
                     foot_parameter(self.i, self.j, self.g),
@@ -277,8 +283,10 @@ impl Quad {
                         let cand = (q >= target, violations, q, t);
                         let better = match best {
                             None => true,
-                            Some(b) => (cand.0, std::cmp::Reverse(cand.1)) > (b.0, std::cmp::Reverse(b.1))
-                                || ((cand.0, cand.1) == (b.0, b.1) && cand.2 > b.2),
+                            Some(b) => {
+                                (cand.0, std::cmp::Reverse(cand.1)) > (b.0, std::cmp::Reverse(b.1))
+                                    || ((cand.0, cand.1) == (b.0, b.1) && cand.2 > b.2)
+                            }
                         };
                         if better {
                             best = Some(cand);
@@ -636,7 +644,9 @@ mod tests {
             ..Outer::default()
         };
         let (lower, _) = q.outer_bounds(&outer);
-        let ins = q.choose_insertion_with(1.0, 1.0, &outer).expect("valid");
+        let ins = q
+            .choose_insertion_with(1.0, 1.0, &outer, Some(0.0))
+            .expect("valid");
         assert_eq!(ins.choice, Choice::Lookahead { violations: 0 });
         assert!(ins.t >= lower[0] && ins.margin() > 0.0);
         assert!(angle_at(q.point(ins.t), q.i, q.k) + angle_at(ik, q.i, q.k) <= PI);
