@@ -31,6 +31,9 @@ pub enum IndexError {
 /// Any delmesh error.
 #[derive(Debug, Error)]
 pub enum Error {
+    /// A request that makes no sense (an unknown kind, an out-of-range option).
+    #[error("{0}")]
+    Usage(String),
     /// Bad arrays.
     #[error(transparent)]
     Index(#[from] IndexError),
@@ -43,6 +46,14 @@ pub enum Error {
     /// A soup could not be made into a manifold mesh.
     #[error(transparent)]
     Soup(#[from] crate::soup::SoupError),
+    /// A file's faces could not be made into a manifold mesh.
+    #[error("{path}: {source}")]
+    SoupInFile {
+        /// The file.
+        path: String,
+        /// What is wrong with its faces.
+        source: crate::soup::SoupError,
+    },
     /// The halfedge mesh could not be built.
     #[error(transparent)]
     Build(#[from] crate::mesh::BuildError),

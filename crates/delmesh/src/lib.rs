@@ -13,9 +13,11 @@ pub mod error;
 pub mod generate;
 pub mod geom;
 pub mod io;
+pub mod load;
 pub mod mesh;
 pub mod metrics;
 pub mod soup;
 
 pub use error::Error;
+pub use load::read_mesh;
 pub use soup::{IndexedMesh, Soup};
