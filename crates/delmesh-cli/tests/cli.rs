@@ -1,0 +1,125 @@
+//! The command as a user runs it: exit codes, one-line errors, atomic and protected outputs.
+
+use std::fs;
+use std::path::{Path, PathBuf};
+
+use assert_cmd::Command;
+use predicates::prelude::*;
+
+fn delmesh() -> Command {
+    Command::cargo_bin("delmesh").expect("the delmesh binary is built for its tests")
+}
+
+fn shared_meshes() -> Option<PathBuf> {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared/meshes");
+    if dir.is_dir() {
+        Some(dir)
+    } else {
+        eprintln!("SKIP: {} absent, shared-mesh CLI tests skipped", dir.display());
+        None
+    }
+}
+
+#[test]
+fn demo_runs_and_reports_the_cad_mesh() {
+    delmesh()
+        .arg("demo")
+        .assert()
+        .success()
+        .stdout(predicate::str::contains("NLD"));
+}
+
+#[test]
+fn demo_json_has_the_documented_keys() {
+    let out = delmesh().args(["demo", "--json"]).output().expect("runs");
+    assert!(out.status.success());
+    let json: serde_json::Value = serde_json::from_slice(&out.stdout).expect("valid JSON");
+    for key in [
+        "vertices",
+        "faces",
+        "euler_characteristic",
+        "boundary_loops",
+        "closed",
+        "nld_edges",
+        "min_angle_deg",
+        "volume",
+        "area",
+        "r",
+    ] {
+        assert!(json.get(key).is_some(), "missing key {key}");
+    }
+    assert_eq!(json["euler_characteristic"], 0, "a box with a hole has genus 1");
+}
+
+#[test]
+fn generate_inspect_convert_round_trip() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let off = dir.path().join("torus.off");
+    delmesh()
+        .args(["generate", "perturbed-torus", "--faces", "2000", "-o"])
+        .arg(&off)
+        .assert()
+        .success();
+    let ply = dir.path().join("torus.ply");
+    delmesh().arg("convert").arg(&off).arg("-o").arg(&ply).assert().success();
+    let out = delmesh().arg("inspect").arg(&ply).arg("--ref").arg(&off).arg("--json").output().expect("runs");
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let json: serde_json::Value = serde_json::from_slice(&out.stdout).expect("valid JSON");
+    assert_eq!(json["euler_characteristic"], 0);
+    assert!(json["hausdorff_rel"].as_f64().expect("number") < 1e-12);
+    assert!(json["delta_r"].as_f64().expect("number") < 1e-12);
+}
+
+#[test]
+fn outputs_are_never_clobbered() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let out = dir.path().join("s.obj");
+    let generate = |extra: &[&str]| {
+        let mut cmd = delmesh();
+        cmd.args(["generate", "icosphere", "--faces", "80", "-o"]).arg(&out).args(extra);
+        cmd.assert()
+    };
+    generate(&[]).success();
+    let before = fs::read(&out).expect("written");
+    generate(&[]).failure().stderr(predicate::str::contains("s.obj"));
+    assert_eq!(fs::read(&out).expect("still there"), before);
+    generate(&["--force"]).success();
+    // Converting a file onto itself is refused even with --force.
+    delmesh().arg("convert").arg(&out).arg("-o").arg(&out).arg("--force").assert().failure();
+    assert_eq!(fs::read(&out).expect("still there"), before);
+}
+
+#[test]
+fn bad_inputs_give_one_line_and_a_non_zero_exit() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let cases: [(&str, &[u8]); 4] = [
+        ("empty.off", b""),
+        ("garbage.ply", b"\x00\x01\x02 this is not a ply file"),
+        ("badindex.obj", b"v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 0\n"),
+        ("nan.off", b"OFF\n3 1 0\n0 0 0\n1 nan 0\n0 1 0\n3 0 1 2\n"),
+    ];
+    for (name, bytes) in cases {
+        let path = dir.path().join(name);
+        fs::write(&path, bytes).expect("write");
+        let out = delmesh().arg("inspect").arg(&path).output().expect("runs");
+        assert_eq!(out.status.code(), Some(1), "{name}");
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(stderr.trim_end().lines().count(), 1, "{name}: {stderr}");
+        assert!(stderr.contains(name), "{name}: {stderr}");
+    }
+    delmesh().args(["inspect", "missing.off"]).assert().code(1);
+    delmesh().args(["inspect", "mesh.xyz"]).assert().code(1).stderr(predicate::str::contains("xyz"));
+    delmesh().args(["generate", "teapot", "-o", "t.obj"]).assert().code(1);
+    delmesh().arg("frobnicate").assert().code(2);
+}
+
+#[test]
+fn every_shared_mesh_inspects() {
+    let Some(dir) = shared_meshes() else { return };
+    for entry in fs::read_dir(dir).expect("readable") {
+        let path = entry.expect("entry").path();
+        if path.extension().is_some_and(|e| e != "md") {
+            delmesh().arg("inspect").arg(&path).assert().success();
+        }
+    }
+}
