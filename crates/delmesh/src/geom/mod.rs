@@ -98,6 +98,97 @@ pub fn signed_volume(a: DVec3, b: DVec3, c: DVec3) -> f64 {
     a.cross(b).dot(c) / 6.0
 }
 
+/// The point of the closed segment (`a`, `b`) closest to `p`; `a` when the segment is a point.
+#[inline]
+pub fn closest_point_on_segment(p: DVec3, a: DVec3, b: DVec3) -> DVec3 {
+    let ab = b - a;
+    let l2 = ab.length_squared();
+    if l2 <= 0.0 {
+        return a;
+    }
+    a + ab * ((p - a).dot(ab) / l2).clamp(0.0, 1.0)
+}
+
+/// The point of the closed triangle (`a`, `b`, `c`) closest to `p`.
+///
+/// Well-shaped triangles take Ericson's Voronoi-region method (Real-Time Collision Detection,
+/// 5.1.5). Its region tests divide by `|ab x ac|^2`, which cancels for slivers, so a triangle
+/// whose corner at `a` has `sin^2 <= 1e-8` (every nearly degenerate triangle has) is handled
+/// by projecting on its plane and testing the projection against each edge with the explicit
+/// normal, else taking the nearest point of the three edges. Degenerate triangles (segments,
+/// points) thus get their exact nearest point, and the answer is finite for finite input.
+#[inline]
+pub fn closest_point_on_triangle(p: DVec3, a: DVec3, b: DVec3, c: DVec3) -> DVec3 {
+    let (ab, ac) = (b - a, c - a);
+    let n = ab.cross(ac);
+    let n2 = n.length_squared();
+    if n2 > 1e-8 * ab.length_squared() * ac.length_squared() {
+        closest_point_ericson(p, a, b, c)
+    } else {
+        closest_point_sliver(p, a, b, c, n, n2)
+    }
+}
+
+/// Ericson's region method; `a`, `b`, `c` must not be nearly collinear.
+#[inline]
+fn closest_point_ericson(p: DVec3, a: DVec3, b: DVec3, c: DVec3) -> DVec3 {
+    let (ab, ac, ap) = (b - a, c - a, p - a);
+    let (d1, d2) = (ab.dot(ap), ac.dot(ap));
+    if d1 <= 0.0 && d2 <= 0.0 {
+        return a;
+    }
+    let bp = p - b;
+    let (d3, d4) = (ab.dot(bp), ac.dot(bp));
+    if d3 >= 0.0 && d4 <= d3 {
+        return b;
+    }
+    let vc = d1 * d4 - d3 * d2;
+    if vc <= 0.0 && d1 >= 0.0 && d3 <= 0.0 {
+        return a + ab * (d1 / (d1 - d3));
+    }
+    let cp = p - c;
+    let (d5, d6) = (ab.dot(cp), ac.dot(cp));
+    if d6 >= 0.0 && d5 <= d6 {
+        return c;
+    }
+    let vb = d5 * d2 - d1 * d6;
+    if vb <= 0.0 && d2 >= 0.0 && d6 <= 0.0 {
+        return a + ac * (d2 / (d2 - d6));
+    }
+    let va = d3 * d6 - d5 * d4;
+    if va <= 0.0 && (d4 - d3) >= 0.0 && (d5 - d6) >= 0.0 {
+        return b + (c - b) * ((d4 - d3) / ((d4 - d3) + (d5 - d6)));
+    }
+    let den = va + vb + vc;
+    a + ab * (vb / den) + ac * (vc / den)
+}
+
+/// The nearest point of a sliver or degenerate triangle with normal `n` (`n2 = |n|^2`).
+#[inline]
+fn closest_point_sliver(p: DVec3, a: DVec3, b: DVec3, c: DVec3, n: DVec3, n2: f64) -> DVec3 {
+    if n2 > 0.0 {
+        let q = p - n * (n.dot(p - a) / n2);
+        let inside = (b - a).cross(q - a).dot(n) >= 0.0
+            && (c - b).cross(q - b).dot(n) >= 0.0
+            && (a - c).cross(q - c).dot(n) >= 0.0;
+        if inside && q.is_finite() {
+            return q;
+        }
+    }
+    let candidates = [
+        closest_point_on_segment(p, a, b),
+        closest_point_on_segment(p, b, c),
+        closest_point_on_segment(p, c, a),
+    ];
+    let mut best = candidates[0];
+    for q in &candidates[1..] {
+        if (*q - p).length_squared() < (best - p).length_squared() {
+            best = *q;
+        }
+    }
+    best
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
