@@ -15,7 +15,10 @@ fn shared_meshes() -> Option<PathBuf> {
     if dir.is_dir() {
         Some(dir)
     } else {
-        eprintln!("SKIP: {} absent, shared-mesh CLI tests skipped", dir.display());
+        eprintln!(
+            "SKIP: {} absent, shared-mesh CLI tests skipped",
+            dir.display()
+        );
         None
     }
 }
@@ -48,7 +51,10 @@ fn demo_json_has_the_documented_keys() {
     ] {
         assert!(json.get(key).is_some(), "missing key {key}");
     }
-    assert_eq!(json["euler_characteristic"], 0, "a box with a hole has genus 1");
+    assert_eq!(
+        json["euler_characteristic"], 0,
+        "a box with a hole has genus 1"
+    );
 }
 
 #[test]
@@ -61,9 +67,26 @@ fn generate_inspect_convert_round_trip() {
         .assert()
         .success();
     let ply = dir.path().join("torus.ply");
-    delmesh().arg("convert").arg(&off).arg("-o").arg(&ply).assert().success();
-    let out = delmesh().arg("inspect").arg(&ply).arg("--ref").arg(&off).arg("--json").output().expect("runs");
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    delmesh()
+        .arg("convert")
+        .arg(&off)
+        .arg("-o")
+        .arg(&ply)
+        .assert()
+        .success();
+    let out = delmesh()
+        .arg("inspect")
+        .arg(&ply)
+        .arg("--ref")
+        .arg(&off)
+        .arg("--json")
+        .output()
+        .expect("runs");
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     let json: serde_json::Value = serde_json::from_slice(&out.stdout).expect("valid JSON");
     assert_eq!(json["euler_characteristic"], 0);
     assert!(json["hausdorff_rel"].as_f64().expect("number") < 1e-12);
@@ -76,16 +99,27 @@ fn outputs_are_never_clobbered() {
     let out = dir.path().join("s.obj");
     let generate = |extra: &[&str]| {
         let mut cmd = delmesh();
-        cmd.args(["generate", "icosphere", "--faces", "80", "-o"]).arg(&out).args(extra);
+        cmd.args(["generate", "icosphere", "--faces", "80", "-o"])
+            .arg(&out)
+            .args(extra);
         cmd.assert()
     };
     generate(&[]).success();
     let before = fs::read(&out).expect("written");
-    generate(&[]).failure().stderr(predicate::str::contains("s.obj"));
+    generate(&[])
+        .failure()
+        .stderr(predicate::str::contains("s.obj"));
     assert_eq!(fs::read(&out).expect("still there"), before);
     generate(&["--force"]).success();
     // Converting a file onto itself is refused even with --force.
-    delmesh().arg("convert").arg(&out).arg("-o").arg(&out).arg("--force").assert().failure();
+    delmesh()
+        .arg("convert")
+        .arg(&out)
+        .arg("-o")
+        .arg(&out)
+        .arg("--force")
+        .assert()
+        .failure();
     assert_eq!(fs::read(&out).expect("still there"), before);
 }
 
@@ -108,8 +142,15 @@ fn bad_inputs_give_one_line_and_a_non_zero_exit() {
         assert!(stderr.contains(name), "{name}: {stderr}");
     }
     delmesh().args(["inspect", "missing.off"]).assert().code(1);
-    delmesh().args(["inspect", "mesh.xyz"]).assert().code(1).stderr(predicate::str::contains("xyz"));
-    delmesh().args(["generate", "teapot", "-o", "t.obj"]).assert().code(1);
+    delmesh()
+        .args(["inspect", "mesh.xyz"])
+        .assert()
+        .code(1)
+        .stderr(predicate::str::contains("xyz"));
+    delmesh()
+        .args(["generate", "teapot", "-o", "t.obj"])
+        .assert()
+        .code(1);
     delmesh().arg("frobnicate").assert().code(2);
 }
 

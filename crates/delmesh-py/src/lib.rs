@@ -109,7 +109,7 @@ fn to_json<T: serde::Serialize>(value: &T) -> PyResult<String> {
 
 #[pyfunction]
 #[pyo3(signature = (path, repair=false))]
-fn read_mesh(py: Python<'_>, path: PathBuf, repair: bool) -> PyResult<(Arrays<'_>, String)> {
+fn read_mesh<'py>(py: Python<'py>, path: PathBuf, repair: bool) -> PyResult<(Arrays<'py>, String)> {
     let options = RepairOptions {
         make_manifold: repair,
         ..RepairOptions::default()
@@ -171,13 +171,13 @@ fn metrics_json(
 
 #[pyfunction]
 #[pyo3(signature = (kind, faces=None, seed=None, perturb=None))]
-fn generate_mesh(
-    py: Python<'_>,
+fn generate_mesh<'py>(
+    py: Python<'py>,
     kind: &str,
     faces: Option<usize>,
     seed: Option<u64>,
     perturb: Option<f64>,
-) -> PyResult<Arrays<'_>> {
+) -> PyResult<Arrays<'py>> {
     let Some(kind) = Kind::from_name(kind) else {
         let names: Vec<&str> = Kind::all().iter().map(|k| k.name()).collect();
         return Err(DelmeshError::new_err(format!(
