@@ -232,6 +232,8 @@ fn write_atomic(
             .set_permissions(std::fs::Permissions::from_mode(0o644))
             .map_err(io)?;
     }
+    // Reach the disk before the rename, so a crash leaves the old file or the whole new one.
+    tmp.as_file().sync_all().map_err(io)?;
     let persisted = if opts.overwrite {
         tmp.persist(path).map(drop)
     } else {
