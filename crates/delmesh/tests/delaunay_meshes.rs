@@ -203,3 +203,22 @@ fn small_shared_meshes_with_per_edit_validation() {
         }
     }
 }
+
+#[test]
+fn progress_is_reported_during_long_runs() {
+    use delmesh::delaunay::{construct_with_progress, Progress};
+    let input = gen(Kind::PerturbedIcosphere, 40_000, 5);
+    let mut m = Mesh::from_indexed(&input).expect("valid");
+    let opts = ConstructOptions {
+        check_invariants: false,
+        measure_hausdorff: false,
+        ..Default::default()
+    };
+    let mut seen: Vec<Progress> = Vec::new();
+    let r = construct_with_progress(&mut m, &opts, &mut |p| seen.push(p)).expect("runs");
+    assert!(r.is_complete(), "{}", r.summary());
+    assert!(r.hausdorff_rel.is_none());
+    assert_eq!(seen.len(), r.queue_pops / 4096, "{}", r.queue_pops);
+    assert!(!seen.is_empty(), "{} pops", r.queue_pops);
+    assert!(seen.windows(2).all(|w| w[0].pops < w[1].pops));
+}

@@ -28,15 +28,20 @@
 //! # Readings of the paper (where it is vague)
 //!
 //! - **Insertion point (3.2).** The paper keeps `s` within `[l/2, l]` of an endpoint, `l`
-//!   that endpoint's shortest edge, and takes the midpoint of the two endpoints' ranges when
-//!   they overlap; otherwise it "repeats the process". We compute the exact interval
-//!   `[t2, t1]` where both halves are Delaunay (see [`insertion`]). When the paper's ranges
-//!   overlap (their overlap always lies inside `[t2, t1]`), their midpoint is taken, as in
-//!   the paper. When they do not, we take the midpoint of `[t2, t1]` clipped to the window
-//!   `[l_i/2, L - l_j/2]`, which is never empty: it makes both halves Delaunay at once where
-//!   the paper's repetition would take several splits to reach that same set. The chosen
-//!   point is kept only with a margin `pi - max(sum1, sum2) >= 1e-8` where possible, so the
-//!   result is Delaunay robustly, not only up to round-off.
+//!   that endpoint's shortest edge, takes the midpoint of the two endpoints' ranges when they
+//!   overlap, and otherwise "repeats the process". We compute the exact interval `[t2, t1]`
+//!   where both halves are Delaunay (closed form, see [`insertion`]) and keep the paper's
+//!   spacing window `[l_i/2, L - l_j/2]`; their intersection is never empty, so one split
+//!   makes both halves Delaunay where the paper's repetition needs several to reach the same
+//!   set. Inside it we choose (look-ahead, [`Choice::Lookahead`]), lexicographically: a point
+//!   whose four new triangles keep the input's smallest angle; then one that keeps the most
+//!   of the quad's four outer edges Delaunay (each such edge gives a closed-form bound on
+//!   `t`, so the split does not cascade); then the largest smallest angle. Candidates are the
+//!   pieces' midpoints and the apexes' feet (a split at an apex's foot keeps that side's
+//!   angles no smaller than the old triangle's). The paper's midpoint of the overlapping
+//!   ranges ([`Choice::PaperOverlap`]) and the midpoint of the clipped interval remain as
+//!   fall-backs. A point is kept only with a margin `pi - max(sum1, sum2) >= 1e-8` where
+//!   possible, so the result is Delaunay robustly, not only up to round-off.
 //! - **`d_k` (3.2, Algorithm 1 line 7).** The distance from the apex `v_k` to the insertion
 //!   point `s`, as the text defines `d`; it is at least the height of `v_k` over `e_ij`.
 //! - **collapseTriangle (3.2, Figure 4c).** "The final narrow triangle compressed into a single
@@ -44,7 +49,11 @@
 //!   narrow triangle the apex goes to its foot on `e_ij` (clipped to the spacing window), which
 //!   moves it by its height only; with two, both apexes go to `s`, removing one vertex. The
 //!   pseudo-code then still splits `e_ij`; after a collapse `e_ij` no longer exists, so we
-//!   re-queue the neighbourhood instead.
+//!   re-queue the neighbourhood instead. A collapse is taken only if its new triangles'
+//!   smallest angle is at least that of the split it replaces (on smooth meshes the paper's
+//!   delta, half an edge, otherwise collapses far more than slivers and trades angle quality
+//!   for nothing), and a vertex already moved by two collapses is not moved again (so
+//!   collapses cannot cycle).
 //! - **delta (3.2, 4.2).** [`Delta::Default`] is 4.2's `2 * mean edge length * sin 15 deg`;
 //!   [`Delta::Factor`]`(k)` is 3.2's `k * l_min * sin(theta_min)` of the input (`k = 1` is the
 //!   theoretical lower bound of 4.2); [`Delta::Absolute`] is a length. `delta = 0` turns
@@ -82,7 +91,8 @@
 //!
 //! - Splits are bounded by [`ConstructOptions::max_insertions`] (default `8 V + 1000`).
 //! - All edits together are bounded by `2 * max_insertions + 4 E` (flips and collapses
-//!   included); queue pushes are at most a constant per edit, so pops are bounded too.
+//!   included; collapses are also bounded by two per vertex); queue pushes are at most a
+//!   constant per edit (the valence-bounded star and link), so pops are bounded too.
 //! - An edge shorter than the split floor (`1e-3 * ` the shortest input edge, and at least
 //!   `1e-9 *` the diagonal) is never split.
 //!
@@ -91,8 +101,12 @@
 //!
 //! # Performance
 //!
-//! O((n + insertions) log n): one pass to fill the queue, O(1) work per pop (valence-bounded
-//! neighbourhoods), no allocation in the loop except the queue's and the mesh's growth.
+//! O((n + insertions) log n): one parallel pass to fill the queue, O(1) work per pop
+//! (valence-bounded neighbourhoods), no allocation in the loop except the queue's and the
+//! mesh's growth. Re-tests first use an `atan2`-free sign test (`sin(alpha + beta)` from cross
+//! and dot products) that proves most edges Delaunay; only the others get the exact angle sum,
+//! so the verdict is always that of [`crate::geom::is_nld`]. Measured: about 1M input faces
+//! per second on one core for a perturbed 100k-face sphere (`bench/construct/results.md`).
 
 mod construct;
 pub mod insertion;
