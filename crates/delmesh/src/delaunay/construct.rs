@@ -330,12 +330,20 @@ fn collapse_apex(
     let (pa, pb, pf) = (mesh.position(a), mesh.position(b), mesh.position(far));
     let extra_new = [[p, pf, pa], [p, pb, pf]];
     let extra_old = [[pb, pa, pf]];
-    let (dev, angle) =
-        fan_deviation(mesh, apex, p, Some(f), None, &extra_new, &extra_old).ok_or(())?;
     let acc = track.accumulated(mesh, apex, &[a, b]);
-    if acc + dev > params.max_deviation || angle < min_angle {
-        return Err(());
-    }
+    let allowed = params.max_deviation - acc;
+    let dev = fan_deviation(
+        mesh,
+        apex,
+        p,
+        Some(f),
+        None,
+        &extra_new,
+        &extra_old,
+        min_angle,
+        allowed,
+    )
+    .ok_or(())?;
     let moves = track.moves(apex);
     let v = mesh.collapse_triangle(f, base, t).map_err(|_| ())?;
     track.spread(mesh, v, acc + dev);
@@ -357,11 +365,9 @@ fn merge_into(
     }
     let h = mesh.find_halfedge(v, p)?;
     let target = mesh.position(p);
-    let (dev, angle) = fan_deviation(mesh, v, target, None, Some(p), &[], &[])?;
     let acc = track.accumulated(mesh, v, &[p]);
-    if acc + dev > params.max_deviation || angle < min_angle {
-        return None;
-    }
+    let allowed = params.max_deviation - acc;
+    let dev = fan_deviation(mesh, v, target, None, Some(p), &[], &[], min_angle, allowed)?;
     let moves = track.moves(v).max(track.moves(p));
     let w = mesh.collapse_edge(h, target).ok()?;
     track.spread(mesh, w, acc + dev);
@@ -413,8 +419,10 @@ mod smallvec_ring {
 /// face `skip` and faces containing `drop` (they vanish), plus `extra_new` triangles; the old
 /// surface nearby is the old fan plus `extra_old`. Returns the
 /// larger of the old apex's distance to the new fan and the new triangles' centroids' and
-/// `p`-edge midpoints' distances to the old fan, and the sine of the new fan's smallest angle; `None`
-/// when a new triangle would turn over (its normal against the old one's).
+/// `p`-edge midpoints' distances to the old fan. `None` (refused) when a new triangle would turn
+/// over (its normal against the old one's), when the sine of a new triangle's smallest angle
+/// is below `min_angle`, or when the estimate exceeds `max_dev`.
+#[allow(clippy::too_many_arguments)]
 fn fan_deviation(
     mesh: &Mesh,
     v: VertexId,
@@ -423,7 +431,9 @@ fn fan_deviation(
     drop: Option<VertexId>,
     extra_new: &[[DVec3; 3]],
     extra_old: &[[DVec3; 3]],
-) -> Option<(f64, f64)> {
+    min_angle: f64,
+    max_dev: f64,
+) -> Option<f64> {
     let pv = mesh.position(v);
     let mut old: [[DVec3; 3]; 36] = [[DVec3::ZERO; 3]; 36];
     let mut new: [[DVec3; 3]; 36] = [[DVec3::ZERO; 3]; 36];
@@ -445,7 +455,7 @@ fn fan_deviation(
             doubled_area_vector(pv, pa, pb),
             doubled_area_vector(p, pa, pb),
         );
-        if n0.dot(n1) <= 0.0 || angle_between(n0, n1) > std::f64::consts::FRAC_PI_2 {
+        if n0.dot(n1) <= 0.0 {
             return None;
         }
         new[n_new] = [p, pa, pb];
@@ -460,6 +470,13 @@ fn fan_deviation(
         n_old += 1;
     }
     let (old, new) = (&old[..n_old], &new[..n_new]);
+    // The cheap test first: most refused collapses fail on angles.
+    if new
+        .iter()
+        .any(|t| sin_min_angle(t[0], t[1], t[2]) < min_angle)
+    {
+        return None;
+    }
     let dist_to = |x: DVec3, fan: &[[DVec3; 3]]| {
         fan.iter()
             .map(|t| (closest_point_on_triangle(x, t[0], t[1], t[2]) - x).length())
@@ -467,15 +484,14 @@ fn fan_deviation(
     };
     let mut dev = dist_to(pv, new);
     for t in new {
+        if dev.is_nan() || dev > max_dev {
+            return None;
+        }
         dev = dev.max(dist_to((t[0] + t[1] + t[2]) / 3.0, old));
         dev = dev.max(dist_to(0.5 * (t[0] + t[1]), old));
         dev = dev.max(dist_to(0.5 * (t[0] + t[2]), old));
     }
-    let min_angle = new
-        .iter()
-        .map(|t| sin_min_angle(t[0], t[1], t[2]))
-        .fold(f64::INFINITY, f64::min);
-    dev.is_finite().then_some((dev, min_angle))
+    (dev <= max_dev).then_some(dev)
 }
 
 /// The point of triangle `(a, b, c)` closest to `p` (Ericson, Real-Time Collision Detection,

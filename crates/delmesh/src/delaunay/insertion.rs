@@ -263,7 +263,9 @@ impl Quad {
                 );
                 // Lexicographic: keeps the local angles, fewer outer edges made NLD, larger
                 // smallest angle.
-                let mut best: Option<(bool, u8, f64, f64)> = None;
+                // The pieces between consecutive bounds, fewest violations first.
+                let mut pieces = [(0u8, 0.0f64, 0.0f64); 5];
+                let mut n_pieces = 0;
                 for w in cuts.windows(2) {
                     let (a, b) = (w[0].max(lo0), w[1].min(hi0));
                     if b <= a || b.is_nan() || a.is_nan() {
@@ -273,11 +275,21 @@ impl Quad {
                     let violations = (lower.iter().filter(|&&x| x > m).count()
                         + upper.iter().filter(|&&x| x < m).count())
                         as u8;
+                    pieces[n_pieces] = (violations, a, b);
+                    n_pieces += 1;
+                }
+                let pieces = &mut pieces[..n_pieces];
+                pieces.sort_by_key(|p| p.0);
+                let mut best: Option<(bool, u8, f64, f64)> = None;
+                for &(violations, a, b) in pieces.iter() {
+                    if best.is_some_and(|b| b.0 && violations > b.1) {
+                        break; // nothing later can beat a kept angle with fewer violations
+                    }
                     // Candidates: the piece's midpoint and the apexes' feet (a split at an
                     // apex's foot keeps that side's angles no smaller than the old ones).
                     let (fa, fb) = (a + 0.1 * (b - a), b - 0.1 * (b - a));
                     let (fk, fg) = (fk0.clamp(fa, fb), fg0.clamp(fa, fb));
-                    for t in [m, fk, fg, 0.5 * (fk + fg)] {
+                    for t in [0.5 * (a + b), fk, fg, 0.5 * (fk + fg)] {
                         let t = interior(t);
                         let q = self.split_min_angle(t);
                         let cand = (q >= target, violations, q, t);
