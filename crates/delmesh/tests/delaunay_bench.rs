@@ -5,7 +5,8 @@
 //! Environment: `DELMESH_BENCH_SIZES` (comma-separated face counts of the generated spheres,
 //! default `100000,1000000,2000000`), `DELMESH_BENCH_OUT` (a file to append the rows to),
 //! `DELMESH_BENCH_FLIP` (`0` turns coplanar flips off), `DELMESH_BENCH_DELTA` (an absolute
-//! delta; `0` turns collapses off), `DELMESH_BENCH_SHARED` (`0` skips the shared meshes).
+//! delta; `0` turns collapses off), `DELMESH_BENCH_SHARED` (`0` skips the shared meshes),
+//! `DELMESH_BENCH_COPLANAR` (the coplanar-flip tolerance in radians).
 
 use delmesh::delaunay::{construct, ConstructOptions, ConstructReport, Delta};
 use delmesh::mesh::Mesh;
@@ -133,9 +134,14 @@ fn construct_benchmark() {
         .ok()
         .and_then(|v| v.parse::<f64>().ok())
         .map_or(Delta::Default, Delta::Absolute);
+    let coplanar_tolerance = std::env::var("DELMESH_BENCH_COPLANAR")
+        .ok()
+        .and_then(|v| v.parse::<f64>().ok())
+        .unwrap_or(ConstructOptions::default().coplanar_tolerance);
     let opts = ConstructOptions {
         check_invariants: false,
         flip_coplanar: flip,
+        coplanar_tolerance,
         delta,
         ..Default::default()
     };

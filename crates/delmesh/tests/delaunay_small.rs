@@ -272,6 +272,67 @@ fn with_coplanar_flips_exact_mode_puts_new_vertices_on_input_edges() {
 }
 
 #[test]
+fn insert_on_edge_is_the_reusable_improved_insertion() {
+    use delmesh::delaunay::{insert_on_edge, InsertOutcome, InsertParams};
+    use delmesh::mesh::EdgeId;
+    let mut m = mesh_of(
+        vec![
+            [0.0, 0.0, 0.0],
+            [2.0, 0.0, 0.0],
+            [1.0, 0.4, 0.0],
+            [1.0, -0.4, 0.0],
+        ],
+        vec![[0, 1, 2], [1, 0, 3]],
+    );
+    let diagonal = m
+        .find_halfedge(delmesh::mesh::VertexId(0), delmesh::mesh::VertexId(1))
+        .expect("edge (0, 1)")
+        .edge();
+    let boundary = m
+        .find_halfedge(delmesh::mesh::VertexId(1), delmesh::mesh::VertexId(2))
+        .expect("edge (1, 2)")
+        .edge();
+    // A boundary edge and a dead id are refused, with the mesh unchanged.
+    let before = m.clone();
+    assert!(insert_on_edge(&mut m, boundary, &InsertParams::default()).is_err());
+    assert!(insert_on_edge(&mut m, EdgeId(999), &InsertParams::default()).is_err());
+    assert_eq!(m, before);
+    let done = insert_on_edge(&mut m, diagonal, &InsertParams::default()).expect("splits");
+    assert_eq!(done.outcome, InsertOutcome::Split);
+    assert!((m.position(done.vertex) - DVec3::new(1.0, 0.0, 0.0)).length() < 1e-12);
+    m.validate().expect("valid");
+    assert_eq!(count_nld(&m.to_indexed()), 0);
+}
+
+#[test]
+fn delta_factor_is_the_papers_k_lmin_sin_theta_min() {
+    let input = height_field(4, 2, 0.2, 0.5);
+    let mut l_min = f64::INFINITY;
+    let mut theta_min = f64::INFINITY;
+    for t in &input.triangles {
+        let [a, b, c] = t.map(|v| DVec3::from_array(input.positions[v as usize]));
+        l_min = l_min
+            .min((a - b).length())
+            .min((b - c).length())
+            .min((c - a).length());
+        for x in delmesh::geom::triangle_angles(a, b, c) {
+            theta_min = theta_min.min(x);
+        }
+    }
+    let mut m = Mesh::from_indexed(&input).expect("valid");
+    let r = construct(
+        &mut m,
+        &ConstructOptions {
+            delta: Delta::Factor(3.0),
+            ..Default::default()
+        },
+    )
+    .expect("runs");
+    assert!((r.delta - 3.0 * l_min * theta_min.sin()).abs() < 1e-12 * r.delta.max(1.0));
+    assert!(r.is_complete(), "{}", r.summary());
+}
+
+#[test]
 fn a_too_small_budget_stops_short_and_says_so() {
     let input = height_field(12, 5, 0.4, 0.8);
     let mut m = Mesh::from_indexed(&input).expect("valid");
