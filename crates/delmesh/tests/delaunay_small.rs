@@ -430,3 +430,23 @@ proptest! {
         check_exact(&input, &m.to_indexed(), false, 1e-12);
     }
 }
+
+#[test]
+fn empty_and_single_triangle_meshes_are_fine() {
+    for im in [
+        IndexedMesh::default(),
+        IndexedMesh::new(
+            vec![[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]],
+            vec![[0, 1, 2]],
+        )
+        .expect("valid arrays"),
+    ] {
+        let Ok(mut m) = Mesh::from_indexed(&im) else {
+            continue; // an empty mesh may be refused by the builder: not ours to test
+        };
+        let r = construct(&mut m, &exact_opts()).expect("runs");
+        assert!(r.is_complete(), "{}", r.summary());
+        assert_eq!((r.insertions, r.nld_before), (0, 0));
+        assert_eq!(r.vertices_out, im.positions.len());
+    }
+}
