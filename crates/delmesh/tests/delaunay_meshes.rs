@@ -137,6 +137,24 @@ fn exact_mode_on_a_perturbed_sphere_keeps_the_surface() {
     assert_eq!(count_nld(&out), 0);
     let h = r.hausdorff_rel.expect("measured by default");
     assert!(h < 1e-9, "exact mode moved the surface by {h}");
+    // With coplanar flips (default) edges inside an input triangle are flipped, never split:
+    // every new vertex lies on an input edge.
+    let p = |v: u32| DVec3::from_array(input.positions[v as usize]);
+    let seg = |q: DVec3, a: DVec3, b: DVec3| {
+        let d = b - a;
+        let t = ((q - a).dot(d) / d.length_squared()).clamp(0.0, 1.0);
+        (a + t * d - q).length()
+    };
+    for q in &out.positions[input.positions.len()..] {
+        let q = DVec3::from_array(*q);
+        let d = input
+            .triangles
+            .iter()
+            .flat_map(|t| [(t[0], t[1]), (t[1], t[2]), (t[2], t[0])])
+            .map(|(a, b)| seg(q, p(a), p(b)))
+            .fold(f64::INFINITY, f64::min);
+        assert!(d < 1e-12, "new vertex {q} is {d} off every input edge");
+    }
 }
 
 fn meshes_dir() -> Option<PathBuf> {

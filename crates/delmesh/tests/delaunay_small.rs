@@ -260,7 +260,6 @@ fn with_coplanar_flips_exact_mode_puts_new_vertices_on_input_edges() {
         let mut m = Mesh::from_indexed(&input).expect("valid");
         let opts = ConstructOptions {
             flip_coplanar: true,
-            coplanar_tolerance: 1e-8,
             ..exact_opts()
         };
         let r = construct(&mut m, &opts).expect("runs");
