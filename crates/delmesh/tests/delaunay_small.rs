@@ -345,6 +345,10 @@ fn a_too_small_budget_stops_short_and_says_so() {
     let why = r.stopped_short.as_deref().unwrap_or("");
     assert!(why.contains("budget"), "{why}");
     assert!(r.nld_after > 0);
+    assert!(
+        why.contains(&format!("{} NLD edges left", r.nld_after)),
+        "{why}"
+    );
     m.validate().expect("valid mesh");
 }
 

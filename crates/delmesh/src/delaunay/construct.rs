@@ -718,12 +718,14 @@ pub(super) fn run(
     } else {
         None
     };
-    if stopped_short.is_none() && after.nld > 0 {
-        stopped_short = Some(format!(
+    stopped_short = match stopped_short {
+        Some(why) => Some(format!("{why} with {} NLD edges left", after.nld)),
+        None if after.nld > 0 => Some(format!(
             "{} NLD edges could not be split ({} stuck pops: shorter than the floor, degenerate or refused)",
             after.nld, stuck
-        ));
-    }
+        )),
+        None => None,
+    };
     let guard_error_rel = if diag > 0.0 {
         track.max_err() / diag
     } else {
