@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Construction benchmark: every shared mesh and perturbed icospheres of ~100k, 1M and 2M faces,
-# default options, release build, one core for the construction itself (the initial NLD scan
-# uses rayon). Writes bench/construct/results.md.
+# default options, release build, one core (RAYON_NUM_THREADS=1). Writes
+# bench/construct/results.md.
 #
 #   bench/construct/run.sh                 # all sizes
 #   SIZES=100000 bench/construct/run.sh    # quicker
@@ -10,6 +10,8 @@ cd "$(dirname "$0")/../.."
 out=bench/construct/results.md
 sizes="${SIZES:-100000,1000000,2000000}"
 export CARGO_TARGET_DIR="${CARGO_TARGET_DIR:-target}"
+# One core: the construction's only parallel part (the initial NLD scan) runs on one thread.
+export RAYON_NUM_THREADS=1
 cmd="cargo test --release -p delmesh --test delaunay_bench -- --ignored --nocapture --test-threads 1"
 cargo test --release -p delmesh --test delaunay_bench --no-run >/dev/null 2>&1
 
@@ -17,7 +19,7 @@ cargo test --release -p delmesh --test delaunay_bench --no-run >/dev/null 2>&1
   echo "# Construction benchmark (Algorithm 1)"
   echo
   echo "Produced by \`bench/construct/run.sh\` (\`SIZES=$sizes\`), i.e."
-  echo "\`DELMESH_BENCH_SIZES=$sizes $cmd\`, on $(date -u +%Y-%m-%d), $(nproc) cores ($(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2 | xargs))."
+  echo "\`RAYON_NUM_THREADS=1 DELMESH_BENCH_SIZES=$sizes $cmd\`, on $(date -u +%Y-%m-%d), $(nproc) cores ($(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2 | xargs))."
   echo "Load average when started: $(cut -d' ' -f1-3 /proc/loadavg) (the machine is shared; times are wall-clock)."
   echo "Default options: delta = 2 * mean edge * sin 15 deg, shape guard 5e-4 of the diagonal, coplanar flips on."
   echo "\`time\` is the construction alone; faces/s = input faces / time. Hausdorff is the symmetric"

@@ -105,9 +105,9 @@
 //! (valence-bounded neighbourhoods), no allocation in the loop except the queue's and the
 //! mesh's growth. Re-tests first use an `atan2`-free sign test (`sin(alpha + beta)` from cross
 //! and dot products) that proves most edges Delaunay; only the others get the exact angle sum,
-//! so the verdict is always that of [`crate::geom::is_nld`]. Measured on a shared 2-core
-//! machine: 3M input faces per second for a perturbed 100k-face sphere, 2M/s at 1M and 2M
-//! faces (`bench/construct/results.md`).
+//! so the verdict is always that of [`crate::geom::is_nld`]. Measured on one core of a shared
+//! machine: about 3M input faces per second for a perturbed 100k-face sphere, 1.3-2M/s at 1M
+//! and 2M faces (`bench/construct/results.md`).
 
 mod construct;
 pub mod insertion;
