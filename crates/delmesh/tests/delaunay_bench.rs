@@ -6,7 +6,9 @@
 //! default `100000,1000000,2000000`), `DELMESH_BENCH_OUT` (a file to append the rows to),
 //! `DELMESH_BENCH_FLIP` (`0` turns coplanar flips off), `DELMESH_BENCH_DELTA` (an absolute
 //! delta; `0` turns collapses off), `DELMESH_BENCH_SHARED` (`0` skips the shared meshes),
-//! `DELMESH_BENCH_COPLANAR` (the coplanar-flip tolerance in radians).
+//! `DELMESH_BENCH_COPLANAR` (the coplanar-flip tolerance in radians), `DELMESH_BENCH_KINDS`
+//! (comma-separated generator kinds, default `perturbed-icosphere`), `DELMESH_BENCH_SHELLS`
+//! (`1` sets `always_shells`).
 
 use delmesh::delaunay::{construct, ConstructOptions, ConstructReport, Delta};
 use delmesh::mesh::Mesh;
@@ -143,6 +145,7 @@ fn construct_benchmark() {
         flip_coplanar: flip,
         coplanar_tolerance,
         delta,
+        always_shells: std::env::var("DELMESH_BENCH_SHELLS").is_ok_and(|v| v == "1"),
         ..Default::default()
     };
     let mut rows = vec![HEADER.to_string()];
@@ -169,19 +172,26 @@ fn construct_benchmark() {
     }
     let sizes =
         std::env::var("DELMESH_BENCH_SIZES").unwrap_or_else(|_| "100000,1000000,2000000".into());
-    for faces in sizes
+    let kinds =
+        std::env::var("DELMESH_BENCH_KINDS").unwrap_or_else(|_| "perturbed-icosphere".into());
+    for kind in kinds
         .split(',')
-        .filter_map(|s| s.trim().parse::<usize>().ok())
+        .filter_map(|k| delmesh::generate::Kind::from_name(k.trim()))
     {
-        let m = delmesh::generate::generate(
-            delmesh::generate::Kind::PerturbedIcosphere,
-            &delmesh::generate::GenerateOptions {
-                faces,
-                ..Default::default()
-            },
-        );
-        let name = format!("perturbed icosphere {}k faces", m.triangles.len() / 1000);
-        run_one(&name, &m, &opts, &mut rows);
+        for faces in sizes
+            .split(',')
+            .filter_map(|s| s.trim().parse::<usize>().ok())
+        {
+            let m = delmesh::generate::generate(
+                kind,
+                &delmesh::generate::GenerateOptions {
+                    faces,
+                    ..Default::default()
+                },
+            );
+            let name = format!("{} {}k faces", kind.name(), m.triangles.len() / 1000);
+            run_one(&name, &m, &opts, &mut rows);
+        }
     }
     if let Ok(path) = std::env::var("DELMESH_BENCH_OUT") {
         let written = std::fs::OpenOptions::new()

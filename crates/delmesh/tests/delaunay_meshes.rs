@@ -240,3 +240,22 @@ fn progress_is_reported_during_long_runs() {
     assert!(!seen.is_empty(), "{} pops", r.queue_pops);
     assert!(seen.windows(2).all(|w| w[0].pops < w[1].pops));
 }
+
+/// The poles of a perturbed UV sphere are fans of needles around a high-valence vertex, where
+/// splitting alone cascades toward the pole; concentric shells around the hub stop it.
+#[test]
+fn needle_fans_at_perturbed_uv_sphere_poles() {
+    let input = gen(Kind::PerturbedUvSphere, 5000, 1);
+    for always_shells in [false, true] {
+        let opts = ConstructOptions {
+            check_invariants: false,
+            always_shells,
+            ..Default::default()
+        };
+        check(
+            &format!("perturbed uv sphere 5k, always_shells {always_shells}"),
+            &input,
+            &opts,
+        );
+    }
+}

@@ -121,10 +121,18 @@ pub(crate) struct Track {
     enabled: bool,
     err: Vec<f64>,
     moves: Vec<u8>,
+    splits: Vec<u16>,
+    /// [`ConstructOptions::always_shells`]: every split of an edge whose endpoints differ in
+    /// valence uses shells around the larger-valence one.
+    all_shells: bool,
 }
 
 /// A vertex moved by this many collapses is not collapsed again: collapses cannot cycle.
 const MAX_MOVES: u8 = 2;
+
+/// Once this many edges at a vertex have been split, further splits of its edges are placed
+/// on concentric shells around it (see [`Outer::hub`]).
+const SHELL_AFTER: u16 = 4;
 
 impl Track {
     pub(crate) fn new(vertices: usize) -> Self {
@@ -132,6 +140,8 @@ impl Track {
             enabled: true,
             err: vec![0.0; vertices],
             moves: vec![0; vertices],
+            splits: vec![0; vertices],
+            all_shells: false,
         }
     }
 
@@ -148,6 +158,19 @@ impl Track {
             let n = (v.index() + 1).max(self.err.len() + self.err.len() / 2);
             self.err.resize(n, 0.0);
             self.moves.resize(n, 0);
+            self.splits.resize(n, 0);
+        }
+    }
+
+    /// How many splits of edges at `v` there have been.
+    fn splits(&self, v: VertexId) -> u16 {
+        self.splits.get(v.index()).copied().unwrap_or(0)
+    }
+
+    fn count_split(&mut self, v: VertexId) {
+        if self.enabled {
+            self.grow(v);
+            self.splits[v.index()] = self.splits[v.index()].saturating_add(1);
         }
     }
 
@@ -213,6 +236,7 @@ fn outer_of(mesh: &Mesh, e: EdgeId) -> Outer {
         kj: across(mesh.next(h)),
         ig: across(mesh.next(t)),
         gj: across(mesh.prev(t)),
+        hub: None,
     }
 }
 
@@ -231,8 +255,17 @@ pub(crate) fn insert_core(
     let [vi, vj, vk, vg] = vs;
     let q = quad_of(mesh, vs);
     let (li, lj) = (shortest_star_edge(mesh, vi), shortest_star_edge(mesh, vj));
+    let mut outer = outer_of(mesh, e);
+    // The hub is the endpoint of larger valence (ties: more splits so far); shells start once
+    // it has attracted SHELL_AFTER splits.
+    let (si, sj) = (track.splits(vi), track.splits(vj));
+    let (di, dj) = (mesh.valence(vi), mesh.valence(vj));
+    let hub_is_i = (di, si) >= (dj, sj);
+    if (if hub_is_i { si } else { sj }) >= SHELL_AFTER || (track.all_shells && di != dj) {
+        outer.hub = Some(hub_is_i);
+    }
     let ins = q
-        .choose_insertion_with(li, lj, &outer_of(mesh, e), params.angle_target)
+        .choose_insertion_with(li, lj, &outer, params.angle_target)
         .ok_or(ConstructError::Degenerate(e.0))?;
     let h = e.halfedge(0);
     let mut refused = 0;
@@ -296,6 +329,8 @@ pub(crate) fn insert_core(
     let s = mesh.split_edge(e, ins.t)?;
     let v = track.err(vi).max(track.err(vj));
     track.raise_err(s, v);
+    track.count_split(vi);
+    track.count_split(vj);
     Ok(Inserted {
         vertex: s,
         outcome: InsertOutcome::Split,
@@ -648,6 +683,7 @@ pub(super) fn run(
     };
     let mut queue = EdgeQueue::from_entries(mesh.edge_capacity(), initial);
     let mut track = Track::new(mesh.vertex_capacity());
+    track.all_shells = opts.always_shells;
     let (mut insertions, mut collapses, mut flips, mut pops) = (0usize, 0usize, 0usize, 0usize);
     let (mut stuck, mut guard_refusals) = (0usize, 0usize);
     let mut stopped_short = None;
@@ -680,9 +716,16 @@ pub(super) fn run(
         if opts.flip_coplanar && is_coplanar(&q, opts.coplanar_tolerance) && mesh.flip(e).is_ok() {
             flips += 1;
             check(mesh, opts, edits + 1)?;
-            for v in vs {
-                retest_around(mesh, &mut queue, v);
+            // Only the flipped edge's two faces changed: their five edges are re-tested
+            // (O(1), not the valence of the quad's vertices, which on CAD fans is huge).
+            let h = e.halfedge(0);
+            for x in [h, h.twin()] {
+                if mesh.face(x).is_some() {
+                    retest(mesh, &mut queue, mesh.next(x).edge());
+                    retest(mesh, &mut queue, mesh.prev(x).edge());
+                }
             }
+            retest(mesh, &mut queue, e);
             continue;
         }
         if (q.j - q.i).length() < split_floor {

@@ -80,6 +80,9 @@ pub struct Outer {
     pub ig: Option<DVec3>,
     /// Across the edge `(g, j)`.
     pub gj: Option<DVec3>,
+    /// Snap the point to a power-of-two distance from this endpoint (concentric shells):
+    /// `Some(true)` = `i`, `Some(false)` = `j`, `None` = no snapping.
+    pub hub: Option<bool>,
 }
 
 /// A chosen insertion point on the edge `(i, j)`.
@@ -280,7 +283,7 @@ impl Quad {
                 }
                 let pieces = &mut pieces[..n_pieces];
                 pieces.sort_by_key(|p| p.0);
-                let mut best: Option<(bool, u8, f64, f64)> = None;
+                let mut best: Option<(bool, u8, f64, f64, f64, f64)> = None;
                 for &(violations, a, b) in pieces.iter() {
                     if best.is_some_and(|b| b.0 && violations > b.1) {
                         break; // nothing later can beat a kept angle with fewer violations
@@ -292,7 +295,7 @@ impl Quad {
                     for t in [0.5 * (a + b), fk, fg, 0.5 * (fk + fg)] {
                         let t = interior(t);
                         let q = self.split_min_angle(t);
-                        let cand = (q >= target, violations, q, t);
+                        let cand = (q >= target, violations, q, t, a, b);
                         let better = match best {
                             None => true,
                             Some(b) => {
@@ -305,7 +308,28 @@ impl Quad {
                         }
                     }
                 }
-                if let Some((_, violations, _, t)) = best {
+                if let Some((angle_ok, violations, _, mut t, a, b)) = best {
+                    let _ = (a, b);
+                    // Concentric shells (Ruppert's remedy for refinement around a vertex that
+                    // keeps attracting splits): move the point to a power-of-two distance from
+                    // the hub, anywhere in the Delaunay interval, so that successive splits
+                    // around the hub land on one circle and its star becomes Delaunay.
+                    if let Some(from_i) = outer.hub {
+                        let d = if from_i { t * len } else { (1.0 - t) * len };
+                        let shell = 2f64.powi(d.log2().round() as i32);
+                        let span = hi0 - lo0;
+                        let (fa, fb) = (lo0 + 0.01 * span, hi0 - 0.01 * span);
+                        for c in [shell, 0.5 * shell, 2.0 * shell, 0.25 * shell, 4.0 * shell] {
+                            let tc = if from_i { c / len } else { 1.0 - c / len };
+                            if tc >= fa
+                                && tc <= fb
+                                && (!angle_ok || self.split_min_angle(tc) >= target)
+                            {
+                                t = interior(tc);
+                                break;
+                            }
+                        }
+                    }
                     let ins = Insertion {
                         t,
                         sum1: self.sum1(t),
