@@ -57,4 +57,7 @@ pub enum Error {
     /// The halfedge mesh could not be built.
     #[error(transparent)]
     Build(#[from] crate::mesh::BuildError),
+    /// The Delaunay construction could not run.
+    #[error(transparent)]
+    Construct(#[from] crate::delaunay::ConstructError),
 }

@@ -189,7 +189,13 @@ fn canonical(path: &Path) -> Option<PathBuf> {
     Some(parent.canonicalize().ok()?.join(path.file_name()?))
 }
 
-fn write_atomic(
+/// Writes any file the way meshes are written: into a temporary file beside `path`, synced,
+/// then renamed into place; refusing a protected path always and an existing one unless
+/// `opts.overwrite`. Reports, CSV files and pictures use it too.
+///
+/// # Errors
+/// [`WriteError::Protected`], [`WriteError::Exists`], or [`WriteError::Io`] naming the path.
+pub fn write_atomic(
     path: &Path,
     opts: &WriteOptions,
     body: impl FnOnce(&mut BufWriter<&mut File>) -> std::io::Result<()>,

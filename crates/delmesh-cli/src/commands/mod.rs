@@ -1,5 +1,8 @@
 //! The subcommands, each a few lines over a library call.
 
+mod construct;
+
+use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
@@ -57,6 +60,9 @@ enum Command {
         #[arg(long, default_value_t = GenerateOptions::default().perturb)]
         perturb: f64,
     },
+    /// Make a mesh Delaunay (the paper's Algorithm 1): every interior edge's opposite angles
+    /// sum to at most pi, by vertex insertion on NLD edges and narrow-triangle collapse.
+    Construct(construct::ConstructArgs),
     /// Read a mesh, repair its soup, and write it in another format.
     Convert {
         /// The input mesh file.
@@ -70,7 +76,7 @@ enum Command {
 
 /// How an input file is read.
 #[derive(Debug, Args)]
-struct InputArgs {
+pub(crate) struct InputArgs {
     /// Make a non-manifold input manifold (split non-manifold vertices, drop the fewest faces at
     /// non-manifold edges) instead of refusing it.
     #[arg(long)]
@@ -79,13 +85,13 @@ struct InputArgs {
 
 /// Where an output goes.
 #[derive(Debug, Args)]
-struct OutputArgs {
+pub(crate) struct OutputArgs {
     /// The output file; its extension picks the format.
     #[arg(short, long)]
-    output: PathBuf,
+    pub(crate) output: PathBuf,
     /// Overwrite the output if it exists (an input is never overwritten).
     #[arg(long)]
-    force: bool,
+    pub(crate) force: bool,
     /// Write PLY and STL as text instead of binary.
     #[arg(long)]
     ascii: bool,
@@ -179,7 +185,7 @@ pub fn run(cli: Cli) -> Result<ExitCode, Error> {
 }
 
 /// Reads and repairs a mesh, telling on standard error what the repair changed.
-fn load(path: &Path, input: &InputArgs) -> Result<IndexedMesh, Error> {
+pub(crate) fn load(path: &Path, input: &InputArgs) -> Result<IndexedMesh, Error> {
     let options = RepairOptions {
         make_manifold: input.repair,
         ..RepairOptions::default()
@@ -192,7 +198,7 @@ fn load(path: &Path, input: &InputArgs) -> Result<IndexedMesh, Error> {
 }
 
 /// Writes a mesh atomically, never over one of the inputs.
-fn save(mesh: &IndexedMesh, output: &OutputArgs, inputs: &[&Path]) -> Result<(), Error> {
+pub(crate) fn save(mesh: &IndexedMesh, output: &OutputArgs, inputs: &[&Path]) -> Result<(), Error> {
     let options = WriteOptions {
         overwrite: output.force,
         protected: inputs.iter().map(|p| p.to_path_buf()).collect(),
@@ -200,6 +206,39 @@ fn save(mesh: &IndexedMesh, output: &OutputArgs, inputs: &[&Path]) -> Result<(),
     };
     io::write_mesh(&output.output, mesh, &options)?;
     Ok(())
+}
+
+/// Writes a report as pretty JSON, atomically, never over an input.
+pub(crate) fn write_json<T: serde::Serialize>(
+    path: &Path,
+    value: &T,
+    overwrite: bool,
+    inputs: &[&Path],
+) -> Result<(), Error> {
+    let options = WriteOptions {
+        overwrite,
+        protected: inputs.iter().map(|p| p.to_path_buf()).collect(),
+        binary: false,
+    };
+    io::write_atomic(path, &options, |w| {
+        serde_json::to_writer_pretty(&mut *w, value).map_err(std::io::Error::other)?;
+        writeln!(w)
+    })?;
+    Ok(())
+}
+
+/// A spinner with a message, drawn on standard error only when asked for and only when that
+/// is a terminal (indicatif hides itself otherwise).
+pub(crate) fn progress_bar(enabled: bool, what: &str) -> indicatif::ProgressBar {
+    if !enabled {
+        return indicatif::ProgressBar::hidden();
+    }
+    let bar = indicatif::ProgressBar::new_spinner();
+    if let Ok(style) = indicatif::ProgressStyle::with_template("{spinner} {prefix}: {msg} [{elapsed}]") {
+        bar.set_style(style);
+    }
+    bar.set_prefix(what.to_string());
+    bar
 }
 
 fn print_report(report: &Report, json: bool) {
