@@ -172,6 +172,7 @@ pub fn run(cli: Cli) -> Result<ExitCode, Error> {
                 mesh.triangles.len()
             );
         }
+        Command::Construct(args) => return construct::run(args),
         Command::Convert {
             input_path,
             output,
