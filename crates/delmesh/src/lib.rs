@@ -7,14 +7,18 @@
 //! - [`mesh`] is the mutable halfedge [`mesh::Mesh`] with checked edits;
 //! - [`metrics`] measures a mesh (counts, NLD edges, angles, volume, area, Hausdorff);
 //! - [`generate`] makes the meshes that the demo, tests and benchmarks use;
+//! - [`heat`] assembles the cotan Laplacian and computes heat-method geodesic distance;
+//! - [`render`] draws meshes and scalar fields to PNG in software (no GPU);
 //! - [`geom`] holds the small geometric kernels shared by all of them.
 
 pub mod error;
 pub mod generate;
 pub mod geom;
+pub mod heat;
 pub mod io;
 pub mod mesh;
 pub mod metrics;
+pub mod render;
 pub mod soup;
 
 pub use error::Error;

@@ -1,0 +1,558 @@
+//! The heat-method solver: two sparse Cholesky factorizations, any number of source sets.
+
+use faer::linalg::solvers::Solve;
+use faer::sparse::linalg::solvers::{Llt, SymbolicLlt};
+use faer::sparse::{SparseColMatRef, SymbolicSparseColMatRef};
+use faer::{MatMut, Side};
+use rayon::prelude::*;
+
+use super::laplacian::{check_mesh, cotan_laplacian, CotanLaplacian};
+use super::HeatError;
+use crate::geom::{v3, DVec3};
+use crate::IndexedMesh;
+
+/// The boundary condition of the heat flow `(M + t L) u = delta`.
+///
+/// The Poisson step always uses the natural (Neumann) condition. Crane et al. (2013, section
+/// 3.2.3) observe that the Neumann solution makes isolines meet the boundary at right angles
+/// and the Dirichlet one bends them along it, and recommend the average of the two.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Boundary {
+    /// Zero normal derivative (the cotan Laplacian's natural condition). One factorization.
+    Neumann,
+    /// `u = 0` on the boundary vertices. A source on the boundary is an error
+    /// ([`HeatError::SourceOnDirichletBoundary`]): no heat could leave it.
+    Dirichlet,
+    /// `u = (u_Neumann + u_Dirichlet) / 2`, Crane et al.'s recommendation; the default. It needs
+    /// a second factorization only when the mesh has a boundary. When a source lies on the
+    /// boundary the Dirichlet part carries no heat from it, so that solve uses Neumann alone.
+    #[default]
+    Average,
+}
+
+/// Options of the heat method.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct HeatOptions {
+    /// `m` in the time step `t = m h^2`, `h` the mean edge length. Default 1 (Crane et al.'s
+    /// choice). Larger values smooth the distance; smaller ones approach the exact geodesic on
+    /// fine meshes but resolve it worse on coarse ones.
+    pub t_coef: f64,
+    /// The boundary condition of the heat step.
+    pub boundary: Boundary,
+}
+
+impl Default for HeatOptions {
+    fn default() -> Self {
+        Self {
+            t_coef: 1.0,
+            boundary: Boundary::default(),
+        }
+    }
+}
+
+/// Where heat starts.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Source {
+    /// A vertex.
+    Vertex(u32),
+    /// A point inside a triangle, by barycentric coordinates (non-negative, summing to 1, in
+    /// the order of the triangle's vertices). The initial condition is the barycentric split of
+    /// a unit delta over the triangle's three vertices, and the distance is shifted so that its
+    /// linear interpolation at the point equals that of the exact in-plane distances from the
+    /// point to the triangle's corners (0 at a corner).
+    Point {
+        /// The triangle index.
+        triangle: u32,
+        /// Barycentric coordinates.
+        barycentric: [f64; 3],
+    },
+}
+
+/// A heat-method geodesic distance solver that factors once and answers many source sets.
+///
+/// Holds the Cholesky factors of `M + t L` (and of its Dirichlet version when
+/// [`Boundary::Dirichlet`]/[`Boundary::Average`] and the mesh has a boundary) and of the
+/// regularized Poisson matrix `L + eps I`, plus the per-triangle gradients. See the module doc
+/// for the method.
+pub struct HeatSolver {
+    n: usize,
+    positions: Vec<[f64; 3]>,
+    triangles: Vec<[u32; 3]>,
+    /// The gradients of the three hat functions, per triangle (constant inside it).
+    grads: Vec<[DVec3; 3]>,
+    areas: Vec<f64>,
+    heat_neumann: Llt<usize, f64>,
+    heat_dirichlet: Option<Llt<usize, f64>>,
+    poisson: Llt<usize, f64>,
+    is_boundary_vertex: Vec<bool>,
+    /// Connected component of each vertex (a vertex in no triangle is alone).
+    component: Vec<u32>,
+    n_components: usize,
+    boundary: Boundary,
+    t: f64,
+    mean_edge_length: f64,
+    negative_weights: usize,
+}
+
+impl std::fmt::Debug for HeatSolver {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("HeatSolver")
+            .field("n_vertices", &self.n)
+            .field("n_triangles", &self.triangles.len())
+            .field("n_components", &self.n_components)
+            .field("boundary", &self.boundary)
+            .field("t", &self.t)
+            .finish_non_exhaustive()
+    }
+}
+
+/// Relative size of the Poisson regularization against the mean diagonal of `L`.
+const POISSON_EPS: f64 = 1e-8;
+
+fn factor(
+    symbolic: &SymbolicLlt<usize>,
+    pattern: SymbolicSparseColMatRef<'_, usize>,
+    values: &[f64],
+    matrix: &'static str,
+) -> Result<Llt<usize, f64>, HeatError> {
+    if let Some(k) = values.iter().position(|v| !v.is_finite()) {
+        return Err(HeatError::Factorization {
+            matrix,
+            reason: format!("entry {k} of the matrix is not finite"),
+        });
+    }
+    Llt::try_new_with_symbolic(
+        symbolic.clone(),
+        SparseColMatRef::new(pattern, values),
+        Side::Lower,
+    )
+    .map_err(|e| HeatError::Factorization {
+        matrix,
+        reason: format!("{e:?}"),
+    })
+}
+
+fn find(parent: &mut [u32], mut x: u32) -> u32 {
+    while parent[x as usize] != x {
+        let p = parent[parent[x as usize] as usize];
+        parent[x as usize] = p;
+        x = p;
+    }
+    x
+}
+
+/// Component labels 0..k in order of first appearance by vertex index.
+fn components(n: usize, triangles: &[[u32; 3]]) -> (Vec<u32>, usize) {
+    let mut parent: Vec<u32> = (0..n as u32).collect();
+    for t in triangles {
+        for k in 1..3 {
+            let (a, b) = (find(&mut parent, t[0]), find(&mut parent, t[k]));
+            if a != b {
+                parent[a.max(b) as usize] = a.min(b);
+            }
+        }
+    }
+    let mut label = vec![u32::MAX; n];
+    let mut comp = vec![0u32; n];
+    let mut count = 0u32;
+    for (v, c) in comp.iter_mut().enumerate() {
+        let r = find(&mut parent, v as u32) as usize;
+        if label[r] == u32::MAX {
+            label[r] = count;
+            count += 1;
+        }
+        *c = label[r];
+    }
+    (comp, count as usize)
+}
+
+impl HeatSolver {
+    /// Assembles `L` and `M` and factors the heat and Poisson matrices.
+    ///
+    /// # Errors
+    /// - [`HeatError::InvalidTimeCoefficient`] unless `opts.t_coef` is finite and positive;
+    /// - the mesh errors of [`cotan_laplacian`] (empty, non-finite, bad index, degenerate);
+    /// - [`HeatError::Factorization`] when a matrix is not numerically positive definite
+    ///   (e.g. from nearly degenerate triangles whose cotangents overflow).
+    ///
+    /// # Performance
+    /// One symbolic analysis (fill-reducing ordering) shared by both matrices, which have the
+    /// same pattern, then two or three numeric supernodal Cholesky factorizations (faer, on
+    /// rayon). Memory is that of the factors, roughly `O(V log V)` entries for a surface mesh.
+    pub fn new(mesh: &IndexedMesh, opts: &HeatOptions) -> Result<HeatSolver, HeatError> {
+        if !(opts.t_coef.is_finite() && opts.t_coef > 0.0) {
+            return Err(HeatError::InvalidTimeCoefficient {
+                t_coef: opts.t_coef,
+            });
+        }
+        check_mesh(mesh)?;
+        let lap = cotan_laplacian(mesh)?;
+        let n = lap.n_vertices;
+        let h = lap.mean_edge_length;
+        let t = opts.t_coef * h * h;
+
+        let pattern = SymbolicSparseColMatRef::new_checked(n, n, &lap.col_ptr, None, &lap.row_idx);
+        let symbolic =
+            SymbolicLlt::try_new(pattern, Side::Lower).map_err(|e| HeatError::Factorization {
+                matrix: "symbolic analysis",
+                reason: format!("{e:?}"),
+            })?;
+
+        let is_isolated: Vec<bool> = lap.mass.iter().map(|&m| m == 0.0).collect();
+        let used = is_isolated.iter().filter(|&&i| !i).count().max(1);
+        let mean_diag = (0..n)
+            .filter(|&i| !is_isolated[i])
+            .map(|i| lap.diagonal(i))
+            .sum::<f64>()
+            / used as f64;
+
+        let heat_values = heat_matrix(&lap, t, &is_isolated, None);
+        let heat_neumann = factor(&symbolic, pattern, &heat_values, "heat (M + tL)")?;
+        let needs_dirichlet = opts.boundary != Boundary::Neumann && lap.boundary_edges > 0;
+        let heat_dirichlet = if needs_dirichlet {
+            let v = heat_matrix(&lap, t, &is_isolated, Some(&lap.is_boundary_vertex));
+            Some(factor(&symbolic, pattern, &v, "Dirichlet heat (M + tL)")?)
+        } else {
+            None
+        };
+
+        // L is singular: the constants of each connected component are in its kernel, and a
+        // Cholesky factorization needs a positive definite matrix. Shifting by eps I (eps tiny
+        // against L's diagonal) makes it definite; the right-hand side sums to zero on every
+        // component, so the shift only adds a near-constant per component, which the final
+        // shift to "0 at the source" removes.
+        let eps = POISSON_EPS * mean_diag;
+        let poisson_values: Vec<f64> = (0..n)
+            .flat_map(|col| {
+                let range = lap.col_ptr[col]..lap.col_ptr[col + 1];
+                let iso = is_isolated[col];
+                lap.values[range]
+                    .iter()
+                    .enumerate()
+                    .map(move |(k, &v)| match (k == 0, iso) {
+                        (true, true) => 1.0,
+                        (true, false) => v + eps,
+                        _ => v,
+                    })
+            })
+            .collect();
+        let poisson = factor(&symbolic, pattern, &poisson_values, "Poisson (L + eps I)")?;
+
+        let (grads, areas): (Vec<[DVec3; 3]>, Vec<f64>) = mesh
+            .triangles
+            .par_iter()
+            .map(|t| {
+                let p = [
+                    v3(mesh.positions[t[0] as usize]),
+                    v3(mesh.positions[t[1] as usize]),
+                    v3(mesh.positions[t[2] as usize]),
+                ];
+                let n2 = (p[1] - p[0]).cross(p[2] - p[0]);
+                let doubled = n2.length();
+                let normal = n2 / doubled;
+                // grad of the hat function of corner k: N x (opposite edge, ccw) / 2A.
+                let g = [0, 1, 2].map(|k| normal.cross(p[(k + 2) % 3] - p[(k + 1) % 3]) / doubled);
+                (g, 0.5 * doubled)
+            })
+            .unzip();
+        let (component, n_components) = components(n, &mesh.triangles);
+
+        Ok(HeatSolver {
+            n,
+            positions: mesh.positions.clone(),
+            triangles: mesh.triangles.clone(),
+            grads,
+            areas,
+            heat_neumann,
+            heat_dirichlet,
+            poisson,
+            is_boundary_vertex: lap.is_boundary_vertex,
+            component,
+            n_components,
+            boundary: opts.boundary,
+            t,
+            mean_edge_length: h,
+            negative_weights: lap.negative_weights,
+        })
+    }
+
+    /// `#V`.
+    pub fn n_vertices(&self) -> usize {
+        self.n
+    }
+
+    /// The time step `t = m h^2`.
+    pub fn time_step(&self) -> f64 {
+        self.t
+    }
+
+    /// The mean edge length `h`.
+    pub fn mean_edge_length(&self) -> f64 {
+        self.mean_edge_length
+    }
+
+    /// The number of edges with a negative cotan weight (see
+    /// [`CotanLaplacian::negative_weights`]).
+    pub fn negative_cotan_weights(&self) -> usize {
+        self.negative_weights
+    }
+
+    /// The number of connected components (a vertex in no triangle counts as one).
+    pub fn n_components(&self) -> usize {
+        self.n_components
+    }
+
+    fn check_sources(&self, sources: &[Source]) -> Result<(), HeatError> {
+        if sources.is_empty() {
+            return Err(HeatError::NoSources);
+        }
+        for (index, s) in sources.iter().enumerate() {
+            match *s {
+                Source::Vertex(v) => {
+                    if v as usize >= self.n {
+                        return Err(HeatError::VertexOutOfRange {
+                            index,
+                            vertex: v,
+                            n_vertices: self.n,
+                        });
+                    }
+                }
+                Source::Point {
+                    triangle,
+                    barycentric: b,
+                } => {
+                    if triangle as usize >= self.triangles.len() {
+                        return Err(HeatError::TriangleOutOfRange {
+                            index,
+                            triangle,
+                            n_triangles: self.triangles.len(),
+                        });
+                    }
+                    let ok = b.iter().all(|x| x.is_finite() && *x >= -1e-12)
+                        && (b.iter().sum::<f64>() - 1.0).abs() <= 1e-9;
+                    if !ok {
+                        return Err(HeatError::BadBarycentric {
+                            index,
+                            barycentric: b,
+                        });
+                    }
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// The (vertex, weight) pairs of the sources' deltas.
+    fn deltas(&self, sources: &[Source]) -> Vec<(usize, f64)> {
+        let mut d = Vec::with_capacity(3 * sources.len());
+        for s in sources {
+            match *s {
+                Source::Vertex(v) => d.push((v as usize, 1.0)),
+                Source::Point {
+                    triangle,
+                    barycentric,
+                } => {
+                    let t = self.triangles[triangle as usize];
+                    for k in 0..3 {
+                        d.push((t[k] as usize, barycentric[k]));
+                    }
+                }
+            }
+        }
+        d
+    }
+
+    fn solve(llt: &Llt<usize, f64>, rhs: &mut [f64]) {
+        let n = rhs.len();
+        llt.solve_in_place(MatMut::from_column_major_slice_mut(rhs, n, 1));
+    }
+
+    /// Geodesic distance from the nearest of `sources` to every vertex.
+    ///
+    /// Vertices in a connected component that holds no source get `f64::INFINITY`; a vertex in
+    /// no triangle gets 0 if it is a source and infinity otherwise. Values next to a source can
+    /// be slightly negative (the method's discretization error is not clamped away).
+    ///
+    /// # Errors
+    /// [`HeatError::NoSources`], [`HeatError::VertexOutOfRange`],
+    /// [`HeatError::TriangleOutOfRange`], [`HeatError::BadBarycentric`], and
+    /// [`HeatError::SourceOnDirichletBoundary`] with [`Boundary::Dirichlet`].
+    ///
+    /// # Performance
+    /// Two or three triangular solve pairs plus O(F) work, parallel over triangles.
+    pub fn distance(&self, sources: &[Source]) -> Result<Vec<f64>, HeatError> {
+        self.check_sources(sources)?;
+        let deltas = self.deltas(sources);
+        let n = self.n;
+
+        // 1. Heat flow.
+        let mut delta = vec![0.0; n];
+        for &(v, w) in &deltas {
+            delta[v] += w;
+        }
+        let on_boundary = deltas
+            .iter()
+            .find(|&&(v, w)| w > 0.0 && self.is_boundary_vertex[v]);
+        let use_dirichlet = match (self.boundary, &self.heat_dirichlet) {
+            (Boundary::Neumann, _) | (_, None) => None,
+            (Boundary::Dirichlet, Some(llt)) => {
+                if let Some(&(v, _)) = on_boundary {
+                    let index = source_index_of(sources, &self.triangles, v);
+                    return Err(HeatError::SourceOnDirichletBoundary { index, vertex: v });
+                }
+                Some((llt, false))
+            }
+            (Boundary::Average, Some(llt)) => on_boundary.is_none().then_some((llt, true)),
+        };
+        let u = match use_dirichlet {
+            None => {
+                let mut u = delta;
+                Self::solve(&self.heat_neumann, &mut u);
+                u
+            }
+            Some((llt, average)) => {
+                let mut ud: Vec<f64> = delta
+                    .iter()
+                    .zip(&self.is_boundary_vertex)
+                    .map(|(&d, &b)| if b { 0.0 } else { d })
+                    .collect();
+                Self::solve(llt, &mut ud);
+                if average {
+                    let mut un = delta;
+                    Self::solve(&self.heat_neumann, &mut un);
+                    un.iter().zip(&ud).map(|(a, b)| 0.5 * (a + b)).collect()
+                } else {
+                    ud
+                }
+            }
+        };
+
+        // 2. Normalized negative gradient per triangle, and 3. its integrated divergence:
+        //    (L phi)_i = sum over triangles of A grad(phi_i) . X (the weak form; L is PSD).
+        let contrib: Vec<[f64; 3]> = self
+            .triangles
+            .par_iter()
+            .zip(self.grads.par_iter())
+            .zip(self.areas.par_iter())
+            .map(|((t, g), &area)| {
+                let grad =
+                    g[0] * u[t[0] as usize] + g[1] * u[t[1] as usize] + g[2] * u[t[2] as usize];
+                let len = grad.length();
+                if !(len > 0.0 && len.is_finite()) {
+                    // No heat gradient here (a source-free component, or underflow): no flow.
+                    return [0.0; 3];
+                }
+                let x = -grad / len;
+                [0, 1, 2].map(|k| area * g[k].dot(x))
+            })
+            .collect();
+        let mut phi = vec![0.0; n];
+        for (t, c) in self.triangles.iter().zip(&contrib) {
+            for k in 0..3 {
+                phi[t[k] as usize] += c[k];
+            }
+        }
+
+        // 4. Poisson solve.
+        Self::solve(&self.poisson, &mut phi);
+
+        // 5. Shift each component so that its sources sit at 0: a vertex source's value
+        //    becomes 0; a point source's linear interpolation becomes the barycentric mean of
+        //    its (in-plane, exact) distances to the triangle's corners, which the distance
+        //    cone's interpolant takes there.
+        let mut shift_sum = vec![0.0; self.n_components];
+        let mut shift_weight = vec![0.0; self.n_components];
+        for s in sources {
+            let (c, value) = match *s {
+                Source::Vertex(v) => (self.component[v as usize], phi[v as usize]),
+                Source::Point {
+                    triangle,
+                    barycentric: b,
+                } => {
+                    let t = self.triangles[triangle as usize];
+                    let p = t.map(|v| v3(self.positions[v as usize]));
+                    let x = p[0] * b[0] + p[1] * b[1] + p[2] * b[2];
+                    let interp: f64 = (0..3).map(|k| b[k] * phi[t[k] as usize]).sum();
+                    let cone: f64 = (0..3).map(|k| b[k] * (p[k] - x).length()).sum();
+                    (self.component[t[0] as usize], interp - cone)
+                }
+            };
+            shift_sum[c as usize] += value;
+            shift_weight[c as usize] += 1.0;
+        }
+        let shift: Vec<Option<f64>> = shift_sum
+            .iter()
+            .zip(&shift_weight)
+            .map(|(&s, &w)| (w > 0.0).then(|| s / w))
+            .collect();
+        let dist = phi
+            .iter()
+            .zip(&self.component)
+            .map(|(&p, &c)| match shift[c as usize] {
+                Some(s) => p - s,
+                None => f64::INFINITY,
+            })
+            .collect();
+        Ok(dist)
+    }
+}
+
+/// The index of the first source that puts weight on vertex `v` (for error messages).
+fn source_index_of(sources: &[Source], triangles: &[[u32; 3]], v: usize) -> usize {
+    sources
+        .iter()
+        .position(|s| match *s {
+            Source::Vertex(x) => x as usize == v,
+            Source::Point {
+                triangle,
+                barycentric,
+            } => (0..3)
+                .any(|k| triangles[triangle as usize][k] as usize == v && barycentric[k] > 0.0),
+        })
+        .unwrap_or(0)
+}
+
+/// The values of `M + t L` on `L`'s pattern; with `dirichlet`, the rows and columns of the
+/// flagged vertices become identity rows (same pattern, so the symbolic analysis is shared).
+fn heat_matrix(
+    lap: &CotanLaplacian,
+    t: f64,
+    is_isolated: &[bool],
+    dirichlet: Option<&[bool]>,
+) -> Vec<f64> {
+    let fixed = |v: usize| dirichlet.is_some_and(|d| d[v]);
+    let mut out = Vec::with_capacity(lap.values.len());
+    for (col, &isolated) in is_isolated.iter().enumerate().take(lap.n_vertices) {
+        for k in lap.col_ptr[col]..lap.col_ptr[col + 1] {
+            let row = lap.row_idx[k];
+            let v = if row == col {
+                if isolated || fixed(col) {
+                    1.0
+                } else {
+                    lap.mass[col] + t * lap.values[k]
+                }
+            } else if fixed(row) || fixed(col) {
+                0.0
+            } else {
+                t * lap.values[k]
+            };
+            out.push(v);
+        }
+    }
+    out
+}
+
+/// Geodesic distance from `sources` in one call: builds a [`HeatSolver`] and asks it once.
+///
+/// Use [`HeatSolver`] directly to answer several source sets on one mesh: the factorization
+/// is most of the cost.
+///
+/// # Errors
+/// Those of [`HeatSolver::new`] and [`HeatSolver::distance`].
+pub fn heat_distance(
+    mesh: &IndexedMesh,
+    sources: &[Source],
+    opts: &HeatOptions,
+) -> Result<Vec<f64>, HeatError> {
+    HeatSolver::new(mesh, opts)?.distance(sources)
+}

@@ -1,0 +1,162 @@
+//! Test meshes for the heat and render tests, built here until `delmesh::generate` lands.
+#![allow(dead_code)]
+
+use std::collections::HashMap;
+
+use delmesh::IndexedMesh;
+
+/// An icosahedron subdivided `k` times (each triangle into four), projected on the sphere of
+/// radius `r` at the origin: `20 * 4^k` triangles, counter-clockwise from outside.
+pub fn icosphere(k: u32, r: f64) -> IndexedMesh {
+    let phi = (1.0 + 5f64.sqrt()) / 2.0;
+    let mut pos: Vec<[f64; 3]> = vec![
+        [-1.0, phi, 0.0],
+        [1.0, phi, 0.0],
+        [-1.0, -phi, 0.0],
+        [1.0, -phi, 0.0],
+        [0.0, -1.0, phi],
+        [0.0, 1.0, phi],
+        [0.0, -1.0, -phi],
+        [0.0, 1.0, -phi],
+        [phi, 0.0, -1.0],
+        [phi, 0.0, 1.0],
+        [-phi, 0.0, -1.0],
+        [-phi, 0.0, 1.0],
+    ];
+    let mut tris: Vec<[u32; 3]> = vec![
+        [0, 11, 5],
+        [0, 5, 1],
+        [0, 1, 7],
+        [0, 7, 10],
+        [0, 10, 11],
+        [1, 5, 9],
+        [5, 11, 4],
+        [11, 10, 2],
+        [10, 7, 6],
+        [7, 1, 8],
+        [3, 9, 4],
+        [3, 4, 2],
+        [3, 2, 6],
+        [3, 6, 8],
+        [3, 8, 9],
+        [4, 9, 5],
+        [2, 4, 11],
+        [6, 2, 10],
+        [8, 6, 7],
+        [9, 8, 1],
+    ];
+    let normalize = |p: [f64; 3]| {
+        let l = (p[0] * p[0] + p[1] * p[1] + p[2] * p[2]).sqrt();
+        [p[0] / l, p[1] / l, p[2] / l]
+    };
+    for p in &mut pos {
+        *p = normalize(*p);
+    }
+    for _ in 0..k {
+        let mut mid: HashMap<(u32, u32), u32> = HashMap::with_capacity(tris.len() * 3 / 2);
+        let mut next = Vec::with_capacity(tris.len() * 4);
+        let mut midpoint = |a: u32, b: u32, pos: &mut Vec<[f64; 3]>| {
+            *mid.entry((a.min(b), a.max(b))).or_insert_with(|| {
+                let (p, q) = (pos[a as usize], pos[b as usize]);
+                pos.push(normalize([p[0] + q[0], p[1] + q[1], p[2] + q[2]]));
+                (pos.len() - 1) as u32
+            })
+        };
+        for &[a, b, c] in &tris {
+            let ab = midpoint(a, b, &mut pos);
+            let bc = midpoint(b, c, &mut pos);
+            let ca = midpoint(c, a, &mut pos);
+            next.extend_from_slice(&[[a, ab, ca], [b, bc, ab], [c, ca, bc], [ab, bc, ca]]);
+        }
+        tris = next;
+    }
+    for p in &mut pos {
+        *p = [p[0] * r, p[1] * r, p[2] * r];
+    }
+    IndexedMesh {
+        positions: pos,
+        triangles: tris,
+    }
+}
+
+/// An `n x n`-cell grid on `[0, 1]^2` in the plane z = 0, each cell split along alternating
+/// diagonals; `2 n^2` triangles, counter-clockwise seen from +z.
+pub fn grid(n: u32) -> IndexedMesh {
+    let mut positions = Vec::new();
+    for j in 0..=n {
+        for i in 0..=n {
+            positions.push([
+                f64::from(i) / f64::from(n),
+                f64::from(j) / f64::from(n),
+                0.0,
+            ]);
+        }
+    }
+    let id = |i: u32, j: u32| j * (n + 1) + i;
+    let mut triangles = Vec::new();
+    for j in 0..n {
+        for i in 0..n {
+            let (a, b, c, d) = (id(i, j), id(i + 1, j), id(i + 1, j + 1), id(i, j + 1));
+            if (i + j) % 2 == 0 {
+                triangles.push([a, b, c]);
+                triangles.push([a, c, d]);
+            } else {
+                triangles.push([a, b, d]);
+                triangles.push([b, c, d]);
+            }
+        }
+    }
+    IndexedMesh {
+        positions,
+        triangles,
+    }
+}
+
+/// Flips up to `count` interior edges, each in a different pair of triangles that no earlier
+/// flip touched; returns the new mesh and how many edges were flipped. On an icosphere (whose
+/// opposite angles are near 60 degrees) every flipped edge becomes non-locally-Delaunay.
+pub fn flip_edges(mesh: &IndexedMesh, count: usize) -> (IndexedMesh, usize) {
+    let mut owner: HashMap<(u32, u32), usize> = HashMap::new();
+    let mut out = mesh.clone();
+    let mut touched = vec![false; mesh.triangles.len()];
+    let mut flipped = 0;
+    for (f, t) in mesh.triangles.iter().enumerate() {
+        for k in 0..3 {
+            let (a, b) = (t[k], t[(k + 1) % 3]);
+            if let Some(&g) = owner.get(&(b, a)) {
+                if flipped < count && !touched[f] && !touched[g] {
+                    let c = t[(k + 2) % 3];
+                    let tg = mesh.triangles[g];
+                    let d = tg.iter().copied().find(|&x| x != a && x != b).unwrap_or(a);
+                    // Triangles (a, b, c) and (b, a, d) become (c, a, d) and (d, b, c).
+                    out.triangles[f] = [c, a, d];
+                    out.triangles[g] = [d, b, c];
+                    touched[f] = true;
+                    touched[g] = true;
+                    flipped += 1;
+                }
+            } else {
+                owner.insert((a, b), f);
+            }
+        }
+    }
+    (out, flipped)
+}
+
+/// The exact geodesic distance on the sphere of radius `r` centred at the origin.
+pub fn sphere_geodesic(p: [f64; 3], q: [f64; 3], r: f64) -> f64 {
+    let c = (p[0] * q[0] + p[1] * q[1] + p[2] * q[2]) / (r * r);
+    r * c.clamp(-1.0, 1.0).acos()
+}
+
+/// The mean of `|d - exact| / exact` over the vertices with `exact > 1e-9`.
+pub fn mean_relative_error(d: &[f64], exact: &[f64]) -> f64 {
+    let (mut s, mut n) = (0.0, 0usize);
+    for (a, e) in d.iter().zip(exact) {
+        if *e > 1e-9 {
+            s += (a - e).abs() / e;
+            n += 1;
+        }
+    }
+    s / n.max(1) as f64
+}
