@@ -7,7 +7,7 @@ use delmesh::heat::{
     cotan_laplacian, heat_distance, Boundary, HeatError, HeatOptions, HeatSolver, Source,
 };
 use delmesh::IndexedMesh;
-use heat_support::{flip_edges, grid, icosphere, mean_relative_error, sphere_geodesic};
+use heat_support::{flip_edges, grid, icosphere, mean_relative_error, sphere_geodesic, strip};
 
 fn exact_from(mesh: &IndexedMesh, src: usize, r: f64) -> Vec<f64> {
     let q = mesh.positions[src];
@@ -330,6 +330,31 @@ fn bad_input_is_rejected_with_the_culprit() {
     );
 }
 
+#[test]
+fn heat_that_underflows_far_away_still_gives_the_distance() {
+    // 600 cells long, t = 0.01 h^2: the heat underflows a few hundred edges from the source
+    // (exp(-d/sqrt(t))), and the longer time steps take over there.
+    let mesh = strip(600, 2);
+    let opts = HeatOptions {
+        t_coef: 0.01,
+        boundary: Boundary::Neumann,
+    };
+    let d = heat_distance(&mesh, &[Source::Vertex(0)], &opts).expect("solve");
+    let far = d[600];
+    for x in [10usize, 50, 100, 150, 200, 300, 400, 500, 600] {
+        println!("x = {x}: {:.3}", d[x]);
+    }
+    // t this small resolves the source poorly (d(10) is about 7.4), but the distance must keep
+    // growing at unit rate where the first heat solve has underflowed (beyond x = 170, found
+    // by printing u) instead of going flat.
+    for (a, b) in [(100usize, 200usize), (200, 400), (400, 600)] {
+        let slope = (d[b] - d[a]) / (b - a) as f64;
+        println!("slope {a}..{b}: {slope:.4}");
+        assert!((slope - 1.0).abs() < 0.02, "{a}..{b}: {slope}");
+    }
+    assert!((far - 600.0).abs() < 0.03 * 600.0, "{far}");
+}
+
 /// 1.3M faces: run with `cargo test --release -p delmesh --test heat_accuracy -- --ignored
 /// --nocapture`.
 #[test]
@@ -339,6 +364,7 @@ fn scale_icosphere_8() {
     let t0 = std::time::Instant::now();
     let solver = HeatSolver::new(&mesh, &HeatOptions::default()).expect("factor");
     let t1 = t0.elapsed();
+    println!("{:?}", solver.timings());
     let d = solver.distance(&[Source::Vertex(0)]).expect("solve");
     let t2 = t0.elapsed() - t1;
     let d2 = solver.distance(&[Source::Vertex(3)]).expect("solve");

@@ -32,7 +32,7 @@ mod laplacian;
 mod solver;
 
 pub use laplacian::{cotan_laplacian, CotanLaplacian};
-pub use solver::{heat_distance, Boundary, HeatOptions, HeatSolver, Source};
+pub use solver::{heat_distance, Boundary, HeatOptions, HeatSolver, HeatTimings, Source};
 
 use thiserror::Error;
 

@@ -4,6 +4,9 @@ use faer::linalg::solvers::Solve;
 use faer::sparse::linalg::solvers::{Llt, SymbolicLlt};
 use faer::sparse::{SparseColMatRef, SymbolicSparseColMatRef};
 use faer::{MatMut, Side};
+use std::sync::OnceLock;
+use std::time::{Duration, Instant};
+
 use rayon::prelude::*;
 
 use super::laplacian::{check_mesh, cotan_laplacian, CotanLaplacian};
@@ -82,6 +85,13 @@ pub struct HeatSolver {
     grads: Vec<[DVec3; 3]>,
     areas: Vec<f64>,
     heat_neumann: Llt<usize, f64>,
+    /// Neumann heat factors with time steps `t * 16^k`, k = 1.., built on first need (see
+    /// [`HeatSolver::distance`] on underflow).
+    long_steps: Vec<OnceLock<Result<Llt<usize, f64>, HeatError>>>,
+    symbolic: SymbolicLlt<usize>,
+    lap: CotanLaplacian,
+    is_isolated: Vec<bool>,
+    timings: HeatTimings,
     heat_dirichlet: Option<Llt<usize, f64>>,
     poisson: Llt<usize, f64>,
     is_boundary_vertex: Vec<bool>,
@@ -105,6 +115,24 @@ impl std::fmt::Debug for HeatSolver {
             .finish_non_exhaustive()
     }
 }
+
+/// Where the time went in [`HeatSolver::new`].
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct HeatTimings {
+    /// Assembling `L` and `M`, the gradients and the components.
+    pub assembly: Duration,
+    /// The symbolic analysis (fill-reducing ordering, elimination tree, supernodes).
+    pub symbolic: Duration,
+    /// The numeric factorizations.
+    pub numeric: Duration,
+}
+
+/// Below this a heat value is treated as underflowed: far above the subnormal range (2.2e-308),
+/// where doubles lose relative precision and the gradient direction would be noise.
+const TINY_HEAT: f64 = 1e-280;
+
+/// How many longer time steps (each 16 times the last) to try where the heat underflows.
+const LONG_STEP_LEVELS: usize = 4;
 
 /// Relative size of the Poisson regularization against the mean diagonal of `L`.
 const POISSON_EPS: f64 = 1e-8;
@@ -186,7 +214,9 @@ impl HeatSolver {
             });
         }
         check_mesh(mesh)?;
+        let start = Instant::now();
         let lap = cotan_laplacian(mesh)?;
+        let assembled = start.elapsed();
         let n = lap.n_vertices;
         let h = lap.mean_edge_length;
         let t = opts.t_coef * h * h;
@@ -197,6 +227,7 @@ impl HeatSolver {
                 matrix: "symbolic analysis",
                 reason: format!("{e:?}"),
             })?;
+        let analysed = start.elapsed();
 
         let is_isolated: Vec<bool> = lap.mass.iter().map(|&m| m == 0.0).collect();
         let used = is_isolated.iter().filter(|&&i| !i).count().max(1);
@@ -237,6 +268,7 @@ impl HeatSolver {
             })
             .collect();
         let poisson = factor(&symbolic, pattern, &poisson_values, "Poisson (L + eps I)")?;
+        let factored = start.elapsed();
 
         let (grads, areas): (Vec<[DVec3; 3]>, Vec<f64>) = mesh
             .triangles
@@ -256,6 +288,11 @@ impl HeatSolver {
             })
             .unzip();
         let (component, n_components) = components(n, &mesh.triangles);
+        let timings = HeatTimings {
+            assembly: assembled + (start.elapsed() - factored),
+            symbolic: analysed - assembled,
+            numeric: factored - analysed,
+        };
 
         Ok(HeatSolver {
             n,
@@ -264,15 +301,20 @@ impl HeatSolver {
             grads,
             areas,
             heat_neumann,
+            long_steps: (0..LONG_STEP_LEVELS).map(|_| OnceLock::new()).collect(),
+            symbolic,
+            is_isolated,
+            timings,
             heat_dirichlet,
             poisson,
-            is_boundary_vertex: lap.is_boundary_vertex,
+            is_boundary_vertex: lap.is_boundary_vertex.clone(),
+            negative_weights: lap.negative_weights,
+            lap,
             component,
             n_components,
             boundary: opts.boundary,
             t,
             mean_edge_length: h,
-            negative_weights: lap.negative_weights,
         })
     }
 
@@ -295,6 +337,30 @@ impl HeatSolver {
     /// [`CotanLaplacian::negative_weights`]).
     pub fn negative_cotan_weights(&self) -> usize {
         self.negative_weights
+    }
+
+    /// Where the time of [`HeatSolver::new`] went.
+    pub fn timings(&self) -> HeatTimings {
+        self.timings
+    }
+
+    /// The Neumann heat factor with time step `t * 16^level`, factored on first use.
+    fn long_step(&self, level: usize) -> Result<&Llt<usize, f64>, HeatError> {
+        let cell = &self.long_steps[level - 1];
+        let llt = cell.get_or_init(|| {
+            let n = self.n;
+            let pattern = SymbolicSparseColMatRef::new_checked(
+                n,
+                n,
+                &self.lap.col_ptr,
+                None,
+                &self.lap.row_idx,
+            );
+            let t = self.t * 16f64.powi(level as i32);
+            let values = heat_matrix(&self.lap, t, &self.is_isolated, None);
+            factor(&self.symbolic, pattern, &values, "long-step heat (M + tL)")
+        });
+        llt.as_ref().map_err(Clone::clone)
     }
 
     /// The number of connected components (a vertex in no triangle counts as one).
@@ -406,7 +472,7 @@ impl HeatSolver {
         };
         let u = match use_dirichlet {
             None => {
-                let mut u = delta;
+                let mut u = delta.clone();
                 Self::solve(&self.heat_neumann, &mut u);
                 u
             }
@@ -418,7 +484,7 @@ impl HeatSolver {
                     .collect();
                 Self::solve(llt, &mut ud);
                 if average {
-                    let mut un = delta;
+                    let mut un = delta.clone();
                     Self::solve(&self.heat_neumann, &mut un);
                     un.iter().zip(&ud).map(|(a, b)| 0.5 * (a + b)).collect()
                 } else {
@@ -427,23 +493,70 @@ impl HeatSolver {
             }
         };
 
-        // 2. Normalized negative gradient per triangle, and 3. its integrated divergence:
-        //    (L phi)_i = sum over triangles of A grad(phi_i) . X (the weak form; L is PSD).
-        let contrib: Vec<[f64; 3]> = self
+        // 2. Normalized negative gradient per triangle. Far from the sources the heat decays
+        //    like exp(-d / sqrt(t)) and underflows on large meshes (about 700 edges away at
+        //    m = 1): there we take the direction from a longer time step, which reaches farther
+        //    (our addition to Crane et al.; it leaves every triangle with normal heat values as
+        //    it was).
+        let has_source = {
+            let mut h = vec![false; self.n_components];
+            for &(v, w) in &deltas {
+                if w > 0.0 {
+                    h[self.component[v] as usize] = true;
+                }
+            }
+            h
+        };
+        let fixed_zero =
+            |v: usize| matches!(use_dirichlet, Some((_, false))) && self.is_boundary_vertex[v];
+        let underflowed = |u: &[f64], t: &[u32; 3]| {
+            has_source[self.component[t[0] as usize] as usize]
+                && t.iter()
+                    .any(|&v| u[v as usize] < TINY_HEAT && !fixed_zero(v as usize))
+        };
+        let direction = |u: &[f64], t: &[u32; 3], g: &[DVec3; 3]| {
+            let grad = g[0] * u[t[0] as usize] + g[1] * u[t[1] as usize] + g[2] * u[t[2] as usize];
+            // Scale before squaring: |grad| of heat around 1e-160 would underflow in length().
+            let m = grad.abs().max_element();
+            // No gradient (a source-free component): no flow.
+            (m > 0.0 && m.is_finite()).then(|| {
+                let g = grad / m;
+                -g / g.length()
+            })
+        };
+        let mut field: Vec<Option<DVec3>> = self
             .triangles
             .par_iter()
             .zip(self.grads.par_iter())
-            .zip(self.areas.par_iter())
-            .map(|((t, g), &area)| {
-                let grad =
-                    g[0] * u[t[0] as usize] + g[1] * u[t[1] as usize] + g[2] * u[t[2] as usize];
-                let len = grad.length();
-                if !(len > 0.0 && len.is_finite()) {
-                    // No heat gradient here (a source-free component, or underflow): no flow.
-                    return [0.0; 3];
+            .map(|(t, g)| (!underflowed(&u, t)).then(|| direction(&u, t, g)).flatten())
+            .collect();
+        let mut pending: Vec<usize> = (0..self.triangles.len())
+            .filter(|&f| underflowed(&u, &self.triangles[f]))
+            .collect();
+        let mut level = 1;
+        while !pending.is_empty() && level <= LONG_STEP_LEVELS {
+            let mut ul = delta.clone();
+            Self::solve(self.long_step(level)?, &mut ul);
+            pending.retain(|&f| {
+                let t = &self.triangles[f];
+                if underflowed(&ul, t) {
+                    return true;
                 }
-                let x = -grad / len;
-                [0, 1, 2].map(|k| area * g[k].dot(x))
+                field[f] = direction(&ul, t, &self.grads[f]);
+                false
+            });
+            level += 1;
+        }
+
+        // 3. Integrated divergence: (L phi)_i = sum over triangles of A grad(phi_i) . X (the
+        //    weak form; L is PSD).
+        let contrib: Vec<[f64; 3]> = field
+            .par_iter()
+            .zip(self.grads.par_iter())
+            .zip(self.areas.par_iter())
+            .map(|((x, g), &area)| match x {
+                Some(x) => [0, 1, 2].map(|k| area * g[k].dot(*x)),
+                None => [0.0; 3],
             })
             .collect();
         let mut phi = vec![0.0; n];

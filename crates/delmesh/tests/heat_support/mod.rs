@@ -160,3 +160,32 @@ pub fn mean_relative_error(d: &[f64], exact: &[f64]) -> f64 {
     }
     s / n.max(1) as f64
 }
+
+/// A strip of `nx x ny` unit cells in the plane z = 0, split like [`grid`]: long and thin, so
+/// that heat from one end underflows before the other.
+pub fn strip(nx: u32, ny: u32) -> IndexedMesh {
+    let mut positions = Vec::new();
+    for j in 0..=ny {
+        for i in 0..=nx {
+            positions.push([f64::from(i), f64::from(j), 0.0]);
+        }
+    }
+    let id = |i: u32, j: u32| j * (nx + 1) + i;
+    let mut triangles = Vec::new();
+    for j in 0..ny {
+        for i in 0..nx {
+            let (a, b, c, d) = (id(i, j), id(i + 1, j), id(i + 1, j + 1), id(i, j + 1));
+            if (i + j) % 2 == 0 {
+                triangles.push([a, b, c]);
+                triangles.push([a, c, d]);
+            } else {
+                triangles.push([a, b, d]);
+                triangles.push([b, c, d]);
+            }
+        }
+    }
+    IndexedMesh {
+        positions,
+        triangles,
+    }
+}
