@@ -217,6 +217,12 @@ fn png_files_are_written_atomically_and_not_clobbered() {
     let path = dir.path().join("sphere.png");
     let img = render(&icosphere(2, 1.0), &small(RenderOptions::default())).expect("render");
     img.write_png(&path, false).expect("write");
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::PermissionsExt;
+        let mode = std::fs::metadata(&path).expect("meta").permissions().mode() & 0o777;
+        assert_eq!(mode, 0o644, "{mode:o}");
+    }
     let bytes = std::fs::read(&path).expect("read");
     assert_eq!(bytes, img.encode_png().expect("png"));
     let decoder = png::Decoder::new(std::io::Cursor::new(bytes));
@@ -352,4 +358,32 @@ fn example_pictures() {
         .expect("compare")
         .write_png(&dir.join("compare_nld.png"), true)
         .expect("write");
+}
+
+/// 1.3M faces at 800 x 800: `cargo test --release -p delmesh --test render_images -- --ignored
+/// --nocapture`.
+#[test]
+#[ignore = "scale check, release"]
+fn scale_render_icosphere_8() {
+    let (mesh, _) = flip_edges(&icosphere(8, 1.0), 2000);
+    let y: Vec<f64> = mesh.positions.iter().map(|p| p[1]).collect();
+    let opts = RenderOptions {
+        scalar: Some(y),
+        isolines: 10,
+        highlight_nld: true,
+        smooth: true,
+        ..RenderOptions::default()
+    };
+    let t0 = std::time::Instant::now();
+    let img = render(&mesh, &opts).expect("render");
+    let t1 = t0.elapsed();
+    let png = img.encode_png().expect("png");
+    let t2 = t0.elapsed() - t1;
+    println!(
+        "render {} faces at 800 x 800: {t1:.2?}, PNG encode {t2:.2?} ({} bytes), {} red pixels",
+        mesh.triangles.len(),
+        png.len(),
+        count(&img, |p| p == NLD_RED)
+    );
+    assert!(count(&img, |p| p == NLD_RED) > 0);
 }
