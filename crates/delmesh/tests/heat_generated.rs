@@ -69,6 +69,9 @@ fn perturbed_sphere_shows_red_and_the_clean_one_does_not() {
             .count()
     };
     assert_eq!(red(&sphere), 0);
+    // The renderer and delmesh::metrics agree on which mesh has NLD edges.
+    assert_eq!(delmesh::metrics::compute(&sphere).nld_edges, 0);
+    assert!(delmesh::metrics::compute(&noisy).nld_edges > 0);
     let r = red(&noisy);
     println!("{r} red pixels on the perturbed icosphere");
     assert!(r > 0);
