@@ -164,3 +164,113 @@ fn every_shared_mesh_inspects() {
         }
     }
 }
+
+#[test]
+fn construct_heat_and_render_chain() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let input = dir.path().join("sphere.off");
+    delmesh()
+        .args(["generate", "perturbed-icosphere", "--faces", "1500", "-o"])
+        .arg(&input)
+        .assert()
+        .success();
+    let output = dir.path().join("delaunay.obj");
+    let report = dir.path().join("report.json");
+    delmesh()
+        .arg("construct")
+        .arg(&input)
+        .arg("-o")
+        .arg(&output)
+        .arg("--json")
+        .arg(&report)
+        .assert()
+        .success()
+        .stdout(predicate::str::contains("NLD -> 0"));
+    let json: serde_json::Value =
+        serde_json::from_slice(&fs::read(&report).expect("report written")).expect("JSON");
+    assert_eq!(json["nld_after"], 0);
+    let out = delmesh()
+        .arg("inspect")
+        .arg(&output)
+        .arg("--json")
+        .output()
+        .expect("runs");
+    let m: serde_json::Value = serde_json::from_slice(&out.stdout).expect("JSON");
+    assert_eq!(m["nld_edges"], 0, "construction output has no NLD edge");
+
+    let csv = dir.path().join("d.csv");
+    delmesh()
+        .arg("heat")
+        .arg(&output)
+        .args(["--source", "0", "-o"])
+        .arg(&csv)
+        .assert()
+        .success();
+    let text = fs::read_to_string(&csv).expect("csv");
+    assert_eq!(
+        text.lines().count(),
+        1 + m["vertices"].as_u64().expect("count") as usize
+    );
+    let ply = dir.path().join("d.ply");
+    delmesh()
+        .arg("heat")
+        .arg(&output)
+        .args(["--source-point", "0,0,1", "-o"])
+        .arg(&ply)
+        .assert()
+        .success();
+    let png = dir.path().join("pic.png");
+    delmesh()
+        .arg("render")
+        .arg(&input)
+        .arg("--compare")
+        .arg(&output)
+        .args([
+            "--heat-source",
+            "0",
+            "--isolines",
+            "8",
+            "--highlight-nld",
+            "--size",
+            "200,200",
+            "-o",
+        ])
+        .arg(&png)
+        .assert()
+        .success();
+    assert_eq!(&fs::read(&png).expect("png")[..4], b"\x89PNG");
+    let png2 = dir.path().join("scalar.png");
+    delmesh()
+        .arg("render")
+        .arg(&output)
+        .arg("--scalar")
+        .arg(&csv)
+        .args(["--isolines", "5", "-o"])
+        .arg(&png2)
+        .assert()
+        .success();
+    // Bad requests: no source, a source out of range, a scalar of the wrong length.
+    delmesh()
+        .arg("heat")
+        .arg(&output)
+        .arg("-o")
+        .arg(dir.path().join("x.csv"))
+        .assert()
+        .code(1);
+    delmesh()
+        .arg("heat")
+        .arg(&output)
+        .args(["--source", "999999", "-o"])
+        .arg(dir.path().join("y.csv"))
+        .assert()
+        .code(1);
+    delmesh()
+        .arg("render")
+        .arg(&input)
+        .arg("--scalar")
+        .arg(&csv)
+        .arg("-o")
+        .arg(dir.path().join("z.png"))
+        .assert()
+        .code(1);
+}

@@ -4,13 +4,17 @@
 
 use std::path::PathBuf;
 
+use delmesh::delaunay::{self, ConstructOptions, Delta};
 use delmesh::generate::{self, GenerateOptions, Kind};
+use delmesh::heat::{Boundary, HeatOptions, HeatSolver, Source};
 use delmesh::io::{self, WriteOptions};
+use delmesh::mesh::Mesh;
 use delmesh::metrics::{self, CompareOptions, Report};
+use delmesh::render::{self, RenderError, RenderOptions};
 use delmesh::soup::RepairOptions;
 use delmesh::IndexedMesh;
 use numpy::ndarray::Array2;
-use numpy::{IntoPyArray, PyArray2, PyReadonlyArray2};
+use numpy::{IntoPyArray, PyArray1, PyArray2, PyReadonlyArray1, PyReadonlyArray2};
 use pyo3::create_exception;
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
@@ -48,6 +52,9 @@ fn to_py(err: delmesh::Error) -> PyErr {
     match &err {
         E::Index(_) => MeshArrayError::new_err(err.to_string()),
         E::Read(_) | E::Write(_) => MeshFileError::new_err(err.to_string()),
+        E::Render(RenderError::Exists { .. } | RenderError::Io { .. }) => {
+            MeshFileError::new_err(err.to_string())
+        }
         E::Soup(_) | E::SoupInFile { .. } | E::Build(_) => {
             NonManifoldError::new_err(err.to_string())
         }
@@ -201,6 +208,171 @@ fn generate_mesh<'py>(
     arrays_from_mesh(py, &mesh)
 }
 
+#[pyfunction]
+#[pyo3(signature = (v, f, delta=None, delta_factor=None, max_insertions=None, flip_coplanar=true, max_hausdorff=None))]
+#[allow(clippy::too_many_arguments)]
+fn construct<'py>(
+    py: Python<'py>,
+    v: PyReadonlyArray2<'py, f64>,
+    f: PyReadonlyArray2<'py, i64>,
+    delta: Option<f64>,
+    delta_factor: Option<f64>,
+    max_insertions: Option<usize>,
+    flip_coplanar: bool,
+    max_hausdorff: Option<f64>,
+) -> PyResult<(Arrays<'py>, String)> {
+    let indexed = mesh_from_arrays(&v, &f)?;
+    let delta = match (delta, delta_factor) {
+        (Some(_), Some(_)) => {
+            return Err(DelmeshError::new_err(
+                "give delta or delta_factor, not both",
+            ))
+        }
+        (Some(d), None) => Delta::Absolute(d),
+        (None, Some(k)) => Delta::Factor(k),
+        (None, None) => Delta::Default,
+    };
+    let defaults = ConstructOptions::default();
+    let options = ConstructOptions {
+        delta,
+        max_insertions,
+        flip_coplanar,
+        max_hausdorff_rel: max_hausdorff.unwrap_or(defaults.max_hausdorff_rel),
+        check_invariants: false,
+        ..defaults
+    };
+    let (out, report) = py
+        .detach(|| -> Result<_, delmesh::Error> {
+            let mut mesh = Mesh::from_indexed(&indexed)?;
+            let report = delaunay::construct(&mut mesh, &options)?;
+            Ok((mesh.to_indexed(), report))
+        })
+        .map_err(to_py)?;
+    Ok((arrays_from_mesh(py, &out)?, to_json(&report)?))
+}
+
+/// Python's view of heat sources: vertex indices.
+fn vertex_sources(sources: Vec<i64>, n: usize) -> PyResult<Vec<Source>> {
+    sources
+        .into_iter()
+        .enumerate()
+        .map(|(i, s)| {
+            u32::try_from(s)
+                .ok()
+                .filter(|&v| (v as usize) < n)
+                .map(Source::Vertex)
+                .ok_or_else(|| {
+                    MeshArrayError::new_err(format!("source {i}: vertex {s} is outside 0..{n}"))
+                })
+        })
+        .collect()
+}
+
+fn boundary_from_name(name: &str) -> PyResult<Boundary> {
+    match name {
+        "neumann" => Ok(Boundary::Neumann),
+        "dirichlet" => Ok(Boundary::Dirichlet),
+        "average" => Ok(Boundary::Average),
+        _ => Err(DelmeshError::new_err(format!(
+            "boundary must be 'neumann', 'dirichlet' or 'average', not '{name}'"
+        ))),
+    }
+}
+
+/// A heat-method geodesic distance solver: factors once, answers many sources.
+#[pyclass(module = "delmesh._delmesh", name = "HeatSolver")]
+struct PyHeatSolver {
+    solver: HeatSolver,
+}
+
+#[pymethods]
+impl PyHeatSolver {
+    #[new]
+    #[pyo3(signature = (v, f, t_coef=1.0, boundary="average"))]
+    fn new(
+        py: Python<'_>,
+        v: PyReadonlyArray2<'_, f64>,
+        f: PyReadonlyArray2<'_, i64>,
+        t_coef: f64,
+        boundary: &str,
+    ) -> PyResult<Self> {
+        let mesh = mesh_from_arrays(&v, &f)?;
+        let options = HeatOptions {
+            t_coef,
+            boundary: boundary_from_name(boundary)?,
+        };
+        let solver = py
+            .detach(|| HeatSolver::new(&mesh, &options))
+            .map_err(|e| to_py(e.into()))?;
+        Ok(Self { solver })
+    }
+
+    /// Distance from the nearest of the source vertices, one value per vertex.
+    fn distance<'py>(
+        &self,
+        py: Python<'py>,
+        sources: Vec<i64>,
+    ) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        let sources = vertex_sources(sources, self.solver.n_vertices())?;
+        let d = py
+            .detach(|| self.solver.distance(&sources))
+            .map_err(|e| to_py(e.into()))?;
+        Ok(d.into_pyarray(py))
+    }
+}
+
+#[pyfunction]
+#[pyo3(signature = (v, f, width=800, height=800, azimuth=30.0, elevation=20.0, scalar=None, isolines=0, wireframe=false, highlight_nld=false, smooth=false, title=None, path=None, overwrite=false))]
+#[allow(clippy::too_many_arguments)]
+fn render_rgb<'py>(
+    py: Python<'py>,
+    v: PyReadonlyArray2<'py, f64>,
+    f: PyReadonlyArray2<'py, i64>,
+    width: u32,
+    height: u32,
+    azimuth: f64,
+    elevation: f64,
+    scalar: Option<PyReadonlyArray1<'py, f64>>,
+    isolines: usize,
+    wireframe: bool,
+    highlight_nld: bool,
+    smooth: bool,
+    title: Option<String>,
+    path: Option<PathBuf>,
+    overwrite: bool,
+) -> PyResult<(Bound<'py, PyArray1<u8>>, u32, u32)> {
+    let mesh = mesh_from_arrays(&v, &f)?;
+    let scalar = match scalar {
+        Some(s) => Some(
+            s.as_slice()
+                .map_err(|e| MeshArrayError::new_err(e.to_string()))?
+                .to_vec(),
+        ),
+        None => None,
+    };
+    let options = RenderOptions {
+        size: (width, height),
+        view: (azimuth, elevation),
+        scalar,
+        isolines,
+        wireframe,
+        highlight_nld,
+        smooth,
+        title,
+    };
+    let image = py
+        .detach(|| -> Result<_, render::RenderError> {
+            let image = render::render(&mesh, &options)?;
+            if let Some(path) = &path {
+                image.write_png(path, overwrite)?;
+            }
+            Ok(image)
+        })
+        .map_err(|e| to_py(e.into()))?;
+    let (w, h) = (image.width, image.height);
+    Ok((image.rgb.into_pyarray(py), w, h))
+}
+
 #[pymodule]
 fn _delmesh(m: &Bound<'_, PyModule>) -> PyResult<()> {
     let py = m.py();
@@ -212,5 +384,8 @@ fn _delmesh(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(write_mesh, m)?)?;
     m.add_function(wrap_pyfunction!(metrics_json, m)?)?;
     m.add_function(wrap_pyfunction!(generate_mesh, m)?)?;
+    m.add_function(wrap_pyfunction!(construct, m)?)?;
+    m.add_function(wrap_pyfunction!(render_rgb, m)?)?;
+    m.add_class::<PyHeatSolver>()?;
     Ok(())
 }

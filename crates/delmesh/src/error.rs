@@ -60,4 +60,10 @@ pub enum Error {
     /// The Delaunay construction could not run.
     #[error(transparent)]
     Construct(#[from] crate::delaunay::ConstructError),
+    /// The heat method could not run.
+    #[error(transparent)]
+    Heat(#[from] crate::heat::HeatError),
+    /// A picture could not be drawn or written.
+    #[error(transparent)]
+    Render(#[from] crate::render::RenderError),
 }

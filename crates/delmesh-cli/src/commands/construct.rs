@@ -62,7 +62,10 @@ pub fn run(args: ConstructArgs) -> Result<ExitCode, Error> {
     };
     let bar = progress_bar(args.progress, "construct");
     let report = delaunay::construct_with_progress(&mut mesh, &options, &mut |p| {
-        bar.set_message(format!("{} pops, {} queued, {} vertices", p.pops, p.queue_len, p.vertices));
+        bar.set_message(format!(
+            "{} pops, {} queued, {} vertices",
+            p.pops, p.queue_len, p.vertices
+        ));
         bar.tick();
     })?;
     bar.finish_and_clear();

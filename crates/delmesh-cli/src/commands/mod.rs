@@ -1,6 +1,8 @@
 //! The subcommands, each a few lines over a library call.
 
 mod construct;
+mod heat;
+mod render;
 
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -63,6 +65,10 @@ enum Command {
     /// Make a mesh Delaunay (the paper's Algorithm 1): every interior edge's opposite angles
     /// sum to at most pi, by vertex insertion on NLD edges and narrow-triangle collapse.
     Construct(construct::ConstructArgs),
+    /// Geodesic distance by the heat method, written per vertex to PLY or CSV.
+    Heat(heat::HeatArgs),
+    /// Draw a mesh to PNG (scalar colours, isolines, wireframe, NLD edges in red).
+    Render(render::RenderArgs),
     /// Read a mesh, repair its soup, and write it in another format.
     Convert {
         /// The input mesh file.
@@ -173,6 +179,8 @@ pub fn run(cli: Cli) -> Result<ExitCode, Error> {
             );
         }
         Command::Construct(args) => return construct::run(args),
+        Command::Heat(args) => return heat::run(args),
+        Command::Render(args) => return render::run(args),
         Command::Convert {
             input_path,
             output,
@@ -209,6 +217,30 @@ pub(crate) fn save(mesh: &IndexedMesh, output: &OutputArgs, inputs: &[&Path]) ->
     Ok(())
 }
 
+/// Parses `X,Y,Z`.
+pub(crate) fn parse_triple(text: &str) -> Result<[f64; 3], String> {
+    let parts: Vec<&str> = text.split(',').collect();
+    let [x, y, z] = parts.as_slice() else {
+        return Err(format!("expected X,Y,Z, got '{text}'"));
+    };
+    let num = |s: &str| s.trim().parse::<f64>().ok().filter(|v| v.is_finite());
+    match (num(x), num(y), num(z)) {
+        (Some(x), Some(y), Some(z)) => Ok([x, y, z]),
+        _ => Err(format!("expected three finite numbers X,Y,Z, got '{text}'")),
+    }
+}
+
+/// Parses `A,B`.
+pub(crate) fn parse_pair<T: std::str::FromStr>(text: &str) -> Result<(T, T), String> {
+    match text.split_once(',') {
+        Some((a, b)) => match (a.trim().parse(), b.trim().parse()) {
+            (Ok(a), Ok(b)) => Ok((a, b)),
+            _ => Err(format!("expected two numbers A,B, got '{text}'")),
+        },
+        None => Err(format!("expected A,B, got '{text}'")),
+    }
+}
+
 /// Writes a report as pretty JSON, atomically, never over an input.
 pub(crate) fn write_json<T: serde::Serialize>(
     path: &Path,
@@ -235,7 +267,9 @@ pub(crate) fn progress_bar(enabled: bool, what: &str) -> indicatif::ProgressBar 
         return indicatif::ProgressBar::hidden();
     }
     let bar = indicatif::ProgressBar::new_spinner();
-    if let Ok(style) = indicatif::ProgressStyle::with_template("{spinner} {prefix}: {msg} [{elapsed}]") {
+    if let Ok(style) =
+        indicatif::ProgressStyle::with_template("{spinner} {prefix}: {msg} [{elapsed}]")
+    {
         bar.set_style(style);
     }
     bar.set_prefix(what.to_string());

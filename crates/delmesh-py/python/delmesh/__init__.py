@@ -27,6 +27,10 @@ __all__ = [
     "write_mesh",
     "metrics",
     "generate",
+    "construct",
+    "HeatSolver",
+    "heat_distance",
+    "render",
 ]
 
 _INT64_MAX = np.iinfo(np.int64).max
@@ -119,3 +123,81 @@ def generate(
     """Generates a test mesh: ``icosphere``, ``uv-sphere``, ``torus``, ``perturbed-icosphere``,
     ``perturbed-uv-sphere``, ``perturbed-torus``, ``cad-cylinder`` or ``cad-box-with-hole``."""
     return _delmesh.generate_mesh(kind, faces, seed, perturb)
+
+
+def construct(
+    V: Any,
+    F: Any,
+    delta: Optional[float] = None,
+    delta_factor: Optional[float] = None,
+    max_insertions: Optional[int] = None,
+    flip_coplanar: bool = True,
+    max_hausdorff: Optional[float] = None,
+) -> Tuple[np.ndarray, np.ndarray, dict]:
+    """Makes ``(V, F)`` a Delaunay mesh (the paper's Algorithm 1); returns ``(V, F, info)``.
+
+    ``delta`` is the narrow-triangle threshold in mesh units (0: never collapse, so the surface
+    is kept exactly; default ``2 * mean edge length * sin 15 deg``); ``delta_factor`` gives it as
+    a multiple of ``l_min * sin(theta_min)`` instead. ``info`` is the construction report
+    (``nld_before``, ``nld_after``, ``insertions``, ``collapses``, ``hausdorff_rel``, ...);
+    ``info["stopped_short"]`` says why, if a bound stopped it before every edge was Delaunay.
+    """
+    V, F = _mesh(V, F)
+    (V2, F2), report = _delmesh.construct(
+        V, F, delta, delta_factor, max_insertions, flip_coplanar, max_hausdorff
+    )
+    return V2, F2, json.loads(report)
+
+
+class HeatSolver:
+    """Heat-method geodesic distance (Crane et al. 2013) on ``(V, F)``: the Cholesky
+    factorizations are made once here, and :meth:`distance` answers any number of queries.
+
+    ``t_coef`` is ``m`` in the time step ``t = m h^2`` (``h`` the mean edge length);
+    ``boundary`` is ``"average"`` (default), ``"neumann"`` or ``"dirichlet"``.
+    """
+
+    def __init__(self, V: Any, F: Any, t_coef: float = 1.0, boundary: str = "average"):
+        V, F = _mesh(V, F)
+        self._solver = _delmesh.HeatSolver(V, F, t_coef, boundary)
+
+    def distance(self, sources: Any) -> np.ndarray:
+        """Distance from the nearest source vertex (an index or a sequence of them), per vertex;
+        ``inf`` on components that hold no source."""
+        return self._solver.distance([int(s) for s in np.atleast_1d(sources)])
+
+
+def heat_distance(V: Any, F: Any, sources: Any, t_coef: float = 1.0, boundary: str = "average") -> np.ndarray:
+    """One-off :class:`HeatSolver` query."""
+    return HeatSolver(V, F, t_coef, boundary).distance(sources)
+
+
+def render(
+    V: Any,
+    F: Any,
+    path: "Optional[os.PathLike[str] | str]" = None,
+    *,
+    size: Tuple[int, int] = (800, 800),
+    view: Tuple[float, float] = (30.0, 20.0),
+    scalar: Any = None,
+    isolines: int = 0,
+    wireframe: bool = False,
+    highlight_nld: bool = False,
+    smooth: bool = False,
+    title: Optional[str] = None,
+    overwrite: bool = False,
+) -> np.ndarray:
+    """Draws ``(V, F)`` in software and returns the picture as a ``(height, width, 3)`` uint8
+    array; with ``path`` also writes it as PNG. ``scalar`` (one value per vertex) is drawn with
+    viridis and a legend, ``isolines`` of it in black, NLD edges in pure red."""
+    V, F = _mesh(V, F)
+    if scalar is not None:
+        scalar = np.ascontiguousarray(scalar, dtype=np.float64).ravel()
+        if len(scalar) != len(V):
+            raise MeshArrayError(f"scalar has {len(scalar)} values for {len(V)} vertices")
+    rgb, width, height = _delmesh.render_rgb(
+        V, F, int(size[0]), int(size[1]), float(view[0]), float(view[1]), scalar, int(isolines),
+        wireframe, highlight_nld, smooth, title,
+        None if path is None else os.fspath(path), overwrite,
+    )
+    return rgb.reshape(height, width, 3)

@@ -26,3 +26,35 @@ def metrics(
 def generate(
     kind: str, faces: Optional[int] = None, seed: Optional[int] = None, perturb: Optional[float] = None
 ) -> Tuple[Vertices, Faces]: ...
+def construct(
+    V: npt.ArrayLike,
+    F: npt.ArrayLike,
+    delta: Optional[float] = None,
+    delta_factor: Optional[float] = None,
+    max_insertions: Optional[int] = None,
+    flip_coplanar: bool = True,
+    max_hausdorff: Optional[float] = None,
+) -> Tuple[Vertices, Faces, dict[str, Any]]: ...
+
+class HeatSolver:
+    def __init__(self, V: npt.ArrayLike, F: npt.ArrayLike, t_coef: float = 1.0, boundary: str = "average") -> None: ...
+    def distance(self, sources: int | npt.ArrayLike) -> npt.NDArray[np.float64]: ...
+
+def heat_distance(
+    V: npt.ArrayLike, F: npt.ArrayLike, sources: int | npt.ArrayLike, t_coef: float = 1.0, boundary: str = "average"
+) -> npt.NDArray[np.float64]: ...
+def render(
+    V: npt.ArrayLike,
+    F: npt.ArrayLike,
+    path: Optional[os.PathLike[str] | str] = None,
+    *,
+    size: Tuple[int, int] = (800, 800),
+    view: Tuple[float, float] = (30.0, 20.0),
+    scalar: Optional[npt.ArrayLike] = None,
+    isolines: int = 0,
+    wireframe: bool = False,
+    highlight_nld: bool = False,
+    smooth: bool = False,
+    title: Optional[str] = None,
+    overwrite: bool = False,
+) -> npt.NDArray[np.uint8]: ...

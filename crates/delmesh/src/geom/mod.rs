@@ -189,6 +189,21 @@ fn closest_point_sliver(p: DVec3, a: DVec3, b: DVec3, c: DVec3, n: DVec3, n2: f6
     best
 }
 
+/// The barycentric coordinates of `p` (assumed in or near the triangle's plane) with respect to
+/// triangle (a, b, c), clamped into the triangle and summing to 1; `None` when it is degenerate.
+pub fn barycentric_in_triangle(p: DVec3, a: DVec3, b: DVec3, c: DVec3) -> Option<[f64; 3]> {
+    let n = doubled_area_vector(a, b, c);
+    let nn = n.length_squared();
+    if nn == 0.0 || !nn.is_finite() {
+        return None;
+    }
+    let wa = doubled_area_vector(p, b, c).dot(n) / nn;
+    let wb = doubled_area_vector(a, p, c).dot(n) / nn;
+    let w = [wa.max(0.0), wb.max(0.0), (1.0 - wa - wb).max(0.0)];
+    let sum = w[0] + w[1] + w[2];
+    (sum > 0.0).then(|| w.map(|x| x / sum))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -224,6 +239,19 @@ mod tests {
             DVec3::new(0.7, 0.3, 0.0),
             DVec3::new(0.3, 0.7, 0.0)
         )));
+    }
+
+    #[test]
+    fn barycentric_coordinates_reproduce_the_point() {
+        let (a, b, c) = (DVec3::ZERO, DVec3::X, DVec3::Y);
+        let p = DVec3::new(0.2, 0.3, 0.0);
+        let w = barycentric_in_triangle(p, a, b, c).expect("not degenerate");
+        assert!(((w[0] * a + w[1] * b + w[2] * c) - p).length() < 1e-15);
+        assert_eq!(
+            barycentric_in_triangle(DVec3::new(2.0, 0.0, 0.0), a, b, c),
+            Some([0.0, 1.0, 0.0])
+        );
+        assert!(barycentric_in_triangle(p, a, b, 2.0 * b).is_none());
     }
 
     #[test]

@@ -71,6 +71,36 @@ pub enum Source {
     },
 }
 
+impl Source {
+    /// The surface point of `mesh` nearest to `point`, as a [`Source::Point`] (for sources given
+    /// by coordinates, e.g. `delmesh heat --source-point X,Y,Z`, or to place "the same" source on
+    /// a mesh before and after remeshing).
+    ///
+    /// # Errors
+    /// [`HeatError::EmptyMesh`] when there is no triangle, [`HeatError::NonFinitePosition`] for a
+    /// non-finite `point` (reported as vertex 0), [`HeatError::DegenerateTriangle`] when the
+    /// nearest triangle has no area.
+    pub fn nearest_point(mesh: &IndexedMesh, point: DVec3) -> Result<Source, HeatError> {
+        if !point.is_finite() {
+            return Err(HeatError::NonFinitePosition { vertex: 0 });
+        }
+        let surface = crate::metrics::SurfaceDistance::new(mesh);
+        let (q, _, triangle) = surface.closest_point(point).ok_or(HeatError::EmptyMesh)?;
+        let t = mesh.triangles[triangle as usize];
+        let [a, b, c] = t.map(|i| DVec3::from_array(mesh.positions[i as usize]));
+        let barycentric = crate::geom::barycentric_in_triangle(q, a, b, c).ok_or(
+            HeatError::DegenerateTriangle {
+                triangle: triangle as usize,
+                vertices: t,
+            },
+        )?;
+        Ok(Source::Point {
+            triangle,
+            barycentric,
+        })
+    }
+}
+
 /// A heat-method geodesic distance solver that factors once and answers many source sets.
 ///
 /// Holds the Cholesky factors of `M + t L` (and of its Dirichlet version when

@@ -1,0 +1,120 @@
+//! `delmesh heat`: heat-method geodesic distance from one or more sources.
+
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+
+use clap::{Args, ValueEnum};
+use delmesh::geom::DVec3;
+use delmesh::heat::{Boundary, HeatOptions, HeatSolver, Source};
+use delmesh::io::{self, WriteOptions};
+use delmesh::{Error, IndexedMesh};
+
+use super::{load, parse_triple, InputArgs};
+
+/// Geodesic distance by the heat method (Crane et al. 2013) with the cotan Laplacian.
+#[derive(Debug, Args)]
+pub struct HeatArgs {
+    /// The input mesh file.
+    input_path: PathBuf,
+    /// A source vertex (0-based index); repeat for several sources.
+    #[arg(long = "source", value_name = "VERTEX")]
+    sources: Vec<u32>,
+    /// A source point X,Y,Z, snapped to the nearest surface point; repeatable.
+    #[arg(long = "source-point", value_name = "X,Y,Z", value_parser = parse_triple)]
+    source_points: Vec<[f64; 3]>,
+    /// The output: `.ply` (the mesh with a per-vertex `distance` property) or `.csv`
+    /// (`vertex,x,y,z,distance`).
+    #[arg(short, long)]
+    output: PathBuf,
+    /// Overwrite the output if it exists.
+    #[arg(long)]
+    force: bool,
+    /// m in the time step t = m h^2 (h the mean edge length).
+    #[arg(long, default_value_t = 1.0)]
+    t_coef: f64,
+    /// Boundary condition of the heat step.
+    #[arg(long, value_enum, default_value_t = BoundaryArg::Average)]
+    boundary: BoundaryArg,
+    #[command(flatten)]
+    input: InputArgs,
+}
+
+#[derive(Clone, Copy, Debug, ValueEnum)]
+enum BoundaryArg {
+    Neumann,
+    Dirichlet,
+    Average,
+}
+
+pub fn run(args: HeatArgs) -> Result<ExitCode, Error> {
+    let mesh = load(&args.input_path, &args.input)?;
+    let mut sources: Vec<Source> = args.sources.iter().map(|&v| Source::Vertex(v)).collect();
+    for p in &args.source_points {
+        sources.push(Source::nearest_point(&mesh, DVec3::from_array(*p))?);
+    }
+    if sources.is_empty() {
+        return Err(Error::Usage(
+            "give at least one --source VERTEX or --source-point X,Y,Z".into(),
+        ));
+    }
+    let boundary = match args.boundary {
+        BoundaryArg::Neumann => Boundary::Neumann,
+        BoundaryArg::Dirichlet => Boundary::Dirichlet,
+        BoundaryArg::Average => Boundary::Average,
+    };
+    let solver = HeatSolver::new(
+        &mesh,
+        &HeatOptions {
+            t_coef: args.t_coef,
+            boundary,
+        },
+    )?;
+    let distance = solver.distance(&sources)?;
+    write_distance(&args.output, &mesh, &distance, args.force, &args.input_path)?;
+    let finite = distance.iter().copied().filter(|d| d.is_finite());
+    let max = finite.fold(0.0f64, f64::max);
+    println!(
+        "{}: distance from {} source(s) over {} vertices, max {max:.6}",
+        args.output.display(),
+        sources.len(),
+        distance.len()
+    );
+    Ok(ExitCode::SUCCESS)
+}
+
+/// Writes per-vertex distances as PLY (with the mesh) or CSV, by the output's extension.
+pub(crate) fn write_distance(
+    path: &Path,
+    mesh: &IndexedMesh,
+    distance: &[f64],
+    overwrite: bool,
+    input: &Path,
+) -> Result<(), Error> {
+    let options = WriteOptions {
+        overwrite,
+        protected: vec![input.to_path_buf()],
+        binary: true,
+    };
+    let ext = path
+        .extension()
+        .and_then(|e| e.to_str())
+        .map(str::to_ascii_lowercase);
+    match ext.as_deref() {
+        Some("ply") => io::write_ply_with_scalar(path, mesh, "distance", distance, &options)?,
+        Some("csv") => io::write_atomic(path, &options, |w| {
+            writeln!(w, "vertex,x,y,z,distance")?;
+            for (i, (p, d)) in mesh.positions.iter().zip(distance).enumerate() {
+                writeln!(w, "{i},{},{},{},{d}", p[0], p[1], p[2])?;
+            }
+            Ok(())
+        })?,
+        _ => {
+            return Err(Error::Usage(format!(
+                "{}: the distance output must end in .ply or .csv",
+                path.display()
+            )))
+        }
+    }
+    Ok(())
+}

@@ -1,0 +1,173 @@
+//! `delmesh render`: pictures of meshes, scalar fields, isolines and NLD edges, in software.
+
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+
+use clap::Args;
+use delmesh::geom::DVec3;
+use delmesh::heat::{HeatOptions, HeatSolver, Source};
+use delmesh::render::{self, RenderOptions};
+use delmesh::{Error, IndexedMesh};
+
+use super::{load, parse_pair, InputArgs};
+
+/// Draw a mesh to PNG: shading, a scalar with a colour legend and isolines, wireframe, NLD
+/// edges in red; several meshes side by side with --compare.
+#[derive(Debug, Args)]
+pub struct RenderArgs {
+    /// The mesh file.
+    input_path: PathBuf,
+    /// The PNG file to write.
+    #[arg(short, long)]
+    output: PathBuf,
+    /// Overwrite the output if it exists.
+    #[arg(long)]
+    force: bool,
+    /// A per-vertex scalar to colour by: a CSV with one value per vertex in its last column
+    /// (as written by `delmesh heat -o distance.csv`), a header line allowed.
+    #[arg(long, conflicts_with = "heat_source")]
+    scalar: Option<PathBuf>,
+    /// Colour by the heat-method distance from this vertex (on --compare meshes: from the
+    /// surface point nearest to this vertex's position).
+    #[arg(long, value_name = "VERTEX")]
+    heat_source: Option<u32>,
+    /// Number of isolines of the scalar.
+    #[arg(long, default_value_t = 0)]
+    isolines: usize,
+    /// Draw every edge.
+    #[arg(long)]
+    wireframe: bool,
+    /// Draw non-locally-Delaunay edges in red.
+    #[arg(long)]
+    highlight_nld: bool,
+    /// Smooth shading instead of flat.
+    #[arg(long)]
+    smooth: bool,
+    /// Camera azimuth,elevation in degrees.
+    #[arg(long, value_name = "AZ,EL", value_parser = parse_pair::<f64>, default_value = "30,20")]
+    view: (f64, f64),
+    /// Image (or, with --compare, panel) size W,H in pixels.
+    #[arg(long, value_name = "W,H", value_parser = parse_pair::<u32>, default_value = "800,800")]
+    size: (u32, u32),
+    /// More meshes drawn beside the first with the same options, each captioned.
+    #[arg(long, num_args = 1.., value_name = "MESH")]
+    compare: Vec<PathBuf>,
+    #[command(flatten)]
+    input: InputArgs,
+}
+
+pub fn run(args: RenderArgs) -> Result<ExitCode, Error> {
+    let first = load(&args.input_path, &args.input)?;
+    let mut meshes = vec![(args.input_path.clone(), first)];
+    for path in &args.compare {
+        meshes.push((path.clone(), load(path, &args.input)?));
+    }
+    let file_scalar = match &args.scalar {
+        Some(path) => Some(read_scalar_csv(path, meshes[0].1.positions.len())?),
+        None => None,
+    };
+    let source_point = match args.heat_source {
+        Some(v) => match meshes[0].1.positions.get(v as usize) {
+            Some(p) => Some((v, DVec3::from_array(*p))),
+            None => {
+                return Err(Error::Usage(format!(
+                    "--heat-source {v}: the mesh has {} vertices",
+                    meshes[0].1.positions.len()
+                )))
+            }
+        },
+        None => None,
+    };
+    let mut panels = Vec::with_capacity(meshes.len());
+    for (i, (path, mesh)) in meshes.iter().enumerate() {
+        let scalar = match source_point {
+            Some((v, p)) => Some(heat_scalar(
+                mesh,
+                if i == 0 {
+                    Source::Vertex(v)
+                } else {
+                    Source::nearest_point(mesh, p)?
+                },
+            )?),
+            None if i == 0 => file_scalar.clone(),
+            None => None,
+        };
+        let options = RenderOptions {
+            size: args.size,
+            view: args.view,
+            scalar,
+            isolines: args.isolines,
+            wireframe: args.wireframe,
+            highlight_nld: args.highlight_nld,
+            smooth: args.smooth,
+            title: None,
+        };
+        let metrics = delmesh::metrics::compute(mesh);
+        let caption = format!(
+            "{}: {} verts, {} NLD",
+            file_name(path),
+            metrics.vertices,
+            metrics.nld_edges
+        );
+        panels.push((mesh, options, caption));
+    }
+    let image = if panels.len() == 1 {
+        let (mesh, mut options, caption) = panels.remove(0);
+        options.title = Some(caption);
+        render::render(mesh, &options)?
+    } else {
+        let refs: Vec<_> = panels
+            .iter()
+            .map(|(m, o, c)| (*m, o, Some(c.as_str())))
+            .collect();
+        render::render_compare(&refs)?
+    };
+    image.write_png(&args.output, args.force)?;
+    println!(
+        "{}: {}x{} pixels",
+        args.output.display(),
+        image.width,
+        image.height
+    );
+    Ok(ExitCode::SUCCESS)
+}
+
+fn heat_scalar(mesh: &IndexedMesh, source: Source) -> Result<Vec<f64>, Error> {
+    Ok(HeatSolver::new(mesh, &HeatOptions::default())?.distance(&[source])?)
+}
+
+fn file_name(path: &Path) -> String {
+    path.file_name().map_or_else(
+        || path.display().to_string(),
+        |n| n.to_string_lossy().into_owned(),
+    )
+}
+
+/// Reads one value per vertex from the last column of a CSV file.
+fn read_scalar_csv(path: &Path, n_vertices: usize) -> Result<Vec<f64>, Error> {
+    let bad = |line: usize, what: String| {
+        Error::Usage(format!("{}: line {line}: {what}", path.display()))
+    };
+    let text = std::fs::read_to_string(path)
+        .map_err(|e| Error::Usage(format!("{}: cannot read scalar file: {e}", path.display())))?;
+    let mut values = Vec::with_capacity(n_vertices.min(text.len() / 2 + 1));
+    for (i, line) in text.lines().enumerate() {
+        let field = line.rsplit(',').next().unwrap_or("").trim();
+        if field.is_empty() {
+            continue;
+        }
+        match field.parse::<f64>() {
+            Ok(v) => values.push(v),
+            Err(_) if i == 0 => {} // a header line
+            Err(_) => return Err(bad(i + 1, format!("'{field}' is not a number"))),
+        }
+    }
+    if values.len() != n_vertices {
+        return Err(Error::Usage(format!(
+            "{}: {} values for a mesh of {n_vertices} vertices",
+            path.display(),
+            values.len()
+        )));
+    }
+    Ok(values)
+}

@@ -1,0 +1,80 @@
+"""Construction, heat method and rendering from Python."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import delmesh
+
+
+def exact_sphere_geodesic(V, source):
+    R = np.linalg.norm(V, axis=1).mean()
+    cos = np.clip(V @ V[source] / R**2, -1.0, 1.0)
+    return R * np.arccos(cos)
+
+
+def test_construct_makes_a_perturbed_sphere_delaunay():
+    V, F = delmesh.generate("perturbed-icosphere", faces=2000, seed=4)
+    assert delmesh.metrics(V, F)["nld_edges"] > 0
+    V2, F2, info = delmesh.construct(V, F)
+    m = delmesh.metrics(V2, F2, ref=(V, F))
+    assert m["nld_edges"] == 0 == info["nld_after"]
+    assert info["nld_before"] == delmesh.metrics(V, F)["nld_edges"]
+    assert m["euler_characteristic"] == 2
+    assert m["hausdorff_rel"] <= 1e-3
+
+
+def test_construct_with_delta_zero_keeps_every_input_vertex():
+    V, F = delmesh.generate("perturbed-torus", faces=1500, seed=2)
+    V2, F2, info = delmesh.construct(V, F, delta=0.0)
+    assert info["collapses"] == 0
+    assert delmesh.metrics(V2, F2)["nld_edges"] == 0
+    # Original vertices keep their positions (they may be renumbered, so compare as sets).
+    kept = {tuple(p) for p in V2}
+    assert all(tuple(p) in kept for p in V)
+
+
+def test_construct_rejects_both_delta_forms():
+    V, F = delmesh.generate("icosphere", faces=80)
+    with pytest.raises(delmesh.DelmeshError):
+        delmesh.construct(V, F, delta=0.1, delta_factor=2.0)
+
+
+def test_heat_distance_is_close_to_the_exact_sphere_geodesic():
+    V, F = delmesh.generate("icosphere", faces=5000)
+    solver = delmesh.HeatSolver(V, F)
+    d = solver.distance(0)
+    exact = exact_sphere_geodesic(V, 0)
+    far = exact > 0.1
+    rel = np.abs(d[far] - exact[far]) / exact[far]
+    assert rel.mean() < 0.03
+    # A second query reuses the factorization and agrees with the one-off helper.
+    assert np.allclose(solver.distance([7]), delmesh.heat_distance(V, F, 7), atol=1e-12)
+    assert d[0] == pytest.approx(0.0, abs=1e-9)
+
+
+def test_heat_rejects_bad_sources():
+    V, F = delmesh.generate("icosphere", faces=80)
+    solver = delmesh.HeatSolver(V, F)
+    with pytest.raises(delmesh.MeshArrayError, match="source 0"):
+        solver.distance([len(V)])
+    with pytest.raises(delmesh.DelmeshError, match="boundary"):
+        delmesh.HeatSolver(V, F, boundary="sideways")
+
+
+def test_render_returns_an_image_with_red_exactly_when_nld(tmp_path):
+    V, F = delmesh.generate("perturbed-icosphere", faces=2000)
+    red = lambda img: np.count_nonzero((img == [255, 0, 0]).all(axis=2))
+    img = delmesh.render(V, F, size=(200, 160), highlight_nld=True)
+    assert img.shape == (160, 200, 3) and img.dtype == np.uint8
+    assert red(img) > 0
+    V2, F2, _ = delmesh.construct(V, F)
+    path = tmp_path / "d.png"
+    img2 = delmesh.render(V2, F2, path, size=(200, 160), highlight_nld=True)
+    assert red(img2) == 0
+    assert path.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    with pytest.raises(delmesh.MeshFileError):
+        delmesh.render(V2, F2, path)
+    with pytest.raises(delmesh.MeshArrayError):
+        delmesh.render(V, F, scalar=np.zeros(3))
