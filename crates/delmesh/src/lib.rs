@@ -15,6 +15,7 @@ pub mod geom;
 pub mod io;
 pub mod mesh;
 pub mod metrics;
+pub mod simplify;
 pub mod soup;
 
 pub use error::Error;

@@ -1,0 +1,160 @@
+//! The cheap shape bound behind `max_hausdorff_rel` (see the module docs of [`super`]).
+//!
+//! Every face carries `err(f)`, an estimate of how far it may lie from the input surface (0 on
+//! the input). Removing `v` replaces its star `S` by a patch `P`; each patch face gets
+//! `max_{s in S} err(s) + delta`, where `delta` is the local move: the larger of the distance
+//! from `v` to the patch and the distances from the patch's sample points (centroids and edge
+//! midpoints) to the old star. The sum accumulates along chains of removals, like the error
+//! quadrics' bounds do, and costs `O(|S| |P|)` per removal. It is an estimate, not a proof (the
+//! samples can miss the farthest point), which is why the exact Hausdorff distance is measured at
+//! the end and reported.
+
+use crate::geom::DVec3;
+
+/// The closest point to `p` on triangle (a, b, c) (Ericson, *Real-Time Collision Detection*,
+/// 5.1.5), robust to degenerate triangles.
+pub fn closest_point_on_triangle(p: DVec3, a: DVec3, b: DVec3, c: DVec3) -> DVec3 {
+    let ab = b - a;
+    let ac = c - a;
+    let ap = p - a;
+    let d1 = ab.dot(ap);
+    let d2 = ac.dot(ap);
+    if d1 <= 0.0 && d2 <= 0.0 {
+        return a;
+    }
+    let bp = p - b;
+    let d3 = ab.dot(bp);
+    let d4 = ac.dot(bp);
+    if d3 >= 0.0 && d4 <= d3 {
+        return b;
+    }
+    let vc = d1 * d4 - d3 * d2;
+    if vc <= 0.0 && d1 >= 0.0 && d3 <= 0.0 {
+        let v = d1 / (d1 - d3);
+        return a + v * ab;
+    }
+    let cp = p - c;
+    let d5 = ab.dot(cp);
+    let d6 = ac.dot(cp);
+    if d6 >= 0.0 && d5 <= d6 {
+        return c;
+    }
+    let vb = d5 * d2 - d1 * d6;
+    if vb <= 0.0 && d2 >= 0.0 && d6 <= 0.0 {
+        let w = d2 / (d2 - d6);
+        return a + w * ac;
+    }
+    let va = d3 * d6 - d5 * d4;
+    if va <= 0.0 && (d4 - d3) >= 0.0 && (d5 - d6) >= 0.0 {
+        let w = (d4 - d3) / ((d4 - d3) + (d5 - d6));
+        return b + w * (c - b);
+    }
+    let denom = va + vb + vc;
+    if !(denom.abs() > 0.0) || !denom.is_finite() {
+        // Degenerate triangle: the nearest of its three sides.
+        let s = |u: DVec3, w: DVec3| {
+            let d = w - u;
+            let l = d.length_squared();
+            let t = if l > 0.0 {
+                ((p - u).dot(d) / l).clamp(0.0, 1.0)
+            } else {
+                0.0
+            };
+            u + t * d
+        };
+        let cands = [s(a, b), s(b, c), s(c, a)];
+        return cands
+            .into_iter()
+            .min_by(|x, y| {
+                (*x - p)
+                    .length_squared()
+                    .total_cmp(&(*y - p).length_squared())
+            })
+            .unwrap_or(a);
+    }
+    let v = vb / denom;
+    let w = vc / denom;
+    a + ab * v + ac * w
+}
+
+/// The distance from `p` to triangle (a, b, c).
+#[inline]
+pub fn point_triangle_distance(p: DVec3, t: [DVec3; 3]) -> f64 {
+    (closest_point_on_triangle(p, t[0], t[1], t[2]) - p).length()
+}
+
+/// The local move of replacing the star of `center` (cone over `ring`) by `patch`: the larger
+/// of the distance from `center` to the patch and the largest distance from a patch sample
+/// (centroid, edge midpoints) to the star. See the [module docs](self).
+pub fn local_move(center: DVec3, ring: &[DVec3], patch: &[[u32; 3]]) -> f64 {
+    let n = ring.len();
+    let tri = |t: &[u32; 3]| {
+        [
+            ring[t[0] as usize],
+            ring[t[1] as usize],
+            ring[t[2] as usize],
+        ]
+    };
+    let to_patch = patch
+        .iter()
+        .map(|t| point_triangle_distance(center, tri(t)))
+        .fold(f64::INFINITY, f64::min);
+    let to_star = |p: DVec3| {
+        (0..n)
+            .map(|i| point_triangle_distance(p, [center, ring[i], ring[(i + 1) % n]]))
+            .fold(f64::INFINITY, f64::min)
+    };
+    let mut worst: f64 = if to_patch.is_finite() { to_patch } else { 0.0 };
+    for t in patch {
+        let [a, b, c] = tri(t);
+        for s in [
+            (a + b + c) / 3.0,
+            0.5 * (a + b),
+            0.5 * (b + c),
+            0.5 * (c + a),
+        ] {
+            worst = worst.max(to_star(s));
+        }
+    }
+    worst
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn closest_points_in_every_voronoi_region() {
+        let (a, b, c) = (DVec3::ZERO, DVec3::X, DVec3::Y);
+        let cases = [
+            (DVec3::new(0.2, 0.2, 1.0), DVec3::new(0.2, 0.2, 0.0)), // face
+            (DVec3::new(-1.0, -1.0, 0.0), a),                       // vertex a
+            (DVec3::new(2.0, -0.5, 0.0), b),                        // vertex b
+            (DVec3::new(-0.5, 2.0, 0.0), c),                        // vertex c
+            (DVec3::new(0.5, -1.0, 0.0), DVec3::new(0.5, 0.0, 0.0)), // edge ab
+            (DVec3::new(-1.0, 0.5, 0.0), DVec3::new(0.0, 0.5, 0.0)), // edge ac
+            (DVec3::new(1.0, 1.0, 0.0), DVec3::new(0.5, 0.5, 0.0)), // edge bc
+        ];
+        for (p, want) in cases {
+            let got = closest_point_on_triangle(p, a, b, c);
+            assert!((got - want).length() < 1e-12, "{p:?}: {got:?} vs {want:?}");
+        }
+        // Degenerate triangle: still the nearest point of the segment.
+        let got = closest_point_on_triangle(DVec3::new(0.5, 1.0, 0.0), a, b, 2.0 * b);
+        assert!((got - DVec3::new(0.5, 0.0, 0.0)).length() < 1e-12);
+    }
+
+    #[test]
+    fn local_move_is_the_height_of_a_tent() {
+        let ring = [
+            DVec3::new(1.0, 0.0, 0.0),
+            DVec3::new(0.0, 1.0, 0.0),
+            DVec3::new(-1.0, 0.0, 0.0),
+            DVec3::new(0.0, -1.0, 0.0),
+        ];
+        let patch = [[0, 1, 2], [0, 2, 3]];
+        let d = local_move(DVec3::new(0.0, 0.0, 0.25), &ring, &patch);
+        assert!((d - 0.25).abs() < 1e-12, "{d}");
+        assert_eq!(local_move(DVec3::ZERO, &ring, &patch), 0.0);
+    }
+}
