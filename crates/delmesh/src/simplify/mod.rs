@@ -1,6 +1,247 @@
-//! temporary
+//! Delaunay mesh simplification by minimal volume destruction: the paper's Algorithm 2
+//! (section 3.3; evaluation in section 4.3, Table 1, Figure 11).
+//!
+//! ```text
+//! calCost(v):  patch <- hollowPatching(v);  volume <- sum_t |vol(t, v)|
+//!              return (num_of_NLD(Omega(v)), volume)            -- "volume - num_of_NLD"
+//! Q <- every vertex keyed by calCost
+//! repeat until #V == target and no NLD edge is left:
+//!     v <- pop(Q); re-evaluate v against the mesh as it is now
+//!     if D(v) has NLD edges          (type I):  improved vertex inserting on each of them
+//!     else if #V > target            (type II): improved vertex collapsing (remove v, patch)
+//!     update calCost of every vertex whose star changed
+//! ```
+//!
+//! # Readings chosen (each a place where the paper leaves a choice)
+//!
+//! - **Hollow patching (3.3, Figure 5b).** The rule "for each directed hole edge, the vertex on
+//!   its left whose triangle's circumcentre is nearest the edge" is read with a *signed*
+//!   distance and with visibility inside the hole; it is then the constrained Delaunay
+//!   triangulation of the hole polygon (see [`patch`]). The polygon is the one-ring laid out by
+//!   a discrete exponential map at `v` ([`layout`]). The patch is then checked in 3D and, where
+//!   the layout's distortion left a new edge NLD in 3D, repaired by Lawson flips among the new
+//!   edges (bounded by `n^2`); it is accepted only if, in 3D, no new edge already exists in the
+//!   mesh, no new triangle is degenerate (the mesh's own test) or faces away from the star's
+//!   normal, no new crease folds over (dihedral above `max(old, 150 deg)` -- or above the feature
+//!   angle when one is set), and every new edge and every hole boundary edge is locally Delaunay
+//!   at `pi + 1e-9`. Otherwise `v` is refused until its neighbourhood changes.
+//! - **Cost (3.3, Figure 6, Algorithm 2 `calCost`).** The volume destroyed is the sum of the
+//!   absolute volumes of the tetrahedra spanned by `v` and each patch triangle (absolute, so that
+//!   a saddle's volumes above and below do not cancel). `volume - num_of_NLD` is read as a
+//!   *lexicographic* key: more NLD edges among the edges of the star's triangles first, then less
+//!   volume. A literal difference of cubic units and a count would depend on the mesh's unit; the
+//!   lexicographic order is what the literal formula gives for the paper's unit-box meshes and is
+//!   scale-invariant (tested). See [`cost`].
+//! - **Type I / type II (3.3).** A vertex is type I when its link `D(v)` has an NLD edge. A type-I
+//!   vertex gets the construction's improved vertex inserting
+//!   ([`crate::delaunay::insert_on_edge`]) on each NLD edge of its link, as a pure split
+//!   (`delta = 0`): Algorithm 1's narrow-triangle collapse would move vertices, including locked
+//!   boundary and feature vertices, while here narrow triangles are removed by the simplifier's
+//!   own vertex removal. A type-II vertex is removed only while the mesh has more vertices than
+//!   the target; vertices with NLD spokes come first, so their removal also converts the mesh
+//!   (the paper: "this operation can still work on `v_i` as long as the edges of `D(v_i)` are
+//!   locally Delaunay").
+//! - **Stopping (Algorithm 2 "until the number of vertices matches").** The loop ends when the
+//!   mesh has exactly the target count and no NLD edge. Every loop is bounded: a refused vertex
+//!   is retried only after an edit touches its neighbourhood, insertions have a budget of
+//!   `4 #V + 16 #NLD + 64`, and the queue pops have a budget of 40 times the number of
+//!   operations possible. When the target cannot be reached -- every remaining vertex locked or
+//!   refused, or the shape bound would be exceeded -- the run stops and the report says why and
+//!   how far it got ([`SimplifyReport::stopped_short`]); the output is still Delaunay unless the
+//!   report says otherwise.
+//! - **Features (not in the paper; the issue's requirement).** Boundary vertices are locked by
+//!   default, so the boundary keeps every vertex and the boundary loops stay as they are.
+//!   With `feature_angle_deg`, an edge is a feature edge when the angle between its faces'
+//!   normals exceeds it. A vertex on 1 or 3+ feature edges (a corner or an end) is locked; a
+//!   vertex on exactly 2 may be removed only along its feature line: its two feature neighbours
+//!   are joined by a forced diagonal of the patch, which becomes a feature edge.
+//! - **Shape bound (the issue's requirement).** With `max_hausdorff_rel = H`, every face carries
+//!   an accumulated error estimate and a removal is refused when a new face's estimate would
+//!   exceed `H` times the input's bounding-box diagonal ([`bound`]). The exact symmetric
+//!   Hausdorff distance is measured at the end ([`crate::metrics::compare`]) and reported.
+//!
+//! # Performance
+//!
+//! Evaluating a vertex is `O(k^3)` for valence `k` (the patch) and allocation-free; the initial
+//! evaluation of all vertices runs on rayon. Each removal re-evaluates the `k` ring vertices;
+//! the heap makes the whole run `O(n log n)`.
+
 pub mod bound;
 pub mod cost;
 pub mod layout;
 pub mod patch;
 pub mod queue;
+mod report;
+mod worker;
+
+pub use report::{Progress, SimplifyReport, TraceRow};
+
+use crate::mesh::{Mesh, ValidationError};
+use serde::Serialize;
+
+/// How far to simplify.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub enum Target {
+    /// Stop at this many vertices.
+    Vertices(usize),
+    /// Stop at this fraction of the input's vertex count (rounded to the nearest count), in
+    /// `[0, 1]`.
+    Ratio(f64),
+}
+
+impl Default for Target {
+    fn default() -> Self {
+        Target::Ratio(0.5)
+    }
+}
+
+impl Target {
+    /// The vertex count this target means for a mesh of `n` vertices.
+    pub fn count(&self, n: usize) -> usize {
+        match *self {
+            Target::Vertices(k) => k,
+            Target::Ratio(r) => (r * n as f64).round().clamp(0.0, n as f64) as usize,
+        }
+    }
+}
+
+/// Options of [`simplify`].
+#[derive(Clone, Debug, PartialEq)]
+pub struct SimplifyOptions {
+    /// How many vertices to keep.
+    pub target: Target,
+    /// Refuse any removal that would move the surface further than this fraction of the input's
+    /// bounding-box diagonal from the input (estimated per face during the run, measured exactly
+    /// at the end). `None`: no bound.
+    pub max_hausdorff_rel: Option<f64>,
+    /// Edges whose dihedral angle (between face normals) exceeds this, in degrees, are feature
+    /// edges: their corners are locked and their lines are kept. `None`: no features.
+    pub feature_angle_deg: Option<f64>,
+    /// Keep every boundary vertex (default `true`). `false` is not supported yet on meshes with
+    /// a boundary ([`SimplifyError::Unsupported`]).
+    pub lock_boundary: bool,
+    /// Run [`Mesh::validate`] after every edit and recount the NLD edges at the end (slow: for
+    /// tests).
+    pub check_invariants: bool,
+    /// Queue pops per trace row (0: only the first and last rows).
+    pub trace_every: usize,
+}
+
+impl Default for SimplifyOptions {
+    fn default() -> Self {
+        Self {
+            target: Target::default(),
+            max_hausdorff_rel: None,
+            feature_angle_deg: None,
+            lock_boundary: true,
+            check_invariants: false,
+            trace_every: 100,
+        }
+    }
+}
+
+/// Why [`simplify`] failed. A run that merely stops short of its target is not an error: the
+/// report says so.
+#[derive(Debug, thiserror::Error)]
+pub enum SimplifyError {
+    /// An option is out of range.
+    #[error("bad option {name}: {reason}")]
+    BadOption {
+        /// The option.
+        name: &'static str,
+        /// What is wrong.
+        reason: String,
+    },
+    /// The requested configuration is not implemented.
+    #[error("unsupported: {0}")]
+    Unsupported(String),
+    /// `check_invariants` found a broken mesh after an edit (a bug).
+    #[error("mesh invalid after step {step}: {error}")]
+    Invariant {
+        /// The queue pop after which the check failed.
+        step: usize,
+        /// What `validate` found.
+        error: ValidationError,
+    },
+    /// `check_invariants` found the tracked NLD count wrong (a bug).
+    #[error("tracked {tracked} NLD edges but {counted} are NLD")]
+    NldMismatch {
+        /// The worker's count.
+        tracked: usize,
+        /// The recount.
+        counted: usize,
+    },
+}
+
+/// Simplifies `mesh` in place to the target vertex count, keeping it (or making it) Delaunay;
+/// see the [module docs](self) for the algorithm and every reading of the paper it makes.
+///
+/// # Errors
+/// [`SimplifyError::BadOption`] for out-of-range options, [`SimplifyError::Unsupported`] for
+/// `lock_boundary = false` on a mesh with a boundary, and the invariant errors when
+/// `check_invariants` catches a bug. Not reaching the target is reported, not an error.
+///
+/// # Example
+/// ```
+/// use delmesh::generate::icosphere;
+/// use delmesh::mesh::Mesh;
+/// use delmesh::simplify::{simplify, SimplifyOptions, Target};
+///
+/// let mut mesh = Mesh::from_indexed(&icosphere(3)).unwrap();
+/// let opts = SimplifyOptions { target: Target::Vertices(300), ..Default::default() };
+/// let report = simplify(&mut mesh, &opts).unwrap();
+/// assert!(report.reached);
+/// assert_eq!(mesh.n_vertices(), 300);
+/// assert_eq!(report.nld_after, 0);
+/// ```
+pub fn simplify(mesh: &mut Mesh, opts: &SimplifyOptions) -> Result<SimplifyReport, SimplifyError> {
+    simplify_with_progress(mesh, opts, &mut |_| {})
+}
+
+/// [`simplify`] with a progress callback, called at every trace row and at the end.
+///
+/// # Errors
+/// As [`simplify`].
+pub fn simplify_with_progress(
+    mesh: &mut Mesh,
+    opts: &SimplifyOptions,
+    progress: &mut dyn FnMut(Progress),
+) -> Result<SimplifyReport, SimplifyError> {
+    check_options(opts)?;
+    if !opts.lock_boundary && mesh.vertices().any(|v| mesh.is_boundary_vertex(v)) {
+        return Err(SimplifyError::Unsupported(
+            "lock_boundary = false on a mesh with a boundary (boundary vertices cannot be \
+             removed yet)"
+                .into(),
+        ));
+    }
+    worker::run(mesh, opts, progress)
+}
+
+fn check_options(opts: &SimplifyOptions) -> Result<(), SimplifyError> {
+    if let Target::Ratio(r) = opts.target {
+        if !(r.is_finite() && (0.0..=1.0).contains(&r)) {
+            return Err(SimplifyError::BadOption {
+                name: "target",
+                reason: format!("ratio {r} is not in [0, 1]"),
+            });
+        }
+    }
+    if let Some(h) = opts.max_hausdorff_rel {
+        if !(h.is_finite() && h >= 0.0) {
+            return Err(SimplifyError::BadOption {
+                name: "max_hausdorff_rel",
+                reason: format!("{h} is not a finite non-negative number"),
+            });
+        }
+    }
+    if let Some(a) = opts.feature_angle_deg {
+        if !(a.is_finite() && a > 0.0 && a < 180.0) {
+            return Err(SimplifyError::BadOption {
+                name: "feature_angle_deg",
+                reason: format!("{a} is not in (0, 180)"),
+            });
+        }
+    }
+    Ok(())
+}

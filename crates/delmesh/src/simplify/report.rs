@@ -1,0 +1,97 @@
+//! What a simplification run did: [`SimplifyReport`], its trace (the paper's Figure 11) and the
+//! progress callback's payload.
+
+use serde::Serialize;
+
+/// One row of the trace: the state after `step` queue pops (paper Figure 11 plots `vertices`
+/// and `nld_edges` against the step).
+#[derive(Serialize, Clone, Copy, Debug, PartialEq, Eq)]
+pub struct TraceRow {
+    /// Queue pops so far.
+    pub step: usize,
+    /// Live vertices.
+    pub vertices: usize,
+    /// NLD edges.
+    pub nld_edges: usize,
+}
+
+/// The progress callback's payload.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Progress {
+    /// Queue pops so far.
+    pub step: usize,
+    /// Live vertices.
+    pub vertices: usize,
+    /// The target vertex count.
+    pub target: usize,
+    /// NLD edges.
+    pub nld_edges: usize,
+}
+
+/// What [`super::simplify`] did.
+#[derive(Serialize, Clone, Debug)]
+pub struct SimplifyReport {
+    /// Vertices of the input.
+    pub vertices_in: usize,
+    /// Vertices of the output.
+    pub vertices_out: usize,
+    /// The target vertex count.
+    pub target: usize,
+    /// Whether the output has exactly `target` vertices and no NLD edge.
+    pub reached: bool,
+    /// Why the run stopped before reaching the target (`None` when it reached it).
+    pub stopped_short: Option<String>,
+    /// Vertices removed (improved vertex collapsing).
+    pub collapses: usize,
+    /// Vertices inserted on NLD edges (improved vertex inserting).
+    pub insertions: usize,
+    /// Queue pops.
+    pub steps: usize,
+    /// Removals refused because no Delaunay patch passed the 3D checks.
+    pub refused_patch: usize,
+    /// Removals refused by the shape bound (`max_hausdorff_rel`).
+    pub refused_hausdorff: usize,
+    /// Vertices that could never be removed: boundary vertices (when locked) and feature corners.
+    pub locked: usize,
+    /// NLD edges of the input.
+    pub nld_before: usize,
+    /// NLD edges of the output (interior edges whose opposite angles sum above `pi + 1e-9`).
+    pub nld_after: usize,
+    /// Smallest triangle angle of the input, in degrees.
+    pub min_angle_before_deg: f64,
+    /// Smallest triangle angle of the output, in degrees.
+    pub min_angle_after_deg: f64,
+    /// `|r_out - r_in| / r_in` for `r` = surface area / volume (paper section 4.1, Table 1);
+    /// `None` for meshes with a boundary, whose volume is not defined.
+    pub delta_r: Option<f64>,
+    /// Symmetric Hausdorff distance between input and output, as a fraction of the input's
+    /// bounding-box diagonal, measured at the end.
+    pub hausdorff_rel: f64,
+    /// Wall time of the simplification itself, in milliseconds.
+    pub time_ms: f64,
+    /// Wall time of the final measurements (NLD recount, angles, r, Hausdorff), in milliseconds.
+    pub measure_ms: f64,
+    /// The trace: one row every `trace_every` pops, plus the first and the last.
+    pub trace: Vec<TraceRow>,
+}
+
+impl SimplifyReport {
+    /// A one-line summary: `"N verts -> M verts (target T), K NLD -> L, in t ms"`, followed by
+    /// why it stopped short when it did.
+    pub fn summary(&self) -> String {
+        let mut s = format!(
+            "{} verts -> {} verts (target {}), {} NLD -> {}, in {:.0} ms",
+            self.vertices_in,
+            self.vertices_out,
+            self.target,
+            self.nld_before,
+            self.nld_after,
+            self.time_ms
+        );
+        if let Some(why) = &self.stopped_short {
+            s.push_str("; stopped short: ");
+            s.push_str(why);
+        }
+        s
+    }
+}

@@ -1,0 +1,873 @@
+//! The private worker of Algorithm 2: vertex evaluation (type, patch, cost), the hybrid loop,
+//! and the bookkeeping that keeps the NLD count, the feature lines and the face error bounds in
+//! step with the edits. See the module docs of [`super`] for the algorithm and its readings.
+
+use super::bound::local_move;
+use super::cost::{removal_volume, Priority};
+use super::layout::exp_map_layout;
+use super::patch::{delaunay_patch, patch_diagonals, PatchScratch};
+use super::queue::VertexQueue;
+use super::report::{Progress, SimplifyReport, TraceRow};
+use super::{SimplifyError, SimplifyOptions};
+use crate::delaunay::{insert_on_edge, InsertParams};
+use crate::geom::{doubled_area_vector, is_nld, opposite_angle_sum, triangle_angles, DVec3};
+use crate::mesh::{EdgeId, HalfedgeId, Mesh, VertexId};
+use glam::DVec2;
+use rayon::prelude::*;
+use std::collections::HashSet;
+use std::time::Instant;
+
+/// New creases sharper than this (angle between face normals, degrees) are refused when no
+/// feature angle is set: they would be folds, not features.
+const FOLD_ANGLE_DEG: f64 = 150.0;
+
+/// Sorted vertex pair: an edge's name that survives edits that renumber edge ids.
+#[inline]
+fn pair(a: VertexId, b: VertexId) -> (u32, u32) {
+    (a.0.min(b.0), a.0.max(b.0))
+}
+
+/// Whether interior edge `e` is NLD (boundary edges are Delaunay by definition).
+#[inline]
+fn edge_is_nld(mesh: &Mesh, e: EdgeId) -> bool {
+    let [k, g] = mesh.opposite_vertices(e);
+    let (Some(k), Some(g)) = (k, g) else {
+        return false;
+    };
+    let [i, j] = mesh.edge_vertices(e);
+    is_nld(opposite_angle_sum(
+        mesh.position(i),
+        mesh.position(j),
+        mesh.position(k),
+        mesh.position(g),
+    ))
+}
+
+/// The NLD edges of the mesh, as vertex pairs.
+fn nld_pairs(mesh: &Mesh) -> Vec<(u32, u32)> {
+    let edges: Vec<EdgeId> = mesh.edges().collect();
+    edges
+        .par_iter()
+        .filter(|&&e| edge_is_nld(mesh, e))
+        .map(|&e| {
+            let [a, b] = mesh.edge_vertices(e);
+            pair(a, b)
+        })
+        .collect()
+}
+
+/// Smallest triangle angle in degrees (180 for an empty mesh).
+fn min_angle_deg(mesh: &Mesh) -> f64 {
+    let faces: Vec<_> = mesh.faces().collect();
+    faces
+        .par_iter()
+        .map(|&f| {
+            let [a, b, c] = mesh.face_positions(f);
+            triangle_angles(a, b, c).into_iter().fold(f64::INFINITY, f64::min)
+        })
+        .reduce(|| f64::INFINITY, f64::min)
+        .min(std::f64::consts::PI)
+        .to_degrees()
+}
+
+/// Why a vertex cannot be removed now.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Refusal {
+    /// Boundary vertex (locked) or feature corner.
+    Locked,
+    /// No patch passed the 2D and 3D checks.
+    Patch,
+    /// The shape bound would be exceeded.
+    Hausdorff,
+}
+
+/// The outcome of evaluating a vertex.
+#[derive(Clone, Copy, Debug)]
+enum Eval {
+    /// `D(v)` has NLD edges: insert on them.
+    TypeI { priority: Priority },
+    /// Removable with the patch left in the scratch.
+    Collapsible {
+        priority: Priority,
+        nld_spokes: u32,
+        new_err: f64,
+    },
+    /// Not removable now.
+    Refused(Refusal),
+}
+
+/// Read-only context of an evaluation.
+struct Ctx<'a> {
+    features: Option<&'a HashSet<(u32, u32)>>,
+    /// Face error estimates (empty when there is no shape bound).
+    face_err: &'a [f64],
+    /// The shape bound in mesh units (infinite when none).
+    h_abs: f64,
+    lock_boundary: bool,
+    /// Cosine of the sharpest new crease allowed.
+    crease_cos: f64,
+}
+
+/// Per-thread buffers of an evaluation.
+#[derive(Default)]
+struct Scratch {
+    out: Vec<HalfedgeId>,
+    ring: Vec<VertexId>,
+    pos: Vec<DVec3>,
+    uv: Vec<DVec2>,
+    tris: Vec<[u32; 3]>,
+    diags: Vec<(u32, u32)>,
+    patch: PatchScratch,
+    forced: Option<(u32, u32)>,
+}
+
+/// Unit normal of triangle (a, b, c) (zero when degenerate).
+#[inline]
+fn unit_normal(a: DVec3, b: DVec3, c: DVec3) -> DVec3 {
+    doubled_area_vector(a, b, c).normalize_or_zero()
+}
+
+/// The apex of directed edge (a, b) in the patch, if a patch triangle has it.
+#[inline]
+fn patch_apex(tris: &[[u32; 3]], a: u32, b: u32) -> Option<(usize, u32)> {
+    tris.iter().enumerate().find_map(|(ti, t)| {
+        (0..3).find_map(|s| (t[s] == a && t[(s + 1) % 3] == b).then_some((ti, t[(s + 2) % 3])))
+    })
+}
+
+/// Lawson flips among the patch's own diagonals until each is locally Delaunay in 3D, keeping
+/// every triangle proper and facing the star normal `n`; at most `n^2` flips. Returns whether a
+/// flip was made.
+fn flip_patch_3d(
+    mesh: &Mesh,
+    pos: &[DVec3],
+    n_star: DVec3,
+    forced: Option<(u32, u32)>,
+    tris: &mut [[u32; 3]],
+    diags: &mut Vec<(u32, u32)>,
+) -> bool {
+    let budget = pos.len() * pos.len();
+    let mut flipped = false;
+    for _ in 0..budget {
+        patch_diagonals(pos.len(), tris, diags);
+        let mut did = false;
+        for &(a, b) in diags.iter() {
+            if forced == Some((a, b)) {
+                continue;
+            }
+            let (Some((t0, k)), Some((t1, g))) = (patch_apex(tris, a, b), patch_apex(tris, b, a))
+            else {
+                continue;
+            };
+            let (pa, pb, pk, pg) = (
+                pos[a as usize],
+                pos[b as usize],
+                pos[k as usize],
+                pos[g as usize],
+            );
+            if !is_nld(opposite_angle_sum(pa, pb, pk, pg)) {
+                continue;
+            }
+            // The flipped pair: (k, g) replaces (a, b); triangles (a, g, k) and (b, k, g).
+            if patch_apex(tris, k, g).is_some() || patch_apex(tris, g, k).is_some() {
+                continue;
+            }
+            let ok = |x: DVec3, y: DVec3, z: DVec3| {
+                !mesh.is_degenerate_triangle(x, y, z) && doubled_area_vector(x, y, z).dot(n_star) > 0.0
+            };
+            if !ok(pa, pg, pk) || !ok(pb, pk, pg) {
+                continue;
+            }
+            tris[t0] = [a, g, k];
+            tris[t1] = [b, k, g];
+            did = true;
+            flipped = true;
+            break;
+        }
+        if !did {
+            break;
+        }
+    }
+    flipped
+}
+
+/// Counts the feature edges at `v` and returns the ring indices of the first two.
+fn feature_degree(
+    features: &HashSet<(u32, u32)>,
+    v: VertexId,
+    ring: &[VertexId],
+) -> (usize, [u32; 2]) {
+    let mut count = 0;
+    let mut at = [0u32; 2];
+    for (i, &u) in ring.iter().enumerate() {
+        if features.contains(&pair(v, u)) {
+            if count < 2 {
+                at[count] = i as u32;
+            }
+            count += 1;
+        }
+    }
+    (count, at)
+}
+
+/// Evaluates `v`: its type, and for a removable type-II vertex its patch (left in `s.tris`,
+/// indices into `s.ring`), cost and new error estimate.
+fn evaluate(ctx: &Ctx<'_>, mesh: &Mesh, v: VertexId, s: &mut Scratch) -> Eval {
+    s.out.clear();
+    s.out.extend(mesh.outgoing_halfedges(v));
+    s.ring.clear();
+    s.ring.extend(s.out.iter().map(|&h| mesh.head(h)));
+    s.pos.clear();
+    s.pos.extend(s.ring.iter().map(|&u| mesh.position(u)));
+    s.forced = None;
+    let mut nld_spokes = 0u32;
+    let mut nld_link = 0u32;
+    for &h in &s.out {
+        if edge_is_nld(mesh, h.edge()) {
+            nld_spokes += 1;
+        }
+        if mesh.face(h).is_some() && edge_is_nld(mesh, mesh.next(h).edge()) {
+            nld_link += 1;
+        }
+    }
+    let nld = nld_spokes + nld_link;
+    let center = mesh.position(v);
+    let boundary = mesh.is_boundary_vertex(v);
+    // The cost needs a patch; boundary vertices have none (they are locked).
+    let patched = !boundary
+        && exp_map_layout(center, &s.pos, &mut s.uv)
+        && {
+            if let Some(features) = ctx.features {
+                let (deg, at) = feature_degree(features, v, &s.ring);
+                match deg {
+                    0 => true,
+                    2 => {
+                        s.forced = Some((at[0].min(at[1]), at[0].max(at[1])));
+                        true
+                    }
+                    _ => false,
+                }
+            } else {
+                true
+            }
+        }
+        && delaunay_patch(&s.uv, s.forced, &mut s.patch, &mut s.tris).is_ok();
+    let volume = if patched {
+        removal_volume(center, &s.pos, &s.tris)
+    } else {
+        f64::INFINITY
+    };
+    let priority = Priority { nld, volume };
+    if nld_link > 0 {
+        return Eval::TypeI { priority };
+    }
+    if boundary && ctx.lock_boundary {
+        return Eval::Refused(Refusal::Locked);
+    }
+    if let Some(features) = ctx.features {
+        let (deg, _) = feature_degree(features, v, &s.ring);
+        if deg != 0 && deg != 2 {
+            return Eval::Refused(Refusal::Locked);
+        }
+    }
+    if !patched {
+        return Eval::Refused(Refusal::Patch);
+    }
+    if !check_patch_3d(ctx, mesh, center, s) {
+        return Eval::Refused(Refusal::Patch);
+    }
+    // Flips may have changed the patch: recompute its cost.
+    let volume = removal_volume(center, &s.pos, &s.tris);
+    let mut new_err = 0.0;
+    if ctx.h_abs.is_finite() {
+        let old = mesh
+            .vertex_faces(v)
+            .map(|f| ctx.face_err.get(f.index()).copied().unwrap_or(0.0))
+            .fold(0.0, f64::max);
+        new_err = old + local_move(center, &s.pos, &s.tris);
+        if new_err > ctx.h_abs {
+            return Eval::Refused(Refusal::Hausdorff);
+        }
+    }
+    Eval::Collapsible {
+        priority: Priority { nld, volume },
+        nld_spokes,
+        new_err,
+    }
+}
+
+/// The 3D acceptance test of the patch in `s.tris` (after Lawson repair); see the module docs
+/// of [`super`].
+fn check_patch_3d(ctx: &Ctx<'_>, mesh: &Mesh, center: DVec3, s: &mut Scratch) -> bool {
+    let n = s.ring.len();
+    let mut n_star = DVec3::ZERO;
+    for i in 0..n {
+        n_star += doubled_area_vector(center, s.pos[i], s.pos[(i + 1) % n]);
+    }
+    flip_patch_3d(mesh, &s.pos, n_star, s.forced, &mut s.tris, &mut s.diags);
+    patch_diagonals(n, &s.tris, &mut s.diags);
+    if let Some(f) = s.forced {
+        if !s.diags.contains(&f) {
+            return false;
+        }
+    }
+    for t in s.tris.iter() {
+        let (a, b, c) = (s.pos[t[0] as usize], s.pos[t[1] as usize], s.pos[t[2] as usize]);
+        if mesh.is_degenerate_triangle(a, b, c) || doubled_area_vector(a, b, c).dot(n_star) <= 0.0
+        {
+            return false;
+        }
+    }
+    for &(a, b) in s.diags.iter() {
+        if mesh.find_halfedge(s.ring[a as usize], s.ring[b as usize]).is_some() {
+            return false;
+        }
+        let (Some((t0, k)), Some((t1, g))) = (patch_apex(&s.tris, a, b), patch_apex(&s.tris, b, a))
+        else {
+            return false;
+        };
+        let (pa, pb, pk, pg) = (
+            s.pos[a as usize],
+            s.pos[b as usize],
+            s.pos[k as usize],
+            s.pos[g as usize],
+        );
+        if is_nld(opposite_angle_sum(pa, pb, pk, pg)) {
+            return false;
+        }
+        let (ta, tb) = (s.tris[t0], s.tris[t1]);
+        let n0 = unit_normal(s.pos[ta[0] as usize], s.pos[ta[1] as usize], s.pos[ta[2] as usize]);
+        let n1 = unit_normal(s.pos[tb[0] as usize], s.pos[tb[1] as usize], s.pos[tb[2] as usize]);
+        if n0.dot(n1) < ctx.crease_cos {
+            return false;
+        }
+    }
+    // Hole boundary edges: the patch apex inside, the old apex outside.
+    for i in 0..n {
+        let (a, b) = (i as u32, ((i + 1) % n) as u32);
+        let Some((ti, k)) = patch_apex(&s.tris, a, b) else {
+            return false;
+        };
+        let outer = mesh.next(s.out[i]).twin();
+        let Some(g) = mesh.opposite_vertex(outer) else {
+            continue; // a mesh boundary edge: Delaunay by definition
+        };
+        let (pa, pb, pk, pg) = (s.pos[a as usize], s.pos[b as usize], s.pos[k as usize], mesh.position(g));
+        if is_nld(opposite_angle_sum(pa, pb, pk, pg)) {
+            return false;
+        }
+        let t = s.tris[ti];
+        let n_new = unit_normal(s.pos[t[0] as usize], s.pos[t[1] as usize], s.pos[t[2] as usize]);
+        let n_out = unit_normal(pb, pa, pg);
+        let n_old = unit_normal(center, pa, pb);
+        if n_new.dot(n_out) < ctx.crease_cos.min(n_old.dot(n_out)) {
+            return false;
+        }
+    }
+    true
+}
+
+/// The state of one run.
+struct Worker<'m> {
+    mesh: &'m mut Mesh,
+    target: usize,
+    features: Option<HashSet<(u32, u32)>>,
+    face_err: Vec<f64>,
+    h_abs: f64,
+    lock_boundary: bool,
+    crease_cos: f64,
+    check_invariants: bool,
+    queue: VertexQueue,
+    /// Vertices refused or deferred: re-evaluated when their neighbourhood changes.
+    parked: Vec<bool>,
+    /// Type-II vertices popped while the count was at the target but NLD edges remained.
+    deferred: Vec<VertexId>,
+    nld: HashSet<(u32, u32)>,
+    scratch: Scratch,
+    collapses: usize,
+    insertions: usize,
+    refused_patch: usize,
+    refused_hausdorff: usize,
+    locked: usize,
+    failed_insertions: usize,
+}
+
+impl Worker<'_> {
+    fn ctx(&self) -> Ctx<'_> {
+        Ctx {
+            features: self.features.as_ref(),
+            face_err: &self.face_err,
+            h_abs: self.h_abs,
+            lock_boundary: self.lock_boundary,
+            crease_cos: self.crease_cos,
+        }
+    }
+
+    fn park(&mut self, v: VertexId) {
+        let i = v.index();
+        if i >= self.parked.len() {
+            self.parked.resize(i + 1, false);
+        }
+        self.parked[i] = true;
+    }
+
+    fn is_parked(&self, v: VertexId) -> bool {
+        self.parked.get(v.index()).copied().unwrap_or(false)
+    }
+
+    /// Evaluates `v` and queues it (type I, or collapsible), or parks it (refused).
+    fn requeue(&mut self, v: VertexId) {
+        if !self.mesh.is_live_vertex(v) {
+            self.queue.remove(v.0);
+            return;
+        }
+        let mut s = std::mem::take(&mut self.scratch);
+        let eval = evaluate(&self.ctx(), self.mesh, v, &mut s);
+        self.scratch = s;
+        if let Some(p) = self.parked.get_mut(v.index()) {
+            *p = false;
+        }
+        match eval {
+            Eval::TypeI { priority } | Eval::Collapsible { priority, .. } => {
+                self.queue.push(v.0, priority)
+            }
+            Eval::Refused(_) => {
+                self.queue.remove(v.0);
+                self.park(v);
+            }
+        }
+    }
+
+    /// Re-evaluates the ring of a changed region, and un-parks the vertices one face beyond it
+    /// (their patch checks look across the region's boundary).
+    fn touch(&mut self, changed: &[VertexId]) {
+        let mut beyond = Vec::new();
+        for &u in changed {
+            if !self.mesh.is_live_vertex(u) {
+                continue;
+            }
+            for h in self.mesh.outgoing_halfedges(u) {
+                if self.mesh.face(h).is_some() {
+                    if let Some(x) = self.mesh.opposite_vertex(self.mesh.next(h).twin()) {
+                        beyond.push(x);
+                    }
+                }
+            }
+        }
+        for &u in changed {
+            self.requeue(u);
+        }
+        for x in beyond {
+            if self.is_parked(x) && !changed.contains(&x) {
+                self.requeue(x);
+            }
+        }
+    }
+
+    fn validate(&self, step: usize) -> Result<(), SimplifyError> {
+        if self.check_invariants {
+            self.mesh
+                .validate()
+                .map_err(|error| SimplifyError::Invariant { step, error })?;
+        }
+        Ok(())
+    }
+
+    /// Removes `v` if it is (still) collapsible. Returns whether it was removed.
+    fn try_collapse(&mut self, v: VertexId, step: usize) -> Result<bool, SimplifyError> {
+        let mut s = std::mem::take(&mut self.scratch);
+        let eval = evaluate(&self.ctx(), self.mesh, v, &mut s);
+        let Eval::Collapsible {
+            nld_spokes: _,
+            new_err,
+            ..
+        } = eval
+        else {
+            self.scratch = s;
+            match eval {
+                Eval::Refused(r) => {
+                    match r {
+                        Refusal::Locked => self.locked += 1,
+                        Refusal::Patch => self.refused_patch += 1,
+                        Refusal::Hausdorff => self.refused_hausdorff += 1,
+                    }
+                    self.park(v);
+                }
+                _ => self.requeue(v),
+            }
+            return Ok(false);
+        };
+        let patch: Vec<[crate::mesh::VertexId; 3]> = s
+            .tris
+            .iter()
+            .map(|t| [s.ring[t[0] as usize], s.ring[t[1] as usize], s.ring[t[2] as usize]])
+            .collect();
+        let ring = s.ring.clone();
+        let forced = s.forced.map(|(a, b)| (s.ring[a as usize], s.ring[b as usize]));
+        self.scratch = s;
+        let new_faces = match self.mesh.remove_vertex(v, &patch) {
+            Ok(f) => f,
+            Err(_) => {
+                // The mesh's own checks refused the patch (e.g. a topology change): refuse v.
+                self.refused_patch += 1;
+                self.park(v);
+                return Ok(false);
+            }
+        };
+        self.validate(step)?;
+        self.collapses += 1;
+        self.queue.remove(v.0);
+        for &u in &ring {
+            self.nld.remove(&pair(v, u));
+        }
+        if self.h_abs.is_finite() {
+            for f in &new_faces {
+                if f.index() >= self.face_err.len() {
+                    self.face_err.resize(f.index() + 1, 0.0);
+                }
+                self.face_err[f.index()] = new_err;
+            }
+        }
+        if let (Some(features), Some((a, b))) = (self.features.as_mut(), forced) {
+            features.remove(&pair(v, a));
+            features.remove(&pair(v, b));
+            features.insert(pair(a, b));
+        }
+        self.touch(&ring);
+        Ok(true)
+    }
+
+    /// Improved vertex inserting on every NLD edge of `D(v)`. Returns how many were made.
+    fn insert_around(&mut self, v: VertexId, step: usize) -> Result<usize, SimplifyError> {
+        let link: Vec<(VertexId, VertexId)> = self
+            .mesh
+            .link(v)
+            .into_iter()
+            .filter(|&h| edge_is_nld(self.mesh, h.edge()))
+            .map(|h| (self.mesh.tail(h), self.mesh.head(h)))
+            .collect();
+        let params = InsertParams {
+            delta: 0.0,
+            max_deviation: 0.0,
+        };
+        let mut made = 0;
+        for (a, b) in link {
+            let Some(h) = self.mesh.find_halfedge(a, b) else {
+                continue;
+            };
+            let e = h.edge();
+            if !edge_is_nld(self.mesh, e) {
+                continue;
+            }
+            let err = if self.h_abs.is_finite() {
+                [Some(h), Some(h.twin())]
+                    .into_iter()
+                    .filter_map(|x| x.and_then(|x| self.mesh.face(x)))
+                    .map(|f| self.face_err.get(f.index()).copied().unwrap_or(0.0))
+                    .fold(0.0, f64::max)
+            } else {
+                0.0
+            };
+            let ins = match insert_on_edge(self.mesh, e, &params) {
+                Ok(ins) => ins,
+                Err(_) => {
+                    self.failed_insertions += 1;
+                    continue;
+                }
+            };
+            self.validate(step)?;
+            made += 1;
+            self.insertions += 1;
+            let s = ins.vertex;
+            self.nld.remove(&pair(a, b));
+            if let Some(features) = self.features.as_mut() {
+                if features.remove(&pair(a, b)) {
+                    features.insert(pair(a, s));
+                    features.insert(pair(s, b));
+                }
+            }
+            // Every face whose shape changed is incident to `s`: re-test their edges.
+            let mut changed: Vec<VertexId> = vec![s];
+            changed.extend(self.mesh.one_ring(s));
+            let hs: Vec<HalfedgeId> = self.mesh.outgoing_halfedges(s).collect();
+            for h in hs {
+                for e in [h.edge(), self.mesh.next(h).edge()] {
+                    let [x, y] = self.mesh.edge_vertices(e);
+                    if edge_is_nld(self.mesh, e) {
+                        self.nld.insert(pair(x, y));
+                    } else {
+                        self.nld.remove(&pair(x, y));
+                    }
+                }
+                if self.h_abs.is_finite() {
+                    if let Some(f) = self.mesh.face(h) {
+                        if f.index() >= self.face_err.len() {
+                            self.face_err.resize(f.index() + 1, 0.0);
+                        }
+                        self.face_err[f.index()] = err;
+                    }
+                }
+            }
+            let ring: Vec<VertexId> = changed.clone();
+            for u in ring {
+                for w in self.mesh.one_ring(u).collect::<Vec<_>>() {
+                    if !changed.contains(&w) {
+                        changed.push(w);
+                    }
+                }
+            }
+            self.touch(&changed);
+        }
+        Ok(made)
+    }
+}
+
+/// Runs Algorithm 2 on `mesh`; see the module docs of [`super`].
+pub(super) fn run(
+    mesh: &mut Mesh,
+    opts: &SimplifyOptions,
+    progress: &mut dyn FnMut(Progress),
+) -> Result<SimplifyReport, SimplifyError> {
+    let t0 = Instant::now();
+    let input = mesh.to_indexed();
+    let vertices_in = mesh.n_vertices();
+    let target = opts.target.count(vertices_in);
+    let diag = mesh.bounding_box_diagonal();
+    let min_angle_before_deg = min_angle_deg(mesh);
+    let nld_init = nld_pairs(mesh);
+    let nld_before = nld_init.len();
+    let features = opts.feature_angle_deg.map(|deg| {
+        let c = deg.to_radians().cos();
+        mesh.edges()
+            .filter(|&e| {
+                let h = e.halfedge(0);
+                let (Some(f0), Some(f1)) = (mesh.face(h), mesh.face(h.twin())) else {
+                    return false;
+                };
+                let [a, b, c0] = mesh.face_positions(f0);
+                let [d, e2, g] = mesh.face_positions(f1);
+                unit_normal(a, b, c0).dot(unit_normal(d, e2, g)) < c
+            })
+            .map(|e| {
+                let [a, b] = mesh.edge_vertices(e);
+                pair(a, b)
+            })
+            .collect::<HashSet<_>>()
+    });
+    let h_abs = opts.max_hausdorff_rel.map_or(f64::INFINITY, |h| h * diag);
+    let crease_cos = opts
+        .feature_angle_deg
+        .unwrap_or(FOLD_ANGLE_DEG)
+        .to_radians()
+        .cos();
+    let mut w = Worker {
+        target,
+        features,
+        face_err: if h_abs.is_finite() {
+            vec![0.0; mesh.face_capacity()]
+        } else {
+            Vec::new()
+        },
+        h_abs,
+        lock_boundary: opts.lock_boundary,
+        crease_cos,
+        check_invariants: opts.check_invariants,
+        queue: VertexQueue::with_capacity(mesh.vertex_capacity()),
+        parked: vec![false; mesh.vertex_capacity()],
+        deferred: Vec::new(),
+        nld: nld_init.into_iter().collect(),
+        scratch: Scratch::default(),
+        collapses: 0,
+        insertions: 0,
+        refused_patch: 0,
+        refused_hausdorff: 0,
+        locked: 0,
+        failed_insertions: 0,
+        mesh,
+    };
+
+    // Initial costs, in parallel: the mesh is read-only here.
+    {
+        let ctx = w.ctx();
+        let mesh: &Mesh = w.mesh;
+        let verts: Vec<VertexId> = mesh.vertices().collect();
+        let evals: Vec<(VertexId, Eval)> = verts
+            .par_iter()
+            .map_init(Scratch::default, |s, &v| (v, evaluate(&ctx, mesh, v, s)))
+            .collect();
+        let mut locked = 0;
+        for (v, e) in evals {
+            match e {
+                Eval::TypeI { priority } | Eval::Collapsible { priority, .. } => {
+                    w.queue.push(v.0, priority)
+                }
+                Eval::Refused(r) => {
+                    if r == Refusal::Locked {
+                        locked += 1;
+                    }
+                    w.park(v);
+                }
+            }
+        }
+        w.locked = locked;
+    }
+
+    let max_insertions = 4 * vertices_in + 16 * nld_before + 64;
+    let max_steps = 40 * (vertices_in + 2 * max_insertions) + 1024;
+    let mut trace = vec![TraceRow {
+        step: 0,
+        vertices: w.mesh.n_vertices(),
+        nld_edges: w.nld.len(),
+    }];
+    let mut step = 0usize;
+    let mut recounts = 0;
+    let stopped_short: Option<String> = loop {
+        let n = w.mesh.n_vertices();
+        if n <= target && w.nld.is_empty() {
+            if opts.check_invariants || recounts == 0 {
+                // Safety net: the tracked set must agree with a recount.
+                let counted = nld_pairs(w.mesh);
+                if !counted.is_empty() && recounts < 3 {
+                    if opts.check_invariants {
+                        return Err(SimplifyError::NldMismatch {
+                            tracked: 0,
+                            counted: counted.len(),
+                        });
+                    }
+                    recounts += 1;
+                    let vs: Vec<VertexId> = counted
+                        .iter()
+                        .flat_map(|&(a, b)| [VertexId(a), VertexId(b)])
+                        .collect();
+                    w.nld.extend(counted);
+                    let mut around = Vec::new();
+                    for v in vs {
+                        around.push(v);
+                        around.extend(w.mesh.one_ring(v));
+                    }
+                    w.touch(&around);
+                    continue;
+                }
+                recounts += 1;
+            }
+            break if n < target {
+                Some(format!(
+                    "the input has {n} vertices, fewer than the target {target}"
+                ))
+            } else {
+                None
+            };
+        }
+        if step >= max_steps {
+            break Some(format!("step budget of {max_steps} queue pops exhausted"));
+        }
+        if w.insertions >= max_insertions {
+            break Some(format!(
+                "insertion budget of {max_insertions} exhausted with {} NLD edges left",
+                w.nld.len()
+            ));
+        }
+        let Some((vi, _)) = w.queue.pop() else {
+            if !w.nld.is_empty() {
+                break Some(format!(
+                    "{} NLD edges left that no insertion could remove ({} insertions failed)",
+                    w.nld.len(),
+                    w.failed_insertions
+                ));
+            }
+            break Some(format!(
+                "every remaining vertex is blocked: {} locked (boundary or feature corner), \
+                 {} refusals for want of a Delaunay patch, {} by the shape bound",
+                w.locked, w.refused_patch, w.refused_hausdorff
+            ));
+        };
+        step += 1;
+        let v = VertexId(vi);
+        if !w.mesh.is_live_vertex(v) {
+            continue;
+        }
+        // Is it type I now?
+        let is_type_one = w.mesh.link(v).into_iter().any(|h| edge_is_nld(w.mesh, h.edge()));
+        if is_type_one {
+            let before = w.mesh.n_vertices();
+            let made = w.insert_around(v, step)?;
+            if made == 0 {
+                w.park(v);
+            }
+            if before <= target && w.mesh.n_vertices() > target {
+                for u in std::mem::take(&mut w.deferred) {
+                    w.requeue(u);
+                }
+            }
+        } else if w.mesh.n_vertices() > target {
+            w.try_collapse(v, step)?;
+        } else {
+            // At the target with NLD edges elsewhere: wait for an insertion to make room.
+            w.deferred.push(v);
+        }
+        if opts.trace_every > 0 && step % opts.trace_every == 0 {
+            let row = TraceRow {
+                step,
+                vertices: w.mesh.n_vertices(),
+                nld_edges: w.nld.len(),
+            };
+            trace.push(row);
+            progress(Progress {
+                step,
+                vertices: row.vertices,
+                target,
+                nld_edges: row.nld_edges,
+            });
+        }
+    };
+    let time_ms = t0.elapsed().as_secs_f64() * 1e3;
+    let t1 = Instant::now();
+    let nld_after = nld_pairs(w.mesh).len();
+    if opts.check_invariants && nld_after != w.nld.len() {
+        return Err(SimplifyError::NldMismatch {
+            tracked: w.nld.len(),
+            counted: nld_after,
+        });
+    }
+    let vertices_out = w.mesh.n_vertices();
+    let last = TraceRow {
+        step,
+        vertices: vertices_out,
+        nld_edges: nld_after,
+    };
+    if trace.last() != Some(&last) {
+        trace.push(last);
+    }
+    progress(Progress {
+        step,
+        vertices: vertices_out,
+        target,
+        nld_edges: nld_after,
+    });
+    let output = w.mesh.to_indexed();
+    let (delta_r, hausdorff_rel) = super::measure::compare(&input, &output, diag);
+    let min_angle_after_deg = min_angle_deg(w.mesh);
+    let reached = stopped_short.is_none() && vertices_out == target && nld_after == 0;
+    Ok(SimplifyReport {
+        vertices_in,
+        vertices_out,
+        target,
+        reached,
+        stopped_short,
+        collapses: w.collapses,
+        insertions: w.insertions,
+        steps: step,
+        refused_patch: w.refused_patch,
+        refused_hausdorff: w.refused_hausdorff,
+        locked: w.locked,
+        nld_before,
+        nld_after,
+        min_angle_before_deg,
+        min_angle_after_deg,
+        delta_r,
+        hausdorff_rel,
+        time_ms,
+        measure_ms: t1.elapsed().as_secs_f64() * 1e3,
+        trace,
+    })
+}
