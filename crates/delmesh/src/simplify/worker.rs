@@ -9,7 +9,6 @@ use super::patch::{delaunay_patch, patch_diagonals, PatchScratch};
 use super::queue::VertexQueue;
 use super::report::{Progress, SimplifyReport, TraceRow};
 use super::{SimplifyError, SimplifyOptions};
-use crate::delaunay::{insert_on_edge, InsertParams};
 use crate::geom::{doubled_area_vector, is_nld, opposite_angle_sum, triangle_angles, DVec3};
 use crate::mesh::{EdgeId, HalfedgeId, Mesh, VertexId};
 use glam::DVec2;
@@ -63,7 +62,9 @@ fn min_angle_deg(mesh: &Mesh) -> f64 {
         .par_iter()
         .map(|&f| {
             let [a, b, c] = mesh.face_positions(f);
-            triangle_angles(a, b, c).into_iter().fold(f64::INFINITY, f64::min)
+            triangle_angles(a, b, c)
+                .into_iter()
+                .fold(f64::INFINITY, f64::min)
         })
         .reduce(|| f64::INFINITY, f64::min)
         .min(std::f64::consts::PI)
@@ -87,11 +88,7 @@ enum Eval {
     /// `D(v)` has NLD edges: insert on them.
     TypeI { priority: Priority },
     /// Removable with the patch left in the scratch.
-    Collapsible {
-        priority: Priority,
-        nld_spokes: u32,
-        new_err: f64,
-    },
+    Collapsible { priority: Priority, new_err: f64 },
     /// Not removable now.
     Refused(Refusal),
 }
@@ -173,7 +170,8 @@ fn flip_patch_3d(
                 continue;
             }
             let ok = |x: DVec3, y: DVec3, z: DVec3| {
-                !mesh.is_degenerate_triangle(x, y, z) && doubled_area_vector(x, y, z).dot(n_star) > 0.0
+                !mesh.is_degenerate_triangle(x, y, z)
+                    && doubled_area_vector(x, y, z).dot(n_star) > 0.0
             };
             if !ok(pa, pg, pk) || !ok(pb, pk, pg) {
                 continue;
@@ -291,7 +289,6 @@ fn evaluate(ctx: &Ctx<'_>, mesh: &Mesh, v: VertexId, s: &mut Scratch) -> Eval {
     }
     Eval::Collapsible {
         priority: Priority { nld, volume },
-        nld_spokes,
         new_err,
     }
 }
@@ -312,14 +309,20 @@ fn check_patch_3d(ctx: &Ctx<'_>, mesh: &Mesh, center: DVec3, s: &mut Scratch) ->
         }
     }
     for t in s.tris.iter() {
-        let (a, b, c) = (s.pos[t[0] as usize], s.pos[t[1] as usize], s.pos[t[2] as usize]);
-        if mesh.is_degenerate_triangle(a, b, c) || doubled_area_vector(a, b, c).dot(n_star) <= 0.0
-        {
+        let (a, b, c) = (
+            s.pos[t[0] as usize],
+            s.pos[t[1] as usize],
+            s.pos[t[2] as usize],
+        );
+        if mesh.is_degenerate_triangle(a, b, c) || doubled_area_vector(a, b, c).dot(n_star) <= 0.0 {
             return false;
         }
     }
     for &(a, b) in s.diags.iter() {
-        if mesh.find_halfedge(s.ring[a as usize], s.ring[b as usize]).is_some() {
+        if mesh
+            .find_halfedge(s.ring[a as usize], s.ring[b as usize])
+            .is_some()
+        {
             return false;
         }
         let (Some((t0, k)), Some((t1, g))) = (patch_apex(&s.tris, a, b), patch_apex(&s.tris, b, a))
@@ -336,8 +339,16 @@ fn check_patch_3d(ctx: &Ctx<'_>, mesh: &Mesh, center: DVec3, s: &mut Scratch) ->
             return false;
         }
         let (ta, tb) = (s.tris[t0], s.tris[t1]);
-        let n0 = unit_normal(s.pos[ta[0] as usize], s.pos[ta[1] as usize], s.pos[ta[2] as usize]);
-        let n1 = unit_normal(s.pos[tb[0] as usize], s.pos[tb[1] as usize], s.pos[tb[2] as usize]);
+        let n0 = unit_normal(
+            s.pos[ta[0] as usize],
+            s.pos[ta[1] as usize],
+            s.pos[ta[2] as usize],
+        );
+        let n1 = unit_normal(
+            s.pos[tb[0] as usize],
+            s.pos[tb[1] as usize],
+            s.pos[tb[2] as usize],
+        );
         if n0.dot(n1) < ctx.crease_cos {
             return false;
         }
@@ -352,12 +363,21 @@ fn check_patch_3d(ctx: &Ctx<'_>, mesh: &Mesh, center: DVec3, s: &mut Scratch) ->
         let Some(g) = mesh.opposite_vertex(outer) else {
             continue; // a mesh boundary edge: Delaunay by definition
         };
-        let (pa, pb, pk, pg) = (s.pos[a as usize], s.pos[b as usize], s.pos[k as usize], mesh.position(g));
+        let (pa, pb, pk, pg) = (
+            s.pos[a as usize],
+            s.pos[b as usize],
+            s.pos[k as usize],
+            mesh.position(g),
+        );
         if is_nld(opposite_angle_sum(pa, pb, pk, pg)) {
             return false;
         }
         let t = s.tris[ti];
-        let n_new = unit_normal(s.pos[t[0] as usize], s.pos[t[1] as usize], s.pos[t[2] as usize]);
+        let n_new = unit_normal(
+            s.pos[t[0] as usize],
+            s.pos[t[1] as usize],
+            s.pos[t[2] as usize],
+        );
         let n_out = unit_normal(pb, pa, pg);
         let n_old = unit_normal(center, pa, pb);
         if n_new.dot(n_out) < ctx.crease_cos.min(n_old.dot(n_out)) {
@@ -367,10 +387,34 @@ fn check_patch_3d(ctx: &Ctx<'_>, mesh: &Mesh, center: DVec3, s: &mut Scratch) ->
     true
 }
 
+/// Splits interior edge `e` (i -> j, apexes k and g) at the parameter `t` that makes both halves
+/// locally Delaunay with the largest margin (paper 3.2, Figure 3: `sum1(t)` increases and
+/// `sum2(t)` decreases along the edge), scanning 64 parameters. Returns the new vertex, or `None`
+/// when no parameter works or the mesh refuses the split.
+fn split_nld_edge(mesh: &mut Mesh, e: EdgeId) -> Option<VertexId> {
+    let h = e.halfedge(0);
+    let k = mesh.opposite_vertex(h)?;
+    let g = mesh.opposite_vertex(h.twin())?;
+    let (pi, pj) = (mesh.position(mesh.tail(h)), mesh.position(mesh.head(h)));
+    let (pk, pg) = (mesh.position(k), mesh.position(g));
+    let mut best: Option<(f64, f64)> = None;
+    for step in 1..64 {
+        let t = step as f64 / 64.0;
+        let ps = pi.lerp(pj, t);
+        let s1 = opposite_angle_sum(pi, ps, pk, pg);
+        let s2 = opposite_angle_sum(ps, pj, pk, pg);
+        let margin = std::f64::consts::PI - s1.max(s2);
+        if margin >= 0.0 && best.is_none_or(|(m, _)| margin > m) {
+            best = Some((margin, t));
+        }
+    }
+    let (_, t) = best?;
+    mesh.split_edge(e, t).ok()
+}
+
 /// The state of one run.
 struct Worker<'m> {
     mesh: &'m mut Mesh,
-    target: usize,
     features: Option<HashSet<(u32, u32)>>,
     face_err: Vec<f64>,
     h_abs: f64,
@@ -464,6 +508,20 @@ impl Worker<'_> {
         }
     }
 
+    /// Live vertices that can never be removed: locked boundary vertices, feature corners.
+    fn count_locked(&self) -> usize {
+        let mesh: &Mesh = self.mesh;
+        mesh.vertices()
+            .filter(|&v| {
+                (self.lock_boundary && mesh.is_boundary_vertex(v))
+                    || self.features.as_ref().is_some_and(|f| {
+                        let ring: Vec<VertexId> = mesh.one_ring(v).collect();
+                        !matches!(feature_degree(f, v, &ring).0, 0 | 2)
+                    })
+            })
+            .count()
+    }
+
     fn validate(&self, step: usize) -> Result<(), SimplifyError> {
         if self.check_invariants {
             self.mesh
@@ -477,17 +535,12 @@ impl Worker<'_> {
     fn try_collapse(&mut self, v: VertexId, step: usize) -> Result<bool, SimplifyError> {
         let mut s = std::mem::take(&mut self.scratch);
         let eval = evaluate(&self.ctx(), self.mesh, v, &mut s);
-        let Eval::Collapsible {
-            nld_spokes: _,
-            new_err,
-            ..
-        } = eval
-        else {
+        let Eval::Collapsible { new_err, .. } = eval else {
             self.scratch = s;
             match eval {
                 Eval::Refused(r) => {
                     match r {
-                        Refusal::Locked => self.locked += 1,
+                        Refusal::Locked => {}
                         Refusal::Patch => self.refused_patch += 1,
                         Refusal::Hausdorff => self.refused_hausdorff += 1,
                     }
@@ -500,10 +553,18 @@ impl Worker<'_> {
         let patch: Vec<[crate::mesh::VertexId; 3]> = s
             .tris
             .iter()
-            .map(|t| [s.ring[t[0] as usize], s.ring[t[1] as usize], s.ring[t[2] as usize]])
+            .map(|t| {
+                [
+                    s.ring[t[0] as usize],
+                    s.ring[t[1] as usize],
+                    s.ring[t[2] as usize],
+                ]
+            })
             .collect();
         let ring = s.ring.clone();
-        let forced = s.forced.map(|(a, b)| (s.ring[a as usize], s.ring[b as usize]));
+        let forced = s
+            .forced
+            .map(|(a, b)| (s.ring[a as usize], s.ring[b as usize]));
         self.scratch = s;
         let new_faces = match self.mesh.remove_vertex(v, &patch) {
             Ok(f) => f,
@@ -546,10 +607,6 @@ impl Worker<'_> {
             .filter(|&h| edge_is_nld(self.mesh, h.edge()))
             .map(|h| (self.mesh.tail(h), self.mesh.head(h)))
             .collect();
-        let params = InsertParams {
-            delta: 0.0,
-            max_deviation: 0.0,
-        };
         let mut made = 0;
         for (a, b) in link {
             let Some(h) = self.mesh.find_halfedge(a, b) else {
@@ -568,9 +625,9 @@ impl Worker<'_> {
             } else {
                 0.0
             };
-            let ins = match insert_on_edge(self.mesh, e, &params) {
-                Ok(ins) => ins,
-                Err(_) => {
+            let s = match split_nld_edge(self.mesh, e) {
+                Some(s) => s,
+                None => {
                     self.failed_insertions += 1;
                     continue;
                 }
@@ -578,7 +635,6 @@ impl Worker<'_> {
             self.validate(step)?;
             made += 1;
             self.insertions += 1;
-            let s = ins.vertex;
             self.nld.remove(&pair(a, b));
             if let Some(features) = self.features.as_mut() {
                 if features.remove(&pair(a, b)) {
@@ -661,7 +717,6 @@ pub(super) fn run(
         .to_radians()
         .cos();
     let mut w = Worker {
-        target,
         features,
         face_err: if h_abs.is_finite() {
             vec![0.0; mesh.face_capacity()]
@@ -748,7 +803,7 @@ pub(super) fn run(
                     w.touch(&around);
                     continue;
                 }
-                recounts += 1;
+                recounts = 3;
             }
             break if n < target {
                 Some(format!(
@@ -775,6 +830,7 @@ pub(super) fn run(
                     w.failed_insertions
                 ));
             }
+            w.locked = w.count_locked();
             break Some(format!(
                 "every remaining vertex is blocked: {} locked (boundary or feature corner), \
                  {} refusals for want of a Delaunay patch, {} by the shape bound",
@@ -787,7 +843,11 @@ pub(super) fn run(
             continue;
         }
         // Is it type I now?
-        let is_type_one = w.mesh.link(v).into_iter().any(|h| edge_is_nld(w.mesh, h.edge()));
+        let is_type_one = w
+            .mesh
+            .link(v)
+            .into_iter()
+            .any(|h| edge_is_nld(w.mesh, h.edge()));
         if is_type_one {
             let before = w.mesh.n_vertices();
             let made = w.insert_around(v, step)?;
@@ -845,8 +905,10 @@ pub(super) fn run(
         nld_edges: nld_after,
     });
     let output = w.mesh.to_indexed();
-    let (delta_r, hausdorff_rel) = super::measure::compare(&input, &output, diag);
+    let cmp = crate::metrics::compare(&output, &input, &crate::metrics::CompareOptions::default());
+    let (delta_r, hausdorff_rel) = (cmp.delta_r, cmp.hausdorff_rel);
     let min_angle_after_deg = min_angle_deg(w.mesh);
+    w.locked = w.count_locked();
     let reached = stopped_short.is_none() && vertices_out == target && nld_after == 0;
     Ok(SimplifyReport {
         vertices_in,

@@ -1,0 +1,67 @@
+//! Simplification on small generated meshes: target met exactly, Delaunay output, topology kept.
+
+mod simplify_fixtures;
+use delmesh::simplify::{simplify, SimplifyOptions, Target};
+use simplify_fixtures::*;
+
+fn run(name: &str, m: &delmesh::IndexedMesh, ratio: f64) {
+    let mut mesh = build(m);
+    let (_, _, loops, chi) = topology(&mesh);
+    let opts = SimplifyOptions {
+        target: Target::Ratio(ratio),
+        check_invariants: true,
+        ..Default::default()
+    };
+    let r = simplify(&mut mesh, &opts).unwrap_or_else(|e| panic!("{name}: {e}"));
+    eprintln!("{name} {ratio}: {}", r.summary());
+    assert!(r.reached, "{name}: {}", r.summary());
+    assert_eq!(mesh.n_vertices(), r.target, "{name}");
+    assert_eq!(r.vertices_out, r.target);
+    assert_eq!(nld(&mesh), 0, "{name}: NLD edges left");
+    mesh.validate().unwrap_or_else(|e| panic!("{name}: {e}"));
+    assert_eq!(mesh.n_boundary_loops(), loops, "{name}: boundary loops");
+    assert_eq!(
+        mesh.euler_characteristic(),
+        chi,
+        "{name}: Euler characteristic"
+    );
+}
+
+#[test]
+fn spheres_tori_and_grids_reach_half_and_a_fifth() {
+    for (name, m) in [
+        ("uv_sphere", uv_sphere(12, 24)),
+        ("jittered_sphere", jitter(&uv_sphere(12, 24), 0.01, 3)),
+        ("torus", torus(24, 12, 1.0, 0.35)),
+        ("bumpy_grid", bumpy_grid(24, 20)),
+    ] {
+        for ratio in [0.5, 0.2] {
+            run(name, &m, ratio);
+        }
+    }
+}
+
+#[test]
+fn a_grid_whose_boundary_outnumbers_the_target_stops_short_and_says_why() {
+    let mut mesh = build(&bumpy_grid(14, 12)); // 195 vertices, 52 on the boundary
+    let opts = SimplifyOptions {
+        target: Target::Vertices(39),
+        check_invariants: true,
+        ..Default::default()
+    };
+    let r = simplify(&mut mesh, &opts).expect("runs");
+    assert!(!r.reached);
+    assert_eq!(
+        mesh.n_vertices(),
+        52,
+        "every interior vertex removed, the boundary kept"
+    );
+    assert_eq!(r.locked, 52);
+    let why = r.stopped_short.as_deref().expect("a reason");
+    assert!(
+        why.contains("blocked") && why.contains("52 locked"),
+        "{why}"
+    );
+    assert_eq!(nld(&mesh), 0);
+    mesh.validate().expect("valid");
+}

@@ -1,0 +1,215 @@
+//! Fixtures of the simplification tests: small generated meshes by category, and the shared
+//! meshes (skipped visibly when absent).
+#![allow(dead_code)]
+
+use delmesh::geom::DVec3;
+use delmesh::mesh::Mesh;
+use delmesh::IndexedMesh;
+use std::path::PathBuf;
+
+/// A UV sphere of radius 1 with `rings` latitude bands and `segments` longitudes (closed,
+/// genus 0), every triangle ccw seen from outside.
+pub fn uv_sphere(rings: u32, segments: u32) -> IndexedMesh {
+    let mut positions = vec![[0.0, 0.0, 1.0]];
+    for r in 1..rings {
+        let th = std::f64::consts::PI * r as f64 / rings as f64;
+        for s in 0..segments {
+            let ph = std::f64::consts::TAU * s as f64 / segments as f64;
+            positions.push([th.sin() * ph.cos(), th.sin() * ph.sin(), th.cos()]);
+        }
+    }
+    positions.push([0.0, 0.0, -1.0]);
+    let south = positions.len() as u32 - 1;
+    let at = |r: u32, s: u32| 1 + (r - 1) * segments + s % segments;
+    let mut triangles = Vec::new();
+    for s in 0..segments {
+        triangles.push([0, at(1, s), at(1, s + 1)]);
+        triangles.push([south, at(rings - 1, s + 1), at(rings - 1, s)]);
+    }
+    for r in 1..rings - 1 {
+        for s in 0..segments {
+            let (a, b, c, d) = (at(r, s), at(r, s + 1), at(r + 1, s), at(r + 1, s + 1));
+            triangles.push([a, c, d]);
+            triangles.push([a, d, b]);
+        }
+    }
+    IndexedMesh {
+        positions,
+        triangles,
+    }
+}
+
+/// A torus grid (genus 1): `n` around the tube's centre line, `m` around the tube.
+pub fn torus(n: u32, m: u32, big: f64, small: f64) -> IndexedMesh {
+    let mut positions = Vec::new();
+    for i in 0..n {
+        let u = std::f64::consts::TAU * i as f64 / n as f64;
+        for j in 0..m {
+            let v = std::f64::consts::TAU * j as f64 / m as f64;
+            let r = big + small * v.cos();
+            positions.push([r * u.cos(), r * u.sin(), small * v.sin()]);
+        }
+    }
+    let at = |i: u32, j: u32| (i % n) * m + j % m;
+    let mut triangles = Vec::new();
+    for i in 0..n {
+        for j in 0..m {
+            let (a, b, c, d) = (at(i, j), at(i + 1, j), at(i, j + 1), at(i + 1, j + 1));
+            triangles.push([a, b, d]);
+            triangles.push([a, d, c]);
+        }
+    }
+    IndexedMesh {
+        positions,
+        triangles,
+    }
+}
+
+/// A planar grid of `nx x ny` quads split into triangles, slightly bumped (boundary, one loop).
+pub fn bumpy_grid(nx: u32, ny: u32) -> IndexedMesh {
+    let mut positions = Vec::new();
+    for j in 0..=ny {
+        for i in 0..=nx {
+            let (x, y) = (i as f64 / nx as f64, j as f64 / ny as f64);
+            positions.push([x, y, 0.05 * (3.0 * x).sin() * (2.0 * y).cos()]);
+        }
+    }
+    let at = |i: u32, j: u32| j * (nx + 1) + i;
+    let mut triangles = Vec::new();
+    for j in 0..ny {
+        for i in 0..nx {
+            triangles.push([at(i, j), at(i + 1, j), at(i + 1, j + 1)]);
+            triangles.push([at(i, j), at(i + 1, j + 1), at(i, j + 1)]);
+        }
+    }
+    IndexedMesh {
+        positions,
+        triangles,
+    }
+}
+
+/// A regular tetrahedron.
+pub fn tetrahedron() -> IndexedMesh {
+    IndexedMesh {
+        positions: vec![
+            [1.0, 1.0, 1.0],
+            [1.0, -1.0, -1.0],
+            [-1.0, 1.0, -1.0],
+            [-1.0, -1.0, 1.0],
+        ],
+        triangles: vec![[0, 1, 2], [0, 3, 1], [0, 2, 3], [1, 3, 2]],
+    }
+}
+
+/// A regular octahedron.
+pub fn octahedron() -> IndexedMesh {
+    IndexedMesh {
+        positions: vec![
+            [1.0, 0.0, 0.0],
+            [-1.0, 0.0, 0.0],
+            [0.0, 1.0, 0.0],
+            [0.0, -1.0, 0.0],
+            [0.0, 0.0, 1.0],
+            [0.0, 0.0, -1.0],
+        ],
+        triangles: vec![
+            [0, 2, 4],
+            [2, 1, 4],
+            [1, 3, 4],
+            [3, 0, 4],
+            [2, 0, 5],
+            [1, 2, 5],
+            [3, 1, 5],
+            [0, 3, 5],
+        ],
+    }
+}
+
+/// Moves every vertex by a deterministic pseudo-random offset of at most `amount` per axis.
+pub fn jitter(m: &IndexedMesh, amount: f64, seed: u64) -> IndexedMesh {
+    let mut out = m.clone();
+    let mut x = seed.wrapping_mul(0x9e37_79b9_7f4a_7c15) | 1;
+    let mut next = || {
+        x ^= x << 13;
+        x ^= x >> 7;
+        x ^= x << 17;
+        (x >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
+    };
+    for p in &mut out.positions {
+        for c in p.iter_mut() {
+            *c += amount * next();
+        }
+    }
+    out
+}
+
+/// Builds the halfedge mesh, panicking with the error (test helper).
+pub fn build(m: &IndexedMesh) -> Mesh {
+    Mesh::from_indexed(m).unwrap_or_else(|e| panic!("fixture does not build: {e}"))
+}
+
+/// The shared meshes folder, or `None` (after printing a SKIP line) when absent.
+pub fn shared_meshes() -> Option<PathBuf> {
+    let here = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../../shared/meshes");
+    for p in [here, PathBuf::from("/work/shared/meshes")] {
+        if p.is_dir() {
+            return Some(p);
+        }
+    }
+    eprintln!("SKIP: ../shared/meshes absent");
+    None
+}
+
+/// Reads a shared mesh into an indexed triangle mesh (triangles only; identical coordinates
+/// welded, which STL needs).
+pub fn read_shared(path: &std::path::Path) -> IndexedMesh {
+    let soup = delmesh::io::read_soup(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    let mut index = std::collections::HashMap::new();
+    let mut positions = Vec::new();
+    let mut remap = Vec::with_capacity(soup.positions.len());
+    for p in &soup.positions {
+        let key = p.map(f64::to_bits);
+        let id = *index.entry(key).or_insert_with(|| {
+            positions.push(*p);
+            positions.len() as u32 - 1
+        });
+        remap.push(id);
+    }
+    let mut triangles = Vec::new();
+    for f in soup.faces() {
+        for k in 1..f.len().saturating_sub(1) {
+            let t = [
+                remap[f[0] as usize],
+                remap[f[k] as usize],
+                remap[f[k + 1] as usize],
+            ];
+            if t[0] != t[1] && t[1] != t[2] && t[2] != t[0] {
+                triangles.push(t);
+            }
+        }
+    }
+    IndexedMesh {
+        positions,
+        triangles,
+    }
+}
+
+/// The NLD edges of a mesh, recounted by the metrics module.
+pub fn nld(m: &Mesh) -> usize {
+    delmesh::metrics::compute(&m.to_indexed()).nld_edges
+}
+
+/// `(#V, #F, boundary loops, Euler characteristic)`.
+pub fn topology(m: &Mesh) -> (usize, usize, usize, i64) {
+    (
+        m.n_vertices(),
+        m.n_faces(),
+        m.n_boundary_loops(),
+        m.euler_characteristic(),
+    )
+}
+
+/// Distance between two points.
+pub fn dist(a: [f64; 3], b: [f64; 3]) -> f64 {
+    (DVec3::from_array(a) - DVec3::from_array(b)).length()
+}
