@@ -12,12 +12,24 @@
 //! The paper returns `volume - num_of_NLD`, where `num_of_NLD` counts the NLD edges of `Omega(v)`
 //! (read here as every edge of the star's triangles: the spokes, whose NLD-ness the removal
 //! destroys, and the link `D(v)`, whose NLD-ness makes `v` a type-I vertex). Volume is in cubic
-//! mesh units and the count is a pure number, so a literal difference would make the order depend
-//! on the unit the mesh was saved in. We read the subtraction as its evident intent, an order that
-//! is *lexicographic*: more NLD edges around a vertex first, then less volume. It is what the
-//! literal formula gives whenever the volumes are below one (the usual case for meshes scaled to
-//! a unit box, as the paper's Table 1 volumes are), and it is invariant under scaling the mesh
-//! (tested in `tests/simplify_reading.rs`).
+//! mesh units and the count is a pure number, so a literal difference depends on the unit the
+//! mesh was saved in: for the paper's unit-box meshes (Table 1: volumes of 0.04 to 5) the count
+//! dominates and the order is "most NLD edges first", for a mesh in millimetres the volume
+//! dominates. We need an order that does not depend on the unit, and there are two:
+//!
+//! - NLD count first, then volume (the literal formula on a unit box). Measured on the shared
+//!   meshes, this removes vertices next to NLD edges whatever volume that destroys, and where
+//!   removal is refused it inserts; on `bunny.off` (976 NLD edges) and `cross.stl` (slivers) the
+//!   insertions then feed on each other until the insertion budget runs out (29620 insertions on
+//!   the bunny, 0 NLD never reached; see docs/simplification.md);
+//! - **volume first, the NLD count breaking ties** (chosen). The subtraction is read as a bonus
+//!   that matters only between vertices destroying the same volume -- in practice flat regions,
+//!   where removal is free and a vertex with more NLD edges around it is the better one to
+//!   remove. Conversion still happens: NLD edges disappear as the vertices around them are
+//!   removed, and type-I vertices that cannot be removed get insertions.
+//!
+//! Both orders are scale-invariant; the chosen one is tested to be (the same mesh scaled by
+//! 1000 gives the same result, `tests/simplify_reading.rs`).
 
 use crate::geom::DVec3;
 use std::cmp::Ordering;
@@ -40,7 +52,8 @@ pub fn removal_volume(center: DVec3, ring: &[DVec3], patch: &[[u32; 3]]) -> f64 
 }
 
 /// The priority of a vertex in the simplification queue: the paper's `volume - num_of_NLD`, read
-/// lexicographically (see the [module docs](self)). Smaller is popped first.
+/// as volume first, NLD count breaking ties (see the [module docs](self)). Smaller is popped
+/// first.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Priority {
     /// NLD edges among the edges of the vertex's star triangles.
@@ -50,12 +63,11 @@ pub struct Priority {
 }
 
 impl Priority {
-    /// The ordering: more NLD edges first, then less volume (total order on `f64`).
+    /// The ordering: less volume first (total order on `f64`), then more NLD edges.
     pub fn cmp_key(&self, other: &Self) -> Ordering {
-        other
-            .nld
-            .cmp(&self.nld)
-            .then_with(|| self.volume.total_cmp(&other.volume))
+        self.volume
+            .total_cmp(&other.volume)
+            .then_with(|| other.nld.cmp(&self.nld))
     }
 }
 

@@ -3,12 +3,12 @@
 //!
 //! ```text
 //! calCost(v):  patch <- hollowPatching(v);  volume <- sum_t |vol(t, v)|
-//!              return (num_of_NLD(Omega(v)), volume)            -- "volume - num_of_NLD"
+//!              return (volume, -num_of_NLD(Omega(v)))           -- "volume - num_of_NLD"
 //! Q <- every vertex keyed by calCost
 //! repeat until #V == target and no NLD edge is left:
 //!     v <- pop(Q); re-evaluate v against the mesh as it is now
-//!     if D(v) has NLD edges          (type I):  improved vertex inserting on each of them
-//!     else if #V > target            (type II): improved vertex collapsing (remove v, patch)
+//!     if #V > target and v's Delaunay patch passes the 3D checks: improved vertex collapsing
+//!     else if D(v) has NLD edges (type I): improved vertex inserting on each of them
 //!     update calCost of every vertex whose star changed
 //! ```
 //!
@@ -27,20 +27,24 @@
 //!   at `pi + 1e-9`. Otherwise `v` is refused until its neighbourhood changes.
 //! - **Cost (3.3, Figure 6, Algorithm 2 `calCost`).** The volume destroyed is the sum of the
 //!   absolute volumes of the tetrahedra spanned by `v` and each patch triangle (absolute, so that
-//!   a saddle's volumes above and below do not cancel). `volume - num_of_NLD` is read as a
-//!   *lexicographic* key: more NLD edges among the edges of the star's triangles first, then less
-//!   volume. A literal difference of cubic units and a count would depend on the mesh's unit; the
-//!   lexicographic order is what the literal formula gives for the paper's unit-box meshes and is
-//!   scale-invariant (tested). See [`cost`].
+//!   a saddle's volumes above and below do not cancel). `volume - num_of_NLD` mixes cubic units
+//!   and a count; it is read as *volume first, more NLD edges (among the edges of the star's
+//!   triangles) breaking ties*. The literal unit-box reading (NLD count first) was measured and
+//!   blows up the insertions on meshes with many NLD edges; see [`cost`] for both, and the test
+//!   that the order is scale-invariant.
 //! - **Type I / type II (3.3).** A vertex is type I when its link `D(v)` has an NLD edge. A type-I
 //!   vertex gets the construction's improved vertex inserting
 //!   ([`crate::delaunay::insert_on_edge`]) on each NLD edge of its link, as a pure split
 //!   (`delta = 0`): Algorithm 1's narrow-triangle collapse would move vertices, including locked
 //!   boundary and feature vertices, while here narrow triangles are removed by the simplifier's
-//!   own vertex removal. A type-II vertex is removed only while the mesh has more vertices than
-//!   the target; vertices with NLD spokes come first, so their removal also converts the mesh
-//!   (the paper: "this operation can still work on `v_i` as long as the edges of `D(v_i)` are
-//!   locally Delaunay").
+//!   own vertex removal. While the mesh is above the target, removal is tried first for every
+//!   popped vertex, type I included: the paper sends type I to insertion because removal does not
+//!   guarantee `D(v)` locally Delaunay, but the 3D check verifies exactly that (removing `v`
+//!   changes the angle opposite each link edge, and can make an NLD link edge Delaunay). Only a
+//!   type-I vertex whose removal is refused, or any type-I vertex once the count is at the target,
+//!   gets insertions. Removing a vertex with NLD spokes destroys them, so the removals convert the
+//!   mesh as they simplify it (the paper: "this operation can still work on `v_i` as long as the
+//!   edges of `D(v_i)` are locally Delaunay").
 //! - **Stopping (Algorithm 2 "until the number of vertices matches").** The loop ends when the
 //!   mesh has exactly the target count and no NLD edge. Every loop is bounded: a refused vertex
 //!   is retried only after an edit touches its neighbourhood, insertions have a budget of

@@ -112,7 +112,7 @@ mod tests {
         let mut q = VertexQueue::with_capacity(4);
         q.push(0, p(0, 3.0));
         q.push(1, p(0, 1.0));
-        q.push(2, p(1, 9.0));
+        q.push(2, p(1, 0.5));
         q.push(3, p(0, 2.0));
         q.push(1, p(0, 5.0)); // re-keyed: the 1.0 entry is stale now
         q.remove(3);

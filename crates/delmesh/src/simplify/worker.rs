@@ -256,23 +256,22 @@ fn evaluate(ctx: &Ctx<'_>, mesh: &Mesh, v: VertexId, s: &mut Scratch) -> Eval {
         f64::INFINITY
     };
     let priority = Priority { nld, volume };
-    if nld_link > 0 {
-        return Eval::TypeI { priority };
-    }
+    let type_one = Eval::TypeI { priority };
+    let refuse = |r: Refusal| if nld_link > 0 { type_one } else { Eval::Refused(r) };
     if boundary && ctx.lock_boundary {
-        return Eval::Refused(Refusal::Locked);
+        return refuse(Refusal::Locked);
     }
     if let Some(features) = ctx.features {
         let (deg, _) = feature_degree(features, v, &s.ring);
         if deg != 0 && deg != 2 {
-            return Eval::Refused(Refusal::Locked);
+            return refuse(Refusal::Locked);
         }
     }
     if !patched {
-        return Eval::Refused(Refusal::Patch);
+        return refuse(Refusal::Patch);
     }
     if !check_patch_3d(ctx, mesh, center, s) {
-        return Eval::Refused(Refusal::Patch);
+        return refuse(Refusal::Patch);
     }
     // Flips may have changed the patch: recompute its cost.
     let volume = removal_volume(center, &s.pos, &s.tris);
@@ -284,7 +283,7 @@ fn evaluate(ctx: &Ctx<'_>, mesh: &Mesh, v: VertexId, s: &mut Scratch) -> Eval {
             .fold(0.0, f64::max);
         new_err = old + local_move(center, &s.pos, &s.tris);
         if new_err > ctx.h_abs {
-            return Eval::Refused(Refusal::Hausdorff);
+            return refuse(Refusal::Hausdorff);
         }
     }
     Eval::Collapsible {
@@ -546,7 +545,8 @@ impl Worker<'_> {
                     }
                     self.park(v);
                 }
-                _ => self.requeue(v),
+                // Type I and not removable: the caller inserts.
+                _ => {}
             }
             return Ok(false);
         };
@@ -578,8 +578,10 @@ impl Worker<'_> {
         self.validate(step)?;
         self.collapses += 1;
         self.queue.remove(v.0);
-        for &u in &ring {
+        // The spokes are gone; the hole boundary and the patch were checked locally Delaunay.
+        for (i, &u) in ring.iter().enumerate() {
             self.nld.remove(&pair(v, u));
+            self.nld.remove(&pair(u, ring[(i + 1) % ring.len()]));
         }
         if self.h_abs.is_finite() {
             for f in &new_faces {
@@ -823,6 +825,12 @@ pub(super) fn run(
             ));
         }
         let Some((vi, _)) = w.queue.pop() else {
+            if !w.nld.is_empty() && recounts < 3 {
+                // The tracked set may hold edges fixed as a side effect: trust a recount.
+                recounts += 1;
+                w.nld = nld_pairs(w.mesh).into_iter().collect();
+                continue;
+            }
             if !w.nld.is_empty() {
                 break Some(format!(
                     "{} NLD edges left that no insertion could remove ({} insertions failed)",
@@ -848,7 +856,10 @@ pub(super) fn run(
             .link(v)
             .into_iter()
             .any(|h| edge_is_nld(w.mesh, h.edge()));
-        if is_type_one {
+        // Removal first, while above the target: the 3D check makes it safe for type I too.
+        let collapsed = w.mesh.n_vertices() > target && w.try_collapse(v, step)?;
+        if collapsed {
+        } else if is_type_one {
             let before = w.mesh.n_vertices();
             let made = w.insert_around(v, step)?;
             if made == 0 {
@@ -860,7 +871,7 @@ pub(super) fn run(
                 }
             }
         } else if w.mesh.n_vertices() > target {
-            w.try_collapse(v, step)?;
+            // Refused: parked until its neighbourhood changes.
         } else {
             // At the target with NLD edges elsewhere: wait for an insertion to make room.
             w.deferred.push(v);
