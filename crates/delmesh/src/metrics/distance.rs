@@ -2,18 +2,23 @@
 //!
 //! # Why hand-written and not parry3d-f64
 //!
-//! parry3d-f64 0.31 was evaluated first: its `TriMesh` builds a BVH and projects points
-//! exactly, and it handles collinear triangles (it projects on their longest edge). It was
-//! rejected on measurement, in a scratch crate on this 2-core machine: it adds about thirty
-//! crates (simba, wide, glamx with a second glam version, spade, rstar, ...) and 70 s to a
-//! cold release build, and one million parallel `distance_to_local_point` queries against a
-//! one-million-triangle height field took 22 s, far from the budget of `compare` (two 1M-face
-//! meshes in a few seconds). The hierarchy below is about 200 lines: a median split on the
-//! longest axis of the centroids (balanced, so its node layout is known in advance and both
-//! halves build in parallel in place), leaves of at most [`LEAF_SIZE`] triangles, and a
-//! pruned depth-first nearest query that visits the nearer child first. The per-triangle
-//! test is [`geom::closest_point_on_triangle`] (Ericson's region method, with a fallback to
-//! the edges for degenerate triangles).
+//! parry3d-f64 0.31 was evaluated first, in a scratch crate on this 2-core machine: its
+//! `TriMesh` builds a BVH and projects points exactly, and it handles collinear triangles (it
+//! projects them on their longest edge). On the same 1M-triangle height field and the same one
+//! million points 0.001 above it (`time_height_field_queries` in `tests/metrics_timing.rs`),
+//! parry's `distance_to_local_point` and [`SurfaceDistance::distance`] gave the same sum of
+//! distances to the last digit, in 4.2 s for parry and 3.1 s here (rayon, both on a loaded
+//! machine); builds took 0.58 s and 0.35 s. So speed did not decide; weight did. parry brings
+//! about thirty crates (simba, wide, glamx with a second glam version, spade, rstar, ...)
+//! and 70 s to a cold release build for the one query we need, while the hierarchy below is
+//! about 250 lines that we control: query hints for coherent streams, thread-count-independent
+//! results, and a sliver-robust triangle test that our own tests pin down.
+//!
+//! The hierarchy: a median split on the longest axis of the centroids (balanced, so the node
+//! layout is known in advance and both halves build in parallel, in place), leaves of at most
+//! [`LEAF_SIZE`] triangles, and a pruned depth-first nearest query that visits the nearer child
+//! first. The per-triangle test is [`geom::closest_point_on_triangle`] (Ericson's region
+//! method; slivers and degenerate triangles go through the plane projection or their edges).
 //!
 //! [`geom::closest_point_on_triangle`]: crate::geom::closest_point_on_triangle
 
@@ -55,13 +60,15 @@ impl Node {
 
 /// A surface prepared for exact closest-point queries: build once, query from many threads.
 ///
-/// Triangles whose indices are out of range or whose corners are not finite are left out;
-/// degenerate triangles (segments, points) stay in, since they are part of the surface.
+/// Triangle rows that [`compute`](super::compute) counts as invalid (an index out of range or
+/// repeated) and triangles with a non-finite corner are left out; geometrically degenerate
+/// triangles (distinct vertices at collinear or equal positions) stay in, since they are part
+/// of the surface.
 ///
 /// # Performance
-/// Building is O(n log n) and parallel (rayon); one million triangles take about a tenth of a
-/// second. A query costs O(log n) for points near the surface; it stays correct, but slows
-/// down, for points far from it.
+/// Building is O(n log n) and parallel (rayon): about half a second for one million triangles
+/// on two busy cores. A query costs O(log n) for points near the surface, under a microsecond
+/// at one million triangles; it stays exact, but slows down, for points far from it.
 ///
 /// # Example
 /// ```
@@ -100,7 +107,7 @@ impl SurfaceDistance {
         let mut corners: Vec<[DVec3; 3]> = Vec::with_capacity(mesh.triangles.len());
         let mut ids: Vec<u32> = Vec::with_capacity(mesh.triangles.len());
         for (f, t) in mesh.triangles.iter().enumerate() {
-            if t.iter().any(|&i| i as usize >= n_vertices) {
+            if !super::is_valid_triangle(t, n_vertices) {
                 continue;
             }
             let c = t.map(|i| v3(mesh.positions[i as usize]));
@@ -146,15 +153,42 @@ impl SurfaceDistance {
     }
 
     /// The closest point of the surface to `p`, its distance, and the mesh index of the
-    /// triangle it lies on (on ties, the same one every time); `None` when the surface is empty
-    /// or `p` is not finite.
+    /// triangle it lies on (on ties, the same one every time); `None` when the surface is
+    /// empty or `p` is not finite.
     pub fn closest_point(&self, p: DVec3) -> Option<(DVec3, f64, u32)> {
+        self.nearest(p, None)
+            .map(|(q, d2, slot)| (q, d2.sqrt(), self.ids[slot]))
+    }
+
+    /// [`distance`](Self::distance) for a stream of nearby points: `hint` remembers where the
+    /// last answer was, and its triangle's distance bounds the search for the next point.
+    /// The result is exactly the same distance; only the work changes. Sorting queries
+    /// spatially (mesh order is usually good enough) makes a hint pay off.
+    #[inline]
+    pub fn distance_with_hint(&self, p: DVec3, hint: &mut QueryHint) -> f64 {
+        match self.nearest(p, hint.0.map(|s| s as usize)) {
+            Some((_, d2, slot)) => {
+                hint.0 = Some(slot as u32);
+                d2.sqrt()
+            }
+            None => f64::INFINITY,
+        }
+    }
+
+    /// The nearest point, its squared distance and its triangle slot.
+    fn nearest(&self, p: DVec3, hint: Option<usize>) -> Option<(DVec3, f64, usize)> {
         if self.nodes.is_empty() || !p.is_finite() {
             return None;
         }
-        let mut best_d2 = f64::INFINITY;
-        let mut best = (p, u32::MAX);
-        // The median split keeps the depth at most log2(n) + 1, so this stack cannot overflow.
+        let (mut best_d2, mut best) = (f64::INFINITY, (p, usize::MAX));
+        if let Some(s) = hint.filter(|&s| s < self.corners.len()) {
+            let [a, b, c] = self.corners[s];
+            let q = closest_point_on_triangle(p, a, b, c);
+            best_d2 = (q - p).length_squared();
+            best = (q, s);
+        }
+        // The median split keeps the depth at most log2(n) + 1, and the stack holds at most
+        // one sibling per level, so it cannot overflow.
         let mut stack: [(u32, f64); 72] = [(0, 0.0); 72];
         let mut top = 0usize;
         let mut node = 0usize;
@@ -168,7 +202,7 @@ impl SurfaceDistance {
                     let d2 = (q - p).length_squared();
                     if d2 < best_d2 {
                         best_d2 = d2;
-                        best = (q, self.ids[s]);
+                        best = (q, s);
                     }
                 }
             } else {
@@ -194,7 +228,8 @@ impl SurfaceDistance {
             // Pop the next subtree that can still hold something nearer.
             loop {
                 if top == 0 {
-                    return Some((best.0, best_d2.sqrt(), best.1));
+                    // Every box of a non-empty tree is finite, so something was found.
+                    return (best.1 != usize::MAX).then_some((best.0, best_d2, best.1));
                 }
                 top -= 1;
                 let (n, d2) = stack[top];
@@ -206,6 +241,12 @@ impl SurfaceDistance {
         }
     }
 }
+
+/// Where the last query of a stream ended, for [`SurfaceDistance::distance_with_hint`].
+/// Start from `QueryHint::default()`; a hint from another `SurfaceDistance` is harmless (it
+/// only costs a wasted bound).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct QueryHint(Option<u32>);
 
 /// Builds the subtree over `order` into `nodes` (exactly `node_count(order.len())` long, its
 /// root at `nodes[0]`, which has the global index `base`); `slot` is the global position of

@@ -19,8 +19,10 @@ mod compare;
 mod distance;
 mod topology;
 
-pub use compare::{compare, CompareOptions, Comparison, MAX_AUTO_SAMPLES, MIN_AUTO_SAMPLES};
-pub use distance::{SurfaceDistance, LEAF_SIZE};
+pub use compare::{
+    compare, compare_with_metrics, CompareOptions, Comparison, MAX_AUTO_SAMPLES, MIN_AUTO_SAMPLES,
+};
+pub use distance::{QueryHint, SurfaceDistance, LEAF_SIZE};
 
 use crate::geom::{cot_at, is_nld, shape_quality, signed_volume, triangle_angles, v3, DVec3};
 use crate::IndexedMesh;
@@ -125,9 +127,12 @@ pub struct Report {
 impl Report {
     /// Measures `mesh`, and compares it with `reference` when given.
     pub fn new(mesh: &IndexedMesh, reference: Option<&IndexedMesh>, opts: &CompareOptions) -> Self {
+        let metrics = compute(mesh);
+        let comparison =
+            reference.map(|r| compare_with_metrics(mesh, &metrics, r, &compute(r), opts));
         Self {
-            metrics: compute(mesh),
-            comparison: reference.map(|r| compare(mesh, r, opts)),
+            metrics,
+            comparison,
         }
     }
 
@@ -288,9 +293,10 @@ fn finite_or_zero(x: f64) -> f64 {
 /// Measures a mesh. Never panics, whatever the arrays hold (see the module doc).
 ///
 /// # Performance
-/// O(n log n): one parallel sort of the `3F` corner edges, parallel passes over faces and
-/// edges, and three union-find passes run side by side. About a third of a second for one
-/// million faces on two cores (release build; see `tests/metrics_timing.rs`).
+/// O(n): a bucket sort of the `3F` corner edges, parallel passes over faces and edges, and
+/// three union-find passes run side by side. One million faces (a closed torus): 0.23 s on one
+/// thread, 0.5 s with two threads on a machine shared with other builds (release; see
+/// `tests/metrics_timing.rs`).
 pub fn compute(mesh: &IndexedMesh) -> Metrics {
     let pos = &mesh.positions;
     let tris = &mesh.triangles;
@@ -359,7 +365,7 @@ pub fn compute(mesh: &IndexedMesh) -> Metrics {
     }
 
     // Edges.
-    let table = EdgeTable::new(tris, &valid);
+    let table = EdgeTable::new(tris, &valid, n_vertices);
     let n_edges = table.len();
     let corner = |c: u64| -> (usize, usize) { ((c / 3) as usize, (c % 3) as usize) };
     let edge_parts: Vec<EdgeAcc> = par_chunked(n_edges, CHUNK, |_, range| {
