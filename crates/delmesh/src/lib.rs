@@ -7,8 +7,10 @@
 //! - [`mesh`] is the mutable halfedge [`mesh::Mesh`] with checked edits;
 //! - [`metrics`] measures a mesh (counts, NLD edges, angles, volume, area, Hausdorff);
 //! - [`generate`] makes the meshes that the demo, tests and benchmarks use;
+//! - [`delaunay`] makes a mesh Delaunay (the paper's Algorithm 1);
 //! - [`geom`] holds the small geometric kernels shared by all of them.
 
+pub mod delaunay;
 pub mod error;
 pub mod generate;
 pub mod geom;
