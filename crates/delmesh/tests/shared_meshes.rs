@@ -44,7 +44,11 @@ fn every_shared_mesh_reads_measures_and_builds() {
         let (mesh, _) = delmesh::read_mesh(&path, &RepairOptions::default())
             .unwrap_or_else(|e| panic!("{name}: {e}"));
         let m = delmesh::metrics::compute(&mesh);
-        assert_eq!((m.vertices, m.faces, m.euler_characteristic), (nv, nf, chi), "{name}");
+        assert_eq!(
+            (m.vertices, m.faces, m.euler_characteristic),
+            (nv, nf, chi),
+            "{name}"
+        );
         assert_eq!(m.boundary_loops, loops, "{name}");
         assert!(m.manifold, "{name}");
         if name == "halftunnel.off" {
@@ -60,14 +64,23 @@ fn every_shared_mesh_reads_measures_and_builds() {
             area += 0.5 * (b - a).cross(c - a).length();
             volume += a.cross(b).dot(c) / 6.0;
         }
-        assert!((m.area - area).abs() <= 1e-9 * area, "{name}: area {} vs {area}", m.area);
+        assert!(
+            (m.area - area).abs() <= 1e-9 * area,
+            "{name}: area {} vs {area}",
+            m.area
+        );
         match m.volume {
-            Some(v) => assert!((v - volume).abs() <= 1e-9 * volume.abs(), "{name}: volume {v} vs {volume}"),
+            Some(v) => assert!(
+                (v - volume).abs() <= 1e-9 * volume.abs(),
+                "{name}: volume {v} vs {volume}"
+            ),
             None => assert!(loops > 0, "{name}: closed mesh without a volume"),
         }
 
         let halfedge = Mesh::from_indexed(&mesh).unwrap_or_else(|e| panic!("{name}: {e}"));
-        halfedge.validate().unwrap_or_else(|e| panic!("{name}: {e}"));
+        halfedge
+            .validate()
+            .unwrap_or_else(|e| panic!("{name}: {e}"));
         assert_eq!(halfedge.euler_characteristic(), chi, "{name}");
         assert_eq!(halfedge.n_boundary_loops(), loops, "{name}");
         assert_eq!(halfedge.to_indexed().triangles.len(), nf, "{name}");
@@ -78,11 +91,23 @@ fn every_shared_mesh_reads_measures_and_builds() {
 fn every_generated_kind_builds_a_valid_halfedge_mesh() {
     use delmesh::generate::{generate, GenerateOptions, Kind};
     for &kind in Kind::all() {
-        let mesh = generate(kind, &GenerateOptions { faces: 2000, ..GenerateOptions::default() });
+        let mesh = generate(
+            kind,
+            &GenerateOptions {
+                faces: 2000,
+                ..GenerateOptions::default()
+            },
+        );
         let m = delmesh::metrics::compute(&mesh);
         let halfedge = Mesh::from_indexed(&mesh).unwrap_or_else(|e| panic!("{kind:?}: {e}"));
-        halfedge.validate().unwrap_or_else(|e| panic!("{kind:?}: {e}"));
-        assert_eq!(halfedge.euler_characteristic(), m.euler_characteristic, "{kind:?}");
+        halfedge
+            .validate()
+            .unwrap_or_else(|e| panic!("{kind:?}: {e}"));
+        assert_eq!(
+            halfedge.euler_characteristic(),
+            m.euler_characteristic,
+            "{kind:?}"
+        );
         assert!(m.closed && m.volume.is_some_and(|v| v > 0.0), "{kind:?}");
     }
 }

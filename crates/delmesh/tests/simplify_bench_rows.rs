@@ -58,7 +58,9 @@ fn bench_rows() {
                         write_off(&mesh, &format!("{d}/{name}.{ratio}.off"));
                     }
                 }
-                Err(e) => println!("ROW {{\"mesh\":\"{name}\",\"ratio\":{ratio},\"error\":\"{e}\"}}"),
+                Err(e) => {
+                    println!("ROW {{\"mesh\":\"{name}\",\"ratio\":{ratio},\"error\":\"{e}\"}}")
+                }
             }
         }
     }

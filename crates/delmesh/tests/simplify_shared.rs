@@ -53,7 +53,11 @@ fn check_mesh(name: &str, ratio: f64) {
     assert_eq!(nld(&mesh), 0, "{name}: NLD edges left");
     mesh.validate().unwrap_or_else(|e| panic!("{name}: {e}"));
     assert_eq!(mesh.n_boundary_loops(), loops, "{name}: boundary loops");
-    assert_eq!(mesh.euler_characteristic(), chi, "{name}: Euler characteristic");
+    assert_eq!(
+        mesh.euler_characteristic(),
+        chi,
+        "{name}: Euler characteristic"
+    );
 }
 
 #[test]

@@ -277,8 +277,10 @@ impl Quad {
                         let cand = (q >= target, violations, q, t);
                         let better = match best {
                             None => true,
-                            Some(b) => (cand.0, std::cmp::Reverse(cand.1)) > (b.0, std::cmp::Reverse(b.1))
-                                || ((cand.0, cand.1) == (b.0, b.1) && cand.2 > b.2),
+                            Some(b) => {
+                                (cand.0, std::cmp::Reverse(cand.1)) > (b.0, std::cmp::Reverse(b.1))
+                                    || ((cand.0, cand.1) == (b.0, b.1) && cand.2 > b.2)
+                            }
                         };
                         if better {
                             best = Some(cand);

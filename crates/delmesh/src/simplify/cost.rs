@@ -122,7 +122,7 @@ mod tests {
     }
 
     #[test]
-    fn nld_count_outranks_volume() {
+    fn volume_orders_and_nld_count_breaks_ties() {
         let a = Priority {
             nld: 2,
             volume: 10.0,
@@ -132,11 +132,11 @@ mod tests {
             volume: 0.0,
         };
         let c = Priority {
-            nld: 0,
-            volume: 1.0,
+            nld: 3,
+            volume: 0.0,
         };
-        assert_eq!(a.cmp_key(&b), Ordering::Less, "more NLD edges come first");
-        assert_eq!(b.cmp_key(&c), Ordering::Less, "then less volume");
+        assert_eq!(b.cmp_key(&a), Ordering::Less, "less volume first");
+        assert_eq!(c.cmp_key(&b), Ordering::Less, "then more NLD edges");
         assert_eq!(c.cmp_key(&c), Ordering::Equal);
     }
 }

@@ -9,6 +9,7 @@ use super::patch::{delaunay_patch, patch_diagonals, PatchScratch};
 use super::queue::VertexQueue;
 use super::report::{Progress, SimplifyReport, TraceRow};
 use super::{SimplifyError, SimplifyOptions};
+use crate::delaunay::{insert_on_edge, InsertOutcome, InsertParams};
 use crate::geom::{doubled_area_vector, is_nld, opposite_angle_sum, triangle_angles, DVec3};
 use crate::mesh::{EdgeId, HalfedgeId, Mesh, VertexId};
 use glam::DVec2;
@@ -19,6 +20,14 @@ use std::time::Instant;
 /// New creases sharper than this (angle between face normals, degrees) are refused when no
 /// feature angle is set: they would be folds, not features.
 const FOLD_ANGLE_DEG: f64 = 150.0;
+
+/// The largest surface move of one narrow-triangle collapse during insertion, as a fraction of
+/// the bounding-box diagonal (Algorithm 1's default bound).
+const COLLAPSE_DEVIATION_REL: f64 = 5e-4;
+
+/// Stars of higher valence get no patch (the patch is `O(k^3)`): such a vertex is refused, and
+/// removing its neighbours brings its valence down.
+const MAX_PATCH_VALENCE: usize = 48;
 
 /// Sorted vertex pair: an edge's name that survives edits that renumber edge ids.
 #[inline]
@@ -233,6 +242,7 @@ fn evaluate(ctx: &Ctx<'_>, mesh: &Mesh, v: VertexId, s: &mut Scratch) -> Eval {
     let boundary = mesh.is_boundary_vertex(v);
     // The cost needs a patch; boundary vertices have none (they are locked).
     let patched = !boundary
+        && s.ring.len() <= MAX_PATCH_VALENCE
         && exp_map_layout(center, &s.pos, &mut s.uv)
         && {
             if let Some(features) = ctx.features {
@@ -257,7 +267,13 @@ fn evaluate(ctx: &Ctx<'_>, mesh: &Mesh, v: VertexId, s: &mut Scratch) -> Eval {
     };
     let priority = Priority { nld, volume };
     let type_one = Eval::TypeI { priority };
-    let refuse = |r: Refusal| if nld_link > 0 { type_one } else { Eval::Refused(r) };
+    let refuse = |r: Refusal| {
+        if nld_link > 0 {
+            type_one
+        } else {
+            Eval::Refused(r)
+        }
+    };
     if boundary && ctx.lock_boundary {
         return refuse(Refusal::Locked);
     }
@@ -386,31 +402,6 @@ fn check_patch_3d(ctx: &Ctx<'_>, mesh: &Mesh, center: DVec3, s: &mut Scratch) ->
     true
 }
 
-/// Splits interior edge `e` (i -> j, apexes k and g) at the parameter `t` that makes both halves
-/// locally Delaunay with the largest margin (paper 3.2, Figure 3: `sum1(t)` increases and
-/// `sum2(t)` decreases along the edge), scanning 64 parameters. Returns the new vertex, or `None`
-/// when no parameter works or the mesh refuses the split.
-fn split_nld_edge(mesh: &mut Mesh, e: EdgeId) -> Option<VertexId> {
-    let h = e.halfedge(0);
-    let k = mesh.opposite_vertex(h)?;
-    let g = mesh.opposite_vertex(h.twin())?;
-    let (pi, pj) = (mesh.position(mesh.tail(h)), mesh.position(mesh.head(h)));
-    let (pk, pg) = (mesh.position(k), mesh.position(g));
-    let mut best: Option<(f64, f64)> = None;
-    for step in 1..64 {
-        let t = step as f64 / 64.0;
-        let ps = pi.lerp(pj, t);
-        let s1 = opposite_angle_sum(pi, ps, pk, pg);
-        let s2 = opposite_angle_sum(ps, pj, pk, pg);
-        let margin = std::f64::consts::PI - s1.max(s2);
-        if margin >= 0.0 && best.is_none_or(|(m, _)| margin > m) {
-            best = Some((margin, t));
-        }
-    }
-    let (_, t) = best?;
-    mesh.split_edge(e, t).ok()
-}
-
 /// The state of one run.
 struct Worker<'m> {
     mesh: &'m mut Mesh,
@@ -420,6 +411,10 @@ struct Worker<'m> {
     lock_boundary: bool,
     crease_cos: f64,
     check_invariants: bool,
+    /// The narrow-triangle threshold of the insertions (paper 4.2's default).
+    delta: f64,
+    /// The largest surface move of one narrow-triangle collapse.
+    max_deviation: f64,
     queue: VertexQueue,
     /// Vertices refused or deferred: re-evaluated when their neighbourhood changes.
     parked: Vec<bool>,
@@ -505,6 +500,15 @@ impl Worker<'_> {
                 self.requeue(x);
             }
         }
+    }
+
+    /// Whether moving `x` would break a lock: a locked boundary vertex or any feature vertex.
+    fn is_lock_relevant(&self, x: VertexId) -> bool {
+        (self.lock_boundary && self.mesh.is_boundary_vertex(x))
+            || self
+                .features
+                .as_ref()
+                .is_some_and(|f| self.mesh.one_ring(x).any(|u| f.contains(&pair(x, u))))
     }
 
     /// Live vertices that can never be removed: locked boundary vertices, feature corners.
@@ -627,13 +631,37 @@ impl Worker<'_> {
             } else {
                 0.0
             };
-            let s = match split_nld_edge(self.mesh, e) {
-                Some(s) => s,
-                None => {
+            // Algorithm 1's narrow-triangle collapse moves an apex onto the edge: allowed only
+            // when neither apex is locked, and within the shape budget left.
+            let [k, g] = self.mesh.opposite_vertices(e);
+            let movable = [k, g]
+                .into_iter()
+                .flatten()
+                .all(|x| !self.is_lock_relevant(x));
+            let params = InsertParams {
+                delta: if movable { self.delta } else { 0.0 },
+                max_deviation: self.max_deviation.min((self.h_abs - err).max(0.0)),
+            };
+            let ins = match insert_on_edge(self.mesh, e, &params) {
+                Ok(ins) => ins,
+                Err(_) => {
                     self.failed_insertions += 1;
                     continue;
                 }
             };
+            let err = err + ins.deviation;
+            let s = ins.vertex;
+            if ins.outcome == InsertOutcome::CollapsedBoth {
+                // One apex died: forget its pairs.
+                let dead: Vec<u32> = [k, g]
+                    .into_iter()
+                    .flatten()
+                    .filter(|&x| !self.mesh.is_live_vertex(x))
+                    .map(|x| x.0)
+                    .collect();
+                self.nld
+                    .retain(|&(x, y)| !dead.contains(&x) && !dead.contains(&y));
+            }
             self.validate(step)?;
             made += 1;
             self.insertions += 1;
@@ -692,6 +720,17 @@ pub(super) fn run(
     let target = opts.target.count(vertices_in);
     let diag = mesh.bounding_box_diagonal();
     let min_angle_before_deg = min_angle_deg(mesh);
+    let mean_edge = {
+        let (sum, count) = mesh.edges().fold((0.0, 0usize), |(s, c), e| {
+            let [a, b] = mesh.edge_vertices(e);
+            (s + (mesh.position(a) - mesh.position(b)).length(), c + 1)
+        });
+        if count > 0 {
+            sum / count as f64
+        } else {
+            0.0
+        }
+    };
     let nld_init = nld_pairs(mesh);
     let nld_before = nld_init.len();
     let features = opts.feature_angle_deg.map(|deg| {
@@ -729,6 +768,8 @@ pub(super) fn run(
         lock_boundary: opts.lock_boundary,
         crease_cos,
         check_invariants: opts.check_invariants,
+        delta: 2.0 * mean_edge * 15f64.to_radians().sin(),
+        max_deviation: COLLAPSE_DEVIATION_REL * diag,
         queue: VertexQueue::with_capacity(mesh.vertex_capacity()),
         parked: vec![false; mesh.vertex_capacity()],
         deferred: Vec::new(),
@@ -805,7 +846,9 @@ pub(super) fn run(
                     w.touch(&around);
                     continue;
                 }
-                recounts = 3;
+                if !counted.is_empty() {
+                    break Some(format!("{} NLD edges left after 3 recounts", counted.len()));
+                }
             }
             break if n < target {
                 Some(format!(
