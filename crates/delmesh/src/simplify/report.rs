@@ -47,9 +47,10 @@ pub struct SimplifyReport {
     pub insertions: usize,
     /// Queue pops.
     pub steps: usize,
-    /// Removals refused because no Delaunay patch passed the 3D checks.
+    /// Vertex evaluations that refused removal because no Delaunay patch passed the 3D checks
+    /// (a vertex refused, changed and refused again counts twice).
     pub refused_patch: usize,
-    /// Removals refused by the shape bound (`max_hausdorff_rel`).
+    /// Vertex evaluations that refused removal by the shape bound (`max_hausdorff_rel`).
     pub refused_hausdorff: usize,
     /// Vertices that could never be removed: boundary vertices (when locked) and feature corners.
     pub locked: usize,

@@ -441,6 +441,14 @@ impl Worker<'_> {
         }
     }
 
+    fn count_refusal(&mut self, r: Refusal) {
+        match r {
+            Refusal::Locked => {}
+            Refusal::Patch => self.refused_patch += 1,
+            Refusal::Hausdorff => self.refused_hausdorff += 1,
+        }
+    }
+
     fn park(&mut self, v: VertexId) {
         let i = v.index();
         if i >= self.parked.len() {
@@ -469,7 +477,8 @@ impl Worker<'_> {
             Eval::TypeI { priority } | Eval::Collapsible { priority, .. } => {
                 self.queue.push(v.0, priority)
             }
-            Eval::Refused(_) => {
+            Eval::Refused(r) => {
+                self.count_refusal(r);
                 self.queue.remove(v.0);
                 self.park(v);
             }
@@ -542,11 +551,7 @@ impl Worker<'_> {
             self.scratch = s;
             match eval {
                 Eval::Refused(r) => {
-                    match r {
-                        Refusal::Locked => {}
-                        Refusal::Patch => self.refused_patch += 1,
-                        Refusal::Hausdorff => self.refused_hausdorff += 1,
-                    }
+                    self.count_refusal(r);
                     self.park(v);
                 }
                 // Type I and not removable: the caller inserts.
@@ -803,6 +808,7 @@ pub(super) fn run(
                     if r == Refusal::Locked {
                         locked += 1;
                     }
+                    w.count_refusal(r);
                     w.park(v);
                 }
             }
