@@ -50,7 +50,7 @@ pub fn closest_point_on_triangle(p: DVec3, a: DVec3, b: DVec3, c: DVec3) -> DVec
         return b + w * (c - b);
     }
     let denom = va + vb + vc;
-    if !(denom.abs() > 0.0) || !denom.is_finite() {
+    if denom == 0.0 || !denom.is_finite() {
         // Degenerate triangle: the nearest of its three sides.
         let s = |u: DVec3, w: DVec3| {
             let d = w - u;

@@ -28,14 +28,14 @@ pub fn exp_map_layout(center: DVec3, ring: &[DVec3], out: &mut Vec<DVec2>) -> bo
     for i in 0..n {
         total += angle_between(ring[i] - center, ring[(i + 1) % n] - center);
     }
-    if !(total > 0.0) || !total.is_finite() {
+    if total.is_nan() || total <= 0.0 || !total.is_finite() {
         return false;
     }
     let scale = TAU / total;
     let mut phi: f64 = 0.0;
     for i in 0..n {
         let r = (ring[i] - center).length();
-        if !(r > 0.0) {
+        if r.is_nan() || r <= 0.0 {
             return false;
         }
         out.push(DVec2::new(r * phi.cos(), r * phi.sin()));

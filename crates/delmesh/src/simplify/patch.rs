@@ -153,7 +153,7 @@ pub fn delaunay_patch(
     let extent = ring
         .iter()
         .fold(0.0f64, |m, p| m.max((*p - ring[0]).length_squared()));
-    if !(area > DEGENERATE_SIN * extent) {
+    if area.is_nan() || area <= DEGENERATE_SIN * extent {
         return Err(PatchError::NotCounterClockwise(format!("{:e}", 0.5 * area)));
     }
     let n32 = n as u32;

@@ -549,13 +549,10 @@ impl Worker<'_> {
         let eval = evaluate(&self.ctx(), self.mesh, v, &mut s);
         let Eval::Collapsible { new_err, .. } = eval else {
             self.scratch = s;
-            match eval {
-                Eval::Refused(r) => {
-                    self.count_refusal(r);
-                    self.park(v);
-                }
-                // Type I and not removable: the caller inserts.
-                _ => {}
+            // A type-I vertex that is not removable is left to the caller, which inserts.
+            if let Eval::Refused(r) = eval {
+                self.count_refusal(r);
+                self.park(v);
             }
             return Ok(false);
         };
