@@ -8,6 +8,7 @@
 //! - [`metrics`] measures a mesh (counts, NLD edges, angles, volume, area, Hausdorff);
 //! - [`generate`] makes the meshes that the demo, tests and benchmarks use;
 //! - [`delaunay`] makes a mesh Delaunay (the paper's Algorithm 1);
+//! - [`simplify`] removes vertices, cheapest volume first, keeping it Delaunay (Algorithm 2);
 //! - [`heat`] assembles the cotan Laplacian and computes heat-method geodesic distance;
 //! - [`render`] draws meshes and scalar fields to PNG in software (no GPU);
 //! - [`geom`] holds the small geometric kernels shared by all of them.
@@ -22,6 +23,7 @@ pub mod load;
 pub mod mesh;
 pub mod metrics;
 pub mod render;
+pub mod simplify;
 pub mod soup;
 
 pub use error::Error;
