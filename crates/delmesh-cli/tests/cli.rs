@@ -274,3 +274,40 @@ fn construct_heat_and_render_chain() {
         .assert()
         .code(1);
 }
+
+#[test]
+fn simplify_meets_the_target_and_writes_trace_and_report() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let input = dir.path().join("torus.off");
+    delmesh()
+        .args(["generate", "perturbed-torus", "--faces", "2000", "-o"])
+        .arg(&input)
+        .assert()
+        .success();
+    let output = dir.path().join("small.ply");
+    let trace = dir.path().join("trace.csv");
+    let report = dir.path().join("report.json");
+    delmesh()
+        .arg("simplify")
+        .arg(&input)
+        .args(["--ratio", "0.5", "-o"])
+        .arg(&output)
+        .arg("--trace")
+        .arg(&trace)
+        .arg("--json")
+        .arg(&report)
+        .assert()
+        .success();
+    let json: serde_json::Value =
+        serde_json::from_slice(&fs::read(&report).expect("report")).expect("JSON");
+    assert_eq!(json["reached"], true);
+    let out = delmesh().arg("inspect").arg(&output).arg("--json").output().expect("runs");
+    let m: serde_json::Value = serde_json::from_slice(&out.stdout).expect("JSON");
+    assert_eq!(m["vertices"], json["target"]);
+    assert_eq!(m["nld_edges"], 0);
+    assert_eq!(m["euler_characteristic"], 0);
+    let rows = fs::read_to_string(&trace).expect("trace");
+    assert!(rows.starts_with("step,vertices,nld_edges\n") && rows.lines().count() >= 3);
+    // Neither or both of --vertices and --ratio is a usage error.
+    delmesh().arg("simplify").arg(&input).arg("-o").arg(dir.path().join("x.obj")).assert().code(2);
+}

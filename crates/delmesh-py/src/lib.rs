@@ -11,6 +11,7 @@ use delmesh::io::{self, WriteOptions};
 use delmesh::mesh::Mesh;
 use delmesh::metrics::{self, CompareOptions, Report};
 use delmesh::render::{self, RenderError, RenderOptions};
+use delmesh::simplify::{SimplifyOptions, Target};
 use delmesh::soup::RepairOptions;
 use delmesh::IndexedMesh;
 use numpy::ndarray::Array2;
@@ -251,6 +252,43 @@ fn construct<'py>(
     Ok((arrays_from_mesh(py, &out)?, to_json(&report)?))
 }
 
+#[pyfunction]
+#[pyo3(signature = (v, f, target_vertices=None, ratio=None, max_hausdorff=None, feature_angle=None))]
+fn simplify<'py>(
+    py: Python<'py>,
+    v: PyReadonlyArray2<'py, f64>,
+    f: PyReadonlyArray2<'py, i64>,
+    target_vertices: Option<usize>,
+    ratio: Option<f64>,
+    max_hausdorff: Option<f64>,
+    feature_angle: Option<f64>,
+) -> PyResult<(Arrays<'py>, String)> {
+    let indexed = mesh_from_arrays(&v, &f)?;
+    let target = match (target_vertices, ratio) {
+        (Some(n), None) => Target::Vertices(n),
+        (None, Some(r)) => Target::Ratio(r),
+        _ => {
+            return Err(DelmeshError::new_err(
+                "give exactly one of target_vertices and ratio",
+            ))
+        }
+    };
+    let options = SimplifyOptions {
+        target,
+        max_hausdorff_rel: max_hausdorff,
+        feature_angle_deg: feature_angle,
+        ..SimplifyOptions::default()
+    };
+    let (out, report) = py
+        .detach(|| -> Result<_, delmesh::Error> {
+            let mut mesh = Mesh::from_indexed(&indexed)?;
+            let report = delmesh::simplify::simplify(&mut mesh, &options)?;
+            Ok((mesh.to_indexed(), report))
+        })
+        .map_err(to_py)?;
+    Ok((arrays_from_mesh(py, &out)?, to_json(&report)?))
+}
+
 /// Python's view of heat sources: vertex indices.
 fn vertex_sources(sources: Vec<i64>, n: usize) -> PyResult<Vec<Source>> {
     sources
@@ -385,6 +423,7 @@ fn _delmesh(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(metrics_json, m)?)?;
     m.add_function(wrap_pyfunction!(generate_mesh, m)?)?;
     m.add_function(wrap_pyfunction!(construct, m)?)?;
+    m.add_function(wrap_pyfunction!(simplify, m)?)?;
     m.add_function(wrap_pyfunction!(render_rgb, m)?)?;
     m.add_class::<PyHeatSolver>()?;
     Ok(())

@@ -78,3 +78,21 @@ def test_render_returns_an_image_with_red_exactly_when_nld(tmp_path):
         delmesh.render(V2, F2, path)
     with pytest.raises(delmesh.MeshArrayError):
         delmesh.render(V, F, scalar=np.zeros(3))
+
+
+def test_simplify_reaches_the_target_and_stays_delaunay():
+    V, F = delmesh.generate("perturbed-icosphere", faces=2000, seed=5)
+    V2, F2, info = delmesh.simplify(V, F, ratio=0.5)
+    m = delmesh.metrics(V2, F2)
+    assert info["reached"] and m["vertices"] == info["target"] == round(0.5 * len(V))
+    assert m["nld_edges"] == 0 and m["euler_characteristic"] == 2
+    with pytest.raises(delmesh.DelmeshError):
+        delmesh.simplify(V, F)
+
+
+def test_simplify_stops_short_on_a_tetrahedron():
+    V = np.array([[1, 1, 1], [1, -1, -1], [-1, 1, -1], [-1, -1, 1]], dtype=float)
+    F = np.array([[0, 1, 2], [0, 3, 1], [0, 2, 3], [1, 3, 2]])
+    V2, F2, info = delmesh.simplify(V, F, target_vertices=2)
+    assert not info["reached"] and info["stopped_short"]
+    assert len(V2) == 4

@@ -60,6 +60,9 @@ pub enum Error {
     /// The Delaunay construction could not run.
     #[error(transparent)]
     Construct(#[from] crate::delaunay::ConstructError),
+    /// The simplification could not run.
+    #[error(transparent)]
+    Simplify(#[from] crate::simplify::SimplifyError),
     /// The heat method could not run.
     #[error(transparent)]
     Heat(#[from] crate::heat::HeatError),

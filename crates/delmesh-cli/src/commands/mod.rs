@@ -3,6 +3,7 @@
 mod construct;
 mod heat;
 mod render;
+mod simplify;
 
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -67,6 +68,9 @@ enum Command {
     Construct(construct::ConstructArgs),
     /// Geodesic distance by the heat method, written per vertex to PLY or CSV.
     Heat(heat::HeatArgs),
+    /// Simplify to a target vertex count keeping the mesh Delaunay (the paper's Algorithm 2):
+    /// vertices removed cheapest volume first, holes re-triangulated Delaunay.
+    Simplify(simplify::SimplifyArgs),
     /// Draw a mesh to PNG (scalar colours, isolines, wireframe, NLD edges in red).
     Render(render::RenderArgs),
     /// Read a mesh, repair its soup, and write it in another format.
@@ -180,6 +184,7 @@ pub fn run(cli: Cli) -> Result<ExitCode, Error> {
         }
         Command::Construct(args) => return construct::run(args),
         Command::Heat(args) => return heat::run(args),
+        Command::Simplify(args) => return simplify::run(args),
         Command::Render(args) => return render::run(args),
         Command::Convert {
             input_path,

@@ -28,6 +28,7 @@ __all__ = [
     "metrics",
     "generate",
     "construct",
+    "simplify",
     "HeatSolver",
     "heat_distance",
     "render",
@@ -201,3 +202,24 @@ def render(
         None if path is None else os.fspath(path), overwrite,
     )
     return rgb.reshape(height, width, 3)
+
+
+def simplify(
+    V: Any,
+    F: Any,
+    target_vertices: Optional[int] = None,
+    ratio: Optional[float] = None,
+    max_hausdorff: Optional[float] = None,
+    feature_angle: Optional[float] = None,
+) -> Tuple[np.ndarray, np.ndarray, dict]:
+    """Simplifies ``(V, F)`` to ``target_vertices`` (or ``ratio`` of its vertices) keeping it a
+    Delaunay mesh (the paper's Algorithm 2); returns ``(V, F, info)``.
+
+    ``max_hausdorff`` bounds how far the surface may move (fraction of the bounding-box
+    diagonal); ``feature_angle`` (degrees) locks vertices on sharper edges. ``info["reached"]``
+    says whether the target was met and ``info["stopped_short"]`` why not; ``info["trace"]`` has
+    rows of (step, vertices, nld_edges).
+    """
+    V, F = _mesh(V, F)
+    (V2, F2), report = _delmesh.simplify(V, F, target_vertices, ratio, max_hausdorff, feature_angle)
+    return V2, F2, json.loads(report)

@@ -58,3 +58,11 @@ def render(
     title: Optional[str] = None,
     overwrite: bool = False,
 ) -> npt.NDArray[np.uint8]: ...
+def simplify(
+    V: npt.ArrayLike,
+    F: npt.ArrayLike,
+    target_vertices: Optional[int] = None,
+    ratio: Optional[float] = None,
+    max_hausdorff: Optional[float] = None,
+    feature_angle: Optional[float] = None,
+) -> Tuple[Vertices, Faces, dict[str, Any]]: ...

@@ -1,0 +1,102 @@
+//! `delmesh simplify`: the paper's Algorithm 2.
+
+use std::io::Write;
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use clap::Args;
+use delmesh::io::{self, WriteOptions};
+use delmesh::mesh::Mesh;
+use delmesh::simplify::{self, SimplifyOptions, Target};
+use delmesh::Error;
+
+use super::{load, progress_bar, save, write_json, InputArgs, OutputArgs};
+
+/// Remove vertices down to a target count, cheapest volume first, keeping the mesh Delaunay.
+#[derive(Debug, Args)]
+pub struct SimplifyArgs {
+    /// The input mesh file.
+    input_path: PathBuf,
+    #[command(flatten)]
+    output: OutputArgs,
+    /// Keep this many vertices.
+    #[arg(long, required_unless_present = "ratio", conflicts_with = "ratio")]
+    vertices: Option<usize>,
+    /// Keep this fraction of the vertices, in [0, 1].
+    #[arg(long)]
+    ratio: Option<f64>,
+    /// Refuse removals that would move the surface further than this fraction of the
+    /// bounding-box diagonal from the input.
+    #[arg(long, value_name = "H")]
+    max_hausdorff: Option<f64>,
+    /// Lock vertices on edges whose dihedral angle exceeds this many degrees.
+    #[arg(long, value_name = "DEG")]
+    feature_angle: Option<f64>,
+    /// Write one CSV row (step, vertices, nld_edges) per block of iterations.
+    #[arg(long, value_name = "TRACE.csv")]
+    trace: Option<PathBuf>,
+    /// Write the full report as JSON to this file.
+    #[arg(long, value_name = "REPORT")]
+    json: Option<PathBuf>,
+    /// Show a progress bar (only drawn when standard error is a terminal).
+    #[arg(long)]
+    progress: bool,
+    #[command(flatten)]
+    input: InputArgs,
+}
+
+pub fn run(args: SimplifyArgs) -> Result<ExitCode, Error> {
+    let indexed = load(&args.input_path, &args.input)?;
+    let mut mesh = Mesh::from_indexed(&indexed)?;
+    let target = match (args.vertices, args.ratio) {
+        (Some(n), _) => Target::Vertices(n),
+        (None, Some(r)) => Target::Ratio(r),
+        (None, None) => return Err(Error::Usage("give --vertices N or --ratio R".into())),
+    };
+    let options = SimplifyOptions {
+        target,
+        max_hausdorff_rel: args.max_hausdorff,
+        feature_angle_deg: args.feature_angle,
+        ..SimplifyOptions::default()
+    };
+    let bar = progress_bar(args.progress, "simplify");
+    let report = simplify::simplify_with_progress(&mut mesh, &options, &mut |p| {
+        bar.set_message(format!(
+            "{} -> {} vertices, {} NLD",
+            p.vertices, p.target, p.nld_edges
+        ));
+        bar.tick();
+    })?;
+    bar.finish_and_clear();
+    save(&mesh.to_indexed(), &args.output, &[&args.input_path])?;
+    let protected = vec![args.input_path.clone()];
+    if let Some(path) = &args.trace {
+        let options = WriteOptions {
+            overwrite: args.output.force,
+            protected,
+            binary: false,
+        };
+        io::write_atomic(path, &options, |w| {
+            writeln!(w, "step,vertices,nld_edges")?;
+            for row in &report.trace {
+                writeln!(w, "{},{},{}", row.step, row.vertices, row.nld_edges)?;
+            }
+            Ok(())
+        })?;
+    }
+    if let Some(path) = &args.json {
+        write_json(path, &report, args.output.force, &[&args.input_path])?;
+    }
+    println!("{}", report.summary());
+    if !report.reached {
+        // Stopping short is an answer, not a failure: the output is valid and Delaunay.
+        eprintln!(
+            "delmesh: {}: stopped at {} vertices, short of the target {}: {}",
+            args.input_path.display(),
+            report.vertices_out,
+            report.target,
+            report.stopped_short.as_deref().unwrap_or("no reason given")
+        );
+    }
+    Ok(ExitCode::SUCCESS)
+}
