@@ -29,14 +29,18 @@ fn demo_runs_and_reports_the_cad_mesh() {
         .arg("demo")
         .assert()
         .success()
-        .stdout(predicate::str::contains("NLD"));
+        .stdout(predicate::str::contains("construct:").and(predicate::str::contains("NLD -> 0")));
 }
 
 #[test]
 fn demo_json_has_the_documented_keys() {
     let out = delmesh().args(["demo", "--json"]).output().expect("runs");
     assert!(out.status.success());
-    let json: serde_json::Value = serde_json::from_slice(&out.stdout).expect("valid JSON");
+    let all: serde_json::Value = serde_json::from_slice(&out.stdout).expect("valid JSON");
+    assert_eq!(all["construct"]["nld_after"], 0);
+    assert_eq!(all["output"]["nld_edges"], 0);
+    assert_eq!(all["simplify"]["reached"], true);
+    let json = &all["input"];
     for key in [
         "vertices",
         "faces",
@@ -301,7 +305,12 @@ fn simplify_meets_the_target_and_writes_trace_and_report() {
     let json: serde_json::Value =
         serde_json::from_slice(&fs::read(&report).expect("report")).expect("JSON");
     assert_eq!(json["reached"], true);
-    let out = delmesh().arg("inspect").arg(&output).arg("--json").output().expect("runs");
+    let out = delmesh()
+        .arg("inspect")
+        .arg(&output)
+        .arg("--json")
+        .output()
+        .expect("runs");
     let m: serde_json::Value = serde_json::from_slice(&out.stdout).expect("JSON");
     assert_eq!(m["vertices"], json["target"]);
     assert_eq!(m["nld_edges"], 0);
@@ -309,5 +318,11 @@ fn simplify_meets_the_target_and_writes_trace_and_report() {
     let rows = fs::read_to_string(&trace).expect("trace");
     assert!(rows.starts_with("step,vertices,nld_edges\n") && rows.lines().count() >= 3);
     // Neither or both of --vertices and --ratio is a usage error.
-    delmesh().arg("simplify").arg(&input).arg("-o").arg(dir.path().join("x.obj")).assert().code(2);
+    delmesh()
+        .arg("simplify")
+        .arg(&input)
+        .arg("-o")
+        .arg(dir.path().join("x.obj"))
+        .assert()
+        .code(2);
 }

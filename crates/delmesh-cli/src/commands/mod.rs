@@ -1,6 +1,7 @@
 //! The subcommands, each a few lines over a library call.
 
 mod construct;
+mod demo;
 mod heat;
 mod render;
 mod simplify;
@@ -26,12 +27,8 @@ pub struct Cli {
 
 #[derive(Debug, Subcommand)]
 enum Command {
-    /// The built-in demo: generate a CAD-like box with a hole (long slivers) and inspect it.
-    Demo {
-        /// Print the full metrics as JSON instead of the summary.
-        #[arg(long)]
-        json: bool,
-    },
+    /// The main job on a built-in generated CAD-like mesh: construct, then simplify.
+    Demo(demo::DemoArgs),
     /// Measure a mesh: counts, topology, NLD edges, angles, quality, volume, area, r; with
     /// `--ref`, its distance to a reference surface.
     Inspect {
@@ -110,17 +107,7 @@ pub(crate) struct OutputArgs {
 /// Runs one subcommand.
 pub fn run(cli: Cli) -> Result<ExitCode, Error> {
     match cli.command {
-        Command::Demo { json } => {
-            let mesh = generate::generate(Kind::CadBoxWithHole, &GenerateOptions::default());
-            eprintln!("demo: a generated CAD-like box with a cylindrical hole");
-            print_report(
-                &Report {
-                    metrics: metrics::compute(&mesh),
-                    comparison: None,
-                },
-                json,
-            );
-        }
+        Command::Demo(args) => return demo::run(args),
         Command::Inspect {
             mesh,
             reference,
@@ -154,13 +141,7 @@ pub fn run(cli: Cli) -> Result<ExitCode, Error> {
             seed,
             perturb,
         } => {
-            let Some(kind) = Kind::from_name(&kind) else {
-                let names: Vec<&str> = Kind::all().iter().map(|k| k.name()).collect();
-                return Err(Error::Usage(format!(
-                    "unknown mesh kind '{kind}'; choose one of: {}",
-                    names.join(", ")
-                )));
-            };
+            let kind = parse_kind(&kind)?;
             if !(perturb.is_finite() && perturb >= 0.0) {
                 return Err(Error::Usage(format!(
                     "--perturb must be finite and >= 0, not {perturb}"
@@ -220,6 +201,17 @@ pub(crate) fn save(mesh: &IndexedMesh, output: &OutputArgs, inputs: &[&Path]) ->
     };
     io::write_mesh(&output.output, mesh, &options)?;
     Ok(())
+}
+
+/// A generator kind by name, or an error listing the names.
+pub(crate) fn parse_kind(name: &str) -> Result<Kind, Error> {
+    Kind::from_name(name).ok_or_else(|| {
+        let names: Vec<&str> = Kind::all().iter().map(|k| k.name()).collect();
+        Error::Usage(format!(
+            "unknown mesh kind '{name}'; choose one of: {}",
+            names.join(", ")
+        ))
+    })
 }
 
 /// Parses `X,Y,Z`.
