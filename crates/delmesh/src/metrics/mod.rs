@@ -24,10 +24,13 @@ pub use compare::{
 };
 pub use distance::{QueryHint, SurfaceDistance, LEAF_SIZE};
 
-use crate::geom::{cot_at, is_nld, shape_quality, signed_volume, triangle_angles, v3, DVec3};
+use crate::geom::{
+    is_nld, shape_quality, signed_volume, triangle_angles, v3, DVec3, NLD_TOLERANCE,
+};
 use crate::IndexedMesh;
 use rayon::prelude::*;
 use serde::Serialize;
+use std::f64::consts::FRAC_PI_2;
 use std::ops::Range;
 use topology::{endpoints, EdgeTable, UnionFind};
 
@@ -67,7 +70,8 @@ pub struct Metrics {
     pub max_angle_sum: f64,
     /// `max_angle_sum` in degrees.
     pub max_angle_sum_deg: f64,
-    /// Interior edges with `cot a + cot b < 0` plus boundary edges with `cot a < 0`.
+    /// Interior edges with `cot a + cot b < 0` (opposite angles summing to more than
+    /// `pi + 1e-9`) plus boundary edges with `cot a < 0` (opposite angle above `pi/2 + 1e-9`).
     pub negative_cotan_weights: usize,
     /// The smallest interior angle of a valid triangle; 0 without one.
     pub min_angle_deg: f64,
@@ -385,19 +389,23 @@ pub fn compute(mesh: &IndexedMesh) -> Metrics {
             match run.len() {
                 1 => {
                     acc.boundary += 1;
-                    let (_, po, _) = opposite(run[0].1);
-                    acc.negative_cotan += usize::from(cot_at(po, pu, pv) < 0.0);
+                    // cot a < 0 exactly when a > pi/2; the angle test with the NLD tolerance
+                    // keeps right angles (weight 0 up to round-off) out of the count.
+                    let (a, _, _) = opposite(run[0].1);
+                    acc.negative_cotan += usize::from(a > FRAC_PI_2 + NLD_TOLERANCE);
                 }
                 2 => {
                     acc.interior += 1;
-                    let (a1, p1, fwd1) = opposite(run[0].1);
-                    let (a2, p2, fwd2) = opposite(run[1].1);
+                    let (a1, _, fwd1) = opposite(run[0].1);
+                    let (a2, _, fwd2) = opposite(run[1].1);
                     acc.inconsistent += usize::from(fwd1 == fwd2);
                     let s = a1 + a2;
                     acc.nld += usize::from(is_nld(s));
                     acc.max_angle_sum = acc.max_angle_sum.max(s);
-                    acc.negative_cotan +=
-                        usize::from(cot_at(p1, pu, pv) + cot_at(p2, pu, pv) < 0.0);
+                    // cot a + cot b = sin(a + b) / (sin a sin b) < 0 exactly when a + b > pi: the
+                    // same test as NLD, so cocircular quads (weight 0 up to round-off) count
+                    // as neither.
+                    acc.negative_cotan += usize::from(is_nld(s));
                 }
                 _ => acc.non_manifold += 1,
             }
