@@ -57,4 +57,16 @@ pub enum Error {
     /// The halfedge mesh could not be built.
     #[error(transparent)]
     Build(#[from] crate::mesh::BuildError),
+    /// The Delaunay construction could not run.
+    #[error(transparent)]
+    Construct(#[from] crate::delaunay::ConstructError),
+    /// The simplification could not run.
+    #[error(transparent)]
+    Simplify(#[from] crate::simplify::SimplifyError),
+    /// The heat method could not run.
+    #[error(transparent)]
+    Heat(#[from] crate::heat::HeatError),
+    /// A picture could not be drawn or written.
+    #[error(transparent)]
+    Render(#[from] crate::render::RenderError),
 }

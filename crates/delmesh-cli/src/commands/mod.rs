@@ -1,5 +1,12 @@
 //! The subcommands, each a few lines over a library call.
 
+mod construct;
+mod demo;
+mod heat;
+mod render;
+mod simplify;
+
+use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
@@ -20,12 +27,8 @@ pub struct Cli {
 
 #[derive(Debug, Subcommand)]
 enum Command {
-    /// The built-in demo: generate a CAD-like box with a hole (long slivers) and inspect it.
-    Demo {
-        /// Print the full metrics as JSON instead of the summary.
-        #[arg(long)]
-        json: bool,
-    },
+    /// The main job on a built-in generated CAD-like mesh: construct, then simplify.
+    Demo(demo::DemoArgs),
     /// Measure a mesh: counts, topology, NLD edges, angles, quality, volume, area, r; with
     /// `--ref`, its distance to a reference surface.
     Inspect {
@@ -57,6 +60,16 @@ enum Command {
         #[arg(long, default_value_t = GenerateOptions::default().perturb)]
         perturb: f64,
     },
+    /// Make a mesh Delaunay (the paper's Algorithm 1): every interior edge's opposite angles
+    /// sum to at most pi, by vertex insertion on NLD edges and narrow-triangle collapse.
+    Construct(construct::ConstructArgs),
+    /// Geodesic distance by the heat method, written per vertex to PLY or CSV.
+    Heat(heat::HeatArgs),
+    /// Simplify to a target vertex count keeping the mesh Delaunay (the paper's Algorithm 2):
+    /// vertices removed cheapest volume first, holes re-triangulated Delaunay.
+    Simplify(simplify::SimplifyArgs),
+    /// Draw a mesh to PNG (scalar colours, isolines, wireframe, NLD edges in red).
+    Render(render::RenderArgs),
     /// Read a mesh, repair its soup, and write it in another format.
     Convert {
         /// The input mesh file.
@@ -70,7 +83,7 @@ enum Command {
 
 /// How an input file is read.
 #[derive(Debug, Args)]
-struct InputArgs {
+pub(crate) struct InputArgs {
     /// Make a non-manifold input manifold (split non-manifold vertices, drop the fewest faces at
     /// non-manifold edges) instead of refusing it.
     #[arg(long)]
@@ -79,13 +92,13 @@ struct InputArgs {
 
 /// Where an output goes.
 #[derive(Debug, Args)]
-struct OutputArgs {
+pub(crate) struct OutputArgs {
     /// The output file; its extension picks the format.
     #[arg(short, long)]
-    output: PathBuf,
+    pub(crate) output: PathBuf,
     /// Overwrite the output if it exists (an input is never overwritten).
     #[arg(long)]
-    force: bool,
+    pub(crate) force: bool,
     /// Write PLY and STL as text instead of binary.
     #[arg(long)]
     ascii: bool,
@@ -94,17 +107,7 @@ struct OutputArgs {
 /// Runs one subcommand.
 pub fn run(cli: Cli) -> Result<ExitCode, Error> {
     match cli.command {
-        Command::Demo { json } => {
-            let mesh = generate::generate(Kind::CadBoxWithHole, &GenerateOptions::default());
-            eprintln!("demo: a generated CAD-like box with a cylindrical hole");
-            print_report(
-                &Report {
-                    metrics: metrics::compute(&mesh),
-                    comparison: None,
-                },
-                json,
-            );
-        }
+        Command::Demo(args) => return demo::run(args),
         Command::Inspect {
             mesh,
             reference,
@@ -138,13 +141,7 @@ pub fn run(cli: Cli) -> Result<ExitCode, Error> {
             seed,
             perturb,
         } => {
-            let Some(kind) = Kind::from_name(&kind) else {
-                let names: Vec<&str> = Kind::all().iter().map(|k| k.name()).collect();
-                return Err(Error::Usage(format!(
-                    "unknown mesh kind '{kind}'; choose one of: {}",
-                    names.join(", ")
-                )));
-            };
+            let kind = parse_kind(&kind)?;
             if !(perturb.is_finite() && perturb >= 0.0) {
                 return Err(Error::Usage(format!(
                     "--perturb must be finite and >= 0, not {perturb}"
@@ -166,6 +163,10 @@ pub fn run(cli: Cli) -> Result<ExitCode, Error> {
                 mesh.triangles.len()
             );
         }
+        Command::Construct(args) => return construct::run(args),
+        Command::Heat(args) => return heat::run(args),
+        Command::Simplify(args) => return simplify::run(args),
+        Command::Render(args) => return render::run(args),
         Command::Convert {
             input_path,
             output,
@@ -179,7 +180,7 @@ pub fn run(cli: Cli) -> Result<ExitCode, Error> {
 }
 
 /// Reads and repairs a mesh, telling on standard error what the repair changed.
-fn load(path: &Path, input: &InputArgs) -> Result<IndexedMesh, Error> {
+pub(crate) fn load(path: &Path, input: &InputArgs) -> Result<IndexedMesh, Error> {
     let options = RepairOptions {
         make_manifold: input.repair,
         ..RepairOptions::default()
@@ -192,7 +193,7 @@ fn load(path: &Path, input: &InputArgs) -> Result<IndexedMesh, Error> {
 }
 
 /// Writes a mesh atomically, never over one of the inputs.
-fn save(mesh: &IndexedMesh, output: &OutputArgs, inputs: &[&Path]) -> Result<(), Error> {
+pub(crate) fn save(mesh: &IndexedMesh, output: &OutputArgs, inputs: &[&Path]) -> Result<(), Error> {
     let options = WriteOptions {
         overwrite: output.force,
         protected: inputs.iter().map(|p| p.to_path_buf()).collect(),
@@ -200,6 +201,76 @@ fn save(mesh: &IndexedMesh, output: &OutputArgs, inputs: &[&Path]) -> Result<(),
     };
     io::write_mesh(&output.output, mesh, &options)?;
     Ok(())
+}
+
+/// A generator kind by name, or an error listing the names.
+pub(crate) fn parse_kind(name: &str) -> Result<Kind, Error> {
+    Kind::from_name(name).ok_or_else(|| {
+        let names: Vec<&str> = Kind::all().iter().map(|k| k.name()).collect();
+        Error::Usage(format!(
+            "unknown mesh kind '{name}'; choose one of: {}",
+            names.join(", ")
+        ))
+    })
+}
+
+/// Parses `X,Y,Z`.
+pub(crate) fn parse_triple(text: &str) -> Result<[f64; 3], String> {
+    let parts: Vec<&str> = text.split(',').collect();
+    let [x, y, z] = parts.as_slice() else {
+        return Err(format!("expected X,Y,Z, got '{text}'"));
+    };
+    let num = |s: &str| s.trim().parse::<f64>().ok().filter(|v| v.is_finite());
+    match (num(x), num(y), num(z)) {
+        (Some(x), Some(y), Some(z)) => Ok([x, y, z]),
+        _ => Err(format!("expected three finite numbers X,Y,Z, got '{text}'")),
+    }
+}
+
+/// Parses `A,B`.
+pub(crate) fn parse_pair<T: std::str::FromStr>(text: &str) -> Result<(T, T), String> {
+    match text.split_once(',') {
+        Some((a, b)) => match (a.trim().parse(), b.trim().parse()) {
+            (Ok(a), Ok(b)) => Ok((a, b)),
+            _ => Err(format!("expected two numbers A,B, got '{text}'")),
+        },
+        None => Err(format!("expected A,B, got '{text}'")),
+    }
+}
+
+/// Writes a report as pretty JSON, atomically, never over an input.
+pub(crate) fn write_json<T: serde::Serialize>(
+    path: &Path,
+    value: &T,
+    overwrite: bool,
+    inputs: &[&Path],
+) -> Result<(), Error> {
+    let options = WriteOptions {
+        overwrite,
+        protected: inputs.iter().map(|p| p.to_path_buf()).collect(),
+        binary: false,
+    };
+    io::write_atomic(path, &options, |w| {
+        serde_json::to_writer_pretty(&mut *w, value).map_err(std::io::Error::other)?;
+        writeln!(w)
+    })?;
+    Ok(())
+}
+
+/// A spinner with a message, drawn on standard error only when asked for and only when that
+/// is a terminal (indicatif hides itself otherwise).
+pub(crate) fn progress_bar(enabled: bool, what: &str) -> indicatif::ProgressBar {
+    if !enabled {
+        return indicatif::ProgressBar::hidden();
+    }
+    let bar = indicatif::ProgressBar::new_spinner();
+    if let Ok(style) =
+        indicatif::ProgressStyle::with_template("{spinner} {prefix}: {msg} [{elapsed}]")
+    {
+        bar.set_style(style);
+    }
+    bar.set_prefix(what.to_string());
+    bar
 }
 
 fn print_report(report: &Report, json: bool) {
