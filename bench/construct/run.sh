@@ -35,6 +35,16 @@ cat "$tmp" >> "$out"; rm -f "$tmp"
 
 {
   echo
+  echo "## Other generated kinds, ~5k and ~100k faces (DELMESH_BENCH_KINDS), default options"
+  echo
+} >> "$out"
+tmp=$(mktemp)
+DELMESH_BENCH_SHARED=0 DELMESH_BENCH_KINDS=uv-sphere,perturbed-uv-sphere,perturbed-torus,cad-cylinder,cad-box-with-hole \
+  DELMESH_BENCH_SIZES=5000,100000 DELMESH_BENCH_OUT="$tmp" $cmd >/dev/null
+cat "$tmp" >> "$out"; rm -f "$tmp"
+
+{
+  echo
   echo "## Without coplanar flips (DELMESH_BENCH_FLIP=0), shared meshes only"
   echo
 } >> "$out"

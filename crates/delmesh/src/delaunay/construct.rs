@@ -22,19 +22,14 @@ pub struct InsertParams {
     /// A collapse whose estimated surface move exceeds this (mesh units) is refused and the
     /// edge split instead.
     pub max_deviation: f64,
-    /// The sine of the smallest angle the insertion point should keep where it can; `None`
-    /// = the smallest angle of the edge's two triangles. The construction passes the input's
-    /// smallest angle.
-    pub angle_target: Option<f64>,
 }
 
 impl Default for InsertParams {
-    /// No collapses (`delta = 0`), no deviation allowed, the local angle target.
+    /// No collapses (`delta = 0`), no deviation allowed.
     fn default() -> Self {
         Self {
             delta: 0.0,
             max_deviation: 0.0,
-            angle_target: None,
         }
     }
 }
@@ -84,7 +79,8 @@ pub fn insert_on_edge(
     e: EdgeId,
     params: &InsertParams,
 ) -> Result<Inserted, ConstructError> {
-    insert_core(mesh, e, params, &mut Track::default())
+    // One-off insertions keep the two old triangles' own smallest angle where they can.
+    insert_core(mesh, e, params, None, &mut Track::default())
 }
 
 /// The four vertices `[i, j, k, g]` of interior edge `e`: `i -> j` is `e.halfedge(0)`, `k` its
@@ -246,6 +242,7 @@ pub(crate) fn insert_core(
     mesh: &mut Mesh,
     e: EdgeId,
     params: &InsertParams,
+    angle_target: Option<f64>,
     track: &mut Track,
 ) -> Result<Inserted, ConstructError> {
     if !mesh.is_live_edge(e) {
@@ -265,7 +262,7 @@ pub(crate) fn insert_core(
         outer.hub = Some(hub_is_i);
     }
     let ins = q
-        .choose_insertion_with(li, lj, &outer, params.angle_target)
+        .choose_insertion_with(li, lj, &outer, angle_target)
         .ok_or(ConstructError::Degenerate(e.0))?;
     let h = e.halfedge(0);
     let mut refused = 0;
@@ -669,8 +666,9 @@ pub(super) fn run(
     let params = InsertParams {
         delta,
         max_deviation: opts.max_hausdorff_rel * diag,
-        angle_target: Some(input_sin_min),
     };
+    // The construction keeps the input's smallest angle where it can (see the module docs).
+    let angle_target = Some(input_sin_min);
 
     // The initial scan is the one O(n) pass over all edges: in parallel.
     let edges: Vec<EdgeId> = mesh.edges().collect();
@@ -736,7 +734,7 @@ pub(super) fn run(
             stopped_short = Some(format!("insertion budget of {max_insertions} reached"));
             break;
         }
-        match insert_core(mesh, e, &params, &mut track) {
+        match insert_core(mesh, e, &params, angle_target, &mut track) {
             Ok(done) => {
                 guard_refusals += done.refused;
                 match done.outcome {
