@@ -34,6 +34,7 @@ use rayon::prelude::*;
 use thiserror::Error;
 
 use crate::geom::{is_nld, opposite_angle_sum, v3, DVec3};
+use crate::io::{WriteError, WriteOptions};
 use crate::IndexedMesh;
 pub use colormap::viridis;
 use text::{format_value, text_width, Canvas};
@@ -224,7 +225,7 @@ impl Image {
         Ok(out)
     }
 
-    /// Writes the image as PNG, atomically: to a temporary file beside `path`, then renamed.
+    /// Writes the image as PNG, atomically, as meshes are written ([`crate::io::write_atomic`]).
     /// A reader never sees a half-written file, and a failed write leaves no file behind.
     ///
     /// # Errors
@@ -232,46 +233,18 @@ impl Image {
     /// at the rename), [`RenderError::Io`], and those of [`Image::encode_png`].
     pub fn write_png(&self, path: &Path, overwrite: bool) -> Result<(), RenderError> {
         let bytes = self.encode_png()?;
-        if !overwrite && path.exists() {
-            return Err(RenderError::Exists {
+        let options = WriteOptions {
+            overwrite,
+            ..WriteOptions::default()
+        };
+        crate::io::write_atomic(path, &options, |w| w.write_all(&bytes)).map_err(|e| match e {
+            WriteError::Exists { path } => RenderError::Exists { path },
+            WriteError::Io { path, source } => RenderError::Io { path, source },
+            other => RenderError::Io {
                 path: path.to_path_buf(),
-            });
-        }
-        let io = |source: std::io::Error| RenderError::Io {
-            path: path.to_path_buf(),
-            source,
-        };
-        let dir = match path.parent() {
-            Some(d) if !d.as_os_str().is_empty() => d,
-            _ => Path::new("."),
-        };
-        let mut tmp = tempfile::NamedTempFile::new_in(dir).map_err(io)?;
-        tmp.write_all(&bytes).map_err(io)?;
-        // The temporary file is created 0600; give the picture ordinary permissions (those of
-        // the file it replaces, else rw-r--r--).
-        #[cfg(unix)]
-        {
-            use std::os::unix::fs::PermissionsExt;
-            let mode = std::fs::metadata(path).map_or(0o644, |m| m.permissions().mode() & 0o7777);
-            tmp.as_file()
-                .set_permissions(std::fs::Permissions::from_mode(mode))
-                .map_err(io)?;
-        }
-        tmp.as_file().sync_all().map_err(io)?;
-        let persisted = if overwrite {
-            tmp.persist(path)
-        } else {
-            tmp.persist_noclobber(path)
-        };
-        match persisted {
-            Ok(_) => Ok(()),
-            Err(e) if e.error.kind() == std::io::ErrorKind::AlreadyExists => {
-                Err(RenderError::Exists {
-                    path: path.to_path_buf(),
-                })
-            }
-            Err(e) => Err(io(e.error)),
-        }
+                source: std::io::Error::other(other.to_string()),
+            },
+        })
     }
 }
 
