@@ -59,20 +59,22 @@ def main() -> None:
             rs = [r for r in rows if r["mesh"] == name and r["guard"] == guard]
             d = [r["delta"] for r in rs]
             ax.plot(d, [r["vertices_out"] for r in rs], "o" + ls, color="tab:red", label=f"vertices, {guard}")
-            ax2.plot(d, [r["r_out"] for r in rs], "s" + ls, color="tab:blue", label=f"r, {guard}")
+            ax2.plot(d, [100 * (r["r_out"] / r["r_in"] - 1) for r in rs], "s" + ls, color="tab:blue",
+                     label=f"r change, {guard}")
         r0 = next(r for r in rows if r["mesh"] == name)
         ax.axhline(r0["vertices_in"], color="tab:red", lw=0.8, alpha=0.5)
-        ax2.axhline(r0["r_in"], color="tab:blue", lw=0.8, alpha=0.5, label="input r / vertices (thin)")
+        ax2.axhline(0, color="tab:blue", lw=0.8, alpha=0.5, label="input vertices / r (thin lines)")
+        ax2.ticklabel_format(axis="y", useOffset=False, style="plain")
         ax.set_xscale("log")
         ax.set_xlabel("delta (mesh units, log scale)")
         ax.set_ylabel("output vertices", color="tab:red")
-        ax2.set_ylabel("r = area / volume", color="tab:blue")
+        ax2.set_ylabel(f"r / r_input - 1 (%), r_input = {r0['r_in']:.4g}", color="tab:blue")
         lo, hi = r0["delta_lo"], r0["delta_hi"]
         ax.set_title(f"{name}: delta from l_min sin(theta_min) = {lo:.2g}\nto 2 mean_edge sin 15 = {hi:.2g}",
                      fontsize=10)
         h1, l1 = ax.get_legend_handles_labels()
         h2, l2 = ax2.get_legend_handles_labels()
-        ax.legend(h1 + h2, l1 + l2, fontsize=7, loc="best")
+        ax.legend(h1 + h2, l1 + l2, fontsize=7, loc="center left")
     fig.suptitle("Construction (Algorithm 1) against delta: output vertices and r (Figure 8 analog)")
     fig.tight_layout()
     fig.savefig(RESULTS / "fig8_delta.png", dpi=100)

@@ -58,7 +58,7 @@ def main() -> None:
     total, steps, missing, failed, cli = (sys.argv[1:] + [""] * 5)[:5]
     now = datetime.datetime.now(datetime.timezone.utc).strftime("%Y-%m-%d %H:%M UTC")
     pkgs = ["delmesh", "maturin", "numpy", "scipy", "matplotlib", "pymeshlab", "fast-simplification",
-            "libigl", "robust-laplacian"]
+            "libigl", "robust-laplacian", "potpourri3d"]
     out = [
         "# Paper reproduction: results", "",
         "Regenerate everything here with one command from the repository root:", "",

@@ -48,7 +48,7 @@ step_time build_python "$t"
 t=$(date +%s)
 # Bench-only dependencies: each may fail alone; what needs it is then skipped, visibly.
 missing=()
-for pkg in scipy matplotlib pymeshlab fast-simplification libigl robust-laplacian; do
+for pkg in scipy matplotlib pymeshlab fast-simplification libigl robust-laplacian potpourri3d; do
   if "$vpy" -m pip install -q "$pkg" >>"$log" 2>&1; then
     say "installed: $pkg"
   else

@@ -134,7 +134,8 @@ def main() -> None:
            "table), Hausdorff = symmetric Hausdorff distance to the original as a fraction of its "
            "bounding-box diagonal, min angle in degrees, NLD = interior edges whose opposite "
            "angles sum to more than pi + 1e-9. Time = wall-clock seconds of the Python call "
-           "(ours includes its own final report measurement, `measure_s`).", "",
+           "(ours includes its own final report measurement, `measure_s`). A `-` for volume, r and "
+           "delta_r: that output is not a closed surface, so its volume is undefined.", "",
            "| mesh | method | vertices | volume | area | r | delta_r | Hausdorff | min angle | NLD edges | time s |",
            "|---|---|---|---|---|---|---|---|---|---|---|"]
     for r in rows:
@@ -149,18 +150,24 @@ def main() -> None:
         if "delmesh (ours)" not in rs or len(rs) < 2:
             continue
         ours = rs["delmesh (ours)"]["delta_r"]
-        qem = min(v["delta_r"] for k, v in rs.items() if k != "delmesh (ours)")
+        qs = [v["delta_r"] for k, v in rs.items() if k != "delmesh (ours)" and v["delta_r"] is not None]
+        if ours is None or not qs:
+            continue
+        qem = min(qs)
         wins += ours <= qem
         lines.append(f"| {m} | {fmt(ours, 3)} | {fmt(qem, 3)} | {'ours' if ours <= qem else 'QEM'} |")
     if lines:
         out += ["", f"## delta_r: ours against the better QEM tool", "",
-                f"Ours has the smaller delta_r on {wins} of {len(lines)} meshes.", "",
+                f"Ours has the smaller delta_r on {wins} of {len(lines)} meshes (best QEM = the smaller "
+                f"delta_r of the two QEM tools whose output is closed).", "",
                 "| mesh | delta_r ours | delta_r best QEM | smaller |", "|---|---|---|---|"] + lines
     out += ["", "## From the paper (copied from paper.md, Table 1; not measured here)", "",
             "The paper's meshes (rocker, horse, head, its 2775-vertex elephant) are not in "
             "`../shared/meshes`, so these rows cannot be reproduced; they are printed as the paper "
-            "gives them. Note the paper's `head` rows have r = area / volume only if its Volume "
-            "and Surface Area columns are swapped (5.62 / 0.1836 = 30.6, 0.1836 / 5.62 = 0.0327).",
+            "gives them. The `head` rows as printed have volume 5.62 and area 0.184, which no "
+            "closed surface can have (the isoperimetric inequality needs an area of at least "
+            "(36 pi V^2)^(1/3) = 15.3 for that volume): the two columns look swapped, in which case "
+            "its r column is volume / area.",
             "", "| mesh | vertices | volume | surface area | r | delta_r |", "|---|---|---|---|---|---|"]
     for p in PAPER:
         out.append("| " + " | ".join(str(x) for x in p) + " |")
