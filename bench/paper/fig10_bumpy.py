@@ -38,14 +38,16 @@ def main() -> None:
     fig, ax = plt.subplots(1, len(panels), figsize=(4.2 * len(panels), 4.8))
     for a, (label, Vp, Fp, m, dr) in zip(ax, panels):
         a.imshow(delmesh.render(Vp, Fp, size=(600, 600), wireframe=True, highlight_nld=True, view=(30.0, 20.0)))
-        a.set_axis_off()
+        a.set_xticks([]); a.set_yticks([])
+        for sp in a.spines.values():
+            sp.set_visible(False)
         cap = f"{label}: {len(Vp)} vertices\nr = {m['r']:.4f}"
         cap += "" if dr is None else f", delta_r = {dr:.4f}"
         cap += f"\nNLD edges {m['nld_edges']}, min angle {m['min_angle_deg']:.1f} deg"
-        a.set_title(cap, fontsize=10, y=-0.2)
+        a.set_xlabel(cap, fontsize=10)
     fig.suptitle("bumpy.off simplified by delmesh (Algorithm 2) to 80%, 40%, 20% (Figure 10 analog)")
     fig.tight_layout()
-    fig.savefig(RESULTS / "fig10_bumpy.png", dpi=100)
+    fig.savefig(RESULTS / "fig10_bumpy.png", dpi=100, bbox_inches="tight")
     log("fig10: wrote results/fig10_bumpy.png")
 
 

@@ -54,12 +54,16 @@ def main() -> None:
         ax2.set_ylabel("NLD edges", color="tab:red")
         ax.set_title(f"{name}: {nv0} vertices, {nld0} NLD edges -> {nv1} vertices, "
                      f"{info.get('nld_after')} NLD ({s:.1f} s)", fontsize=9)
+        last = rs[-1]
+        ax2.annotate("last row: full recount\n(earlier rows: size of the\ntracked NLD set)",
+                     (last["step"], last["nld_edges"]), xytext=(0.55, 0.45), textcoords="axes fraction",
+                     fontsize=7, arrowprops=dict(arrowstyle="->", lw=0.6))
         h1, l1 = ax.get_legend_handles_labels()
         h2, l2 = ax2.get_legend_handles_labels()
         ax.legend(h1 + h2, l1 + l2, loc="upper right", fontsize=8)
     fig.suptitle("Hybrid construction and simplification to 30% of the vertices (Figure 11 analog)")
     fig.tight_layout()
-    fig.savefig(RESULTS / "fig11_trace.png", dpi=100)
+    fig.savefig(RESULTS / "fig11_trace.png", dpi=100, bbox_inches="tight")
     log("fig11: wrote results/fig11_trace.png")
 
 

@@ -77,7 +77,7 @@ def main() -> None:
         ax.legend(h1 + h2, l1 + l2, fontsize=7, loc="center left")
     fig.suptitle("Construction (Algorithm 1) against delta: output vertices and r (Figure 8 analog)")
     fig.tight_layout()
-    fig.savefig(RESULTS / "fig8_delta.png", dpi=100)
+    fig.savefig(RESULTS / "fig8_delta.png", dpi=100, bbox_inches="tight")
     log("fig8: wrote results/fig8_delta.png")
 
 

@@ -241,7 +241,7 @@ def figure(pictures, rows):
     fig.suptitle("Heat-method distance from vertex 0 (camera facing it), 16 isolines: "
                  "input vs Delaunay construction (Figure 9 analog)", fontsize=11)
     fig.tight_layout()
-    fig.savefig(RESULTS / "fig9_heat.png", dpi=100)
+    fig.savefig(RESULTS / "fig9_heat.png", dpi=100, bbox_inches="tight")
     log("fig9: wrote results/fig9_heat.png")
 
 
