@@ -9,6 +9,8 @@
 # does not install is reported with a SKIP line and the parts that need it are skipped; the
 # shared meshes are read from ../shared/meshes (relative to the repo root) and skipped visibly
 # when absent. Environment: CARGO_TARGET_DIR (default ./target), PYTHON (default python3).
+# Time on the shared 2-core machine: about 1-2 min with a warm target dir; a cold one adds the
+# compilation (measured 2026-12-12 while other jobs built: 5m40s CLI, 4m00s Python package).
 set -uo pipefail
 root="$(cd "$(dirname "$0")/../.." && pwd)"
 cd "$root"
