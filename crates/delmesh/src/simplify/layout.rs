@@ -24,22 +24,26 @@ pub fn exp_map_layout(center: DVec3, ring: &[DVec3], out: &mut Vec<DVec2>) -> bo
     if n < 3 {
         return false;
     }
+    // One pass for the corner angles (kept in `out` as (spoke length, angle)), one to place.
     let mut total = 0.0;
     for i in 0..n {
-        total += angle_between(ring[i] - center, ring[(i + 1) % n] - center);
+        let a = angle_between(ring[i] - center, ring[(i + 1) % n] - center);
+        total += a;
+        out.push(DVec2::new((ring[i] - center).length(), a));
     }
     if total.is_nan() || total <= 0.0 || !total.is_finite() {
         return false;
     }
     let scale = TAU / total;
     let mut phi: f64 = 0.0;
-    for i in 0..n {
-        let r = (ring[i] - center).length();
+    for p in out.iter_mut() {
+        let (r, a) = (p.x, p.y);
         if r.is_nan() || r <= 0.0 {
             return false;
         }
-        out.push(DVec2::new(r * phi.cos(), r * phi.sin()));
-        phi += scale * angle_between(ring[i] - center, ring[(i + 1) % n] - center);
+        let (sin, cos) = phi.sin_cos();
+        *p = DVec2::new(r * cos, r * sin);
+        phi += scale * a;
     }
     true
 }

@@ -74,6 +74,7 @@ pub mod bound;
 pub mod cost;
 pub mod layout;
 pub mod patch;
+pub mod predicates;
 pub mod queue;
 mod report;
 mod worker;

@@ -41,6 +41,9 @@ impl Ord for Entry {
 pub struct VertexQueue {
     heap: BinaryHeap<Entry>,
     generation: Vec<u32>,
+    /// Whether each vertex has a live entry, and how many do.
+    queued: Vec<bool>,
+    live: usize,
 }
 
 impl VertexQueue {
@@ -49,6 +52,8 @@ impl VertexQueue {
         Self {
             heap: BinaryHeap::with_capacity(capacity),
             generation: vec![0; capacity],
+            queued: vec![false; capacity],
+            live: 0,
         }
     }
 
@@ -56,6 +61,7 @@ impl VertexQueue {
         let i = v as usize;
         if i >= self.generation.len() {
             self.generation.resize(i + 1, 0);
+            self.queued.resize(i + 1, false);
         }
         self.generation[i] = self.generation[i].wrapping_add(1);
         self.generation[i]
@@ -64,16 +70,37 @@ impl VertexQueue {
     /// Pushes `v` with `priority`, making every earlier entry of `v` stale.
     pub fn push(&mut self, v: u32, priority: Priority) {
         let generation = self.bump(v);
+        self.set_queued(v, true);
         self.heap.push(Entry {
             priority,
             vertex: v,
             generation,
         });
+        // Drop the stale entries once they outnumber the live ones 3 to 1: pops stay
+        // O(log live), and the heap's memory bounded by a multiple of the vertex count.
+        if self.heap.len() > 4 * self.live + 1024 {
+            let generation = &self.generation;
+            self.heap
+                .retain(|e| generation.get(e.vertex as usize) == Some(&e.generation));
+        }
+    }
+
+    fn set_queued(&mut self, v: u32, on: bool) {
+        let q = &mut self.queued[v as usize];
+        if *q != on {
+            *q = on;
+            if on {
+                self.live += 1;
+            } else {
+                self.live -= 1;
+            }
+        }
     }
 
     /// Makes every entry of `v` stale (the vertex was removed or refused).
     pub fn remove(&mut self, v: u32) {
         self.bump(v);
+        self.set_queued(v, false);
     }
 
     /// Pops the live entry with the smallest priority, skipping stale ones. The popped vertex
@@ -82,10 +109,16 @@ impl VertexQueue {
         while let Some(e) = self.heap.pop() {
             if self.generation.get(e.vertex as usize) == Some(&e.generation) {
                 self.bump(e.vertex);
+                self.set_queued(e.vertex, false);
                 return Some((e.vertex, e.priority));
             }
         }
         None
+    }
+
+    /// Vertices with a live entry.
+    pub fn live(&self) -> usize {
+        self.live
     }
 
     /// Entries held, stale ones included.
@@ -130,5 +163,25 @@ mod tests {
         assert!(q.pop().is_none());
         q.push(7, p(0, 2.0));
         assert_eq!(q.pop().map(|(v, x)| (v, x.volume)), Some((7, 2.0)));
+    }
+
+    #[test]
+    fn stale_entries_are_dropped_and_the_order_kept() {
+        let mut q = VertexQueue::with_capacity(10);
+        for round in 0..2000u32 {
+            for v in 0..10u32 {
+                q.push(v, p(0, f64::from((v * 7 + round) % 10)));
+            }
+        }
+        assert_eq!(q.live(), 10);
+        assert!(q.len() <= 4 * 10 + 1024 + 1, "{} entries", q.len());
+        q.remove(3);
+        assert_eq!(q.live(), 9);
+        let order: Vec<u32> = std::iter::from_fn(|| q.pop().map(|(v, _)| v)).collect();
+        // Last round 1999: key (7 v + 1999) % 10 = (7 v + 9) % 10.
+        let mut want: Vec<u32> = (0..10).filter(|&v| v != 3).collect();
+        want.sort_by_key(|&v| (7 * v + 9) % 10);
+        assert_eq!(order, want);
+        assert_eq!(q.live(), 0);
     }
 }

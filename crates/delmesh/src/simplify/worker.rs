@@ -6,15 +6,16 @@ use super::bound::local_move;
 use super::cost::{removal_volume, Priority};
 use super::layout::exp_map_layout;
 use super::patch::{delaunay_patch, patch_diagonals, PatchScratch};
+use super::predicates::is_nld_quad;
 use super::queue::VertexQueue;
 use super::report::{Progress, SimplifyReport, TraceRow};
 use super::{SimplifyError, SimplifyOptions};
 use crate::delaunay::{insert_on_edge, InsertOutcome, InsertParams};
-use crate::geom::{doubled_area_vector, is_nld, opposite_angle_sum, triangle_angles, DVec3};
+use crate::geom::{doubled_area_vector, triangle_angles, DVec3};
 use crate::mesh::{EdgeId, HalfedgeId, Mesh, VertexId};
 use glam::DVec2;
 use rayon::prelude::*;
-use std::collections::HashSet;
+use rustc_hash::FxHashSet as HashSet;
 use std::time::Instant;
 
 /// New creases sharper than this (angle between face normals, degrees) are refused when no
@@ -43,12 +44,12 @@ fn edge_is_nld(mesh: &Mesh, e: EdgeId) -> bool {
         return false;
     };
     let [i, j] = mesh.edge_vertices(e);
-    is_nld(opposite_angle_sum(
+    is_nld_quad(
         mesh.position(i),
         mesh.position(j),
         mesh.position(k),
         mesh.position(g),
-    ))
+    )
 }
 
 /// The NLD edges of the mesh, as vertex pairs.
@@ -171,7 +172,7 @@ fn flip_patch_3d(
                 pos[k as usize],
                 pos[g as usize],
             );
-            if !is_nld(opposite_angle_sum(pa, pb, pk, pg)) {
+            if !is_nld_quad(pa, pb, pk, pg) {
                 continue;
             }
             // The flipped pair: (k, g) replaces (a, b); triangles (a, g, k) and (b, k, g).
@@ -350,7 +351,7 @@ fn check_patch_3d(ctx: &Ctx<'_>, mesh: &Mesh, center: DVec3, s: &mut Scratch) ->
             s.pos[k as usize],
             s.pos[g as usize],
         );
-        if is_nld(opposite_angle_sum(pa, pb, pk, pg)) {
+        if is_nld_quad(pa, pb, pk, pg) {
             return false;
         }
         let (ta, tb) = (s.tris[t0], s.tris[t1]);
@@ -384,7 +385,7 @@ fn check_patch_3d(ctx: &Ctx<'_>, mesh: &Mesh, center: DVec3, s: &mut Scratch) ->
             s.pos[k as usize],
             mesh.position(g),
         );
-        if is_nld(opposite_angle_sum(pa, pb, pk, pg)) {
+        if is_nld_quad(pa, pb, pk, pg) {
             return false;
         }
         let t = s.tris[ti];
@@ -422,6 +423,11 @@ struct Worker<'m> {
     deferred: Vec<VertexId>,
     nld: HashSet<(u32, u32)>,
     scratch: Scratch,
+    /// Reused buffers of a removal: the patch in vertex ids, the ring.
+    patch_buf: Vec<[VertexId; 3]>,
+    ring_buf: Vec<VertexId>,
+    /// Reused buffer of [`Worker::touch`].
+    beyond_buf: Vec<VertexId>,
     collapses: usize,
     insertions: usize,
     refused_patch: usize,
@@ -488,7 +494,8 @@ impl Worker<'_> {
     /// Re-evaluates the ring of a changed region, and un-parks the vertices one face beyond it
     /// (their patch checks look across the region's boundary).
     fn touch(&mut self, changed: &[VertexId]) {
-        let mut beyond = Vec::new();
+        let mut beyond = std::mem::take(&mut self.beyond_buf);
+        beyond.clear();
         for &u in changed {
             if !self.mesh.is_live_vertex(u) {
                 continue;
@@ -504,11 +511,12 @@ impl Worker<'_> {
         for &u in changed {
             self.requeue(u);
         }
-        for x in beyond {
+        for &x in &beyond {
             if self.is_parked(x) && !changed.contains(&x) {
                 self.requeue(x);
             }
         }
+        self.beyond_buf = beyond;
     }
 
     /// Whether moving `x` would break a lock: a locked boundary vertex or any feature vertex.
@@ -556,26 +564,29 @@ impl Worker<'_> {
             }
             return Ok(false);
         };
-        let patch: Vec<[crate::mesh::VertexId; 3]> = s
-            .tris
-            .iter()
-            .map(|t| {
-                [
-                    s.ring[t[0] as usize],
-                    s.ring[t[1] as usize],
-                    s.ring[t[2] as usize],
-                ]
-            })
-            .collect();
-        let ring = s.ring.clone();
+        let mut patch = std::mem::take(&mut self.patch_buf);
+        patch.clear();
+        patch.extend(s.tris.iter().map(|t| {
+            [
+                s.ring[t[0] as usize],
+                s.ring[t[1] as usize],
+                s.ring[t[2] as usize],
+            ]
+        }));
+        let mut ring = std::mem::take(&mut self.ring_buf);
+        ring.clear();
+        ring.extend_from_slice(&s.ring);
         let forced = s
             .forced
             .map(|(a, b)| (s.ring[a as usize], s.ring[b as usize]));
         self.scratch = s;
-        let new_faces = match self.mesh.remove_vertex(v, &patch) {
+        let removed = self.mesh.remove_vertex(v, &patch);
+        self.patch_buf = patch;
+        let new_faces = match removed {
             Ok(f) => f,
             Err(_) => {
                 // The mesh's own checks refused the patch (e.g. a topology change): refuse v.
+                self.ring_buf = ring;
                 self.refused_patch += 1;
                 self.park(v);
                 return Ok(false);
@@ -603,6 +614,7 @@ impl Worker<'_> {
             features.insert(pair(a, b));
         }
         self.touch(&ring);
+        self.ring_buf = ring;
         Ok(true)
     }
 
@@ -777,6 +789,9 @@ pub(super) fn run(
         deferred: Vec::new(),
         nld: nld_init.into_iter().collect(),
         scratch: Scratch::default(),
+        patch_buf: Vec::new(),
+        ring_buf: Vec::new(),
+        beyond_buf: Vec::new(),
         collapses: 0,
         insertions: 0,
         refused_patch: 0,
@@ -896,16 +911,16 @@ pub(super) fn run(
         if !w.mesh.is_live_vertex(v) {
             continue;
         }
-        // Is it type I now?
-        let is_type_one = w
+        // Removal first, while above the target: the 3D check makes it safe for type I too.
+        // (A refused removal changes nothing, so the type is tested after it, only when needed.)
+        let collapsed = w.mesh.n_vertices() > target && w.try_collapse(v, step)?;
+        if collapsed {
+        } else if w
             .mesh
             .link(v)
             .into_iter()
-            .any(|h| edge_is_nld(w.mesh, h.edge()));
-        // Removal first, while above the target: the 3D check makes it safe for type I too.
-        let collapsed = w.mesh.n_vertices() > target && w.try_collapse(v, step)?;
-        if collapsed {
-        } else if is_type_one {
+            .any(|h| edge_is_nld(w.mesh, h.edge()))
+        {
             let before = w.mesh.n_vertices();
             let made = w.insert_around(v, step)?;
             if made == 0 {

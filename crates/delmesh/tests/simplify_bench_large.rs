@@ -1,0 +1,77 @@
+//! Not a test: the large-mesh speed benchmark of `bench/simplify/run.sh`. `#[ignore]`d; run with
+//! `cargo test --release -p delmesh --test simplify_bench_large -- --ignored --nocapture`.
+//! Generates a perturbed icosphere of about `DELMESH_BENCH_FACES` faces (default 1,000,000),
+//! simplifies it to `DELMESH_BENCH_RATIO` (default 0.1) of its vertices and prints one
+//! `LARGE {json}` line (faces, times, faces/s, report). With `DELMESH_BENCH_OUT=dir` it writes
+//! the input as `dir/large.off` so that the QEM tools run on the same mesh.
+
+use delmesh::generate::{generate, GenerateOptions, Kind};
+use delmesh::mesh::Mesh;
+use delmesh::simplify::{simplify, SimplifyOptions, Target};
+use std::io::Write;
+use std::time::Instant;
+
+#[test]
+#[ignore = "benchmark driver"]
+fn bench_large() {
+    let faces: usize = std::env::var("DELMESH_BENCH_FACES")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(1_000_000);
+    let ratio: f64 = std::env::var("DELMESH_BENCH_RATIO")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(0.1);
+    let input = generate(
+        Kind::PerturbedIcosphere,
+        &GenerateOptions {
+            faces,
+            ..Default::default()
+        },
+    );
+    if let Ok(d) = std::env::var("DELMESH_BENCH_OUT") {
+        write_off(&input, &format!("{d}/large.off"));
+    }
+    let t0 = Instant::now();
+    let mut mesh = Mesh::from_indexed(&input).expect("generated mesh builds");
+    let build_ms = t0.elapsed().as_secs_f64() * 1e3;
+    let opts = SimplifyOptions {
+        target: Target::Ratio(ratio),
+        trace_every: 0,
+        ..Default::default()
+    };
+    let r = simplify(&mut mesh, &opts).expect("simplify runs");
+    let faces_in = input.triangles.len();
+    let mut json = serde_json::to_value(&r).unwrap_or_default();
+    if let Some(o) = json.as_object_mut() {
+        o.remove("trace");
+        o.insert("faces_in".into(), faces_in.into());
+        o.insert("faces_out".into(), mesh.n_faces().into());
+        o.insert("ratio".into(), ratio.into());
+        o.insert("build_ms".into(), build_ms.into());
+        o.insert(
+            "faces_per_s".into(),
+            ((faces_in - mesh.n_faces()) as f64 / (r.time_ms / 1e3)).into(),
+        );
+        o.insert("valid".into(), mesh.validate().is_ok().into());
+    }
+    println!("LARGE {json}");
+    assert!(mesh.validate().is_ok());
+}
+
+fn write_off(m: &delmesh::IndexedMesh, path: &str) {
+    let Ok(mut f) = std::fs::File::create(path) else {
+        eprintln!("cannot write {path}");
+        return;
+    };
+    let mut s = format!("OFF\n{} {} 0\n", m.positions.len(), m.triangles.len());
+    for p in &m.positions {
+        s.push_str(&format!("{} {} {}\n", p[0], p[1], p[2]));
+    }
+    for t in &m.triangles {
+        s.push_str(&format!("3 {} {} {}\n", t[0], t[1], t[2]));
+    }
+    if f.write_all(s.as_bytes()).is_err() {
+        eprintln!("cannot write {path}");
+    }
+}
