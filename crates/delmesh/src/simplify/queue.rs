@@ -1,132 +1,173 @@
-//! The simplification queue: a binary min-heap with lazy deletion (libigl's and PMP's
-//! timestamped queue). Each vertex has a generation; pushing a vertex bumps it, so its older
-//! entries become stale and are skipped when popped. Re-checking legality after each pop is the
-//! caller's job.
+//! The simplification queue: an indexed binary min-heap (PMP's decimation heap) with one entry
+//! per vertex, re-keyed in place. A lazy-deletion heap (libigl's timestamps) was used first; a
+//! removal re-keys about seven vertices, so six stale entries were popped and skipped for every
+//! live one, a tenth of a run's time on a 1M-face mesh. Re-checking legality after each pop is
+//! the caller's job.
 
 use super::cost::Priority;
 use std::cmp::Ordering;
-use std::collections::BinaryHeap;
+
+/// Sentinel position: not in the heap.
+const ABSENT: u32 = u32::MAX;
 
 #[derive(Clone, Copy, Debug)]
 struct Entry {
     priority: Priority,
     vertex: u32,
-    generation: u32,
 }
 
-impl PartialEq for Entry {
-    fn eq(&self, other: &Self) -> bool {
-        self.cmp(other) == Ordering::Equal
-    }
-}
-impl Eq for Entry {}
-impl PartialOrd for Entry {
-    fn partial_cmp(&self, other: &Self) -> Option<Ordering> {
-        Some(self.cmp(other))
-    }
-}
-impl Ord for Entry {
-    /// Reversed, so that `BinaryHeap` (a max-heap) pops the smallest priority; ties go to the
-    /// smaller vertex id, which makes runs deterministic.
-    fn cmp(&self, other: &Self) -> Ordering {
-        other
-            .priority
-            .cmp_key(&self.priority)
-            .then_with(|| other.vertex.cmp(&self.vertex))
+impl Entry {
+    /// The order: priority, ties to the smaller vertex id (deterministic runs).
+    #[inline]
+    fn less(&self, other: &Self) -> bool {
+        self.priority
+            .cmp_key(&other.priority)
+            .then_with(|| self.vertex.cmp(&other.vertex))
+            == Ordering::Less
     }
 }
 
-/// A min-heap of vertices keyed by [`Priority`], with lazy deletion by generation.
+/// A min-heap of vertices keyed by [`Priority`], at most one entry per vertex.
 #[derive(Clone, Debug, Default)]
 pub struct VertexQueue {
-    heap: BinaryHeap<Entry>,
-    generation: Vec<u32>,
-    /// Whether each vertex has a live entry, and how many do.
-    queued: Vec<bool>,
-    live: usize,
+    heap: Vec<Entry>,
+    /// The heap position of each vertex, or `ABSENT`.
+    pos: Vec<u32>,
 }
 
 impl VertexQueue {
     /// An empty queue for vertex ids below `capacity` (it grows as needed).
     pub fn with_capacity(capacity: usize) -> Self {
         Self {
-            heap: BinaryHeap::with_capacity(capacity),
-            generation: vec![0; capacity],
-            queued: vec![false; capacity],
-            live: 0,
+            heap: Vec::with_capacity(capacity),
+            pos: vec![ABSENT; capacity],
         }
     }
 
-    fn bump(&mut self, v: u32) -> u32 {
-        let i = v as usize;
-        if i >= self.generation.len() {
-            self.generation.resize(i + 1, 0);
-            self.queued.resize(i + 1, false);
-        }
-        self.generation[i] = self.generation[i].wrapping_add(1);
-        self.generation[i]
+    #[inline]
+    fn place(&mut self, i: usize, e: Entry) {
+        self.pos[e.vertex as usize] = i as u32;
+        self.heap[i] = e;
     }
 
-    /// Pushes `v` with `priority`, making every earlier entry of `v` stale.
+    fn sift_up(&mut self, mut i: usize) {
+        let e = self.heap[i];
+        while i > 0 {
+            let parent = (i - 1) / 2;
+            let p = self.heap[parent];
+            if !e.less(&p) {
+                break;
+            }
+            self.place(i, p);
+            i = parent;
+        }
+        self.place(i, e);
+    }
+
+    fn sift_down(&mut self, mut i: usize) {
+        let e = self.heap[i];
+        let n = self.heap.len();
+        loop {
+            let l = 2 * i + 1;
+            if l >= n {
+                break;
+            }
+            let r = l + 1;
+            let c = if r < n && self.heap[r].less(&self.heap[l]) {
+                r
+            } else {
+                l
+            };
+            if !self.heap[c].less(&e) {
+                break;
+            }
+            let child = self.heap[c];
+            self.place(i, child);
+            i = c;
+        }
+        self.place(i, e);
+    }
+
+    /// Inserts `v` with `priority`, or re-keys it when it is queued already.
     pub fn push(&mut self, v: u32, priority: Priority) {
-        let generation = self.bump(v);
-        self.set_queued(v, true);
-        self.heap.push(Entry {
+        let vi = v as usize;
+        if vi >= self.pos.len() {
+            self.pos.resize(vi + 1, ABSENT);
+        }
+        let e = Entry {
             priority,
             vertex: v,
-            generation,
-        });
-        // Drop the stale entries once they outnumber the live ones 3 to 1: pops stay
-        // O(log live), and the heap's memory bounded by a multiple of the vertex count.
-        if self.heap.len() > 4 * self.live + 1024 {
-            let generation = &self.generation;
-            self.heap
-                .retain(|e| generation.get(e.vertex as usize) == Some(&e.generation));
-        }
-    }
-
-    fn set_queued(&mut self, v: u32, on: bool) {
-        let q = &mut self.queued[v as usize];
-        if *q != on {
-            *q = on;
-            if on {
-                self.live += 1;
-            } else {
-                self.live -= 1;
+        };
+        match self.pos[vi] {
+            ABSENT => {
+                self.heap.push(e);
+                let i = self.heap.len() - 1;
+                self.sift_up(i);
+            }
+            i => {
+                let i = i as usize;
+                let up = e.less(&self.heap[i]);
+                self.heap[i] = e;
+                if up {
+                    self.sift_up(i);
+                } else {
+                    self.sift_down(i);
+                }
             }
         }
     }
 
-    /// Makes every entry of `v` stale (the vertex was removed or refused).
+    /// Takes `v` out of the queue (the vertex was removed or refused); no-op when absent.
     pub fn remove(&mut self, v: u32) {
-        self.bump(v);
-        self.set_queued(v, false);
-    }
-
-    /// Pops the live entry with the smallest priority, skipping stale ones. The popped vertex
-    /// is no longer in the queue.
-    pub fn pop(&mut self) -> Option<(u32, Priority)> {
-        while let Some(e) = self.heap.pop() {
-            if self.generation.get(e.vertex as usize) == Some(&e.generation) {
-                self.bump(e.vertex);
-                self.set_queued(e.vertex, false);
-                return Some((e.vertex, e.priority));
-            }
+        let Some(&i) = self.pos.get(v as usize) else {
+            return;
+        };
+        if i == ABSENT {
+            return;
         }
-        None
+        self.take(i as usize);
     }
 
-    /// Vertices with a live entry.
-    pub fn live(&self) -> usize {
-        self.live
+    /// Removes the entry at heap position `i` and returns it.
+    fn take(&mut self, i: usize) -> Entry {
+        let e = self.heap[i];
+        self.pos[e.vertex as usize] = ABSENT;
+        let last = self.heap.len() - 1;
+        if i != last {
+            let moved = self.heap[last];
+            self.heap.pop();
+            self.place(i, moved);
+            if i > 0 && moved.less(&self.heap[(i - 1) / 2]) {
+                self.sift_up(i);
+            } else {
+                self.sift_down(i);
+            }
+        } else {
+            self.heap.pop();
+        }
+        e
     }
 
-    /// Entries held, stale ones included.
+    /// Pops the vertex with the smallest priority; it is no longer in the queue.
+    pub fn pop(&mut self) -> Option<(u32, Priority)> {
+        if self.heap.is_empty() {
+            return None;
+        }
+        let e = self.take(0);
+        Some((e.vertex, e.priority))
+    }
+
+    /// Whether `v` is queued.
+    pub fn contains(&self, v: u32) -> bool {
+        self.pos.get(v as usize).is_some_and(|&i| i != ABSENT)
+    }
+
+    /// Vertices queued.
     pub fn len(&self) -> usize {
         self.heap.len()
     }
 
-    /// Whether no entry (live or stale) is held.
+    /// Whether no vertex is queued.
     pub fn is_empty(&self) -> bool {
         self.heap.is_empty()
     }
@@ -141,13 +182,13 @@ mod tests {
     }
 
     #[test]
-    fn pops_in_priority_order_and_skips_stale_entries() {
+    fn pops_in_priority_order_after_rekeys_and_removals() {
         let mut q = VertexQueue::with_capacity(4);
         q.push(0, p(0, 3.0));
         q.push(1, p(0, 1.0));
         q.push(2, p(1, 0.5));
         q.push(3, p(0, 2.0));
-        q.push(1, p(0, 5.0)); // re-keyed: the 1.0 entry is stale now
+        q.push(1, p(0, 5.0)); // re-keyed in place
         q.remove(3);
         let order: Vec<u32> = std::iter::from_fn(|| q.pop().map(|(v, _)| v)).collect();
         assert_eq!(order, vec![2, 0, 1]);
@@ -166,22 +207,63 @@ mod tests {
     }
 
     #[test]
-    fn stale_entries_are_dropped_and_the_order_kept() {
+    fn rekeying_keeps_one_entry_and_the_order() {
         let mut q = VertexQueue::with_capacity(10);
         for round in 0..2000u32 {
             for v in 0..10u32 {
                 q.push(v, p(0, f64::from((v * 7 + round) % 10)));
             }
         }
-        assert_eq!(q.live(), 10);
-        assert!(q.len() <= 4 * 10 + 1024 + 1, "{} entries", q.len());
+        assert_eq!(q.len(), 10, "one entry per vertex");
         q.remove(3);
-        assert_eq!(q.live(), 9);
+        q.remove(3);
+        assert!(!q.contains(3));
+        assert_eq!(q.len(), 9);
         let order: Vec<u32> = std::iter::from_fn(|| q.pop().map(|(v, _)| v)).collect();
         // Last round 1999: key (7 v + 1999) % 10 = (7 v + 9) % 10.
         let mut want: Vec<u32> = (0..10).filter(|&v| v != 3).collect();
         want.sort_by_key(|&v| (7 * v + 9) % 10);
         assert_eq!(order, want);
-        assert_eq!(q.live(), 0);
+        assert!(q.is_empty());
+    }
+}
+
+#[cfg(test)]
+mod heap_property {
+    use super::*;
+
+    #[test]
+    fn random_pushes_rekeys_and_removals_pop_sorted() {
+        let mut x = 0x9e37_79b9_7f4a_7c15u64;
+        let mut r = || {
+            x ^= x << 13;
+            x ^= x >> 7;
+            x ^= x << 17;
+            x
+        };
+        let mut q = VertexQueue::default();
+        let mut model = std::collections::BTreeMap::new();
+        for _ in 0..20_000 {
+            let v = (r() % 300) as u32;
+            if r() % 4 == 0 {
+                q.remove(v);
+                model.remove(&v);
+            } else {
+                let vol = (r() % 1000) as f64;
+                q.push(
+                    v,
+                    Priority {
+                        nld: 0,
+                        volume: vol,
+                    },
+                );
+                model.insert(v, vol);
+            }
+        }
+        let mut want: Vec<(u64, u32)> = model.iter().map(|(&v, &c)| (c as u64, v)).collect();
+        want.sort();
+        let got: Vec<(u64, u32)> =
+            std::iter::from_fn(|| q.pop().map(|(v, p)| (p.volume as u64, v))).collect();
+        assert_eq!(got, want);
     }
 }

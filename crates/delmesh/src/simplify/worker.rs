@@ -220,7 +220,12 @@ fn feature_degree(
 
 /// Evaluates `v`: its type, and for a removable type-II vertex its patch (left in `s.tris`,
 /// indices into `s.ring`), cost and new error estimate.
-fn evaluate(ctx: &Ctx<'_>, mesh: &Mesh, v: VertexId, s: &mut Scratch) -> Eval {
+///
+/// With `full = false` (re-keying after an edit) the patch is repaired by the 3D flips and its
+/// cost computed, but the remaining acceptance checks and the shape bound are left to the
+/// evaluation at pop time, which always runs `full`: a vertex that would be refused is then
+/// refused (and parked) when popped instead of now.
+fn evaluate(ctx: &Ctx<'_>, mesh: &Mesh, v: VertexId, s: &mut Scratch, full: bool) -> Eval {
     s.out.clear();
     s.out.extend(mesh.outgoing_halfedges(v));
     s.ring.clear();
@@ -287,6 +292,23 @@ fn evaluate(ctx: &Ctx<'_>, mesh: &Mesh, v: VertexId, s: &mut Scratch) -> Eval {
     if !patched {
         return refuse(Refusal::Patch);
     }
+    if !full {
+        flip_patch_3d(
+            mesh,
+            &s.pos,
+            star_normal(center, &s.pos),
+            s.forced,
+            &mut s.tris,
+            &mut s.diags,
+        );
+        return Eval::Collapsible {
+            priority: Priority {
+                nld,
+                volume: removal_volume(center, &s.pos, &s.tris),
+            },
+            new_err: 0.0,
+        };
+    }
     if !check_patch_3d(ctx, mesh, center, s) {
         return refuse(Refusal::Patch);
     }
@@ -309,14 +331,21 @@ fn evaluate(ctx: &Ctx<'_>, mesh: &Mesh, v: VertexId, s: &mut Scratch) -> Eval {
     }
 }
 
+/// The star's area vector (twice the vector area of the cone from `center` over `ring`).
+fn star_normal(center: DVec3, ring: &[DVec3]) -> DVec3 {
+    let n = ring.len();
+    let mut n_star = DVec3::ZERO;
+    for i in 0..n {
+        n_star += doubled_area_vector(center, ring[i], ring[(i + 1) % n]);
+    }
+    n_star
+}
+
 /// The 3D acceptance test of the patch in `s.tris` (after Lawson repair); see the module docs
 /// of [`super`].
 fn check_patch_3d(ctx: &Ctx<'_>, mesh: &Mesh, center: DVec3, s: &mut Scratch) -> bool {
     let n = s.ring.len();
-    let mut n_star = DVec3::ZERO;
-    for i in 0..n {
-        n_star += doubled_area_vector(center, s.pos[i], s.pos[(i + 1) % n]);
-    }
+    let n_star = star_normal(center, &s.pos);
     flip_patch_3d(mesh, &s.pos, n_star, s.forced, &mut s.tris, &mut s.diags);
     patch_diagonals(n, &s.tris, &mut s.diags);
     if let Some(f) = s.forced {
@@ -474,7 +503,7 @@ impl Worker<'_> {
             return;
         }
         let mut s = std::mem::take(&mut self.scratch);
-        let eval = evaluate(&self.ctx(), self.mesh, v, &mut s);
+        let eval = evaluate(&self.ctx(), self.mesh, v, &mut s, false);
         self.scratch = s;
         if let Some(p) = self.parked.get_mut(v.index()) {
             *p = false;
@@ -554,7 +583,7 @@ impl Worker<'_> {
     /// Removes `v` if it is (still) collapsible. Returns whether it was removed.
     fn try_collapse(&mut self, v: VertexId, step: usize) -> Result<bool, SimplifyError> {
         let mut s = std::mem::take(&mut self.scratch);
-        let eval = evaluate(&self.ctx(), self.mesh, v, &mut s);
+        let eval = evaluate(&self.ctx(), self.mesh, v, &mut s, true);
         let Eval::Collapsible { new_err, .. } = eval else {
             self.scratch = s;
             // A type-I vertex that is not removable is left to the caller, which inserts.
@@ -808,7 +837,9 @@ pub(super) fn run(
         let verts: Vec<VertexId> = mesh.vertices().collect();
         let evals: Vec<(VertexId, Eval)> = verts
             .par_iter()
-            .map_init(Scratch::default, |s, &v| (v, evaluate(&ctx, mesh, v, s)))
+            .map_init(Scratch::default, |s, &v| {
+                (v, evaluate(&ctx, mesh, v, s, true))
+            })
             .collect();
         let mut locked = 0;
         for (v, e) in evals {
