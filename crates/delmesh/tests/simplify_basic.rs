@@ -5,11 +5,16 @@ use delmesh::simplify::{simplify, SimplifyOptions, Target};
 use simplify_fixtures::*;
 
 fn run(name: &str, m: &delmesh::IndexedMesh, ratio: f64) {
+    run_with(name, m, ratio, false);
+}
+
+fn run_with(name: &str, m: &delmesh::IndexedMesh, ratio: f64, lazy_rekey: bool) {
     let mut mesh = build(m);
     let (_, _, loops, chi) = topology(&mesh);
     let opts = SimplifyOptions {
         target: Target::Ratio(ratio),
         check_invariants: true,
+        lazy_rekey,
         ..Default::default()
     };
     let r = simplify(&mut mesh, &opts).unwrap_or_else(|e| panic!("{name}: {e}"));
@@ -37,6 +42,19 @@ fn spheres_tori_and_grids_reach_half_and_a_fifth() {
     ] {
         for ratio in [0.5, 0.2] {
             run(name, &m, ratio);
+        }
+    }
+}
+
+#[test]
+fn lazy_rekeying_keeps_every_invariant() {
+    for (name, m) in [
+        ("jittered_sphere", jitter(&uv_sphere(12, 24), 0.01, 3)),
+        ("torus", torus(24, 12, 1.0, 0.35)),
+        ("bumpy_grid", bumpy_grid(24, 20)),
+    ] {
+        for ratio in [0.5, 0.2] {
+            run_with(name, &m, ratio, true);
         }
     }
 }

@@ -32,31 +32,36 @@ fn bench_large() {
     if let Ok(d) = std::env::var("DELMESH_BENCH_OUT") {
         write_off(&input, &format!("{d}/large.off"));
     }
-    let t0 = Instant::now();
-    let mut mesh = Mesh::from_indexed(&input).expect("generated mesh builds");
-    let build_ms = t0.elapsed().as_secs_f64() * 1e3;
-    let opts = SimplifyOptions {
-        target: Target::Ratio(ratio),
-        trace_every: 0,
-        ..Default::default()
-    };
-    let r = simplify(&mut mesh, &opts).expect("simplify runs");
-    let faces_in = input.triangles.len();
-    let mut json = serde_json::to_value(&r).unwrap_or_default();
-    if let Some(o) = json.as_object_mut() {
-        o.remove("trace");
-        o.insert("faces_in".into(), faces_in.into());
-        o.insert("faces_out".into(), mesh.n_faces().into());
-        o.insert("ratio".into(), ratio.into());
-        o.insert("build_ms".into(), build_ms.into());
-        o.insert(
-            "faces_per_s".into(),
-            ((faces_in - mesh.n_faces()) as f64 / (r.time_ms / 1e3)).into(),
-        );
-        o.insert("valid".into(), mesh.validate().is_ok().into());
+    for lazy_rekey in [false, true] {
+        let t0 = Instant::now();
+        let mut mesh = Mesh::from_indexed(&input).expect("generated mesh builds");
+        let build_ms = t0.elapsed().as_secs_f64() * 1e3;
+        let opts = SimplifyOptions {
+            target: Target::Ratio(ratio),
+            trace_every: 0,
+            lazy_rekey,
+            ..Default::default()
+        };
+        let r = simplify(&mut mesh, &opts).expect("simplify runs");
+        let faces_in = input.triangles.len();
+        let mut json = serde_json::to_value(&r).unwrap_or_default();
+        if let Some(o) = json.as_object_mut() {
+            o.remove("trace");
+            o.insert("faces_in".into(), faces_in.into());
+            o.insert("faces_out".into(), mesh.n_faces().into());
+            o.insert("ratio".into(), ratio.into());
+            o.insert("lazy_rekey".into(), lazy_rekey.into());
+            o.insert("build_ms".into(), build_ms.into());
+            o.insert(
+                "faces_per_s".into(),
+                ((faces_in - mesh.n_faces()) as f64 / (r.time_ms / 1e3)).into(),
+            );
+            o.insert("valid".into(), mesh.validate().is_ok().into());
+        }
+        println!("LARGE {json}");
+        assert!(mesh.validate().is_ok());
+        assert!(r.reached && r.nld_after == 0, "{}", r.summary());
     }
-    println!("LARGE {json}");
-    assert!(mesh.validate().is_ok());
 }
 
 fn write_off(m: &delmesh::IndexedMesh, path: &str) {

@@ -130,6 +130,14 @@ pub struct SimplifyOptions {
     pub check_invariants: bool,
     /// Queue pops per trace row (0: only the first and last rows).
     pub trace_every: usize,
+    /// Re-key lazily (default `false`): after an edit, a queued vertex of the changed ring keeps
+    /// its old key, marked stale, and is re-evaluated only when it reaches the top of the queue
+    /// (then pushed back with its fresh key). A removal changes about six stars, most of which
+    /// change again before they come up, so this skips most evaluations: measured about 2x
+    /// faster on a 1M-face sphere. The price is the greedy order: a vertex whose cost went
+    /// *down* comes up at its old, larger key; on the shared meshes this raised the Hausdorff
+    /// distance by up to 30% (bench/simplify/results.md), hence off by default.
+    pub lazy_rekey: bool,
 }
 
 impl Default for SimplifyOptions {
@@ -141,6 +149,7 @@ impl Default for SimplifyOptions {
             lock_boundary: true,
             check_invariants: false,
             trace_every: 100,
+            lazy_rekey: false,
         }
     }
 }

@@ -46,6 +46,9 @@ use glam::DVec2;
 /// degenerate (a smallest angle of about 1e-9 rad).
 pub const DEGENERATE_SIN: f64 = 1e-9;
 
+/// Corner sines above this make a ring strictly convex for the visibility shortcut.
+const CONVEX_SIN: f64 = 1e-6;
+
 /// Why a ring could not be patched.
 #[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
 pub enum PatchError {
@@ -173,6 +176,13 @@ pub fn delaunay_patch(
             scratch.stack.push((q, p + n32));
         }
     }
+    // In a strictly convex hole every triangle of ring vertices lies inside it: the O(n)
+    // visibility test (the patch's hot spot) is skipped. The margin (corner sines above
+    // CONVEX_SIN) keeps every other vertex clearly off each candidate triangle.
+    let convex = (0..n).all(|t| {
+        let (p, q, r) = (ring[(t + n - 1) % n], ring[t], ring[(t + 1) % n]);
+        orient(p, q, r) > CONVEX_SIN * (q - p).length() * (r - q).length()
+    });
     let at = |t: u32| ring[(t % n32) as usize];
     // Each pop emits one triangle and pushes at most two strictly smaller runs, so this runs
     // exactly n - 2 times on success.
@@ -188,7 +198,7 @@ pub fn delaunay_patch(
             if !is_proper_ccw(a, b, c) {
                 continue;
             }
-            if !is_visible(ring, i, j, k) {
+            if !convex && !is_visible(ring, i, j, k) {
                 continue;
             }
             // cot of the angle at c: |e|/2 * cot is the circumcentre's signed distance from e.

@@ -106,6 +106,8 @@ enum Eval {
 /// Read-only context of an evaluation.
 struct Ctx<'a> {
     features: Option<&'a HashSet<(u32, u32)>>,
+    /// The tracked NLD edges.
+    nld: &'a HashSet<(u32, u32)>,
     /// Face error estimates (empty when there is no shape bound).
     face_err: &'a [f64],
     /// The shape bound in mesh units (infinite when none).
@@ -233,14 +235,19 @@ fn evaluate(ctx: &Ctx<'_>, mesh: &Mesh, v: VertexId, s: &mut Scratch, full: bool
     s.pos.clear();
     s.pos.extend(s.ring.iter().map(|&u| mesh.position(u)));
     s.forced = None;
+    // The NLD counts come from the worker's tracked set (kept exact by every edit, recounted
+    // at the end): a hash lookup per edge instead of an angle test, none once it is empty.
     let mut nld_spokes = 0u32;
     let mut nld_link = 0u32;
-    for &h in &s.out {
-        if edge_is_nld(mesh, h.edge()) {
-            nld_spokes += 1;
-        }
-        if mesh.face(h).is_some() && edge_is_nld(mesh, mesh.next(h).edge()) {
-            nld_link += 1;
+    if !ctx.nld.is_empty() {
+        let n = s.ring.len();
+        for (i, &h) in s.out.iter().enumerate() {
+            if ctx.nld.contains(&pair(v, s.ring[i])) {
+                nld_spokes += 1;
+            }
+            if mesh.face(h).is_some() && ctx.nld.contains(&pair(s.ring[i], s.ring[(i + 1) % n])) {
+                nld_link += 1;
+            }
         }
     }
     let nld = nld_spokes + nld_link;
@@ -441,6 +448,7 @@ struct Worker<'m> {
     lock_boundary: bool,
     crease_cos: f64,
     check_invariants: bool,
+    lazy_rekey: bool,
     /// The narrow-triangle threshold of the insertions (paper 4.2's default).
     delta: f64,
     /// The largest surface move of one narrow-triangle collapse.
@@ -448,6 +456,8 @@ struct Worker<'m> {
     queue: VertexQueue,
     /// Vertices refused or deferred: re-evaluated when their neighbourhood changes.
     parked: Vec<bool>,
+    /// Queued vertices whose star changed since their key (`SimplifyOptions::lazy_rekey`).
+    dirty: Vec<bool>,
     /// Type-II vertices popped while the count was at the target but NLD edges remained.
     deferred: Vec<VertexId>,
     nld: HashSet<(u32, u32)>,
@@ -469,6 +479,7 @@ impl Worker<'_> {
     fn ctx(&self) -> Ctx<'_> {
         Ctx {
             features: self.features.as_ref(),
+            nld: &self.nld,
             face_err: &self.face_err,
             h_abs: self.h_abs,
             lock_boundary: self.lock_boundary,
@@ -498,6 +509,9 @@ impl Worker<'_> {
 
     /// Evaluates `v` and queues it (type I, or collapsible), or parks it (refused).
     fn requeue(&mut self, v: VertexId) {
+        if let Some(d) = self.dirty.get_mut(v.index()) {
+            *d = false;
+        }
         if !self.mesh.is_live_vertex(v) {
             self.queue.remove(v.0);
             return;
@@ -538,7 +552,15 @@ impl Worker<'_> {
             }
         }
         for &u in changed {
-            self.requeue(u);
+            if self.lazy_rekey && self.mesh.is_live_vertex(u) && self.queue.contains(u.0) {
+                // Keep the old key; re-keyed at the top (`SimplifyOptions::lazy_rekey`).
+                if u.index() >= self.dirty.len() {
+                    self.dirty.resize(u.index() + 1, false);
+                }
+                self.dirty[u.index()] = true;
+            } else {
+                self.requeue(u);
+            }
         }
         for &x in &beyond {
             if self.is_parked(x) && !changed.contains(&x) {
@@ -811,11 +833,13 @@ pub(super) fn run(
         lock_boundary: opts.lock_boundary,
         crease_cos,
         check_invariants: opts.check_invariants,
+        lazy_rekey: opts.lazy_rekey,
         delta: 2.0 * mean_edge * 15f64.to_radians().sin(),
         max_deviation: COLLAPSE_DEVIATION_REL * diag,
         queue: VertexQueue::with_capacity(mesh.vertex_capacity()),
         parked: vec![false; mesh.vertex_capacity()],
         deferred: Vec::new(),
+        dirty: vec![false; mesh.vertex_capacity()],
         nld: nld_init.into_iter().collect(),
         scratch: Scratch::default(),
         patch_buf: Vec::new(),
@@ -937,11 +961,17 @@ pub(super) fn run(
                 w.locked, w.refused_patch, w.refused_hausdorff
             ));
         };
-        step += 1;
         let v = VertexId(vi);
         if !w.mesh.is_live_vertex(v) {
             continue;
         }
+        if w.dirty.get(v.index()).copied().unwrap_or(false) {
+            // A stale key at the top: re-key and look again (not a step; each edit dirties a
+            // bounded number of vertices, so this terminates).
+            w.requeue(v);
+            continue;
+        }
+        step += 1;
         // Removal first, while above the target: the 3D check makes it safe for type I too.
         // (A refused removal changes nothing, so the type is tested after it, only when needed.)
         let collapsed = w.mesh.n_vertices() > target && w.try_collapse(v, step)?;
