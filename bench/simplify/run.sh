@@ -27,5 +27,11 @@ DELMESH_BENCH_MESHES="$meshes" bench/.venv/bin/python bench/simplify/qem.py "$ou
 DELMESH_BENCH_MEASURE="$out" \
   cargo test --release -p delmesh --test simplify_bench_measure -- --ignored --nocapture \
   | grep '^MEASURE ' | sed 's/^MEASURE //' > "$out/measured.jsonl"
+# Speed on a generated 1M-face perturbed icosphere to 10% (both re-keying modes), and
+# fast-simplification on the same mesh in the same run.
+DELMESH_BENCH_OUT="$out" \
+  cargo test --release -p delmesh --test simplify_bench_large -- --ignored --nocapture \
+  | grep '^LARGE ' > "$out/large_ours.txt"
+bench/.venv/bin/python bench/simplify/large.py "$out"
 bench/.venv/bin/python bench/simplify/table.py "$out" > bench/simplify/results.md
 cat bench/simplify/results.md

@@ -18,3 +18,15 @@ for m in sorted(meas, key=lambda m: (m["mesh"], -m["ratio"], m["tool"])):
     t = ours[(m["mesh"], m["ratio"])]["time_ms"] if m["tool"] == "delmesh" else times.get((m["mesh"], m["ratio"], m["tool"]))
     ts = f"{t:.0f}" if t is not None else ""
     print(f"| {m['mesh']} | {m['ratio']} | {m['tool']} | {m['vertices']} | {m['nld_edges']} | {m['min_angle_deg']:.2f} | {m['delta_r']:.5f} | {100*m['hausdorff_rel']:.3f} | {ts} |")
+
+lp = os.path.join(out, "large.jsonl")
+if os.path.exists(lp):
+    print("\n## Speed on a 1M-face mesh\n")
+    print("Generated `PerturbedIcosphere` (`delmesh::generate`, about 1M faces, seed 1), simplified to 10%")
+    print("of its vertices; time of the simplification call only (delmesh: `report.time_ms`, without")
+    print("the final measurements; fast-simplification: its `simplify` call), same run, same machine.\n")
+    print("| tool | faces in | faces out | time ms | faces removed / s | NLD after |")
+    print("|---|---|---|---|---|---|")
+    for r in map(json.loads, open(lp)):
+        fps = (r["faces_in"] - r["faces_out"]) / (r["time_ms"] / 1e3)
+        print(f"| {r['tool']} | {r['faces_in']} | {r['faces_out']} | {r['time_ms']:.0f} | {fps:.0f} | {r.get('nld_after', '')} |")

@@ -51,22 +51,33 @@ pub fn removal_volume(center: DVec3, ring: &[DVec3], patch: &[[u32; 3]]) -> f64 
         .sum()
 }
 
-/// The priority of a vertex in the simplification queue: the paper's `volume - num_of_NLD`, read
-/// as volume first, NLD count breaking ties (see the [module docs](self)). Smaller is popped
-/// first.
+/// The priority of a vertex in the simplification queue: the volume destroyed times the local
+/// move (see the [module docs](self)), the NLD count breaking ties. Smaller is popped first.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Priority {
     /// NLD edges among the edges of the vertex's star triangles.
     pub nld: u32,
     /// The volume its removal destroys (`f64::INFINITY` when no patch exists).
     pub volume: f64,
+    /// How far the removal moves the surface locally ([`super::bound::local_move`]).
+    pub height: f64,
 }
 
 impl Priority {
-    /// The ordering: less volume first (total order on `f64`), then more NLD edges.
+    /// The queue key: `volume * height` (infinite when there is no patch).
+    #[inline]
+    pub fn key(&self) -> f64 {
+        if self.volume.is_finite() {
+            self.volume * self.height
+        } else {
+            f64::INFINITY
+        }
+    }
+
+    /// The ordering: smaller key first (total order on `f64`), then more NLD edges.
     pub fn cmp_key(&self, other: &Self) -> Ordering {
-        self.volume
-            .total_cmp(&other.volume)
+        self.key()
+            .total_cmp(&other.key())
             .then_with(|| other.nld.cmp(&self.nld))
     }
 }
@@ -126,15 +137,36 @@ mod tests {
         let a = Priority {
             nld: 2,
             volume: 10.0,
+            height: 1.0,
         };
         let b = Priority {
             nld: 0,
             volume: 0.0,
+            height: 1.0,
         };
         let c = Priority {
             nld: 3,
             volume: 0.0,
+            height: 1.0,
         };
+        // A smaller volume can lose to a larger one that moves the surface less.
+        let tall = Priority {
+            nld: 0,
+            volume: 1.0,
+            height: 2.0,
+        };
+        let flat = Priority {
+            nld: 0,
+            volume: 1.5,
+            height: 0.5,
+        };
+        assert_eq!(flat.cmp_key(&tall), Ordering::Less);
+        let none = Priority {
+            nld: 0,
+            volume: f64::INFINITY,
+            height: 0.0,
+        };
+        assert_eq!(a.cmp_key(&none), Ordering::Less, "no patch comes last");
         assert_eq!(b.cmp_key(&a), Ordering::Less, "less volume first");
         assert_eq!(c.cmp_key(&b), Ordering::Less, "then more NLD edges");
         assert_eq!(c.cmp_key(&c), Ordering::Equal);

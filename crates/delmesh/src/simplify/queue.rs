@@ -178,7 +178,11 @@ mod tests {
     use super::*;
 
     fn p(nld: u32, volume: f64) -> Priority {
-        Priority { nld, volume }
+        Priority {
+            nld,
+            volume,
+            height: 1.0,
+        }
     }
 
     #[test]
@@ -255,6 +259,7 @@ mod heap_property {
                     Priority {
                         nld: 0,
                         volume: vol,
+                        height: 1.0,
                     },
                 );
                 model.insert(v, vol);

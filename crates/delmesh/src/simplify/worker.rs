@@ -278,7 +278,17 @@ fn evaluate(ctx: &Ctx<'_>, mesh: &Mesh, v: VertexId, s: &mut Scratch, full: bool
     } else {
         f64::INFINITY
     };
-    let priority = Priority { nld, volume };
+    // Only a type-I vertex needs this key before the checks (it is queued even if refused).
+    let height = if patched && nld_link > 0 {
+        local_move(center, &s.pos, &s.tris)
+    } else {
+        1.0
+    };
+    let priority = Priority {
+        nld,
+        volume,
+        height,
+    };
     let type_one = Eval::TypeI { priority };
     let refuse = |r: Refusal| {
         if nld_link > 0 {
@@ -308,10 +318,12 @@ fn evaluate(ctx: &Ctx<'_>, mesh: &Mesh, v: VertexId, s: &mut Scratch, full: bool
             &mut s.tris,
             &mut s.diags,
         );
+        let volume = removal_volume(center, &s.pos, &s.tris);
         return Eval::Collapsible {
             priority: Priority {
                 nld,
-                volume: removal_volume(center, &s.pos, &s.tris),
+                volume,
+                height: local_move(center, &s.pos, &s.tris),
             },
             new_err: 0.0,
         };
@@ -321,19 +333,24 @@ fn evaluate(ctx: &Ctx<'_>, mesh: &Mesh, v: VertexId, s: &mut Scratch, full: bool
     }
     // Flips may have changed the patch: recompute its cost.
     let volume = removal_volume(center, &s.pos, &s.tris);
+    let mv = local_move(center, &s.pos, &s.tris);
     let mut new_err = 0.0;
     if ctx.h_abs.is_finite() {
         let old = mesh
             .vertex_faces(v)
             .map(|f| ctx.face_err.get(f.index()).copied().unwrap_or(0.0))
             .fold(0.0, f64::max);
-        new_err = old + local_move(center, &s.pos, &s.tris);
+        new_err = old + mv;
         if new_err > ctx.h_abs {
             return refuse(Refusal::Hausdorff);
         }
     }
     Eval::Collapsible {
-        priority: Priority { nld, volume },
+        priority: Priority {
+            nld,
+            volume,
+            height: mv,
+        },
         new_err,
     }
 }
