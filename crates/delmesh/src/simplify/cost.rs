@@ -30,6 +30,15 @@
 //!
 //! Both orders are scale-invariant; the chosen one is tested to be (the same mesh scaled by
 //! 1000 gives the same result, `tests/simplify_reading.rs`).
+//!
+//! # The key: volume times local move
+//!
+//! The queue orders by `volume * height` ([`Priority::key`]), `height` being the local move of
+//! the removal ([`super::bound::local_move`]). The volume destroyed is the paper's measure; the
+//! height weighs it by how far the surface moves, so that between two removals destroying the
+//! same volume the one that keeps the surface closer goes first (a wide, low star before a
+//! narrow, tall one). Still scale-invariant (a product of lengths^4 keys). Measured against
+//! volume alone in docs/simplification.md: lower Hausdorff distance on every shared mesh.
 
 use crate::geom::DVec3;
 use std::cmp::Ordering;

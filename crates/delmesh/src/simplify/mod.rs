@@ -22,8 +22,8 @@
 //!   the layout's distortion left a new edge NLD in 3D, repaired by Lawson flips among the new
 //!   edges (bounded by `n^2`); it is accepted only if, in 3D, no new edge already exists in the
 //!   mesh, no new triangle is degenerate (the mesh's own test) or faces away from the star's
-//!   normal, no new crease folds over (dihedral above `max(old, 150 deg)` -- or above the feature
-//!   angle when one is set), and every new edge and every hole boundary edge is locally Delaunay
+//!   normal, no new crease folds over (dihedral above `max(old, 150 deg)`, with or without a
+//!   feature angle), and every new edge and every hole boundary edge is locally Delaunay
 //!   at `pi + 1e-9`. Otherwise `v` is refused until its neighbourhood changes.
 //! - **Cost (3.3, Figure 6, Algorithm 2 `calCost`).** The volume destroyed is the sum of the
 //!   absolute volumes of the tetrahedra spanned by `v` and each patch triangle (absolute, so that
@@ -32,6 +32,17 @@
 //!   triangles) breaking ties*. The literal unit-box reading (NLD count first) was measured and
 //!   blows up the insertions on meshes with many NLD edges; see [`cost`] for both, and the test
 //!   that the order is scale-invariant.
+//! - **The queue key (an addition within "minimal volume destruction").** The queue is keyed by
+//!   the volume destroyed *times the local move* ([`bound::local_move`]: the distance from `v`
+//!   to its patch and from the patch's samples to the old star). Volume alone ranks a wide, low
+//!   star with a narrow, tall one; the product keeps the paper's order between stars of the
+//!   same height and prefers, at equal volume, the removal that moves the surface less. Measured
+//!   on the ten shared-mesh rows of bench/simplify: Hausdorff lower on all ten (e.g. bunny 20%
+//!   1.37% -> 0.74-1.0%, elephant 50% 0.33% -> 0.19%). Tried and dropped (worse Hausdorff on most
+//!   rows): adding the volume already destroyed in the star (carried per face, shared by area),
+//!   adding star area times the largest carried distance, and volume times the distance from
+//!   `v` to the patch alone (which is 0 whenever `v` lies on one patch triangle, e.g. on a
+//!   straight crease, however far the rest of the patch cuts: fandisk went 0.04% -> 0.45%).
 //! - **Type I / type II (3.3).** A vertex is type I when its link `D(v)` has an NLD edge. A type-I
 //!   vertex gets the construction's improved vertex inserting
 //!   ([`crate::delaunay::insert_on_edge`]) on each NLD edge of its link, as a pure split
@@ -66,9 +77,13 @@
 //!
 //! # Performance
 //!
-//! Evaluating a vertex is `O(k^3)` for valence `k` (the patch) and allocation-free; the initial
-//! evaluation of all vertices runs on rayon. Each removal re-evaluates the `k` ring vertices;
-//! the heap makes the whole run `O(n log n)`.
+//! Evaluating a vertex is `O(k^3)` for valence `k` (the patch; `O(k^2)` for a convex hole) and
+//! allocation-free; the initial evaluation of all vertices runs on rayon. Each removal
+//! re-evaluates the `k` ring vertices (only the cost: the 3D acceptance checks run when a vertex
+//! is popped) and re-keys them in an indexed heap, so the run is `O(n log n)`. The local
+//! Delaunay test avoids trigonometry ([`predicates`]); NLD counts come from the tracked set.
+//! [`SimplifyOptions::lazy_rekey`] defers the re-evaluations to pop time (faster, slightly
+//! worse shape). Measured: bench/simplify/results.md (1M-face sphere to 10%).
 
 pub mod bound;
 pub mod cost;

@@ -834,11 +834,11 @@ pub(super) fn run(
             .collect::<HashSet<_>>()
     });
     let h_abs = opts.max_hausdorff_rel.map_or(f64::INFINITY, |h| h * diag);
-    let crease_cos = opts
-        .feature_angle_deg
-        .unwrap_or(FOLD_ANGLE_DEG)
-        .to_radians()
-        .cos();
+    // The fold limit holds with or without features. Limiting new creases to the feature angle
+    // when one is set (the first version) refused 23140 patches on fandisk at 20% and raised its
+    // Hausdorff distance from 0.026% to 0.228%: the removals it forbade, near the curved blends
+    // along the feature lines, were the cheap ones. Features are kept by the lock itself.
+    let crease_cos = FOLD_ANGLE_DEG.to_radians().cos();
     let mut w = Worker {
         features,
         face_err: if h_abs.is_finite() {
