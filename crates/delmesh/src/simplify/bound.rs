@@ -4,7 +4,8 @@
 //! the input). Removing `v` replaces its star `S` by a patch `P`; each patch face gets
 //! `max_{s in S} err(s) + delta`, where `delta` is the local move: the larger of the distance
 //! from `v` to the patch and the distances from the patch's sample points (centroids and edge
-//! midpoints) to the old star. The sum accumulates along chains of removals, like the error
+//! midpoints; the midpoints of hole boundary edges lie on the star and are skipped) to the old
+//! star. The sum accumulates along chains of removals, like the error
 //! quadrics' bounds do, and costs `O(|S| |P|)` per removal. It is an estimate, not a proof (the
 //! samples can miss the farthest point), which is why the exact Hausdorff distance is measured at
 //! the end and reported.
@@ -105,15 +106,20 @@ pub fn local_move(center: DVec3, ring: &[DVec3], patch: &[[u32; 3]]) -> f64 {
             .fold(f64::INFINITY, f64::min)
     };
     let mut worst: f64 = if to_patch.is_finite() { to_patch } else { 0.0 };
+    // Midpoints of hole boundary edges lie on the star (distance 0): only the diagonals'
+    // midpoints are sampled, each once (from the triangle where it runs from low to high).
+    let is_ring_edge = |x: u32, y: u32| {
+        let (lo, hi) = (x.min(y), x.max(y));
+        hi - lo == 1 || (lo == 0 && hi as usize == n - 1)
+    };
     for t in patch {
         let [a, b, c] = tri(t);
-        for s in [
-            (a + b + c) / 3.0,
-            0.5 * (a + b),
-            0.5 * (b + c),
-            0.5 * (c + a),
-        ] {
-            worst = worst.max(to_star(s));
+        worst = worst.max(to_star((a + b + c) / 3.0));
+        for s in 0..3 {
+            let (x, y) = (t[s], t[(s + 1) % 3]);
+            if x < y && !is_ring_edge(x, y) {
+                worst = worst.max(to_star(0.5 * (ring[x as usize] + ring[y as usize])));
+            }
         }
     }
     worst
