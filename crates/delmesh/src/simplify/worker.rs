@@ -6,15 +6,16 @@ use super::bound::local_move;
 use super::cost::{removal_volume, Priority};
 use super::layout::exp_map_layout;
 use super::patch::{delaunay_patch, patch_diagonals, PatchScratch};
+use super::predicates::is_nld_quad;
 use super::queue::VertexQueue;
 use super::report::{Progress, SimplifyReport, TraceRow};
 use super::{SimplifyError, SimplifyOptions};
 use crate::delaunay::{insert_on_edge, InsertOutcome, InsertParams};
-use crate::geom::{doubled_area_vector, is_nld, opposite_angle_sum, triangle_angles, DVec3};
+use crate::geom::{doubled_area_vector, triangle_angles, DVec3};
 use crate::mesh::{EdgeId, HalfedgeId, Mesh, VertexId};
 use glam::DVec2;
 use rayon::prelude::*;
-use std::collections::HashSet;
+use rustc_hash::FxHashSet as HashSet;
 use std::time::Instant;
 
 /// New creases sharper than this (angle between face normals, degrees) are refused when no
@@ -43,12 +44,12 @@ fn edge_is_nld(mesh: &Mesh, e: EdgeId) -> bool {
         return false;
     };
     let [i, j] = mesh.edge_vertices(e);
-    is_nld(opposite_angle_sum(
+    is_nld_quad(
         mesh.position(i),
         mesh.position(j),
         mesh.position(k),
         mesh.position(g),
-    ))
+    )
 }
 
 /// The NLD edges of the mesh, as vertex pairs.
@@ -105,6 +106,8 @@ enum Eval {
 /// Read-only context of an evaluation.
 struct Ctx<'a> {
     features: Option<&'a HashSet<(u32, u32)>>,
+    /// The tracked NLD edges.
+    nld: &'a HashSet<(u32, u32)>,
     /// Face error estimates (empty when there is no shape bound).
     face_err: &'a [f64],
     /// The shape bound in mesh units (infinite when none).
@@ -171,7 +174,7 @@ fn flip_patch_3d(
                 pos[k as usize],
                 pos[g as usize],
             );
-            if !is_nld(opposite_angle_sum(pa, pb, pk, pg)) {
+            if !is_nld_quad(pa, pb, pk, pg) {
                 continue;
             }
             // The flipped pair: (k, g) replaces (a, b); triangles (a, g, k) and (b, k, g).
@@ -219,7 +222,12 @@ fn feature_degree(
 
 /// Evaluates `v`: its type, and for a removable type-II vertex its patch (left in `s.tris`,
 /// indices into `s.ring`), cost and new error estimate.
-fn evaluate(ctx: &Ctx<'_>, mesh: &Mesh, v: VertexId, s: &mut Scratch) -> Eval {
+///
+/// With `full = false` (re-keying after an edit) the patch is repaired by the 3D flips and its
+/// cost computed, but the remaining acceptance checks and the shape bound are left to the
+/// evaluation at pop time, which always runs `full`: a vertex that would be refused is then
+/// refused (and parked) when popped instead of now.
+fn evaluate(ctx: &Ctx<'_>, mesh: &Mesh, v: VertexId, s: &mut Scratch, full: bool) -> Eval {
     s.out.clear();
     s.out.extend(mesh.outgoing_halfedges(v));
     s.ring.clear();
@@ -227,14 +235,19 @@ fn evaluate(ctx: &Ctx<'_>, mesh: &Mesh, v: VertexId, s: &mut Scratch) -> Eval {
     s.pos.clear();
     s.pos.extend(s.ring.iter().map(|&u| mesh.position(u)));
     s.forced = None;
+    // The NLD counts come from the worker's tracked set (kept exact by every edit, recounted
+    // at the end): a hash lookup per edge instead of an angle test, none once it is empty.
     let mut nld_spokes = 0u32;
     let mut nld_link = 0u32;
-    for &h in &s.out {
-        if edge_is_nld(mesh, h.edge()) {
-            nld_spokes += 1;
-        }
-        if mesh.face(h).is_some() && edge_is_nld(mesh, mesh.next(h).edge()) {
-            nld_link += 1;
+    if !ctx.nld.is_empty() {
+        let n = s.ring.len();
+        for (i, &h) in s.out.iter().enumerate() {
+            if ctx.nld.contains(&pair(v, s.ring[i])) {
+                nld_spokes += 1;
+            }
+            if mesh.face(h).is_some() && ctx.nld.contains(&pair(s.ring[i], s.ring[(i + 1) % n])) {
+                nld_link += 1;
+            }
         }
     }
     let nld = nld_spokes + nld_link;
@@ -265,7 +278,17 @@ fn evaluate(ctx: &Ctx<'_>, mesh: &Mesh, v: VertexId, s: &mut Scratch) -> Eval {
     } else {
         f64::INFINITY
     };
-    let priority = Priority { nld, volume };
+    // Only a type-I vertex needs this key before the checks (it is queued even if refused).
+    let height = if patched && nld_link > 0 {
+        local_move(center, &s.pos, &s.tris)
+    } else {
+        1.0
+    };
+    let priority = Priority {
+        nld,
+        volume,
+        height,
+    };
     let type_one = Eval::TypeI { priority };
     let refuse = |r: Refusal| {
         if nld_link > 0 {
@@ -286,36 +309,67 @@ fn evaluate(ctx: &Ctx<'_>, mesh: &Mesh, v: VertexId, s: &mut Scratch) -> Eval {
     if !patched {
         return refuse(Refusal::Patch);
     }
+    if !full {
+        flip_patch_3d(
+            mesh,
+            &s.pos,
+            star_normal(center, &s.pos),
+            s.forced,
+            &mut s.tris,
+            &mut s.diags,
+        );
+        let volume = removal_volume(center, &s.pos, &s.tris);
+        return Eval::Collapsible {
+            priority: Priority {
+                nld,
+                volume,
+                height: local_move(center, &s.pos, &s.tris),
+            },
+            new_err: 0.0,
+        };
+    }
     if !check_patch_3d(ctx, mesh, center, s) {
         return refuse(Refusal::Patch);
     }
     // Flips may have changed the patch: recompute its cost.
     let volume = removal_volume(center, &s.pos, &s.tris);
+    let mv = local_move(center, &s.pos, &s.tris);
     let mut new_err = 0.0;
     if ctx.h_abs.is_finite() {
         let old = mesh
             .vertex_faces(v)
             .map(|f| ctx.face_err.get(f.index()).copied().unwrap_or(0.0))
             .fold(0.0, f64::max);
-        new_err = old + local_move(center, &s.pos, &s.tris);
+        new_err = old + mv;
         if new_err > ctx.h_abs {
             return refuse(Refusal::Hausdorff);
         }
     }
     Eval::Collapsible {
-        priority: Priority { nld, volume },
+        priority: Priority {
+            nld,
+            volume,
+            height: mv,
+        },
         new_err,
     }
+}
+
+/// The star's area vector (twice the vector area of the cone from `center` over `ring`).
+fn star_normal(center: DVec3, ring: &[DVec3]) -> DVec3 {
+    let n = ring.len();
+    let mut n_star = DVec3::ZERO;
+    for i in 0..n {
+        n_star += doubled_area_vector(center, ring[i], ring[(i + 1) % n]);
+    }
+    n_star
 }
 
 /// The 3D acceptance test of the patch in `s.tris` (after Lawson repair); see the module docs
 /// of [`super`].
 fn check_patch_3d(ctx: &Ctx<'_>, mesh: &Mesh, center: DVec3, s: &mut Scratch) -> bool {
     let n = s.ring.len();
-    let mut n_star = DVec3::ZERO;
-    for i in 0..n {
-        n_star += doubled_area_vector(center, s.pos[i], s.pos[(i + 1) % n]);
-    }
+    let n_star = star_normal(center, &s.pos);
     flip_patch_3d(mesh, &s.pos, n_star, s.forced, &mut s.tris, &mut s.diags);
     patch_diagonals(n, &s.tris, &mut s.diags);
     if let Some(f) = s.forced {
@@ -350,7 +404,7 @@ fn check_patch_3d(ctx: &Ctx<'_>, mesh: &Mesh, center: DVec3, s: &mut Scratch) ->
             s.pos[k as usize],
             s.pos[g as usize],
         );
-        if is_nld(opposite_angle_sum(pa, pb, pk, pg)) {
+        if is_nld_quad(pa, pb, pk, pg) {
             return false;
         }
         let (ta, tb) = (s.tris[t0], s.tris[t1]);
@@ -384,7 +438,7 @@ fn check_patch_3d(ctx: &Ctx<'_>, mesh: &Mesh, center: DVec3, s: &mut Scratch) ->
             s.pos[k as usize],
             mesh.position(g),
         );
-        if is_nld(opposite_angle_sum(pa, pb, pk, pg)) {
+        if is_nld_quad(pa, pb, pk, pg) {
             return false;
         }
         let t = s.tris[ti];
@@ -411,6 +465,7 @@ struct Worker<'m> {
     lock_boundary: bool,
     crease_cos: f64,
     check_invariants: bool,
+    lazy_rekey: bool,
     /// The narrow-triangle threshold of the insertions (paper 4.2's default).
     delta: f64,
     /// The largest surface move of one narrow-triangle collapse.
@@ -418,10 +473,17 @@ struct Worker<'m> {
     queue: VertexQueue,
     /// Vertices refused or deferred: re-evaluated when their neighbourhood changes.
     parked: Vec<bool>,
+    /// Queued vertices whose star changed since their key (`SimplifyOptions::lazy_rekey`).
+    dirty: Vec<bool>,
     /// Type-II vertices popped while the count was at the target but NLD edges remained.
     deferred: Vec<VertexId>,
     nld: HashSet<(u32, u32)>,
     scratch: Scratch,
+    /// Reused buffers of a removal: the patch in vertex ids, the ring.
+    patch_buf: Vec<[VertexId; 3]>,
+    ring_buf: Vec<VertexId>,
+    /// Reused buffer of [`Worker::touch`].
+    beyond_buf: Vec<VertexId>,
     collapses: usize,
     insertions: usize,
     refused_patch: usize,
@@ -434,6 +496,7 @@ impl Worker<'_> {
     fn ctx(&self) -> Ctx<'_> {
         Ctx {
             features: self.features.as_ref(),
+            nld: &self.nld,
             face_err: &self.face_err,
             h_abs: self.h_abs,
             lock_boundary: self.lock_boundary,
@@ -463,12 +526,15 @@ impl Worker<'_> {
 
     /// Evaluates `v` and queues it (type I, or collapsible), or parks it (refused).
     fn requeue(&mut self, v: VertexId) {
+        if let Some(d) = self.dirty.get_mut(v.index()) {
+            *d = false;
+        }
         if !self.mesh.is_live_vertex(v) {
             self.queue.remove(v.0);
             return;
         }
         let mut s = std::mem::take(&mut self.scratch);
-        let eval = evaluate(&self.ctx(), self.mesh, v, &mut s);
+        let eval = evaluate(&self.ctx(), self.mesh, v, &mut s, false);
         self.scratch = s;
         if let Some(p) = self.parked.get_mut(v.index()) {
             *p = false;
@@ -488,7 +554,8 @@ impl Worker<'_> {
     /// Re-evaluates the ring of a changed region, and un-parks the vertices one face beyond it
     /// (their patch checks look across the region's boundary).
     fn touch(&mut self, changed: &[VertexId]) {
-        let mut beyond = Vec::new();
+        let mut beyond = std::mem::take(&mut self.beyond_buf);
+        beyond.clear();
         for &u in changed {
             if !self.mesh.is_live_vertex(u) {
                 continue;
@@ -502,13 +569,22 @@ impl Worker<'_> {
             }
         }
         for &u in changed {
-            self.requeue(u);
+            if self.lazy_rekey && self.mesh.is_live_vertex(u) && self.queue.contains(u.0) {
+                // Keep the old key; re-keyed at the top (`SimplifyOptions::lazy_rekey`).
+                if u.index() >= self.dirty.len() {
+                    self.dirty.resize(u.index() + 1, false);
+                }
+                self.dirty[u.index()] = true;
+            } else {
+                self.requeue(u);
+            }
         }
-        for x in beyond {
+        for &x in &beyond {
             if self.is_parked(x) && !changed.contains(&x) {
                 self.requeue(x);
             }
         }
+        self.beyond_buf = beyond;
     }
 
     /// Whether moving `x` would break a lock: a locked boundary vertex or any feature vertex.
@@ -546,7 +622,7 @@ impl Worker<'_> {
     /// Removes `v` if it is (still) collapsible. Returns whether it was removed.
     fn try_collapse(&mut self, v: VertexId, step: usize) -> Result<bool, SimplifyError> {
         let mut s = std::mem::take(&mut self.scratch);
-        let eval = evaluate(&self.ctx(), self.mesh, v, &mut s);
+        let eval = evaluate(&self.ctx(), self.mesh, v, &mut s, true);
         let Eval::Collapsible { new_err, .. } = eval else {
             self.scratch = s;
             // A type-I vertex that is not removable is left to the caller, which inserts.
@@ -556,26 +632,29 @@ impl Worker<'_> {
             }
             return Ok(false);
         };
-        let patch: Vec<[crate::mesh::VertexId; 3]> = s
-            .tris
-            .iter()
-            .map(|t| {
-                [
-                    s.ring[t[0] as usize],
-                    s.ring[t[1] as usize],
-                    s.ring[t[2] as usize],
-                ]
-            })
-            .collect();
-        let ring = s.ring.clone();
+        let mut patch = std::mem::take(&mut self.patch_buf);
+        patch.clear();
+        patch.extend(s.tris.iter().map(|t| {
+            [
+                s.ring[t[0] as usize],
+                s.ring[t[1] as usize],
+                s.ring[t[2] as usize],
+            ]
+        }));
+        let mut ring = std::mem::take(&mut self.ring_buf);
+        ring.clear();
+        ring.extend_from_slice(&s.ring);
         let forced = s
             .forced
             .map(|(a, b)| (s.ring[a as usize], s.ring[b as usize]));
         self.scratch = s;
-        let new_faces = match self.mesh.remove_vertex(v, &patch) {
+        let removed = self.mesh.remove_vertex(v, &patch);
+        self.patch_buf = patch;
+        let new_faces = match removed {
             Ok(f) => f,
             Err(_) => {
                 // The mesh's own checks refused the patch (e.g. a topology change): refuse v.
+                self.ring_buf = ring;
                 self.refused_patch += 1;
                 self.park(v);
                 return Ok(false);
@@ -603,6 +682,7 @@ impl Worker<'_> {
             features.insert(pair(a, b));
         }
         self.touch(&ring);
+        self.ring_buf = ring;
         Ok(true)
     }
 
@@ -754,11 +834,11 @@ pub(super) fn run(
             .collect::<HashSet<_>>()
     });
     let h_abs = opts.max_hausdorff_rel.map_or(f64::INFINITY, |h| h * diag);
-    let crease_cos = opts
-        .feature_angle_deg
-        .unwrap_or(FOLD_ANGLE_DEG)
-        .to_radians()
-        .cos();
+    // The fold limit holds with or without features. Limiting new creases to the feature angle
+    // when one is set (the first version) refused 23140 patches on fandisk at 20% and raised its
+    // Hausdorff distance from 0.026% to 0.228%: the removals it forbade, near the curved blends
+    // along the feature lines, were the cheap ones. Features are kept by the lock itself.
+    let crease_cos = FOLD_ANGLE_DEG.to_radians().cos();
     let mut w = Worker {
         features,
         face_err: if h_abs.is_finite() {
@@ -770,13 +850,18 @@ pub(super) fn run(
         lock_boundary: opts.lock_boundary,
         crease_cos,
         check_invariants: opts.check_invariants,
+        lazy_rekey: opts.lazy_rekey,
         delta: 2.0 * mean_edge * 15f64.to_radians().sin(),
         max_deviation: COLLAPSE_DEVIATION_REL * diag,
         queue: VertexQueue::with_capacity(mesh.vertex_capacity()),
         parked: vec![false; mesh.vertex_capacity()],
         deferred: Vec::new(),
+        dirty: vec![false; mesh.vertex_capacity()],
         nld: nld_init.into_iter().collect(),
         scratch: Scratch::default(),
+        patch_buf: Vec::new(),
+        ring_buf: Vec::new(),
+        beyond_buf: Vec::new(),
         collapses: 0,
         insertions: 0,
         refused_patch: 0,
@@ -793,7 +878,9 @@ pub(super) fn run(
         let verts: Vec<VertexId> = mesh.vertices().collect();
         let evals: Vec<(VertexId, Eval)> = verts
             .par_iter()
-            .map_init(Scratch::default, |s, &v| (v, evaluate(&ctx, mesh, v, s)))
+            .map_init(Scratch::default, |s, &v| {
+                (v, evaluate(&ctx, mesh, v, s, true))
+            })
             .collect();
         let mut locked = 0;
         for (v, e) in evals {
@@ -891,21 +978,27 @@ pub(super) fn run(
                 w.locked, w.refused_patch, w.refused_hausdorff
             ));
         };
-        step += 1;
         let v = VertexId(vi);
         if !w.mesh.is_live_vertex(v) {
             continue;
         }
-        // Is it type I now?
-        let is_type_one = w
+        if w.dirty.get(v.index()).copied().unwrap_or(false) {
+            // A stale key at the top: re-key and look again (not a step; each edit dirties a
+            // bounded number of vertices, so this terminates).
+            w.requeue(v);
+            continue;
+        }
+        step += 1;
+        // Removal first, while above the target: the 3D check makes it safe for type I too.
+        // (A refused removal changes nothing, so the type is tested after it, only when needed.)
+        let collapsed = w.mesh.n_vertices() > target && w.try_collapse(v, step)?;
+        if collapsed {
+        } else if w
             .mesh
             .link(v)
             .into_iter()
-            .any(|h| edge_is_nld(w.mesh, h.edge()));
-        // Removal first, while above the target: the 3D check makes it safe for type I too.
-        let collapsed = w.mesh.n_vertices() > target && w.try_collapse(v, step)?;
-        if collapsed {
-        } else if is_type_one {
+            .any(|h| edge_is_nld(w.mesh, h.edge()))
+        {
             let before = w.mesh.n_vertices();
             let made = w.insert_around(v, step)?;
             if made == 0 {
