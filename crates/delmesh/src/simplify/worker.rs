@@ -911,6 +911,16 @@ pub(super) fn run(
     let mut recounts = 0;
     let stopped_short: Option<String> = loop {
         let n = w.mesh.n_vertices();
+        if n <= target && !w.nld.is_empty() {
+            // Edits can fix tracked NLD edges as a side effect without untracking them. At the
+            // target only NLD edges keep the loop going, so drop the stale ones: the loop then
+            // stops as soon as the mesh is Delaunay, and the trace reports real counts.
+            let mesh: &Mesh = w.mesh;
+            w.nld.retain(|&(a, b)| {
+                mesh.find_halfedge(VertexId(a), VertexId(b))
+                    .is_some_and(|h| edge_is_nld(mesh, h.edge()))
+            });
+        }
         if n <= target && w.nld.is_empty() {
             if opts.check_invariants || recounts == 0 {
                 // Safety net: the tracked set must agree with a recount.
