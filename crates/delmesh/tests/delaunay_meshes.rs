@@ -230,6 +230,8 @@ fn progress_is_reported_during_long_runs() {
     let opts = ConstructOptions {
         check_invariants: false,
         measure_hausdorff: false,
+        // Near-coplanar flips fix this mesh in under 4096 pops; the insertion path needs more.
+        flip_near_coplanar: false,
         ..Default::default()
     };
     let mut seen: Vec<Progress> = Vec::new();
@@ -242,20 +244,83 @@ fn progress_is_reported_during_long_runs() {
 }
 
 /// The poles of a perturbed UV sphere are fans of needles around a high-valence vertex, where
-/// splitting alone cascades toward the pole; concentric shells around the hub stop it.
+/// splitting alone cascades toward the pole; concentric shells around the hub stop it. Without
+/// near-coplanar flips too (the path that used to be the default).
 #[test]
 fn needle_fans_at_perturbed_uv_sphere_poles() {
     let input = gen(Kind::PerturbedUvSphere, 5000, 1);
     for always_shells in [false, true] {
-        let opts = ConstructOptions {
-            check_invariants: false,
-            always_shells,
-            ..Default::default()
-        };
-        check(
-            &format!("perturbed uv sphere 5k, always_shells {always_shells}"),
-            &input,
-            &opts,
-        );
+        for flip_near_coplanar in [false, true] {
+            let opts = ConstructOptions {
+                check_invariants: false,
+                always_shells,
+                flip_near_coplanar,
+                ..Default::default()
+            };
+            check(
+                &format!("perturbed uv sphere 5k, always_shells {always_shells}, near flips {flip_near_coplanar}"),
+                &input,
+                &opts,
+            );
+        }
     }
+}
+
+/// The 20k-face perturbed UV sphere (pole valence ~140, needles of 0.05 degrees): with the
+/// default options (near-coplanar flips) it becomes Delaunay with less than twice the
+/// vertices; the insertion-and-collapse path alone needed 4.7 times as many.
+#[test]
+fn perturbed_uv_sphere_20k_stays_small() {
+    let input = gen(Kind::PerturbedUvSphere, 20_000, 1);
+    let opts = ConstructOptions {
+        check_invariants: false,
+        ..Default::default()
+    };
+    let r = check("perturbed uv sphere 20k", &input, &opts);
+    assert!(
+        r.vertices_out < 2 * r.vertices_in,
+        "{} -> {} vertices",
+        r.vertices_in,
+        r.vertices_out
+    );
+    assert!(r.near_coplanar_flips > 0, "{}", r.summary());
+    assert!(r.near_coplanar_flips <= r.flips);
+    assert!(
+        r.min_angle_after_deg >= r.min_angle_before_deg,
+        "{}",
+        r.summary()
+    );
+}
+
+/// Near-coplanar flips move the surface, so they are off in exact mode (`delta = 0`) and
+/// with `flip_coplanar` off, whatever `flip_near_coplanar` says.
+#[test]
+fn near_coplanar_flips_only_when_the_surface_may_move() {
+    let input = gen(Kind::PerturbedUvSphere, 2000, 1);
+    for opts in [
+        ConstructOptions {
+            delta: Delta::Absolute(0.0),
+            check_invariants: false,
+            ..Default::default()
+        },
+        ConstructOptions {
+            flip_coplanar: false,
+            check_invariants: false,
+            ..Default::default()
+        },
+    ] {
+        let mut m = Mesh::from_indexed(&input).expect("valid");
+        let r = construct(&mut m, &opts).expect("runs");
+        assert_eq!(r.near_coplanar_flips, 0, "{}", r.summary());
+    }
+    let mut m = Mesh::from_indexed(&input).expect("valid");
+    let r = construct(
+        &mut m,
+        &ConstructOptions {
+            check_invariants: false,
+            ..Default::default()
+        },
+    )
+    .expect("runs");
+    assert!(r.near_coplanar_flips > 0, "{}", r.summary());
 }

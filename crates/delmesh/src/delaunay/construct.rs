@@ -7,6 +7,7 @@ use super::report::{nld_sum, stats, ConstructReport, Progress};
 use super::{edge_extremes, min_angle, ConstructError, ConstructOptions, Delta};
 use crate::geom::{angle_between, doubled_area_vector, is_nld, DVec3};
 use crate::mesh::{EdgeId, FaceId, HalfedgeId, Mesh, VertexId};
+use crate::metrics::{QueryHint, SurfaceDistance};
 use rayon::prelude::*;
 use std::time::Instant;
 
@@ -591,6 +592,47 @@ fn retest_around(mesh: &Mesh, queue: &mut EdgeQueue, v: VertexId) {
     }
 }
 
+/// The surface move of flipping the NLD edge of `q` (paper section 3.2 deviation, see
+/// `docs/construction.md`, "Near-coplanar flips"): `None` when the flip is not wanted (a new
+/// triangle would turn over against the old pair's normal, or the new edge `(k, g)` would not
+/// be Delaunay with margin), else the larger of the distances from points of the new edge to
+/// the old triangles and from points of the old edge to the new ones.
+fn flip_deviation(q: &Quad) -> Option<f64> {
+    let n = doubled_area_vector(q.i, q.j, q.k) + doubled_area_vector(q.j, q.i, q.g);
+    let (a, b) = ([q.k, q.i, q.g], [q.g, q.j, q.k]);
+    if doubled_area_vector(a[0], a[1], a[2]).dot(n) <= 0.0
+        || doubled_area_vector(b[0], b[1], b[2]).dot(n) <= 0.0
+    {
+        return None;
+    }
+    // The new edge must be Delaunay with the construction's margin, so the flip is progress.
+    if crate::geom::opposite_angle_sum(q.k, q.g, q.i, q.j) > std::f64::consts::PI - 1e-8 {
+        return None;
+    }
+    let old = [[q.i, q.j, q.k], [q.j, q.i, q.g]];
+    let new = [a, b];
+    // As in the plane (Lawson), the flip must not lower the pair's smallest angle.
+    let smallest = |t: &[[DVec3; 3]; 2]| {
+        t.iter()
+            .map(|x| sin_min_angle(x[0], x[1], x[2]))
+            .fold(f64::INFINITY, f64::min)
+    };
+    if smallest(&new) < smallest(&old) {
+        return None;
+    }
+    let dist = |x: DVec3, tris: &[[DVec3; 3]; 2]| {
+        tris.iter()
+            .map(|t| (closest_point_on_triangle(x, t[0], t[1], t[2]) - x).length())
+            .fold(f64::INFINITY, f64::min)
+    };
+    let mut dev: f64 = 0.0;
+    for s in [0.25, 0.5, 0.75] {
+        dev = dev.max(dist(q.k.lerp(q.g, s), &old));
+        dev = dev.max(dist(q.i.lerp(q.j, s), &new));
+    }
+    dev.is_finite().then_some(dev)
+}
+
 /// Whether the two triangles of `q` are coplanar (and not folded onto each other).
 fn is_coplanar(q: &Quad, tolerance: f64) -> bool {
     let n1 = doubled_area_vector(q.i, q.j, q.k);
@@ -685,6 +727,10 @@ pub(super) fn run(
     let (mut insertions, mut collapses, mut flips, mut pops) = (0usize, 0usize, 0usize, 0usize);
     let (mut stuck, mut guard_refusals) = (0usize, 0usize);
     let mut stopped_short = None;
+    let near_flips = opts.flip_coplanar && opts.flip_near_coplanar && delta > 0.0;
+    let mut near_flipped = 0usize;
+    let mut surface: Option<SurfaceDistance> = None;
+    let mut hint = QueryHint::default();
 
     while let Some((e, _)) = queue.pop() {
         pops += 1;
@@ -725,6 +771,45 @@ pub(super) fn run(
             }
             retest(mesh, &mut queue, e);
             continue;
+        }
+        // Near-coplanar flip (deviation, docs/construction.md): where the paper's insertion
+        // would refine a needle fan without end (3.2, "repeat the vertex inserting operation
+        // endlessly"), a flip fixes the edge with no new vertex. Taken when the new edge is
+        // Delaunay, no smallest angle drops, and the new triangles stay within the guard of
+        // the input surface (measured: the input's distance to sample points of the new
+        // triangles) and of the old pair.
+        if near_flips {
+            if let Some(dev) = flip_deviation(&q) {
+                let surface = surface.get_or_insert_with(|| SurfaceDistance::new(&input));
+                let mut out = 0.0f64;
+                for p in [
+                    q.k.lerp(q.g, 0.25),
+                    q.k.lerp(q.g, 0.5),
+                    q.k.lerp(q.g, 0.75),
+                    (q.k + q.i + q.g) / 3.0,
+                    (q.g + q.j + q.k) / 3.0,
+                ] {
+                    out = out.max(surface.distance_with_hint(p, &mut hint));
+                }
+                if out.max(dev) <= params.max_deviation && mesh.flip(e).is_ok() {
+                    flips += 1;
+                    near_flipped += 1;
+                    // The measured move is the error the guard carries on for later collapses.
+                    for &v in &vs {
+                        track.raise_err(v, out);
+                    }
+                    check(mesh, opts, edits + 1)?;
+                    let h = e.halfedge(0);
+                    for x in [h, h.twin()] {
+                        if mesh.face(x).is_some() {
+                            retest(mesh, &mut queue, mesh.next(x).edge());
+                            retest(mesh, &mut queue, mesh.prev(x).edge());
+                        }
+                    }
+                    retest(mesh, &mut queue, e);
+                    continue;
+                }
+            }
         }
         if (q.j - q.i).length() < split_floor {
             stuck += 1;
@@ -787,6 +872,7 @@ pub(super) fn run(
         insertions,
         collapses,
         flips,
+        near_coplanar_flips: near_flipped,
         queue_pops: pops,
         stuck,
         guard_refusals,

@@ -12,6 +12,8 @@
 //! while e_ij <- pop(Q):                                    (stale entries are skipped)
 //!     if e_ij is no longer NLD: continue                   (re-checked at every pop)
 //!     if its two triangles are coplanar: flip it; re-test its quad; continue     (deviation 1)
+//!     if the flip moves the surface within the guard, keeps the smallest angle and makes
+//!        the new edge Delaunay: flip it; re-test its quad; continue             (deviation 2)
 //!     if |e_ij| < split floor: count it stuck; continue                          (termination)
 //!     s <- choose_insertion(v_i, v_j, v_k, v_g, l_i, l_j)  (section 3.2, Figure 3)
 //!     d_k, d_g <- |s - v_k|, |s - v_g|
@@ -78,6 +80,23 @@
 //! is valid. Turn it off with `flip_coplanar: false`; results with and without it are in
 //! `bench/construct/results.md`.
 //!
+//! # Deviation: near-coplanar flips
+//!
+//! An NLD edge whose two triangles are not coplanar is also flipped, before any insertion,
+//! when [`ConstructOptions::flip_near_coplanar`] is on (default), `flip_coplanar` is on and
+//! `delta > 0` (the surface may move), and: the new edge is Delaunay with the `1e-8` margin,
+//! neither new triangle turns over against the old pair, the pair's smallest angle does not
+//! drop, the old edge's quarter points are within the guard of the new triangles, and the new
+//! edge's quarter points and the new triangles' centroids are within the guard of the *input*
+//! surface (measured with [`crate::metrics::SurfaceDistance`], built once, lazily). This is
+//! what stops the endless insertion the paper warns of in 3.2 ("in the case of narrow
+//! triangle appearance, it may repeat the vertex inserting operation endlessly") on needle
+//! fans around high-valence vertices, where insertions, collapses and the concentric shells
+//! did not: the 100k-face perturbed UV sphere went from 49 771 to 441 708 vertices (and
+//! stopped short with 92 314 NLD edges) to 49 771 vertices with 0 NLD edges. It also lowers the
+//! vertex count and raises the smallest angle on every shared mesh
+//! (`bench/construct/results.md`).
+//!
 //! # Shape guard
 //!
 //! A collapse moves the surface; `delta` alone bounds the move by `delta` (half an edge),
@@ -87,7 +106,8 @@
 //! old ones) and adds the error already accumulated by the vertices involved (each vertex
 //! carries an upper estimate of how far the surface around it has moved). A collapse that
 //! would push this beyond [`ConstructOptions::max_hausdorff_rel`] times the diagonal is
-//! refused and the edge is split instead (splits and coplanar flips do not move the surface).
+//! refused and the edge is split instead (splits and coplanar flips do not move the surface;
+//! a near-coplanar flip records its measured distance to the input at its four vertices).
 //!
 //! # Termination
 //!
@@ -161,6 +181,14 @@ pub struct ConstructOptions {
     /// on ordinary meshes, but it is what makes needle fans around high-valence vertices (the
     /// poles of a perturbed UV sphere) converge.
     pub always_shells: bool,
+    /// Also flip NLD edges whose two triangles are not coplanar when the flip moves the
+    /// surface by little: the move (points of each diagonal to the other pair of triangles),
+    /// accumulated per vertex like a collapse's, must stay within the shape guard
+    /// (`max_hausdorff_rel`), and the new edge must be Delaunay. Only with `flip_coplanar` and
+    /// a `delta > 0` (with `delta = 0` the surface must not move). Default on: it is what
+    /// makes the needle fans of perturbed UV spheres converge (see the module docs and
+    /// `docs/construction.md`). Counted in [`ConstructReport::near_coplanar_flips`].
+    pub flip_near_coplanar: bool,
 }
 
 impl Default for ConstructOptions {
@@ -174,6 +202,7 @@ impl Default for ConstructOptions {
             check_invariants: cfg!(debug_assertions),
             measure_hausdorff: true,
             always_shells: false,
+            flip_near_coplanar: true,
         }
     }
 }

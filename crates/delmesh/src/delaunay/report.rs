@@ -22,8 +22,12 @@ pub struct ConstructReport {
     pub insertions: usize,
     /// Narrow triangles collapsed (apex merged onto the split edge, paper section 3.2).
     pub collapses: usize,
-    /// Coplanar NLD edges flipped (a documented deviation: the surface is unchanged).
+    /// NLD edges flipped (a documented deviation): coplanar ones (the surface is unchanged)
+    /// plus the near-coplanar ones counted in `near_coplanar_flips`.
     pub flips: usize,
+    /// Of `flips`, those between non-coplanar triangles, taken because the flip moves the
+    /// surface by less than the shape guard (measured against the input surface).
+    pub near_coplanar_flips: usize,
     /// Entries taken off the queue, stale ones included.
     pub queue_pops: usize,
     /// NLD edges that could not be split: shorter than the split floor, degenerate triangles,
