@@ -21,7 +21,7 @@ cargo test --release -p delmesh --test delaunay_bench --no-run >/dev/null 2>&1
   echo "Produced by \`bench/construct/run.sh\` (\`SIZES=$sizes\`), i.e."
   echo "\`RAYON_NUM_THREADS=1 DELMESH_BENCH_SIZES=$sizes $cmd\`, on $(date -u +%Y-%m-%d), $(nproc) cores ($(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2 | xargs))."
   echo "Load average when started: $(cut -d' ' -f1-3 /proc/loadavg) (the machine is shared; times are wall-clock)."
-  echo "Default options: delta = 2 * mean edge * sin 15 deg, shape guard 5e-4 of the diagonal, coplanar flips on."
+  echo "Default options: delta = 2 * mean edge * sin 15 deg, shape guard 5e-4 of the diagonal, coplanar and near-coplanar flips on."
   echo "\`time\` is the construction alone; faces/s = input faces / time. Hausdorff is the symmetric"
   echo "distance to the input (delmesh::metrics::compare), in % of the bounding-box diagonal."
   echo "The Liu 2015 column is the vertex count of Liu et al.'s splitting as quoted in the issue."

@@ -780,16 +780,22 @@ pub(super) fn run(
         // triangles) and of the old pair.
         if near_flips {
             if let Some(dev) = flip_deviation(&q) {
-                let surface = surface.get_or_insert_with(|| SurfaceDistance::new(&input));
-                let mut out = 0.0f64;
-                for p in [
-                    q.k.lerp(q.g, 0.25),
-                    q.k.lerp(q.g, 0.5),
-                    q.k.lerp(q.g, 0.75),
-                    (q.k + q.i + q.g) / 3.0,
-                    (q.g + q.j + q.k) / 3.0,
-                ] {
-                    out = out.max(surface.distance_with_hint(p, &mut hint));
+                // The accumulated bound first (no query); only where it is exceeded is the
+                // input surface measured (the hierarchy is built on the first such flip).
+                let acc = vs.iter().map(|&v| track.err(v)).fold(0.0, f64::max);
+                let mut out = acc + dev;
+                if out > params.max_deviation && dev <= params.max_deviation {
+                    let surface = surface.get_or_insert_with(|| SurfaceDistance::new(&input));
+                    out = 0.0;
+                    for p in [
+                        q.k.lerp(q.g, 0.25),
+                        q.k.lerp(q.g, 0.5),
+                        q.k.lerp(q.g, 0.75),
+                        (q.k + q.i + q.g) / 3.0,
+                        (q.g + q.j + q.k) / 3.0,
+                    ] {
+                        out = out.max(surface.distance_with_hint(p, &mut hint));
+                    }
                 }
                 if out.max(dev) <= params.max_deviation && mesh.flip(e).is_ok() {
                     flips += 1;

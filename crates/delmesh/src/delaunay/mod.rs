@@ -128,8 +128,10 @@
 //! mesh's growth. Re-tests first use an `atan2`-free sign test (`sin(alpha + beta)` from cross
 //! and dot products) that proves most edges Delaunay; only the others get the exact angle sum,
 //! so the verdict is always that of [`crate::geom::is_nld`]. Measured on one core of a shared
-//! machine: about 3M input faces per second for a perturbed 100k-face sphere, 1.3-2M/s at 1M
-//! and 2M faces (`bench/construct/results.md`).
+//! machine: about 8M input faces per second for a perturbed 100k-face icosphere, 4M/s at 1M
+//! and 2M faces (`bench/construct/results.md`). A near-coplanar flip that exceeds the
+//! accumulated bound queries a bounding-volume hierarchy of the input (O(log n), built once,
+//! O(n log n), only when first needed).
 
 mod construct;
 pub mod insertion;
