@@ -512,7 +512,7 @@ fn fan_deviation(
     }
     let dist_to = |x: DVec3, fan: &[[DVec3; 3]]| {
         fan.iter()
-            .map(|t| (closest_point_on_triangle(x, t[0], t[1], t[2]) - x).length())
+            .map(|t| (crate::geom::closest_point_on_triangle(x, t[0], t[1], t[2]) - x).length())
             .fold(f64::INFINITY, f64::min)
     };
     let mut dev = dist_to(pv, new);
@@ -525,52 +525,6 @@ fn fan_deviation(
         dev = dev.max(dist_to(0.5 * (t[0] + t[2]), old));
     }
     (dev <= max_dev).then_some(dev)
-}
-
-/// The point of triangle `(a, b, c)` closest to `p` (Ericson, Real-Time Collision Detection,
-/// 5.1.5): Voronoi regions of the vertices, edges and face.
-pub(crate) fn closest_point_on_triangle(p: DVec3, a: DVec3, b: DVec3, c: DVec3) -> DVec3 {
-    let (ab, ac, ap) = (b - a, c - a, p - a);
-    let (d1, d2) = (ab.dot(ap), ac.dot(ap));
-    if d1 <= 0.0 && d2 <= 0.0 {
-        return a;
-    }
-    let bp = p - b;
-    let (d3, d4) = (ab.dot(bp), ac.dot(bp));
-    if d3 >= 0.0 && d4 <= d3 {
-        return b;
-    }
-    let vc = d1 * d4 - d3 * d2;
-    if vc <= 0.0 && d1 >= 0.0 && d3 <= 0.0 {
-        return a + ab * (d1 / (d1 - d3));
-    }
-    let cp = p - c;
-    let (d5, d6) = (ab.dot(cp), ac.dot(cp));
-    if d6 >= 0.0 && d5 <= d6 {
-        return c;
-    }
-    let vb = d5 * d2 - d1 * d6;
-    if vb <= 0.0 && d2 >= 0.0 && d6 <= 0.0 {
-        return a + ac * (d2 / (d2 - d6));
-    }
-    let va = d3 * d6 - d5 * d4;
-    if va <= 0.0 && (d4 - d3) >= 0.0 && (d5 - d6) >= 0.0 {
-        return b + (c - b) * ((d4 - d3) / ((d4 - d3) + (d5 - d6)));
-    }
-    let denom = va + vb + vc;
-    if denom.abs() < f64::MIN_POSITIVE {
-        // Degenerate triangle: fall back to the nearest vertex.
-        return [a, b, c]
-            .into_iter()
-            .min_by(|x, y| {
-                (*x - p)
-                    .length_squared()
-                    .total_cmp(&(*y - p).length_squared())
-            })
-            .unwrap_or(a);
-    }
-    let (v, w) = (vb / denom, vc / denom);
-    a + ab * v + ac * w
 }
 
 /// Pushes `e` if it is an interior NLD edge.
@@ -622,7 +576,7 @@ fn flip_deviation(q: &Quad) -> Option<f64> {
     }
     let dist = |x: DVec3, tris: &[[DVec3; 3]; 2]| {
         tris.iter()
-            .map(|t| (closest_point_on_triangle(x, t[0], t[1], t[2]) - x).length())
+            .map(|t| (crate::geom::closest_point_on_triangle(x, t[0], t[1], t[2]) - x).length())
             .fold(f64::INFINITY, f64::min)
     };
     let mut dev: f64 = 0.0;

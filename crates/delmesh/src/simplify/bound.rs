@@ -12,71 +12,8 @@
 
 use crate::geom::DVec3;
 
-/// The closest point to `p` on triangle (a, b, c) (Ericson, *Real-Time Collision Detection*,
-/// 5.1.5), robust to degenerate triangles.
-pub fn closest_point_on_triangle(p: DVec3, a: DVec3, b: DVec3, c: DVec3) -> DVec3 {
-    let ab = b - a;
-    let ac = c - a;
-    let ap = p - a;
-    let d1 = ab.dot(ap);
-    let d2 = ac.dot(ap);
-    if d1 <= 0.0 && d2 <= 0.0 {
-        return a;
-    }
-    let bp = p - b;
-    let d3 = ab.dot(bp);
-    let d4 = ac.dot(bp);
-    if d3 >= 0.0 && d4 <= d3 {
-        return b;
-    }
-    let vc = d1 * d4 - d3 * d2;
-    if vc <= 0.0 && d1 >= 0.0 && d3 <= 0.0 {
-        let v = d1 / (d1 - d3);
-        return a + v * ab;
-    }
-    let cp = p - c;
-    let d5 = ab.dot(cp);
-    let d6 = ac.dot(cp);
-    if d6 >= 0.0 && d5 <= d6 {
-        return c;
-    }
-    let vb = d5 * d2 - d1 * d6;
-    if vb <= 0.0 && d2 >= 0.0 && d6 <= 0.0 {
-        let w = d2 / (d2 - d6);
-        return a + w * ac;
-    }
-    let va = d3 * d6 - d5 * d4;
-    if va <= 0.0 && (d4 - d3) >= 0.0 && (d5 - d6) >= 0.0 {
-        let w = (d4 - d3) / ((d4 - d3) + (d5 - d6));
-        return b + w * (c - b);
-    }
-    let denom = va + vb + vc;
-    if denom == 0.0 || !denom.is_finite() {
-        // Degenerate triangle: the nearest of its three sides.
-        let s = |u: DVec3, w: DVec3| {
-            let d = w - u;
-            let l = d.length_squared();
-            let t = if l > 0.0 {
-                ((p - u).dot(d) / l).clamp(0.0, 1.0)
-            } else {
-                0.0
-            };
-            u + t * d
-        };
-        let cands = [s(a, b), s(b, c), s(c, a)];
-        return cands
-            .into_iter()
-            .min_by(|x, y| {
-                (*x - p)
-                    .length_squared()
-                    .total_cmp(&(*y - p).length_squared())
-            })
-            .unwrap_or(a);
-    }
-    let v = vb / denom;
-    let w = vc / denom;
-    a + ab * v + ac * w
-}
+/// The point of a triangle closest to a point (robust to slivers): the shared kernel.
+pub use crate::geom::closest_point_on_triangle;
 
 /// The distance from `p` to triangle (a, b, c).
 #[inline]
