@@ -246,6 +246,27 @@ pub(crate) fn insert_core(
     angle_target: Option<f64>,
     track: &mut Track,
 ) -> Result<Inserted, ConstructError> {
+    insert_or_collapse(mesh, e, params, angle_target, track, true, 0.0, &mut 0)?
+        .ok_or(ConstructError::Degenerate(e.0))
+}
+
+/// [`insert_core`], or with `split == false` its narrow-triangle collapse alone: `Ok(None)`
+/// (mesh untouched) where no apex is narrow or every collapse was refused. Lets the main loop
+/// give the paper's collapse precedence over the near-coplanar flip, which replaces only the
+/// split (paper 3.2 order: narrow -> collapse, otherwise the flip instead of a split).
+/// `angle_floor` (a sine) raises the collapse's "no worse than the split" angle rule, e.g. to
+/// the flip's smallest angle; `refused_out` receives the refusals when `Ok(None)` is returned.
+#[allow(clippy::too_many_arguments)] // private, two call sites
+fn insert_or_collapse(
+    mesh: &mut Mesh,
+    e: EdgeId,
+    params: &InsertParams,
+    angle_target: Option<f64>,
+    track: &mut Track,
+    split: bool,
+    angle_floor: f64,
+    refused_out: &mut usize,
+) -> Result<Option<Inserted>, ConstructError> {
     if !mesh.is_live_edge(e) {
         return Err(ConstructError::NotInterior(e.0));
     }
@@ -278,7 +299,7 @@ pub(crate) fn insert_core(
                     .clamp(1e-3, 1.0 - 1e-3)
             };
             // A collapse must not make the angles worse than the split it replaces.
-            let min_angle = q.split_min_angle(ins.t);
+            let min_angle = q.split_min_angle(ins.t).max(angle_floor);
             // Parameters along e.halfedge(0); the twin's base runs the other way.
             let t_k = if ng {
                 ins.t
@@ -313,30 +334,34 @@ pub(crate) fn insert_core(
                         refused += 1;
                     }
                 }
-                return Ok(Inserted {
+                return Ok(Some(Inserted {
                     vertex: p,
                     outcome,
                     t: if base == h { t } else { 1.0 - t },
                     choice: ins.choice,
                     deviation,
                     refused,
-                });
+                }));
             }
         }
+    }
+    if !split {
+        *refused_out = refused;
+        return Ok(None);
     }
     let s = mesh.split_edge(e, ins.t)?;
     let v = track.err(vi).max(track.err(vj));
     track.raise_err(s, v);
     track.count_split(vi);
     track.count_split(vj);
-    Ok(Inserted {
+    Ok(Some(Inserted {
         vertex: s,
         outcome: InsertOutcome::Split,
         t: ins.t,
         choice: ins.choice,
         deviation: 0.0,
         refused,
-    })
+    }))
 }
 
 /// Collapses the triangle left of `base` onto it: its apex merges with the point at `t` along
@@ -774,10 +799,11 @@ pub(super) fn run(
         }
         // Near-coplanar flip (deviation, docs/construction.md): where the paper's insertion
         // would refine a needle fan without end (3.2, "repeat the vertex inserting operation
-        // endlessly"), a flip fixes the edge with no new vertex. Taken when the new edge is
+        // endlessly"), a flip fixes the edge with no new vertex. Allowed when the new edge is
         // Delaunay, no smallest angle drops, and the new triangles stay within the guard of
         // the input surface (measured: the input's distance to sample points of the new
-        // triangles) and of the old pair.
+        // triangles) and of the old pair. `near` is the measured move of an allowed flip.
+        let mut near = None;
         if near_flips {
             if let Some(dev) = flip_deviation(&q) {
                 // The accumulated bound first (no query); only where it is exceeded is the
@@ -797,24 +823,54 @@ pub(super) fn run(
                         out = out.max(surface.distance_with_hint(p, &mut hint));
                     }
                 }
-                if out.max(dev) <= params.max_deviation && mesh.flip(e).is_ok() {
-                    flips += 1;
-                    near_flipped += 1;
-                    // The measured move is the error the guard carries on for later collapses.
-                    for &v in &vs {
-                        track.raise_err(v, out);
-                    }
-                    check(mesh, opts, edits + 1)?;
-                    let h = e.halfedge(0);
-                    for x in [h, h.twin()] {
-                        if mesh.face(x).is_some() {
-                            retest(mesh, &mut queue, mesh.next(x).edge());
-                            retest(mesh, &mut queue, mesh.prev(x).edge());
-                        }
-                    }
-                    retest(mesh, &mut queue, e);
-                    continue;
+                if out.max(dev) <= params.max_deviation {
+                    near = Some(out);
                 }
+            }
+        }
+        // Paper 3.2 order: a narrow apex is collapsed first; the flip stands in only for the
+        // split. Where a flip is allowed, the collapse must also be no worse in angles than
+        // the flip it pre-empts.
+        if let Some(out) = near {
+            let floor = sin_min_angle(q.k, q.i, q.g).min(sin_min_angle(q.g, q.j, q.k));
+            let mut refused = 0;
+            if let Ok(Some(done)) = insert_or_collapse(
+                mesh,
+                e,
+                &params,
+                angle_target,
+                &mut track,
+                false,
+                floor,
+                &mut refused,
+            ) {
+                guard_refusals += done.refused;
+                match done.outcome {
+                    InsertOutcome::CollapsedBoth => collapses += 2,
+                    _ => collapses += 1,
+                }
+                check(mesh, opts, insertions + collapses + flips)?;
+                retest_around(mesh, &mut queue, done.vertex);
+                continue;
+            }
+            guard_refusals += refused;
+            if mesh.flip(e).is_ok() {
+                flips += 1;
+                near_flipped += 1;
+                // The measured move is the error the guard carries on for later collapses.
+                for &v in &vs {
+                    track.raise_err(v, out);
+                }
+                check(mesh, opts, edits + 1)?;
+                let h = e.halfedge(0);
+                for x in [h, h.twin()] {
+                    if mesh.face(x).is_some() {
+                        retest(mesh, &mut queue, mesh.next(x).edge());
+                        retest(mesh, &mut queue, mesh.prev(x).edge());
+                    }
+                }
+                retest(mesh, &mut queue, e);
+                continue;
             }
         }
         if (q.j - q.i).length() < split_floor {
