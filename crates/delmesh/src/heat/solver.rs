@@ -114,15 +114,15 @@ pub struct HeatSolver {
     /// The gradients of the three hat functions, per triangle (constant inside it).
     grads: Vec<[DVec3; 3]>,
     areas: Vec<f64>,
-    heat_neumann: Llt<usize, f64>,
+    heat_neumann: HeatFactor,
     /// Neumann heat factors with time steps `t * 16^k`, k = 1.., built on first need (see
     /// [`HeatSolver::distance`] on underflow).
-    long_steps: Vec<OnceLock<Result<Llt<usize, f64>, HeatError>>>,
+    long_steps: Vec<OnceLock<Result<HeatFactor, HeatError>>>,
     symbolic: SymbolicLlt<usize>,
     lap: CotanLaplacian,
     is_isolated: Vec<bool>,
     timings: HeatTimings,
-    heat_dirichlet: Option<Llt<usize, f64>>,
+    heat_dirichlet: Option<HeatFactor>,
     poisson: Llt<usize, f64>,
     is_boundary_vertex: Vec<bool>,
     /// Connected component of each vertex (a vertex in no triangle is alone).
@@ -190,6 +190,55 @@ fn factor(
     })
 }
 
+/// The scaled heat matrices' largest entry is about `2^HEAT_SCALE_LOG2` (see [`HeatFactor`]).
+const HEAT_SCALE_LOG2: f64 = 600.0;
+
+/// A Cholesky factor of `s (M + t L)`, `s` a power of 4.
+///
+/// The factor of the heat matrix decays like the heat itself, `exp(-d / sqrt(t))` over `d`
+/// edges, so on a large mesh its supernodal updates run deep into the subnormal range, where
+/// floating-point arithmetic is many times slower: on a 1.3M-face icosphere the heat
+/// factorization took 6.3 s against 3.0 s for the Poisson one of the same pattern. Scaling the
+/// matrix so that its largest entry is about `2^600` lifts those values back into the normal
+/// range. Because `s = 4^k`, every product, quotient and square root of the factorization and
+/// of the solve (whose right-hand side is scaled by `s` too) is the unscaled one times an exact
+/// power of two: the results are bit for bit those without scaling wherever no value was
+/// subnormal, and more accurate where one was. Entries stay below `2^600` (a Cholesky factor of
+/// a positive definite matrix is bounded by the square root of its largest diagonal entry), far
+/// from overflow.
+struct HeatFactor {
+    llt: Llt<usize, f64>,
+    scale: f64,
+}
+
+impl HeatFactor {
+    fn new(
+        symbolic: &SymbolicLlt<usize>,
+        pattern: SymbolicSparseColMatRef<'_, usize>,
+        mut values: Vec<f64>,
+        matrix: &'static str,
+    ) -> Result<HeatFactor, HeatError> {
+        let max = values.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        // An even exponent, so that the factor scales by an exact power of two as well; at
+        // most 2^600, so that the scaled right-hand side (source weights) cannot overflow.
+        let k = if max > 0.0 && max.is_finite() {
+            ((HEAT_SCALE_LOG2 - max.log2().ceil()).clamp(-1000.0, HEAT_SCALE_LOG2) as i32) & !1
+        } else {
+            0
+        };
+        let scale = 2f64.powi(k);
+        values.iter_mut().for_each(|v| *v *= scale);
+        let llt = factor(symbolic, pattern, &values, matrix)?;
+        Ok(HeatFactor { llt, scale })
+    }
+
+    /// Solves `(M + t L) x = rhs` in place.
+    fn solve(&self, rhs: &mut [f64]) {
+        rhs.iter_mut().for_each(|v| *v *= self.scale);
+        HeatSolver::solve(&self.llt, rhs);
+    }
+}
+
 fn find(parent: &mut [u32], mut x: u32) -> u32 {
     while parent[x as usize] != x {
         let p = parent[parent[x as usize] as usize];
@@ -234,9 +283,13 @@ impl HeatSolver {
     ///   (e.g. from nearly degenerate triangles whose cotangents overflow).
     ///
     /// # Performance
-    /// One symbolic analysis (fill-reducing ordering) shared by both matrices, which have the
-    /// same pattern, then two or three numeric supernodal Cholesky factorizations (faer, on
-    /// rayon). Memory is that of the factors, roughly `O(V log V)` entries for a surface mesh.
+    /// One symbolic analysis (AMD ordering; faer picks the supernodal factorization for surface
+    /// meshes) shared by both matrices, which have the same pattern, then two or three numeric
+    /// supernodal Cholesky factorizations run side by side with `rayon::join` (each also
+    /// parallel inside faer). The heat matrices are scaled by a power of 4 first to keep their
+    /// factorization out of the slow subnormal range (see `HeatFactor`; results unchanged).
+    /// Memory is that of the factors, roughly `O(V log V)` entries for a surface mesh (77M
+    /// values, 0.6 GB, each, for 655k vertices).
     pub fn new(mesh: &IndexedMesh, opts: &HeatOptions) -> Result<HeatSolver, HeatError> {
         if !(opts.t_coef.is_finite() && opts.t_coef > 0.0) {
             return Err(HeatError::InvalidTimeCoefficient {
@@ -267,15 +320,7 @@ impl HeatSolver {
             .sum::<f64>()
             / used as f64;
 
-        let heat_values = heat_matrix(&lap, t, &is_isolated, None);
-        let heat_neumann = factor(&symbolic, pattern, &heat_values, "heat (M + tL)")?;
         let needs_dirichlet = opts.boundary != Boundary::Neumann && lap.boundary_edges > 0;
-        let heat_dirichlet = if needs_dirichlet {
-            let v = heat_matrix(&lap, t, &is_isolated, Some(&lap.is_boundary_vertex));
-            Some(factor(&symbolic, pattern, &v, "Dirichlet heat (M + tL)")?)
-        } else {
-            None
-        };
 
         // L is singular: the constants of each connected component are in its kernel, and a
         // Cholesky factorization needs a positive definite matrix. Shifting by eps I (eps tiny
@@ -297,7 +342,27 @@ impl HeatSolver {
                     })
             })
             .collect();
-        let poisson = factor(&symbolic, pattern, &poisson_values, "Poisson (L + eps I)")?;
+        // The factorizations are independent and share the symbolic analysis: run them side
+        // by side (each is itself parallel, but its supernodal tree leaves cores idle).
+        let (heat, poisson) = rayon::join(
+            || {
+                let neumann = || {
+                    let v = heat_matrix(&lap, t, &is_isolated, None);
+                    HeatFactor::new(&symbolic, pattern, v, "heat (M + tL)")
+                };
+                let dirichlet = || {
+                    needs_dirichlet.then(|| {
+                        let v = heat_matrix(&lap, t, &is_isolated, Some(&lap.is_boundary_vertex));
+                        HeatFactor::new(&symbolic, pattern, v, "Dirichlet heat (M + tL)")
+                    })
+                };
+                rayon::join(neumann, dirichlet)
+            },
+            || factor(&symbolic, pattern, &poisson_values, "Poisson (L + eps I)"),
+        );
+        let heat_neumann = heat.0?;
+        let heat_dirichlet = heat.1.transpose()?;
+        let poisson = poisson?;
         let factored = start.elapsed();
 
         let (grads, areas): (Vec<[DVec3; 3]>, Vec<f64>) = mesh
@@ -375,7 +440,7 @@ impl HeatSolver {
     }
 
     /// The Neumann heat factor with time step `t * 16^level`, factored on first use.
-    fn long_step(&self, level: usize) -> Result<&Llt<usize, f64>, HeatError> {
+    fn long_step(&self, level: usize) -> Result<&HeatFactor, HeatError> {
         let cell = &self.long_steps[level - 1];
         let llt = cell.get_or_init(|| {
             let n = self.n;
@@ -388,7 +453,7 @@ impl HeatSolver {
             );
             let t = self.t * 16f64.powi(level as i32);
             let values = heat_matrix(&self.lap, t, &self.is_isolated, None);
-            factor(&self.symbolic, pattern, &values, "long-step heat (M + tL)")
+            HeatFactor::new(&self.symbolic, pattern, values, "long-step heat (M + tL)")
         });
         llt.as_ref().map_err(Clone::clone)
     }
@@ -503,7 +568,7 @@ impl HeatSolver {
         let u = match use_dirichlet {
             None => {
                 let mut u = delta.clone();
-                Self::solve(&self.heat_neumann, &mut u);
+                self.heat_neumann.solve(&mut u);
                 u
             }
             Some((llt, average)) => {
@@ -512,10 +577,10 @@ impl HeatSolver {
                     .zip(&self.is_boundary_vertex)
                     .map(|(&d, &b)| if b { 0.0 } else { d })
                     .collect();
-                Self::solve(llt, &mut ud);
+                llt.solve(&mut ud);
                 if average {
                     let mut un = delta.clone();
-                    Self::solve(&self.heat_neumann, &mut un);
+                    self.heat_neumann.solve(&mut un);
                     un.iter().zip(&ud).map(|(a, b)| 0.5 * (a + b)).collect()
                 } else {
                     ud
@@ -566,7 +631,7 @@ impl HeatSolver {
         let mut level = 1;
         while !pending.is_empty() && level <= LONG_STEP_LEVELS {
             let mut ul = delta.clone();
-            Self::solve(self.long_step(level)?, &mut ul);
+            self.long_step(level)?.solve(&mut ul);
             pending.retain(|&f| {
                 let t = &self.triangles[f];
                 if underflowed(&ul, t) {
@@ -698,4 +763,49 @@ pub fn heat_distance(
     opts: &HeatOptions,
 ) -> Result<Vec<f64>, HeatError> {
     HeatSolver::new(mesh, opts)?.distance(sources)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The power-of-4 scaling of the heat factor changes no bit of a solve where nothing is
+    /// subnormal (an octahedron, scaled by far more than 1).
+    #[test]
+    fn scaled_heat_factor_solves_bit_for_bit_like_the_plain_one() {
+        let mesh = IndexedMesh {
+            positions: vec![
+                [1.0, 0.0, 0.0],
+                [-1.0, 0.0, 0.0],
+                [0.0, 1.0, 0.0],
+                [0.0, -1.0, 0.0],
+                [0.0, 0.0, 1.0],
+                [0.0, 0.0, -1.0],
+            ],
+            triangles: vec![
+                [0, 2, 4],
+                [2, 1, 4],
+                [1, 3, 4],
+                [3, 0, 4],
+                [2, 0, 5],
+                [1, 2, 5],
+                [3, 1, 5],
+                [0, 3, 5],
+            ],
+        };
+        let lap = cotan_laplacian(&mesh).expect("laplacian");
+        let n = lap.n_vertices;
+        let pattern = SymbolicSparseColMatRef::new_checked(n, n, &lap.col_ptr, None, &lap.row_idx);
+        let symbolic = SymbolicLlt::try_new(pattern, Side::Lower).expect("symbolic");
+        let t = 0.37 * lap.mean_edge_length.powi(2);
+        let values = heat_matrix(&lap, t, &vec![false; n], None);
+        let plain = factor(&symbolic, pattern, &values, "plain").expect("plain");
+        let scaled = HeatFactor::new(&symbolic, pattern, values, "scaled").expect("scaled");
+        assert!(scaled.scale > 1e100, "scale {}", scaled.scale);
+        let rhs = [1.0, 0.0, 0.3, 0.0, 0.0, 0.7];
+        let (mut a, mut b) = (rhs, rhs);
+        HeatSolver::solve(&plain, &mut a);
+        scaled.solve(&mut b);
+        assert_eq!(a.map(f64::to_bits), b.map(f64::to_bits), "{a:?} vs {b:?}");
+    }
 }
