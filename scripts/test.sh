@@ -4,6 +4,10 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
+if [ ! -d ../shared/meshes ]; then
+  echo "SKIP: ../shared/meshes is absent: the tests that read the public test meshes skip them"
+fi
+
 echo "== Rust tests"
 if cargo nextest --version >/dev/null 2>&1; then
   cargo nextest run --workspace --exclude delmesh-py --no-fail-fast
