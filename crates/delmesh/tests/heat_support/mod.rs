@@ -1,4 +1,5 @@
-//! Test meshes for the heat and render tests, built here until `delmesh::generate` lands.
+//! Test meshes for the heat and render tests: spheres from `delmesh::generate`, plus grids,
+//! strips and deliberately flipped edges made here.
 #![allow(dead_code)]
 
 use std::collections::HashMap;
@@ -8,75 +9,12 @@ use delmesh::IndexedMesh;
 /// An icosahedron subdivided `k` times (each triangle into four), projected on the sphere of
 /// radius `r` at the origin: `20 * 4^k` triangles, counter-clockwise from outside.
 pub fn icosphere(k: u32, r: f64) -> IndexedMesh {
-    let phi = (1.0 + 5f64.sqrt()) / 2.0;
-    let mut pos: Vec<[f64; 3]> = vec![
-        [-1.0, phi, 0.0],
-        [1.0, phi, 0.0],
-        [-1.0, -phi, 0.0],
-        [1.0, -phi, 0.0],
-        [0.0, -1.0, phi],
-        [0.0, 1.0, phi],
-        [0.0, -1.0, -phi],
-        [0.0, 1.0, -phi],
-        [phi, 0.0, -1.0],
-        [phi, 0.0, 1.0],
-        [-phi, 0.0, -1.0],
-        [-phi, 0.0, 1.0],
-    ];
-    let mut tris: Vec<[u32; 3]> = vec![
-        [0, 11, 5],
-        [0, 5, 1],
-        [0, 1, 7],
-        [0, 7, 10],
-        [0, 10, 11],
-        [1, 5, 9],
-        [5, 11, 4],
-        [11, 10, 2],
-        [10, 7, 6],
-        [7, 1, 8],
-        [3, 9, 4],
-        [3, 4, 2],
-        [3, 2, 6],
-        [3, 6, 8],
-        [3, 8, 9],
-        [4, 9, 5],
-        [2, 4, 11],
-        [6, 2, 10],
-        [8, 6, 7],
-        [9, 8, 1],
-    ];
-    let normalize = |p: [f64; 3]| {
-        let l = (p[0] * p[0] + p[1] * p[1] + p[2] * p[2]).sqrt();
-        [p[0] / l, p[1] / l, p[2] / l]
-    };
-    for p in &mut pos {
-        *p = normalize(*p);
+    // The library's generator, scaled: one sphere recipe for the whole project.
+    let mut mesh = delmesh::generate::icosphere(k);
+    for p in &mut mesh.positions {
+        *p = p.map(|c| c * r);
     }
-    for _ in 0..k {
-        let mut mid: HashMap<(u32, u32), u32> = HashMap::with_capacity(tris.len() * 3 / 2);
-        let mut next = Vec::with_capacity(tris.len() * 4);
-        let mut midpoint = |a: u32, b: u32, pos: &mut Vec<[f64; 3]>| {
-            *mid.entry((a.min(b), a.max(b))).or_insert_with(|| {
-                let (p, q) = (pos[a as usize], pos[b as usize]);
-                pos.push(normalize([p[0] + q[0], p[1] + q[1], p[2] + q[2]]));
-                (pos.len() - 1) as u32
-            })
-        };
-        for &[a, b, c] in &tris {
-            let ab = midpoint(a, b, &mut pos);
-            let bc = midpoint(b, c, &mut pos);
-            let ca = midpoint(c, a, &mut pos);
-            next.extend_from_slice(&[[a, ab, ca], [b, bc, ab], [c, ca, bc], [ab, bc, ca]]);
-        }
-        tris = next;
-    }
-    for p in &mut pos {
-        *p = [p[0] * r, p[1] * r, p[2] * r];
-    }
-    IndexedMesh {
-        positions: pos,
-        triangles: tris,
-    }
+    mesh
 }
 
 /// An `n x n`-cell grid on `[0, 1]^2` in the plane z = 0, each cell split along alternating
