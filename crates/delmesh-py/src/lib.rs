@@ -9,7 +9,7 @@ use delmesh::generate::{self, GenerateOptions, Kind};
 use delmesh::heat::{Boundary, HeatOptions, HeatSolver, Source};
 use delmesh::io::{self, WriteOptions};
 use delmesh::mesh::Mesh;
-use delmesh::metrics::{self, CompareOptions, Report};
+use delmesh::metrics::{CompareOptions, Report};
 use delmesh::render::{self, RenderError, RenderOptions};
 use delmesh::simplify::{SimplifyOptions, Target};
 use delmesh::soup::RepairOptions;
@@ -168,12 +168,7 @@ fn metrics_json(
         samples: samples.unwrap_or(defaults.samples),
         seed: seed.unwrap_or(defaults.seed),
     };
-    let report = py.detach(|| Report {
-        metrics: metrics::compute(&mesh),
-        comparison: reference
-            .as_ref()
-            .map(|r| metrics::compare(&mesh, r, &options)),
-    });
+    let report = py.detach(|| Report::new(&mesh, reference.as_ref(), &options));
     to_json(&report)
 }
 

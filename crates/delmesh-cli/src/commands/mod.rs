@@ -13,7 +13,7 @@ use std::process::ExitCode;
 use clap::{Args, Parser, Subcommand};
 use delmesh::generate::{self, GenerateOptions, Kind};
 use delmesh::io::{self, WriteOptions};
-use delmesh::metrics::{self, CompareOptions, Report};
+use delmesh::metrics::{CompareOptions, Report};
 use delmesh::soup::RepairOptions;
 use delmesh::{Error, IndexedMesh};
 
@@ -115,24 +115,12 @@ pub fn run(cli: Cli) -> Result<ExitCode, Error> {
             input,
         } => {
             let target = load(&mesh, &input)?;
-            let comparison = match reference {
-                Some(path) => {
-                    let reference = load(&path, &input)?;
-                    Some(metrics::compare(
-                        &target,
-                        &reference,
-                        &CompareOptions::default(),
-                    ))
-                }
+            let reference = match reference {
+                Some(path) => Some(load(&path, &input)?),
                 None => None,
             };
-            print_report(
-                &Report {
-                    metrics: metrics::compute(&target),
-                    comparison,
-                },
-                json,
-            );
+            let report = Report::new(&target, reference.as_ref(), &CompareOptions::default());
+            print_report(&report, json);
         }
         Command::Generate {
             kind,
