@@ -48,6 +48,7 @@ enum BoundaryArg {
 }
 
 pub fn run(args: HeatArgs) -> Result<ExitCode, Error> {
+    DistanceFormat::of(&args.output)?;
     let mesh = load(&args.input_path, &args.input)?;
     let mut sources: Vec<Source> = args.sources.iter().map(|&v| Source::Vertex(v)).collect();
     for p in &args.source_points {
@@ -83,6 +84,30 @@ pub fn run(args: HeatArgs) -> Result<ExitCode, Error> {
     Ok(ExitCode::SUCCESS)
 }
 
+/// The file kinds a distance field is written to.
+enum DistanceFormat {
+    Ply,
+    Csv,
+}
+
+impl DistanceFormat {
+    /// By extension; checked before any work, so a bad name fails fast.
+    fn of(path: &Path) -> Result<Self, Error> {
+        let ext = path
+            .extension()
+            .and_then(|e| e.to_str())
+            .map(str::to_ascii_lowercase);
+        match ext.as_deref() {
+            Some("ply") => Ok(Self::Ply),
+            Some("csv") => Ok(Self::Csv),
+            _ => Err(Error::Usage(format!(
+                "{}: the distance output must end in .ply or .csv",
+                path.display()
+            ))),
+        }
+    }
+}
+
 /// Writes per-vertex distances as PLY (with the mesh) or CSV, by the output's extension.
 pub(crate) fn write_distance(
     path: &Path,
@@ -96,25 +121,17 @@ pub(crate) fn write_distance(
         protected: vec![input.to_path_buf()],
         binary: true,
     };
-    let ext = path
-        .extension()
-        .and_then(|e| e.to_str())
-        .map(str::to_ascii_lowercase);
-    match ext.as_deref() {
-        Some("ply") => io::write_ply_with_scalar(path, mesh, "distance", distance, &options)?,
-        Some("csv") => io::write_atomic(path, &options, |w| {
+    match DistanceFormat::of(path)? {
+        DistanceFormat::Ply => {
+            io::write_ply_with_scalar(path, mesh, "distance", distance, &options)?
+        }
+        DistanceFormat::Csv => io::write_atomic(path, &options, |w| {
             writeln!(w, "vertex,x,y,z,distance")?;
             for (i, (p, d)) in mesh.positions.iter().zip(distance).enumerate() {
                 writeln!(w, "{i},{},{},{},{d}", p[0], p[1], p[2])?;
             }
             Ok(())
         })?,
-        _ => {
-            return Err(Error::Usage(format!(
-                "{}: the distance output must end in .ply or .csv",
-                path.display()
-            )))
-        }
     }
     Ok(())
 }
