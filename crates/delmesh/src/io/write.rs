@@ -190,7 +190,7 @@ fn canonical(path: &Path) -> Option<PathBuf> {
 }
 
 /// Writes any file the way meshes are written: into a temporary file beside `path`, synced,
-/// then renamed into place; refusing a protected path always and an existing one unless
+/// then renamed into place and the directory synced; refusing a protected path always and an existing one unless
 /// `opts.overwrite`. Reports, CSV files and pictures use it too.
 ///
 /// # Errors
@@ -254,5 +254,21 @@ pub fn write_atomic(
         } else {
             io(e.error)
         }
-    })
+    })?;
+    sync_dir(dir).map_err(io)
+}
+
+/// Makes the rename itself durable: on POSIX the new directory entry reaches the disk only when
+/// the directory is synced. Elsewhere (no directory handles) the rename is as durable as the OS
+/// makes it.
+fn sync_dir(dir: &Path) -> std::io::Result<()> {
+    #[cfg(unix)]
+    {
+        File::open(dir)?.sync_all()
+    }
+    #[cfg(not(unix))]
+    {
+        let _ = dir;
+        Ok(())
+    }
 }
