@@ -190,8 +190,8 @@ fn canonical(path: &Path) -> Option<PathBuf> {
 }
 
 /// Writes any file the way meshes are written: into a temporary file beside `path`, synced,
-/// then renamed into place and the directory synced; refusing a protected path always and an existing one unless
-/// `opts.overwrite`. Reports, CSV files and pictures use it too.
+/// then renamed into place and the directory synced; refusing a protected path always and an
+/// existing one unless `opts.overwrite`. Reports, CSV files and pictures use it too.
 ///
 /// # Errors
 /// [`WriteError::Protected`], [`WriteError::Exists`], or [`WriteError::Io`] naming the path.
