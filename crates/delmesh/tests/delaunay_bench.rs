@@ -8,7 +8,7 @@
 //! delta; `0` turns collapses off), `DELMESH_BENCH_SHARED` (`0` skips the shared meshes),
 //! `DELMESH_BENCH_COPLANAR` (the coplanar-flip tolerance in radians), `DELMESH_BENCH_KINDS`
 //! (comma-separated generator kinds, default `perturbed-icosphere`), `DELMESH_BENCH_SHELLS`
-//! (`1` sets `always_shells`).
+//! (`1` sets `always_shells`), `DELMESH_BENCH_SLIVERS` (`0` turns the sliver pass off).
 
 use delmesh::delaunay::{construct, ConstructOptions, ConstructReport, Delta};
 use delmesh::mesh::Mesh;
@@ -83,12 +83,13 @@ fn liu(name: &str) -> &'static str {
 fn row(name: &str, r: &ConstructReport, nld_check: usize) -> String {
     let fps = r.faces_in as f64 / (r.time_ms / 1e3).max(1e-9);
     format!(
-        "| {name} | {} | {} | {} | {} | {} | {} | {} / {} | {:.2} / {:.2} | {:.3} / {:.3} | {} | {:.1} | {:.2e} | {:.1} | {} |",
+        "| {name} | {} | {} | {} | {} | {} ({}) | {} | {} / {} | {:.2} / {:.2} | {:.3} / {:.3} | {} | {:.1} | {:.2e} | {:.1} | {} |",
         r.vertices_in,
         r.vertices_out,
         liu(name),
         r.insertions,
         r.collapses,
+        r.sliver_collapses,
         r.flips,
         r.nld_before,
         nld_check,
@@ -104,7 +105,7 @@ fn row(name: &str, r: &ConstructReport, nld_check: usize) -> String {
     )
 }
 
-const HEADER: &str = "| mesh | V in | V out | Liu 2015 V out | insertions | collapses | flips | NLD in / out | min angle in / out (deg) | % tris < 5 deg in / out | Hausdorff (% diag) | time (ms) | faces/s | max angle sum (deg) | stopped short |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|";
+const HEADER: &str = "| mesh | V in | V out | Liu 2015 V out | insertions | collapses (sliver pass) | flips | NLD in / out | min angle in / out (deg) | % tris < 5 deg in / out | Hausdorff (% diag) | time (ms) | faces/s | max angle sum (deg) | stopped short |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|";
 
 fn run_one(name: &str, input: &IndexedMesh, opts: &ConstructOptions, out: &mut Vec<String>) {
     let mut mesh = match Mesh::from_indexed(input) {
@@ -146,6 +147,7 @@ fn construct_benchmark() {
         coplanar_tolerance,
         delta,
         always_shells: std::env::var("DELMESH_BENCH_SHELLS").is_ok_and(|v| v == "1"),
+        collapse_slivers: std::env::var("DELMESH_BENCH_SLIVERS").map_or(true, |v| v != "0"),
         ..Default::default()
     };
     let mut rows = vec![HEADER.to_string()];

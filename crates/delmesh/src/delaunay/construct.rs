@@ -405,7 +405,7 @@ fn collapse_apex(
     let moves = track.moves(apex);
     let v = mesh.collapse_triangle(f, base, t).map_err(|_| ())?;
     track.spread(mesh, v, acc + dev);
-    track.set_moves(v, moves + 1);
+    track.set_moves(v, moves.saturating_add(1));
     Ok((v, dev))
 }
 
@@ -429,7 +429,7 @@ fn merge_into(
     let moves = track.moves(v).max(track.moves(p));
     let w = mesh.collapse_edge(h, target).ok()?;
     track.spread(mesh, w, acc + dev);
-    track.set_moves(w, moves + 1);
+    track.set_moves(w, moves.saturating_add(1));
     Some(dev)
 }
 
@@ -550,6 +550,94 @@ fn fan_deviation(
         dev = dev.max(dist_to(0.5 * (t[0] + t[2]), old));
     }
     (dev <= max_dev).then_some(dev)
+}
+
+/// A triangle with an angle under this (degrees) is a sliver for the sliver pass: the
+/// report's "triangles under 5 degrees".
+const SLIVER_DEG: f64 = 5.0;
+
+/// At most this many sliver passes, each followed by a re-run of the queue.
+const SLIVER_ROUNDS: usize = 4;
+
+/// The sine of the smallest angle of face `f`.
+fn face_sin_min(mesh: &Mesh, f: FaceId) -> f64 {
+    let [a, b, c] = mesh.face_positions(f);
+    sin_min_angle(a, b, c)
+}
+
+/// The sliver pass (paper 3.2's narrow-triangle collapse applied to the slivers left once the
+/// queue is empty; a reading, see the module docs): every triangle with an angle under
+/// [`SLIVER_DEG`], smallest first, whose shortest edge is no longer than `delta`, has that
+/// edge collapsed (one endpoint merges into the other, which does not move) when the usual
+/// collapse rules hold: not a boundary vertex, moved fewer than [`MAX_MOVES`] times, the
+/// mesh's checks, no triangle turned over, the shape guard, and every new triangle's smallest
+/// angle above the sliver's own (so the mesh's smallest angle never drops). The stars of the
+/// surviving vertices are re-queued; the caller drains the queue again. Each collapse removes
+/// a vertex, so a pass does at most `V` of them; at most `budget`. Returns the collapses.
+fn sliver_pass(
+    mesh: &mut Mesh,
+    params: &InsertParams,
+    track: &mut Track,
+    queue: &mut EdgeQueue,
+    budget: usize,
+) -> usize {
+    let sin_sliver = SLIVER_DEG.to_radians().sin();
+    let mut candidates: Vec<(f64, FaceId)> = mesh
+        .faces()
+        .map(|f| (face_sin_min(mesh, f), f))
+        .filter(|&(s, _)| s < sin_sliver)
+        .collect();
+    candidates.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let mut done = 0;
+    for (_, f) in candidates {
+        if done >= budget {
+            break;
+        }
+        if !mesh.is_live_face(f) {
+            continue;
+        }
+        let s = face_sin_min(mesh, f);
+        if s >= sin_sliver {
+            continue;
+        }
+        // Strictly better than the sliver removed: the smallest angle cannot drop.
+        if let Some(w) = collapse_short_edge(mesh, f, params, s * (1.0 + 1e-9), track) {
+            done += 1;
+            retest_around(mesh, queue, w);
+        }
+    }
+    done
+}
+
+/// The sliver pass's needle fix: the shortest edge of `f`, if at most `delta`, collapses
+/// (one endpoint merges into the other, which stays). Returns the surviving vertex.
+fn collapse_short_edge(
+    mesh: &mut Mesh,
+    f: FaceId,
+    params: &InsertParams,
+    floor: f64,
+    track: &mut Track,
+) -> Option<VertexId> {
+    let h = mesh
+        .face_halfedges(f)
+        .into_iter()
+        .min_by(|&x, &y| edge_len(mesh, x).total_cmp(&edge_len(mesh, y)))?;
+    if edge_len(mesh, h) > params.delta {
+        return None;
+    }
+    let (a, b) = (mesh.tail(h), mesh.head(h));
+    if merge_into(mesh, a, b, params, floor, track).is_some() {
+        Some(b)
+    } else if merge_into(mesh, b, a, params, floor, track).is_some() {
+        Some(a)
+    } else {
+        None
+    }
+}
+
+/// The length of the edge of `h`.
+fn edge_len(mesh: &Mesh, h: HalfedgeId) -> f64 {
+    (mesh.position(mesh.head(h)) - mesh.position(mesh.tail(h))).length()
 }
 
 /// Pushes `e` if it is an interior NLD edge.
@@ -711,111 +799,42 @@ pub(super) fn run(
     let mut surface: Option<SurfaceDistance> = None;
     let mut hint = QueryHint::default();
 
-    while let Some((e, _)) = queue.pop() {
-        pops += 1;
-        if pops % PROGRESS_EVERY == 0 {
-            progress(Progress {
-                pops,
-                queue_len: queue.len(),
-                vertices: mesh.n_vertices(),
-            });
-        }
-        let e = EdgeId(e);
-        if !mesh.is_live_edge(e) {
-            continue;
-        }
-        let Some(vs) = quad_vertices(mesh, e) else {
-            continue;
-        };
-        let q = quad_of(mesh, vs);
-        if !is_nld(q.angle_sum()) {
-            continue;
-        }
-        let edits = insertions + collapses + flips;
-        if edits >= max_edits {
-            stopped_short = Some(format!("edit budget of {max_edits} reached"));
-            break;
-        }
-        if opts.flip_coplanar && is_coplanar(&q, opts.coplanar_tolerance) && mesh.flip(e).is_ok() {
-            flips += 1;
-            check(mesh, opts, edits + 1)?;
-            // Only the flipped edge's two faces changed: their five edges are re-tested
-            // (O(1), not the valence of the quad's vertices, which on CAD fans is huge).
-            let h = e.halfedge(0);
-            for x in [h, h.twin()] {
-                if mesh.face(x).is_some() {
-                    retest(mesh, &mut queue, mesh.next(x).edge());
-                    retest(mesh, &mut queue, mesh.prev(x).edge());
-                }
+    let sliver_pass_on = opts.collapse_slivers && delta > 0.0;
+    let (mut round, mut sliver_collapses) = (0usize, 0usize);
+    loop {
+        while let Some((e, _)) = queue.pop() {
+            pops += 1;
+            if pops % PROGRESS_EVERY == 0 {
+                progress(Progress {
+                    pops,
+                    queue_len: queue.len(),
+                    vertices: mesh.n_vertices(),
+                });
             }
-            retest(mesh, &mut queue, e);
-            continue;
-        }
-        // Near-coplanar flip (deviation, docs/construction.md): where the paper's insertion
-        // would refine a needle fan without end (3.2, "repeat the vertex inserting operation
-        // endlessly"), a flip fixes the edge with no new vertex. Allowed when the new edge is
-        // Delaunay, no smallest angle drops, and the new triangles stay within the guard of
-        // the input surface (measured: the input's distance to sample points of the new
-        // triangles) and of the old pair. `near` is the measured move of an allowed flip.
-        let mut near = None;
-        if near_flips {
-            if let Some(dev) = flip_deviation(&q) {
-                // The accumulated bound first (no query); only where it is exceeded is the
-                // input surface measured (the hierarchy is built on the first such flip).
-                let acc = vs.iter().map(|&v| track.err(v)).fold(0.0, f64::max);
-                let mut out = acc + dev;
-                if out > params.max_deviation && dev <= params.max_deviation {
-                    let surface = surface.get_or_insert_with(|| SurfaceDistance::new(&input));
-                    out = 0.0;
-                    for p in [
-                        q.k.lerp(q.g, 0.25),
-                        q.k.lerp(q.g, 0.5),
-                        q.k.lerp(q.g, 0.75),
-                        (q.k + q.i + q.g) / 3.0,
-                        (q.g + q.j + q.k) / 3.0,
-                    ] {
-                        out = out.max(surface.distance_with_hint(p, &mut hint));
-                    }
-                }
-                if out.max(dev) <= params.max_deviation {
-                    near = Some(out);
-                }
-            }
-        }
-        // Paper 3.2 order: a narrow apex is collapsed first; the flip stands in only for the
-        // split. Where a flip is allowed, the collapse must also be no worse in angles than
-        // the flip it pre-empts.
-        if let Some(out) = near {
-            let floor = sin_min_angle(q.k, q.i, q.g).min(sin_min_angle(q.g, q.j, q.k));
-            let mut refused = 0;
-            if let Ok(Some(done)) = insert_or_collapse(
-                mesh,
-                e,
-                &params,
-                angle_target,
-                &mut track,
-                false,
-                floor,
-                &mut refused,
-            ) {
-                guard_refusals += done.refused;
-                match done.outcome {
-                    InsertOutcome::CollapsedBoth => collapses += 2,
-                    _ => collapses += 1,
-                }
-                check(mesh, opts, insertions + collapses + flips)?;
-                retest_around(mesh, &mut queue, done.vertex);
+            let e = EdgeId(e);
+            if !mesh.is_live_edge(e) {
                 continue;
             }
-            guard_refusals += refused;
-            if mesh.flip(e).is_ok() {
+            let Some(vs) = quad_vertices(mesh, e) else {
+                continue;
+            };
+            let q = quad_of(mesh, vs);
+            if !is_nld(q.angle_sum()) {
+                continue;
+            }
+            let edits = insertions + collapses + flips;
+            if edits >= max_edits {
+                stopped_short = Some(format!("edit budget of {max_edits} reached"));
+                break;
+            }
+            if opts.flip_coplanar
+                && is_coplanar(&q, opts.coplanar_tolerance)
+                && mesh.flip(e).is_ok()
+            {
                 flips += 1;
-                near_flipped += 1;
-                // The measured move is the error the guard carries on for later collapses.
-                for &v in &vs {
-                    track.raise_err(v, out);
-                }
                 check(mesh, opts, edits + 1)?;
+                // Only the flipped edge's two faces changed: their five edges are re-tested
+                // (O(1), not the valence of the quad's vertices, which on CAD fans is huge).
                 let h = e.halfedge(0);
                 for x in [h, h.twin()] {
                     if mesh.face(x).is_some() {
@@ -826,28 +845,118 @@ pub(super) fn run(
                 retest(mesh, &mut queue, e);
                 continue;
             }
+            // Near-coplanar flip (deviation, docs/construction.md): where the paper's insertion
+            // would refine a needle fan without end (3.2, "repeat the vertex inserting operation
+            // endlessly"), a flip fixes the edge with no new vertex. Allowed when the new edge is
+            // Delaunay, no smallest angle drops, and the new triangles stay within the guard of
+            // the input surface (measured: the input's distance to sample points of the new
+            // triangles) and of the old pair. `near` is the measured move of an allowed flip.
+            let mut near = None;
+            if near_flips {
+                if let Some(dev) = flip_deviation(&q) {
+                    // The accumulated bound first (no query); only where it is exceeded is the
+                    // input surface measured (the hierarchy is built on the first such flip).
+                    let acc = vs.iter().map(|&v| track.err(v)).fold(0.0, f64::max);
+                    let mut out = acc + dev;
+                    if out > params.max_deviation && dev <= params.max_deviation {
+                        let surface = surface.get_or_insert_with(|| SurfaceDistance::new(&input));
+                        out = 0.0;
+                        for p in [
+                            q.k.lerp(q.g, 0.25),
+                            q.k.lerp(q.g, 0.5),
+                            q.k.lerp(q.g, 0.75),
+                            (q.k + q.i + q.g) / 3.0,
+                            (q.g + q.j + q.k) / 3.0,
+                        ] {
+                            out = out.max(surface.distance_with_hint(p, &mut hint));
+                        }
+                    }
+                    if out.max(dev) <= params.max_deviation {
+                        near = Some(out);
+                    }
+                }
+            }
+            // Paper 3.2 order: a narrow apex is collapsed first; the flip stands in only for the
+            // split. Where a flip is allowed, the collapse must also be no worse in angles than
+            // the flip it pre-empts.
+            if let Some(out) = near {
+                let floor = sin_min_angle(q.k, q.i, q.g).min(sin_min_angle(q.g, q.j, q.k));
+                let mut refused = 0;
+                if let Ok(Some(done)) = insert_or_collapse(
+                    mesh,
+                    e,
+                    &params,
+                    angle_target,
+                    &mut track,
+                    false,
+                    floor,
+                    &mut refused,
+                ) {
+                    guard_refusals += done.refused;
+                    match done.outcome {
+                        InsertOutcome::CollapsedBoth => collapses += 2,
+                        _ => collapses += 1,
+                    }
+                    check(mesh, opts, insertions + collapses + flips)?;
+                    retest_around(mesh, &mut queue, done.vertex);
+                    continue;
+                }
+                guard_refusals += refused;
+                if mesh.flip(e).is_ok() {
+                    flips += 1;
+                    near_flipped += 1;
+                    // The measured move is the error the guard carries on for later collapses.
+                    for &v in &vs {
+                        track.raise_err(v, out);
+                    }
+                    check(mesh, opts, edits + 1)?;
+                    let h = e.halfedge(0);
+                    for x in [h, h.twin()] {
+                        if mesh.face(x).is_some() {
+                            retest(mesh, &mut queue, mesh.next(x).edge());
+                            retest(mesh, &mut queue, mesh.prev(x).edge());
+                        }
+                    }
+                    retest(mesh, &mut queue, e);
+                    continue;
+                }
+            }
+            if (q.j - q.i).length() < split_floor {
+                stuck += 1;
+                continue;
+            }
+            if insertions >= max_insertions {
+                stopped_short = Some(format!("insertion budget of {max_insertions} reached"));
+                break;
+            }
+            match insert_core(mesh, e, &params, angle_target, &mut track) {
+                Ok(done) => {
+                    guard_refusals += done.refused;
+                    match done.outcome {
+                        InsertOutcome::Split => insertions += 1,
+                        InsertOutcome::CollapsedOne => collapses += 1,
+                        InsertOutcome::CollapsedBoth => collapses += 2,
+                    }
+                    check(mesh, opts, insertions + collapses + flips)?;
+                    retest_around(mesh, &mut queue, done.vertex);
+                }
+                Err(ConstructError::Edit(_) | ConstructError::Degenerate(_)) => stuck += 1,
+                Err(other) => return Err(other),
+            }
         }
-        if (q.j - q.i).length() < split_floor {
-            stuck += 1;
-            continue;
-        }
-        if insertions >= max_insertions {
-            stopped_short = Some(format!("insertion budget of {max_insertions} reached"));
+        // The queue is empty (every edge Delaunay, or a bound hit): collapse the slivers left,
+        // then drain the queue again (a collapse may make edges of its star NLD). Bounded rounds.
+        if stopped_short.is_some() || !sliver_pass_on || round == SLIVER_ROUNDS {
             break;
         }
-        match insert_core(mesh, e, &params, angle_target, &mut track) {
-            Ok(done) => {
-                guard_refusals += done.refused;
-                match done.outcome {
-                    InsertOutcome::Split => insertions += 1,
-                    InsertOutcome::CollapsedOne => collapses += 1,
-                    InsertOutcome::CollapsedBoth => collapses += 2,
-                }
-                check(mesh, opts, insertions + collapses + flips)?;
-                retest_around(mesh, &mut queue, done.vertex);
-            }
-            Err(ConstructError::Edit(_) | ConstructError::Degenerate(_)) => stuck += 1,
-            Err(other) => return Err(other),
+        round += 1;
+        let budget = max_edits.saturating_sub(insertions + collapses + flips);
+        let n = sliver_pass(mesh, &params, &mut track, &mut queue, budget);
+        sliver_collapses += n;
+        collapses += n;
+        check(mesh, opts, insertions + collapses + flips)?;
+        if n == 0 {
+            break;
         }
     }
     let time_ms = t0.elapsed().as_secs_f64() * 1e3;
@@ -889,6 +998,7 @@ pub(super) fn run(
         collapses,
         flips,
         near_coplanar_flips: near_flipped,
+        sliver_collapses,
         queue_pops: pops,
         stuck,
         guard_refusals,

@@ -191,6 +191,12 @@ pub struct ConstructOptions {
     /// makes the needle fans of perturbed UV spheres converge (see the module docs and
     /// `docs/construction.md`). Counted in [`ConstructReport::near_coplanar_flips`].
     pub flip_near_coplanar: bool,
+    /// Once the queue is empty, collapse the short edge of every triangle with an angle under
+    /// 5 degrees whose short edge is at most `delta`, when the collapse keeps the shape guard
+    /// and raises the local smallest angle, then re-run the queue (at most 4 rounds; see the
+    /// module docs, "Sliver pass"). Only with `delta > 0`. Default on. Counted in
+    /// [`ConstructReport::sliver_collapses`].
+    pub collapse_slivers: bool,
 }
 
 impl Default for ConstructOptions {
@@ -205,6 +211,7 @@ impl Default for ConstructOptions {
             measure_hausdorff: true,
             always_shells: false,
             flip_near_coplanar: true,
+            collapse_slivers: true,
         }
     }
 }

@@ -28,6 +28,9 @@ pub struct ConstructReport {
     /// Of `flips`, those between non-coplanar triangles, taken because the flip moves the
     /// surface by less than the shape guard (measured against the input surface).
     pub near_coplanar_flips: usize,
+    /// Of `collapses`, those of the sliver pass run once the queue is empty
+    /// ([`super::ConstructOptions::collapse_slivers`]).
+    pub sliver_collapses: usize,
     /// Entries taken off the queue, stale ones included.
     pub queue_pops: usize,
     /// NLD edges that could not be split: shorter than the split floor, degenerate triangles,
