@@ -2,7 +2,8 @@
 //! under 5 degrees than the input on cross.stl and rounded_cube.stl), plus an ignored
 //! diagnostic that says what the slivers are and where they lie.
 
-use delmesh::delaunay::{construct, ConstructOptions};
+use delmesh::delaunay::{construct, ConstructOptions, ConstructReport, Delta};
+use delmesh::generate::{generate, GenerateOptions, Kind};
 use delmesh::geom::{angle_between, doubled_area_vector, triangle_angles, DVec3};
 use delmesh::mesh::Mesh;
 use delmesh::IndexedMesh;
@@ -34,6 +35,140 @@ fn shared(name: &str) -> Option<IndexedMesh> {
     };
     let (m, _) = delmesh::soup::repair(&soup, &opts).unwrap_or_else(|e| panic!("{name}: {e}"));
     Some(m)
+}
+
+/// NLD interior edges counted from the arrays alone.
+fn count_nld(m: &IndexedMesh) -> usize {
+    let mut apex: HashMap<(u32, u32), Vec<u32>> = HashMap::new();
+    for t in &m.triangles {
+        for c in 0..3 {
+            let (a, b, k) = (t[c], t[(c + 1) % 3], t[(c + 2) % 3]);
+            apex.entry((a.min(b), a.max(b))).or_default().push(k);
+        }
+    }
+    let p = |v: u32| DVec3::from_array(m.positions[v as usize]);
+    apex.iter()
+        .filter(|(_, ks)| ks.len() == 2)
+        .filter(|((a, b), ks)| {
+            delmesh::geom::is_nld(delmesh::geom::opposite_angle_sum(
+                p(*a),
+                p(*b),
+                p(ks[0]),
+                p(ks[1]),
+            ))
+        })
+        .count()
+}
+
+/// Construction with `opts`, checked: valid, complete, 0 NLD recounted, topology kept,
+/// Hausdorff within 0.1% of the diagonal.
+fn run(name: &str, input: &IndexedMesh, opts: &ConstructOptions) -> ConstructReport {
+    let mut m = Mesh::from_indexed(input).unwrap_or_else(|e| panic!("{name}: {e}"));
+    let chi = m.euler_characteristic();
+    let r = construct(&mut m, opts).unwrap_or_else(|e| panic!("{name}: {e}"));
+    eprintln!(
+        "{name}: {}; {} sliver collapses; under 5 deg {:.3}% -> {:.3}%; min angle {:.2} -> {:.2}",
+        r.summary(),
+        r.sliver_collapses,
+        100.0 * r.frac_below_5_before,
+        100.0 * r.frac_below_5_after,
+        r.min_angle_before_deg,
+        r.min_angle_after_deg
+    );
+    m.validate().unwrap_or_else(|e| panic!("{name}: {e}"));
+    assert!(r.is_complete(), "{name}: {}", r.summary());
+    assert_eq!(count_nld(&m.to_indexed()), 0, "{name}");
+    assert_eq!(m.euler_characteristic(), chi, "{name}");
+    let h = r.hausdorff_rel.expect("measured by default");
+    assert!(h <= 1e-3, "{name}: Hausdorff {h}");
+    r
+}
+
+fn defaults() -> ConstructOptions {
+    ConstructOptions {
+        check_invariants: false,
+        ..Default::default()
+    }
+}
+
+/// Issue 3's goal on the CAD-like shared meshes: fewer triangles under 5 degrees than the
+/// input, at most twice the input vertices, fewer vertices than Liu 2015's splitting, and a
+/// smallest angle no worse.
+#[test]
+fn cad_like_shared_meshes_lose_slivers() {
+    // (file, Liu 2015's output vertex count from the issue)
+    for (name, liu) in [("cross.stl", 12541), ("rounded_cube.stl", 31833)] {
+        let Some(input) = shared(name) else { continue };
+        let r = run(name, &input, &defaults());
+        assert!(
+            r.frac_below_5_after < r.frac_below_5_before,
+            "{name}: {} -> {} of triangles under 5 degrees",
+            r.frac_below_5_before,
+            r.frac_below_5_after
+        );
+        assert!(r.sliver_collapses > 0, "{name}: {}", r.summary());
+        assert!(
+            r.vertices_out <= 2 * r.vertices_in,
+            "{name}: {}",
+            r.summary()
+        );
+        assert!(r.vertices_out < liu, "{name}: {}", r.summary());
+        assert!(r.min_angle_after_deg >= r.min_angle_before_deg, "{name}");
+    }
+}
+
+/// The sliver pass on a generated mesh (no shared files needed): a UV sphere is already
+/// Delaunay, and its pole needles are collapsed without the smallest angle dropping; with the
+/// pass off, or in exact mode, nothing is collapsed.
+#[test]
+fn sliver_pass_collapses_uv_sphere_pole_needles() {
+    let input = generate(
+        Kind::UvSphere,
+        &GenerateOptions {
+            faces: 5000,
+            ..Default::default()
+        },
+    );
+    let r = run("uv sphere 5k", &input, &defaults());
+    assert!(r.sliver_collapses > 0, "{}", r.summary());
+    assert_eq!(r.collapses, r.sliver_collapses, "{}", r.summary());
+    assert!(r.vertices_out < r.vertices_in);
+    assert!(r.frac_below_5_after < r.frac_below_5_before);
+    assert!(r.min_angle_after_deg >= r.min_angle_before_deg);
+    for opts in [
+        ConstructOptions {
+            collapse_slivers: false,
+            ..defaults()
+        },
+        ConstructOptions {
+            delta: Delta::Absolute(0.0),
+            ..defaults()
+        },
+    ] {
+        let r = run("uv sphere 5k, no pass", &input, &opts);
+        assert_eq!(r.sliver_collapses, 0);
+        assert_eq!(r.vertices_out, r.vertices_in);
+        assert_eq!(r.frac_below_5_after, r.frac_below_5_before);
+    }
+}
+
+/// The shape guard holds as measured (symmetric Hausdorff, sampled by `metrics::compare`) on
+/// the 4k-face perturbed UV sphere, where it used to overshoot (5.65e-4 for a 5e-4 guard)
+/// before near-coplanar flips sampled the point where the two diagonals pass each other.
+#[test]
+fn near_coplanar_flip_guard_holds_on_perturbed_uv_sphere() {
+    let input = generate(
+        Kind::PerturbedUvSphere,
+        &GenerateOptions {
+            faces: 4000,
+            ..Default::default()
+        },
+    );
+    let opts = defaults();
+    let r = run("perturbed uv sphere 4k", &input, &opts);
+    assert!(r.near_coplanar_flips > 0);
+    let h = r.hausdorff_rel.expect("measured");
+    assert!(h <= opts.max_hausdorff_rel, "Hausdorff {h} over the guard");
 }
 
 /// One sliver (a triangle with an angle under 5 degrees) and its surroundings.
@@ -173,5 +308,73 @@ fn diagnose_slivers() {
             r.min_angle_after_deg
         );
         describe(&format!("{name} output"), &m.to_indexed(), mean);
+    }
+}
+
+/// The largest distance from `from` to the surface `to`, sampled on a barycentric grid of
+/// every triangle (`n` steps per edge; vertices, edge points and interior points).
+fn one_sided(from: &IndexedMesh, to: &IndexedMesh, n: usize) -> f64 {
+    let surface = delmesh::metrics::SurfaceDistance::new(to);
+    let p = |v: u32| DVec3::from_array(from.positions[v as usize]);
+    let mut worst: f64 = 0.0;
+    for t in &from.triangles {
+        let (a, b, c) = (p(t[0]), p(t[1]), p(t[2]));
+        for i in 0..=n {
+            for j in 0..=n - i {
+                let (u, v) = (i as f64 / n as f64, j as f64 / n as f64);
+                worst = worst.max(surface.distance(a + (b - a) * u + (c - a) * v));
+            }
+        }
+    }
+    worst
+}
+
+/// Which direction of the Hausdorff distance exceeds the shape guard on the 4k-face perturbed
+/// UV sphere (issue 3), with the construction's passes turned off one at a time.
+/// `cargo test -p delmesh --test delaunay_slivers -- --ignored --nocapture`
+#[test]
+#[ignore]
+fn diagnose_guard_directions() {
+    let input = generate(
+        Kind::PerturbedUvSphere,
+        &GenerateOptions {
+            faces: 4000,
+            ..Default::default()
+        },
+    );
+    let base = ConstructOptions {
+        check_invariants: false,
+        ..Default::default()
+    };
+    for (label, opts) in [
+        ("default", base.clone()),
+        (
+            "no sliver pass",
+            ConstructOptions {
+                collapse_slivers: false,
+                ..base.clone()
+            },
+        ),
+        (
+            "no near-coplanar flips",
+            ConstructOptions {
+                flip_near_coplanar: false,
+                ..base.clone()
+            },
+        ),
+    ] {
+        let mut m = Mesh::from_indexed(&input).expect("valid");
+        let r = construct(&mut m, &opts).expect("runs");
+        let out = m.to_indexed();
+        let diag = m.bounding_box_diagonal();
+        eprintln!(
+            "{label}: {}; output->input {:.3e} / {:.3e}, input->output {:.3e} / {:.3e} of the diagonal (sampled on a 3-step / 12-step barycentric grid); guard estimate {:.3e}",
+            r.summary(),
+            one_sided(&out, &input, 3) / diag,
+            one_sided(&out, &input, 12) / diag,
+            one_sided(&input, &out, 3) / diag,
+            one_sided(&input, &out, 12) / diag,
+            r.guard_error_rel
+        );
     }
 }

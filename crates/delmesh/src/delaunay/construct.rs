@@ -666,7 +666,7 @@ fn retest_around(mesh: &Mesh, queue: &mut EdgeQueue, v: VertexId) {
 /// the old triangles and from points of the old edge to the new ones.
 fn flip_deviation(q: &Quad) -> Option<f64> {
     let n = doubled_area_vector(q.i, q.j, q.k) + doubled_area_vector(q.j, q.i, q.g);
-    let (a, b) = ([q.k, q.i, q.g], [q.g, q.j, q.k]);
+    let [a, b] = flipped_pair(q);
     if doubled_area_vector(a[0], a[1], a[2]).dot(n) <= 0.0
         || doubled_area_vector(b[0], b[1], b[2]).dot(n) <= 0.0
     {
@@ -687,17 +687,43 @@ fn flip_deviation(q: &Quad) -> Option<f64> {
     if smallest(&new) < smallest(&old) {
         return None;
     }
-    let dist = |x: DVec3, tris: &[[DVec3; 3]; 2]| {
-        tris.iter()
-            .map(|t| (crate::geom::closest_point_on_triangle(x, t[0], t[1], t[2]) - x).length())
-            .fold(f64::INFINITY, f64::min)
-    };
-    let mut dev: f64 = 0.0;
+    // The two surfaces are farthest apart where the diagonals pass each other: those two
+    // points are sampled besides the quarter points.
+    let (on_ij, on_kg) = closest_between_segments(q.i, q.j, q.k, q.g);
+    let mut dev = dist_to_pair(on_kg, &old).max(dist_to_pair(on_ij, &new));
     for s in [0.25, 0.5, 0.75] {
-        dev = dev.max(dist(q.k.lerp(q.g, s), &old));
-        dev = dev.max(dist(q.i.lerp(q.j, s), &new));
+        dev = dev.max(dist_to_pair(q.k.lerp(q.g, s), &old));
+        dev = dev.max(dist_to_pair(q.i.lerp(q.j, s), &new));
     }
     dev.is_finite().then_some(dev)
+}
+
+/// The closest points of segments `(a0, a1)` and `(b0, b1)`: one on each (midpoints for
+/// parallel or degenerate segments).
+fn closest_between_segments(a0: DVec3, a1: DVec3, b0: DVec3, b1: DVec3) -> (DVec3, DVec3) {
+    let (d1, d2, r) = (a1 - a0, b1 - b0, a0 - b0);
+    let (a, e, f) = (d1.dot(d1), d2.dot(d2), d2.dot(r));
+    let (b, c) = (d1.dot(d2), d1.dot(r));
+    let denom = a * e - b * b;
+    if !(a > 0.0 && e > 0.0 && denom > 1e-12 * a * e) {
+        return (a0.lerp(a1, 0.5), b0.lerp(b1, 0.5));
+    }
+    let s = ((b * f - c * e) / denom).clamp(0.0, 1.0);
+    let t = ((b * s + f) / e).clamp(0.0, 1.0);
+    let s = ((b * t - c) / a).clamp(0.0, 1.0);
+    (a0.lerp(a1, s), b0.lerp(b1, t))
+}
+
+/// The two triangles of `q` after flipping its edge: `(k, i, g)` and `(g, j, k)`.
+fn flipped_pair(q: &Quad) -> [[DVec3; 3]; 2] {
+    [[q.k, q.i, q.g], [q.g, q.j, q.k]]
+}
+
+/// The distance from `x` to the nearer of two triangles.
+fn dist_to_pair(x: DVec3, tris: &[[DVec3; 3]; 2]) -> f64 {
+    tris.iter()
+        .map(|t| (crate::geom::closest_point_on_triangle(x, t[0], t[1], t[2]) - x).length())
+        .fold(f64::INFINITY, f64::min)
 }
 
 /// Whether the two triangles of `q` are coplanar (and not folded onto each other).
@@ -861,7 +887,9 @@ pub(super) fn run(
                     if out > params.max_deviation && dev <= params.max_deviation {
                         let surface = surface.get_or_insert_with(|| SurfaceDistance::new(&input));
                         out = 0.0;
+                        let (on_ij, on_kg) = closest_between_segments(q.i, q.j, q.k, q.g);
                         for p in [
+                            on_kg,
                             q.k.lerp(q.g, 0.25),
                             q.k.lerp(q.g, 0.5),
                             q.k.lerp(q.g, 0.75),
@@ -869,6 +897,16 @@ pub(super) fn run(
                             (q.g + q.j + q.k) / 3.0,
                         ] {
                             out = out.max(surface.distance_with_hint(p, &mut hint));
+                        }
+                        // The other direction (two-sided guard): the input points nearest
+                        // the removed edge, measured against the new pair (an upper bound
+                        // on their distance to the new surface).
+                        let pair = flipped_pair(&q);
+                        for x in [on_ij, q.i.lerp(q.j, 0.25), q.i.lerp(q.j, 0.75)] {
+                            out = match surface.closest_point(x) {
+                                Some((y, _, _)) => out.max(dist_to_pair(y, &pair)),
+                                None => f64::INFINITY,
+                            };
                         }
                     }
                     if out.max(dev) <= params.max_deviation {
