@@ -25,6 +25,12 @@
 //!     -- a refused collapse falls back to the split
 //!     else: split e_ij at s
 //!     push every NLD edge of the surviving vertex's star and link D(v)
+//! once Q is empty (at most 4 rounds; the sliver pass, a reading of 3.2):
+//!     for every triangle with an angle under 5 deg, smallest angle first:
+//!         if its shortest edge is <= delta: merge one endpoint into the other, if the
+//!         collapse rules and the shape guard hold and every new triangle's smallest angle
+//!         is above the sliver's; push the survivor's star and link
+//!     if nothing was collapsed: stop; else run the loop above again
 //! ```
 //!
 //! # Readings of the paper (where it is vague)
@@ -71,6 +77,35 @@
 //!   create interior vertices. So the boundary, its loops and the Euler characteristic are
 //!   unchanged.
 //!
+//! # Reading: the sliver pass (3.2)
+//!
+//! Section 3.2 removes narrow triangles only where an insertion is about to happen: an apex
+//! within `delta` of the insertion point on an NLD edge. A sliver next to no NLD edge, or
+//! whose NLD edge a flip fixed first, is left alone; on `rounded_cube.stl` every one of its
+//! 117 NLD edges is fixed by a flip, so the construction used to leave its 20.9% of triangles
+//! under 5 degrees untouched. All its slivers lie on the creases where the cube's faces meet
+//! the sphere (a dihedral of 30-60 degrees at one of their edges, none on a flat patch): 228
+//! needles whose short edge is a crease segment (276 slivers have an edge under 0.05 of the
+//! mean edge) and 108 caps whose long edge is flat. The sliver pass applies the paper's
+//! collapse with the same control factor to them once the queue is empty: every triangle
+//! with an angle under 5 degrees (the report's sliver measure) whose **shortest edge is at
+//! most `delta`** has that edge collapsed, one endpoint merging into the other (which does not
+//! move, so a crease vertex stays on the crease), under every rule of a construction collapse
+//! (not a boundary vertex, at most two moves per vertex, link condition, no triangle turned
+//! over, the shape guard with its accumulated error) and one more: **every new triangle's
+//! smallest angle is above the sliver's**, so the mesh's smallest angle never drops. The
+//! stars and links of the survivors are re-queued and the queue is drained again (a collapse
+//! can make an edge NLD). Caps onto their feet (the paper's `collapseTriangle`) were tried as
+//! a second step: on rounded_cube.stl every one was refused by the shape guard (their
+//! neighbourhoods had already used 0.8-0.98 of it) and, tried first, they used up the guard
+//! the edge collapses need (14.3% left instead of 5.5%, measured before the crossing-point
+//! sampling of the near-coplanar flips below), so the pass collapses edges only.
+//! Measured (`bench/construct/results.md`): rounded_cube.stl 20.9% -> 8.8% under 5 degrees with
+//! 684 vertices instead of 804, cross.stl 31.0% -> 5.9% (7.0% without the pass), the UV
+//! spheres' pole needles collapsed
+//! too (99k faces: 5.1% -> 0.24%, minimum angle 1.14 -> 2.27 degrees); it collapses nothing on
+//! the smooth shared meshes. Off with `collapse_slivers: false`; never with `delta = 0`.
+//!
 //! # Deviation: coplanar flips
 //!
 //! An NLD edge whose two triangles are coplanar (normals within
@@ -88,7 +123,13 @@
 //! neither new triangle turns over against the old pair, the pair's smallest angle does not
 //! drop, the old edge's quarter points are within the guard of the new triangles, and the new
 //! edge's quarter points and the new triangles' centroids are within the guard of the *input*
-//! surface (measured with [`crate::metrics::SurfaceDistance`], built once, lazily). This is
+//! surface (measured with [`crate::metrics::SurfaceDistance`], built once, lazily). Both the
+//! flip's own move and the measurement also sample the two points where the diagonals pass
+//! each other (where the old and the new pair are farthest apart), and the measurement is
+//! two-sided: the input points nearest the old edge are measured against the new pair too.
+//! Without the crossing points the 4k-face perturbed UV sphere overshot the guard (measured
+//! Hausdorff 5.65e-4 of the diagonal for a 5e-4 guard, in both directions alike, so the cause
+//! was the sampling, not the one-sidedness); with them it is 4.87e-4. This is
 //! what stops the endless insertion the paper warns of in 3.2 ("in the case of narrow
 //! triangle appearance, it may repeat the vertex inserting operation endlessly") on needle
 //! fans around high-valence vertices, where insertions, collapses and the concentric shells
@@ -108,6 +149,9 @@
 //! would push this beyond [`ConstructOptions::max_hausdorff_rel`] times the diagonal is
 //! refused and the edge is split instead (splits and coplanar flips do not move the surface;
 //! a near-coplanar flip records its measured distance to the input at its four vertices).
+//! The estimates are sampled, not exact bounds: with near-coplanar flips off, the collapses
+//! of the 4k-face perturbed UV sphere alone end at a measured 5.16e-4 of the diagonal for a
+//! 5e-4 guard. That is why the default guard is half of the 0.1% goal.
 //!
 //! # Termination
 //!
@@ -115,6 +159,8 @@
 //! - All edits together are bounded by `2 * max_insertions + 4 E` (flips and collapses
 //!   included; collapses are also bounded by two per vertex); queue pushes are at most a
 //!   constant per edit (the valence-bounded star and link), so pops are bounded too.
+//! - The sliver pass runs at most 4 times; each run visits the slivers found at its start
+//!   once, and each collapse removes a vertex; its collapses count against the edit budget.
 //! - An edge shorter than the split floor (`1e-3 * ` the shortest input edge, and at least
 //!   `1e-9 *` the diagonal) is never split.
 //!
@@ -128,10 +174,15 @@
 //! mesh's growth. Re-tests first use an `atan2`-free sign test (`sin(alpha + beta)` from cross
 //! and dot products) that proves most edges Delaunay; only the others get the exact angle sum,
 //! so the verdict is always that of [`crate::geom::is_nld`]. Measured on one core of a shared
-//! machine: about 8M input faces per second for a perturbed 100k-face icosphere, 4M/s at 1M
-//! and 2M faces (`bench/construct/results.md`). A near-coplanar flip that exceeds the
+//! machine (`bench/construct/results.md`, `docs/construction.md`): 31 ms, 0.35 s and 0.75 s
+//! for perturbed icospheres of 100k, 1M and 2M faces (3.3M, 2.8M and 2.7M input faces per
+//! second; time / (n log2 n) 18.3, 17.7 and 17.8 ns) on a quiet machine; 2-3 times that, and
+//! noisy, under a load of 4. A near-coplanar flip that exceeds the
 //! accumulated bound queries a bounding-volume hierarchy of the input (O(log n), built once,
-//! O(n log n), only when first needed).
+//! O(n log n), only when first needed). The sliver pass costs one O(n) scan and a sort of the
+//! slivers per round; a collapse into a vertex of valence `d` costs O(d) (the link
+//! condition), which on the 100k-face `cad-box-with-hole` (fans of valence 25 000) makes it
+//! most of the time.
 
 mod construct;
 pub mod insertion;
