@@ -1069,3 +1069,51 @@ fn hausdorff_rel(
     let c = crate::metrics::compare(output, input, &crate::metrics::CompareOptions::default());
     (diag > 0.0 && c.hausdorff.is_finite()).then(|| c.hausdorff / diag)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn closest_points_of_skew_and_parallel_segments() {
+        let (p, q) = closest_between_segments(
+            DVec3::ZERO,
+            DVec3::new(2.0, 0.0, 0.0),
+            DVec3::new(1.5, -1.0, 1.0),
+            DVec3::new(1.5, 3.0, 1.0),
+        );
+        assert!((p - DVec3::new(1.5, 0.0, 0.0)).length() < 1e-12, "{p}");
+        assert!((q - DVec3::new(1.5, 0.0, 1.0)).length() < 1e-12, "{q}");
+        // The closest point of the second segment lies past the first one's end: clamped.
+        let (p, q) = closest_between_segments(
+            DVec3::ZERO,
+            DVec3::new(1.0, 0.0, 0.0),
+            DVec3::new(3.0, -1.0, 1.0),
+            DVec3::new(3.0, 1.0, 1.0),
+        );
+        assert!((p - DVec3::new(1.0, 0.0, 0.0)).length() < 1e-12, "{p}");
+        assert!((q - DVec3::new(3.0, 0.0, 1.0)).length() < 1e-12, "{q}");
+        // Parallel: the midpoints.
+        let (p, q) = closest_between_segments(DVec3::ZERO, DVec3::X, DVec3::Y, DVec3::Y + DVec3::X);
+        assert_eq!((p, q), (DVec3::X * 0.5, DVec3::Y + DVec3::X * 0.5));
+    }
+
+    /// A folded quad: the flip's move must count the gap between the two diagonals where they
+    /// pass each other, not only at the quarter points.
+    #[test]
+    fn flip_deviation_sees_the_gap_between_the_diagonals() {
+        // Diagonal i-j along x at z = 0, k and g at z = h: the new diagonal k-g passes i-j a
+        // height h above it at a third of its length; its quarter points are only about
+        // 0.75 h from the old pair.
+        let h = 0.05;
+        let q = Quad {
+            i: DVec3::ZERO,
+            j: DVec3::new(1.0, 0.0, 0.0),
+            k: DVec3::new(0.3, 0.2, h),
+            g: DVec3::new(0.3, -0.4, h),
+        };
+        assert!(is_nld(q.angle_sum()));
+        let dev = flip_deviation(&q).expect("the flip is wanted");
+        assert!(dev >= 0.95 * h, "{dev}");
+    }
+}
