@@ -2,8 +2,10 @@
 //! `cargo test --release -p delmesh --test simplify_bench_large -- --ignored --nocapture`.
 //! Generates a perturbed icosphere of about `DELMESH_BENCH_FACES` faces (default 1,000,000),
 //! simplifies it to `DELMESH_BENCH_RATIO` (default 0.1) of its vertices and prints one
-//! `LARGE {json}` line (faces, times, faces/s, report). With `DELMESH_BENCH_OUT=dir` it writes
-//! the input as `dir/large.off` so that the QEM tools run on the same mesh.
+//! `LARGE {json}` line per mode (faces, times, faces/s, report). `DELMESH_BENCH_MODES` chooses
+//! the modes: `eager` (the default options), `lazy` (`lazy_rekey`) or `both` (the default).
+//! With `DELMESH_BENCH_OUT=dir` it writes the input as `dir/large.off` so that the QEM tools run
+//! on the same mesh.
 
 use delmesh::generate::{generate, GenerateOptions, Kind};
 use delmesh::mesh::Mesh;
@@ -32,7 +34,12 @@ fn bench_large() {
     if let Ok(d) = std::env::var("DELMESH_BENCH_OUT") {
         write_off(&input, &format!("{d}/large.off"));
     }
-    for lazy_rekey in [false, true] {
+    let modes: &[bool] = match std::env::var("DELMESH_BENCH_MODES").as_deref() {
+        Ok("eager") => &[false],
+        Ok("lazy") => &[true],
+        _ => &[false, true],
+    };
+    for &lazy_rekey in modes {
         let t0 = Instant::now();
         let mut mesh = Mesh::from_indexed(&input).expect("generated mesh builds");
         let build_ms = t0.elapsed().as_secs_f64() * 1e3;

@@ -23,8 +23,165 @@ pub fn point_triangle_distance(p: DVec3, t: [DVec3; 3]) -> f64 {
 
 /// The local move of replacing the star of `center` (cone over `ring`) by `patch`: the larger
 /// of the distance from `center` to the patch and the largest distance from a patch sample
-/// (centroid, edge midpoints) to the star. See the [module docs](self).
+/// (centroid, diagonal midpoints) to the star. See the [module docs](self).
+///
+/// # Performance
+///
+/// `O(|S| |P|)` point-triangle distances at worst, but most are pruned, with the same result
+/// (tested against the plain double loop): a sample's distance to the star only matters when it
+/// exceeds the largest found so far, so its scan over the star stops as soon as one star
+/// triangle is closer than that; and a star triangle separated from the sample by one of the
+/// planes through a spoke and the star normal, farther than the nearest triangle found, is
+/// skipped. The scan starts with the triangles no spoke plane separates from the sample
+/// (usually the one under it). This was half of the instructions of a run.
 pub fn local_move(center: DVec3, ring: &[DVec3], patch: &[[u32; 3]]) -> f64 {
+    let n = ring.len();
+    if n > MAX_PRUNED_RING {
+        return local_move_plain(center, ring, patch);
+    }
+    let tri = |t: &[u32; 3]| {
+        [
+            ring[t[0] as usize],
+            ring[t[1] as usize],
+            ring[t[2] as usize],
+        ]
+    };
+    // Squared distances throughout: `sqrt` is monotone and correctly rounded, so the max of the
+    // mins of squares, rooted at the end, is the plain loop's value bit for bit.
+    let mut to_patch2 = f64::INFINITY;
+    for t in patch {
+        let [a, b, c] = tri(t);
+        let (m, r) = bounding_sphere(a, b, c);
+        if far(center, m, r, to_patch2) {
+            continue;
+        }
+        to_patch2 = to_patch2.min(point_triangle_distance2(center, [a, b, c]));
+    }
+    // Spoke planes: plane j holds the spoke (center, ring[j]) and the star normal. Star
+    // triangle i lies on one side of plane i and of plane i + 1 (the sides of its third
+    // corner), so a point strictly on the other side of either is at least that plane's
+    // distance away from it.
+    let mut n_star = DVec3::ZERO;
+    for i in 0..n {
+        n_star += (ring[i] - center).cross(ring[(i + 1) % n] - center);
+    }
+    let mut planes = [DVec3::ZERO; MAX_PRUNED_RING];
+    for (j, pl) in planes.iter_mut().enumerate().take(n) {
+        let w = n_star.cross(ring[j] - center);
+        let len = w.length();
+        *pl = if len > 0.0 { w / len } else { DVec3::ZERO };
+    }
+    // The side of triangle i's third corner for plane i (`next`) and plane i + 1 (`prev`).
+    let mut sides = [(0.0f64, 0.0f64); MAX_PRUNED_RING];
+    for (i, sd) in sides.iter_mut().enumerate().take(n) {
+        let j = (i + 1) % n;
+        *sd = (
+            planes[i].dot(ring[j] - center),
+            planes[j].dot(ring[i] - center),
+        );
+    }
+    let mut worst2: f64 = if to_patch2.is_finite() {
+        to_patch2
+    } else {
+        0.0
+    };
+    // The sample's squared distance to the star, only as far as needed to tell whether it
+    // exceeds `worst2` (when it does not, the value returned is some distance <= worst2).
+    let to_star2 = |p: DVec3, worst2: f64| {
+        let q = p - center;
+        let mut dist = [0.0f64; MAX_PRUNED_RING];
+        for j in 0..n {
+            dist[j] = planes[j].dot(q);
+        }
+        let bound = |i: usize| {
+            let j = (i + 1) % n;
+            let (next, prev) = sides[i];
+            let mut lb = 0.0f64;
+            if dist[i] * next < 0.0 {
+                lb = lb.max(dist[i].abs());
+            }
+            if dist[j] * prev < 0.0 {
+                lb = lb.max(dist[j].abs());
+            }
+            lb
+        };
+        let mut best2 = f64::INFINITY;
+        // The triangles the sample is not separated from first (usually the one under it),
+        // then the others unless their bound shows them farther than the nearest so far.
+        for pass in 0..2 {
+            for i in 0..n {
+                let lb = bound(i);
+                if (pass == 0) != (lb == 0.0) {
+                    continue;
+                }
+                if lb > 0.0 && best2.is_finite() && lb * lb > best2 * (1.0 + 1e-9) {
+                    continue;
+                }
+                best2 = best2.min(point_triangle_distance2(
+                    p,
+                    [center, ring[i], ring[(i + 1) % n]],
+                ));
+                if best2 <= worst2 {
+                    return best2;
+                }
+            }
+        }
+        best2
+    };
+    // Midpoints of hole boundary edges lie on the star (distance 0): only the diagonals'
+    // midpoints are sampled, each once (from the triangle where it runs from low to high).
+    let is_ring_edge = |x: u32, y: u32| {
+        let (lo, hi) = (x.min(y), x.max(y));
+        hi - lo == 1 || (lo == 0 && hi as usize == n - 1)
+    };
+    for t in patch {
+        let [a, b, c] = tri(t);
+        worst2 = worst2.max(to_star2((a + b + c) / 3.0, worst2));
+        for s in 0..3 {
+            let (x, y) = (t[s], t[(s + 1) % 3]);
+            if x < y && !is_ring_edge(x, y) {
+                let mid = 0.5 * (ring[x as usize] + ring[y as usize]);
+                worst2 = worst2.max(to_star2(mid, worst2));
+            }
+        }
+    }
+    worst2.sqrt()
+}
+
+/// Rings longer than this take the unpruned loop (the worker patches at most 48).
+const MAX_PRUNED_RING: usize = 64;
+
+/// The squared distance from `p` to triangle (a, b, c).
+#[inline]
+fn point_triangle_distance2(p: DVec3, t: [DVec3; 3]) -> f64 {
+    (closest_point_on_triangle(p, t[0], t[1], t[2]) - p).length_squared()
+}
+
+/// A sphere holding triangle (a, b, c): its centroid and the largest corner distance.
+#[inline]
+fn bounding_sphere(a: DVec3, b: DVec3, c: DVec3) -> (DVec3, f64) {
+    let m = (a + b + c) / 3.0;
+    let r2 = (a - m)
+        .length_squared()
+        .max((b - m).length_squared())
+        .max((c - m).length_squared());
+    (m, r2.sqrt())
+}
+
+/// Whether every point of the sphere (m, r) is clearly farther from `p` than `sqrt(best2)`: then
+/// no triangle inside it can lower a minimum of `best2`. The relative margin (1e-9) keeps the
+/// skip safe against the rounding of this bound and of the distance it stands for.
+#[inline]
+fn far(p: DVec3, m: DVec3, r: f64, best2: f64) -> bool {
+    if !best2.is_finite() {
+        return false;
+    }
+    let reach = r + best2.sqrt();
+    (p - m).length_squared() > reach * reach * (1.0 + 1e-9)
+}
+
+/// [`local_move`] without pruning: the definition.
+fn local_move_plain(center: DVec3, ring: &[DVec3], patch: &[[u32; 3]]) -> f64 {
     let n = ring.len();
     let tri = |t: &[u32; 3]| {
         [
@@ -43,8 +200,6 @@ pub fn local_move(center: DVec3, ring: &[DVec3], patch: &[[u32; 3]]) -> f64 {
             .fold(f64::INFINITY, f64::min)
     };
     let mut worst: f64 = if to_patch.is_finite() { to_patch } else { 0.0 };
-    // Midpoints of hole boundary edges lie on the star (distance 0): only the diagonals'
-    // midpoints are sampled, each once (from the triangle where it runs from low to high).
     let is_ring_edge = |x: u32, y: u32| {
         let (lo, hi) = (x.min(y), x.max(y));
         hi - lo == 1 || (lo == 0 && hi as usize == n - 1)
@@ -99,5 +254,42 @@ mod tests {
         let d = local_move(DVec3::new(0.0, 0.0, 0.25), &ring, &patch);
         assert!((d - 0.25).abs() < 1e-12, "{d}");
         assert_eq!(local_move(DVec3::ZERO, &ring, &patch), 0.0);
+    }
+
+    #[test]
+    fn pruned_local_move_equals_the_plain_loop_bit_for_bit() {
+        let mut x = 0x853c_49e6_748f_ea9bu64;
+        let mut r = || {
+            x ^= x << 13;
+            x ^= x >> 7;
+            x ^= x << 17;
+            (x >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let mut nonzero = 0;
+        for trial in 0..20_000 {
+            let n = 3 + trial % 10;
+            let bump = 0.6 * (r() - 0.5);
+            let center = DVec3::new(0.1 * (r() - 0.5), 0.1 * (r() - 0.5), bump);
+            let ring: Vec<DVec3> = (0..n)
+                .map(|i| {
+                    let t = std::f64::consts::TAU * (i as f64 + 0.4 * r()) / n as f64;
+                    let len = 0.5 + r();
+                    DVec3::new(len * t.cos(), len * t.sin(), 0.5 * (r() - 0.5))
+                })
+                .collect();
+            // A fan patch from a random corner: a valid triangulation of the ring's indices.
+            let k = (r() * n as f64) as u32 % n as u32;
+            let m = n as u32;
+            let patch: Vec<[u32; 3]> = (1..m - 1)
+                .map(|j| [k, (k + j) % m, (k + j + 1) % m])
+                .collect();
+            let pruned = local_move(center, &ring, &patch);
+            let plain = local_move_plain(center, &ring, &patch);
+            assert_eq!(pruned.to_bits(), plain.to_bits(), "trial {trial}");
+            if plain > 0.0 {
+                nonzero += 1;
+            }
+        }
+        assert!(nonzero > 19_000);
     }
 }

@@ -1,30 +1,36 @@
-//! The simplification queue: an indexed binary min-heap (PMP's decimation heap) with one entry
-//! per vertex, re-keyed in place. A lazy-deletion heap (libigl's timestamps) was used first; a
+//! The simplification queue: an indexed min-heap (PMP's decimation heap, here 4-ary with packed
+//! integer keys) with one entry per vertex, re-keyed in place. A lazy-deletion heap (libigl's timestamps) was used first; a
 //! removal re-keys about seven vertices, so six stale entries were popped and skipped for every
 //! live one, a tenth of a run's time on a 1M-face mesh. Re-checking legality after each pop is
 //! the caller's job.
 
 use super::cost::Priority;
-use std::cmp::Ordering;
 
 /// Sentinel position: not in the heap.
 const ABSENT: u32 = u32::MAX;
 
-#[derive(Clone, Copy, Debug)]
-struct Entry {
-    priority: Priority,
-    vertex: u32,
+/// The children of a heap node: a 4-ary heap is half as deep as a binary one, and a node's
+/// four children (16 bytes each) share one cache line.
+const ARITY: usize = 4;
+
+/// A heap entry: the whole order packed into one `u128`, compared as an integer. From the high
+/// bits: the key's `f64::total_cmp` order as an unsigned integer, the NLD count inverted (more
+/// NLD edges first), the vertex id (ties to the smaller id: deterministic runs). This is the
+/// order of [`Priority::cmp_key`] then the vertex, exactly.
+type Entry = u128;
+
+#[inline]
+fn entry(priority: &Priority, vertex: u32) -> Entry {
+    let bits = priority.key().to_bits();
+    // total_cmp's map to a signed integer, then shifted to unsigned order.
+    let signed = (bits as i64) ^ ((((bits as i64) >> 63) as u64) >> 1) as i64;
+    let ordered = (signed as u64) ^ (1 << 63);
+    (u128::from(ordered) << 64) | (u128::from(!priority.nld) << 32) | u128::from(vertex)
 }
 
-impl Entry {
-    /// The order: priority, ties to the smaller vertex id (deterministic runs).
-    #[inline]
-    fn less(&self, other: &Self) -> bool {
-        self.priority
-            .cmp_key(&other.priority)
-            .then_with(|| self.vertex.cmp(&other.vertex))
-            == Ordering::Less
-    }
+#[inline]
+fn vertex_of(e: Entry) -> u32 {
+    e as u32
 }
 
 /// A min-heap of vertices keyed by [`Priority`], at most one entry per vertex.
@@ -33,6 +39,8 @@ pub struct VertexQueue {
     heap: Vec<Entry>,
     /// The heap position of each vertex, or `ABSENT`.
     pos: Vec<u32>,
+    /// The priority of each queued vertex (what `pop` returns).
+    priority: Vec<Priority>,
 }
 
 impl VertexQueue {
@@ -41,21 +49,22 @@ impl VertexQueue {
         Self {
             heap: Vec::with_capacity(capacity),
             pos: vec![ABSENT; capacity],
+            priority: vec![NO_PRIORITY; capacity],
         }
     }
 
     #[inline]
     fn place(&mut self, i: usize, e: Entry) {
-        self.pos[e.vertex as usize] = i as u32;
+        self.pos[vertex_of(e) as usize] = i as u32;
         self.heap[i] = e;
     }
 
     fn sift_up(&mut self, mut i: usize) {
         let e = self.heap[i];
         while i > 0 {
-            let parent = (i - 1) / 2;
+            let parent = (i - 1) / ARITY;
             let p = self.heap[parent];
-            if !e.less(&p) {
+            if e >= p {
                 break;
             }
             self.place(i, p);
@@ -68,20 +77,21 @@ impl VertexQueue {
         let e = self.heap[i];
         let n = self.heap.len();
         loop {
-            let l = 2 * i + 1;
-            if l >= n {
+            let first = ARITY * i + 1;
+            if first >= n {
                 break;
             }
-            let r = l + 1;
-            let c = if r < n && self.heap[r].less(&self.heap[l]) {
-                r
-            } else {
-                l
-            };
-            if !self.heap[c].less(&e) {
-                break;
+            let last = (first + ARITY).min(n);
+            let mut c = first;
+            for k in first + 1..last {
+                if self.heap[k] < self.heap[c] {
+                    c = k;
+                }
             }
             let child = self.heap[c];
+            if child >= e {
+                break;
+            }
             self.place(i, child);
             i = c;
         }
@@ -93,11 +103,10 @@ impl VertexQueue {
         let vi = v as usize;
         if vi >= self.pos.len() {
             self.pos.resize(vi + 1, ABSENT);
+            self.priority.resize(vi + 1, NO_PRIORITY);
         }
-        let e = Entry {
-            priority,
-            vertex: v,
-        };
+        self.priority[vi] = priority;
+        let e = entry(&priority, v);
         match self.pos[vi] {
             ABSENT => {
                 self.heap.push(e);
@@ -106,7 +115,7 @@ impl VertexQueue {
             }
             i => {
                 let i = i as usize;
-                let up = e.less(&self.heap[i]);
+                let up = e < self.heap[i];
                 self.heap[i] = e;
                 if up {
                     self.sift_up(i);
@@ -131,13 +140,13 @@ impl VertexQueue {
     /// Removes the entry at heap position `i` and returns it.
     fn take(&mut self, i: usize) -> Entry {
         let e = self.heap[i];
-        self.pos[e.vertex as usize] = ABSENT;
+        self.pos[vertex_of(e) as usize] = ABSENT;
         let last = self.heap.len() - 1;
         if i != last {
             let moved = self.heap[last];
             self.heap.pop();
             self.place(i, moved);
-            if i > 0 && moved.less(&self.heap[(i - 1) / 2]) {
+            if i > 0 && moved < self.heap[(i - 1) / ARITY] {
                 self.sift_up(i);
             } else {
                 self.sift_down(i);
@@ -153,8 +162,8 @@ impl VertexQueue {
         if self.heap.is_empty() {
             return None;
         }
-        let e = self.take(0);
-        Some((e.vertex, e.priority))
+        let v = vertex_of(self.take(0));
+        Some((v, self.priority[v as usize]))
     }
 
     /// Whether `v` is queued.
@@ -172,6 +181,13 @@ impl VertexQueue {
         self.heap.is_empty()
     }
 }
+
+/// Filler of the priority slots of vertices never queued.
+const NO_PRIORITY: Priority = Priority {
+    nld: 0,
+    volume: f64::INFINITY,
+    height: 0.0,
+};
 
 #[cfg(test)]
 mod tests {
@@ -270,5 +286,40 @@ mod heap_property {
         let got: Vec<(u64, u32)> =
             std::iter::from_fn(|| q.pop().map(|(v, p)| (p.volume as u64, v))).collect();
         assert_eq!(got, want);
+    }
+
+    #[test]
+    fn packed_entries_order_as_cmp_key_then_vertex() {
+        let keys = [
+            f64::NEG_INFINITY,
+            -2.0,
+            -0.0,
+            0.0,
+            1e-300,
+            0.5,
+            3.0,
+            f64::INFINITY,
+        ];
+        let mut all = Vec::new();
+        for &k in &keys {
+            for nld in [0u32, 1, 7] {
+                for v in [0u32, 5] {
+                    all.push((
+                        Priority {
+                            nld,
+                            volume: k,
+                            height: 1.0,
+                        },
+                        v,
+                    ));
+                }
+            }
+        }
+        for (pa, va) in &all {
+            for (pb, vb) in &all {
+                let want = pa.cmp_key(pb).then_with(|| va.cmp(vb));
+                assert_eq!(entry(pa, *va).cmp(&entry(pb, *vb)), want, "{pa:?} {pb:?}");
+            }
+        }
     }
 }

@@ -65,6 +65,79 @@ fn nld_pairs(mesh: &Mesh) -> Vec<(u32, u32)> {
         .collect()
 }
 
+/// The tracked NLD edges, as vertex pairs, with the number of tracked pairs at each vertex.
+///
+/// The counts let [`NldSet::contains`] answer "no" without hashing when either end has no
+/// tracked pair: on a 1M-face mesh with 80k NLD edges, the hash probes of the star's NLD count
+/// (two per ring vertex and evaluation, at random addresses) were a fifth of `evaluate`.
+#[derive(Default)]
+struct NldSet {
+    set: HashSet<(u32, u32)>,
+    at: Vec<u32>,
+}
+
+impl NldSet {
+    fn from_pairs(pairs: impl IntoIterator<Item = (u32, u32)>) -> Self {
+        let mut s = Self::default();
+        s.extend(pairs);
+        s
+    }
+
+    #[inline]
+    fn count_at(&self, v: u32) -> u32 {
+        self.at.get(v as usize).copied().unwrap_or(0)
+    }
+
+    #[inline]
+    fn contains(&self, p: &(u32, u32)) -> bool {
+        self.count_at(p.0) > 0 && self.count_at(p.1) > 0 && self.set.contains(p)
+    }
+
+    fn insert(&mut self, p: (u32, u32)) {
+        if self.set.insert(p) {
+            let hi = p.0.max(p.1) as usize;
+            if hi >= self.at.len() {
+                self.at.resize(hi + 1, 0);
+            }
+            self.at[p.0 as usize] += 1;
+            self.at[p.1 as usize] += 1;
+        }
+    }
+
+    fn remove(&mut self, p: &(u32, u32)) {
+        if self.contains(p) && self.set.remove(p) {
+            self.at[p.0 as usize] -= 1;
+            self.at[p.1 as usize] -= 1;
+        }
+    }
+
+    fn extend(&mut self, pairs: impl IntoIterator<Item = (u32, u32)>) {
+        for p in pairs {
+            self.insert(p);
+        }
+    }
+
+    fn retain(&mut self, mut keep: impl FnMut(&(u32, u32)) -> bool) {
+        let at = &mut self.at;
+        self.set.retain(|p| {
+            let k = keep(p);
+            if !k {
+                at[p.0 as usize] -= 1;
+                at[p.1 as usize] -= 1;
+            }
+            k
+        });
+    }
+
+    fn len(&self) -> usize {
+        self.set.len()
+    }
+
+    fn is_empty(&self) -> bool {
+        self.set.is_empty()
+    }
+}
+
 /// Smallest triangle angle in degrees (180 for an empty mesh).
 fn min_angle_deg(mesh: &Mesh) -> f64 {
     let faces: Vec<_> = mesh.faces().collect();
@@ -107,7 +180,7 @@ enum Eval {
 struct Ctx<'a> {
     features: Option<&'a HashSet<(u32, u32)>>,
     /// The tracked NLD edges.
-    nld: &'a HashSet<(u32, u32)>,
+    nld: &'a NldSet,
     /// Face error estimates (empty when there is no shape bound).
     face_err: &'a [f64],
     /// The shape bound in mesh units (infinite when none).
@@ -273,16 +346,18 @@ fn evaluate(ctx: &Ctx<'_>, mesh: &Mesh, v: VertexId, s: &mut Scratch, full: bool
             }
         }
         && delaunay_patch(&s.uv, s.forced, &mut s.patch, &mut s.tris).is_ok();
-    let volume = if patched {
-        removal_volume(center, &s.pos, &s.tris)
+    // Only a type-I vertex needs the key of the patch before the 3D flips (it is queued even
+    // if refused), and only at pop time: when patched, every other path returns the key of the
+    // flipped patch, so this is not computed for them.
+    let (volume, height) = if !patched {
+        (f64::INFINITY, 1.0)
+    } else if full && nld_link > 0 {
+        (
+            removal_volume(center, &s.pos, &s.tris),
+            local_move(center, &s.pos, &s.tris),
+        )
     } else {
-        f64::INFINITY
-    };
-    // Only a type-I vertex needs this key before the checks (it is queued even if refused).
-    let height = if patched && nld_link > 0 {
-        local_move(center, &s.pos, &s.tris)
-    } else {
-        1.0
+        (f64::NAN, f64::NAN) // never read
     };
     let priority = Priority {
         nld,
@@ -477,7 +552,7 @@ struct Worker<'m> {
     dirty: Vec<bool>,
     /// Type-II vertices popped while the count was at the target but NLD edges remained.
     deferred: Vec<VertexId>,
-    nld: HashSet<(u32, u32)>,
+    nld: NldSet,
     scratch: Scratch,
     /// Reused buffers of a removal: the patch in vertex ids, the ring.
     patch_buf: Vec<[VertexId; 3]>,
@@ -857,7 +932,7 @@ pub(super) fn run(
         parked: vec![false; mesh.vertex_capacity()],
         deferred: Vec::new(),
         dirty: vec![false; mesh.vertex_capacity()],
-        nld: nld_init.into_iter().collect(),
+        nld: NldSet::from_pairs(nld_init),
         scratch: Scratch::default(),
         patch_buf: Vec::new(),
         ring_buf: Vec::new(),
@@ -971,7 +1046,7 @@ pub(super) fn run(
             if !w.nld.is_empty() && recounts < 3 {
                 // The tracked set may hold edges fixed as a side effect: trust a recount.
                 recounts += 1;
-                w.nld = nld_pairs(w.mesh).into_iter().collect();
+                w.nld = NldSet::from_pairs(nld_pairs(w.mesh));
                 continue;
             }
             if !w.nld.is_empty() {
