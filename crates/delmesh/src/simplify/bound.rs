@@ -48,15 +48,10 @@ pub fn local_move(center: DVec3, ring: &[DVec3], patch: &[[u32; 3]]) -> f64 {
     };
     // Squared distances throughout: `sqrt` is monotone and correctly rounded, so the max of the
     // mins of squares, rooted at the end, is the plain loop's value bit for bit.
-    let mut to_patch2 = f64::INFINITY;
-    for t in patch {
-        let [a, b, c] = tri(t);
-        let (m, r) = bounding_sphere(a, b, c);
-        if far(center, m, r, to_patch2) {
-            continue;
-        }
-        to_patch2 = to_patch2.min(point_triangle_distance2(center, [a, b, c]));
-    }
+    let to_patch2 = patch
+        .iter()
+        .map(|t| point_triangle_distance2(center, tri(t)))
+        .fold(f64::INFINITY, f64::min);
     // Spoke planes: plane j holds the spoke (center, ring[j]) and the star normal. Star
     // triangle i lies on one side of plane i and of plane i + 1 (the sides of its third
     // corner), so a point strictly on the other side of either is at least that plane's
@@ -89,19 +84,16 @@ pub fn local_move(center: DVec3, ring: &[DVec3], patch: &[[u32; 3]]) -> f64 {
     // exceeds `worst2` (when it does not, the value returned is some distance <= worst2).
     let to_star2 = |p: DVec3, worst2: f64| {
         let q = p - center;
-        let mut dist = [0.0f64; MAX_PRUNED_RING];
-        for j in 0..n {
-            dist[j] = planes[j].dot(q);
-        }
         let bound = |i: usize| {
             let j = (i + 1) % n;
             let (next, prev) = sides[i];
+            let (di, dj) = (planes[i].dot(q), planes[j].dot(q));
             let mut lb = 0.0f64;
-            if dist[i] * next < 0.0 {
-                lb = lb.max(dist[i].abs());
+            if di * next < 0.0 {
+                lb = lb.max(di.abs());
             }
-            if dist[j] * prev < 0.0 {
-                lb = lb.max(dist[j].abs());
+            if dj * prev < 0.0 {
+                lb = lb.max(dj.abs());
             }
             lb
         };
@@ -155,29 +147,6 @@ const MAX_PRUNED_RING: usize = 64;
 #[inline]
 fn point_triangle_distance2(p: DVec3, t: [DVec3; 3]) -> f64 {
     (closest_point_on_triangle(p, t[0], t[1], t[2]) - p).length_squared()
-}
-
-/// A sphere holding triangle (a, b, c): its centroid and the largest corner distance.
-#[inline]
-fn bounding_sphere(a: DVec3, b: DVec3, c: DVec3) -> (DVec3, f64) {
-    let m = (a + b + c) / 3.0;
-    let r2 = (a - m)
-        .length_squared()
-        .max((b - m).length_squared())
-        .max((c - m).length_squared());
-    (m, r2.sqrt())
-}
-
-/// Whether every point of the sphere (m, r) is clearly farther from `p` than `sqrt(best2)`: then
-/// no triangle inside it can lower a minimum of `best2`. The relative margin (1e-9) keeps the
-/// skip safe against the rounding of this bound and of the distance it stands for.
-#[inline]
-fn far(p: DVec3, m: DVec3, r: f64, best2: f64) -> bool {
-    if !best2.is_finite() {
-        return false;
-    }
-    let reach = r + best2.sqrt();
-    (p - m).length_squared() > reach * reach * (1.0 + 1e-9)
 }
 
 /// [`local_move`] without pruning: the definition.

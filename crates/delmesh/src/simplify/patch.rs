@@ -147,6 +147,18 @@ pub fn delaunay_patch(
     scratch: &mut PatchScratch,
     out: &mut Vec<[u32; 3]>,
 ) -> Result<(), PatchError> {
+    patch_impl(ring, forced, scratch, out, true)
+}
+
+/// [`delaunay_patch`]; `lazy_visibility = false` tests every candidate's visibility (the
+/// definition, kept for the test that the lazy order gives the same patch).
+fn patch_impl(
+    ring: &[DVec2],
+    forced: Option<(u32, u32)>,
+    scratch: &mut PatchScratch,
+    out: &mut Vec<[u32; 3]>,
+    lazy_visibility: bool,
+) -> Result<(), PatchError> {
     out.clear();
     let n = ring.len();
     if n < 3 {
@@ -192,22 +204,47 @@ pub fn delaunay_patch(
         }
         // Base edge j -> i (the run's closing edge), interior on its left.
         let (a, b) = (at(j), at(i));
-        let mut best: Option<(f64, u32)> = None;
-        for k in i + 1..j {
-            let c = at(k);
-            if !is_proper_ccw(a, b, c) {
-                continue;
+        // The best proper candidate (smallest cot, then smallest k) among those not `rejected`
+        // (bit k - i - 1), testing visibility only when `check` says so.
+        let best_of = |rejected: u64, check: bool| {
+            let mut best: Option<(f64, u32)> = None;
+            for k in i + 1..j {
+                if (rejected >> ((k - i - 1) & 63)) & 1 == 1 {
+                    continue;
+                }
+                let c = at(k);
+                if !is_proper_ccw(a, b, c) {
+                    continue;
+                }
+                if check && !is_visible(ring, i, j, k) {
+                    continue;
+                }
+                // cot of the angle at c: |e|/2 * cot is the circumcentre's signed distance
+                // from e.
+                let (ca, cb) = (a - c, b - c);
+                let cot = ca.dot(cb) / ca.perp_dot(cb).abs();
+                if best.is_none_or(|(bc, _)| cot < bc) {
+                    best = Some((cot, k));
+                }
             }
-            if !convex && !is_visible(ring, i, j, k) {
-                continue;
+            best
+        };
+        let best = if convex {
+            best_of(0, false)
+        } else if lazy_visibility && j - i - 1 <= 64 {
+            // The visible candidate with the best cot is the best candidate that is visible:
+            // test the candidates in order of cot and stop at the first visible one, instead
+            // of testing every candidate's visibility (O(n) each).
+            let mut rejected = 0u64;
+            loop {
+                match best_of(rejected, false) {
+                    Some((_, k)) if !is_visible(ring, i, j, k) => rejected |= 1 << (k - i - 1),
+                    found => break found,
+                }
             }
-            // cot of the angle at c: |e|/2 * cot is the circumcentre's signed distance from e.
-            let (ca, cb) = (a - c, b - c);
-            let cot = ca.dot(cb) / ca.perp_dot(cb).abs();
-            if best.is_none_or(|(bc, _)| cot < bc) {
-                best = Some((cot, k));
-            }
-        }
+        } else {
+            best_of(0, true)
+        };
         let Some((_, k)) = best else {
             out.clear();
             return Err(PatchError::NoCandidate(j % n32, i % n32));
@@ -604,5 +641,46 @@ mod tests {
                 ),
             }
         }
+    }
+
+    #[test]
+    fn lazy_visibility_gives_the_same_patch_on_random_concave_rings() {
+        let mut x = 0x1234_5678_9abc_def1u64;
+        let mut r = || {
+            x ^= x << 13;
+            x ^= x >> 7;
+            x ^= x << 17;
+            (x >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let mut concave = 0;
+        let mut patched = 0;
+        for trial in 0..20_000 {
+            let n = 4 + trial % 14;
+            // Star-shaped around the origin, radii varying a lot: mostly concave.
+            let ring: Vec<DVec2> = (0..n)
+                .map(|i| {
+                    let t = TAU * (i as f64 + 0.45 * r()) / n as f64;
+                    let len = 0.2 + r();
+                    DVec2::new(len * t.cos(), len * t.sin())
+                })
+                .collect();
+            let convex = (0..n).all(|t| {
+                let (p, q, w) = (ring[(t + n - 1) % n], ring[t], ring[(t + 1) % n]);
+                orient(p, q, w) > 0.0
+            });
+            if !convex {
+                concave += 1;
+            }
+            let (mut a, mut b) = (Vec::new(), Vec::new());
+            let ra = patch_impl(&ring, None, &mut PatchScratch::default(), &mut a, true);
+            let rb = patch_impl(&ring, None, &mut PatchScratch::default(), &mut b, false);
+            assert_eq!(ra, rb, "trial {trial}");
+            assert_eq!(a, b, "trial {trial}");
+            if ra.is_ok() {
+                assert_triangulates(&ring, &a);
+                patched += 1;
+            }
+        }
+        assert!(concave > 15_000 && patched > 19_000, "{concave} {patched}");
     }
 }
