@@ -2,7 +2,8 @@
 //! `cargo test --release -p delmesh --test simplify_bench_rows -- --ignored --nocapture`.
 //! Prints one `ROW {json}` line per (mesh, ratio) with the simplification report; set
 //! `DELMESH_BENCH_MESHES=a.off,b.obj` to choose the meshes, `DELMESH_BENCH_OUT=dir` to write
-//! the outputs as OFF for the external comparison.
+//! the outputs as OFF for the external comparison, `DELMESH_BENCH_NO_FIT=1` to run without the
+//! vertex fitting (`fit_vertices = false`).
 
 mod simplify_fixtures;
 use delmesh::mesh::Mesh;
@@ -27,6 +28,7 @@ fn bench_rows() {
         .ok()
         .and_then(|s| s.parse::<f64>().ok());
     let out_dir = std::env::var("DELMESH_BENCH_OUT").ok();
+    let fit_vertices = std::env::var("DELMESH_BENCH_NO_FIT").is_err();
     for name in list.split(',') {
         let path = dir.join(name);
         if !path.exists() {
@@ -40,6 +42,7 @@ fn bench_rows() {
                 target: Target::Ratio(ratio),
                 feature_angle_deg: feature,
                 trace_every: 0,
+                fit_vertices,
                 ..Default::default()
             };
             match simplify(&mut mesh, &opts) {

@@ -87,6 +87,7 @@
 
 pub mod bound;
 pub mod cost;
+pub mod fit;
 pub mod layout;
 pub mod patch;
 pub mod predicates;
@@ -153,6 +154,12 @@ pub struct SimplifyOptions {
     /// *down* comes up at its old, larger key; on the shared meshes this raised the Hausdorff
     /// distance by up to 30% (bench/simplify/results.md), hence off by default.
     pub lazy_rekey: bool,
+    /// Move the output vertices off the input surface after the removals, along their normals,
+    /// to split the error on both sides of the input (default `true`; see [`fit`]). Not in the
+    /// paper, which keeps the input vertices: `false` keeps every output vertex an input
+    /// vertex, bit-identical. Boundary vertices and vertices on feature edges never move, and
+    /// every move keeps the mesh Delaunay.
+    pub fit_vertices: bool,
 }
 
 impl Default for SimplifyOptions {
@@ -165,6 +172,7 @@ impl Default for SimplifyOptions {
             check_invariants: false,
             trace_every: 100,
             lazy_rekey: false,
+            fit_vertices: true,
         }
     }
 }

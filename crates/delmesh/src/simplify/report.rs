@@ -68,8 +68,16 @@ pub struct SimplifyReport {
     /// Symmetric Hausdorff distance between input and output, as a fraction of the input's
     /// bounding-box diagonal, measured at the end.
     pub hausdorff_rel: f64,
-    /// Wall time of the simplification itself, in milliseconds.
+    /// Wall time of the simplification itself, in milliseconds, vertex fitting included.
     pub time_ms: f64,
+    /// Vertices moved off their input position by the vertex fitting
+    /// ([`super::SimplifyOptions::fit_vertices`]); 0 without it or when it was undone.
+    pub fit_moved: usize,
+    /// Wall time of the vertex fitting, in milliseconds (part of `time_ms`).
+    pub fit_ms: f64,
+    /// Whether the fit was undone: its own distance estimate got worse, or the exact Hausdorff
+    /// distance measured at the end exceeded `max_hausdorff_rel`.
+    pub fit_reverted: bool,
     /// Wall time of the final measurements (NLD recount, angles, r, Hausdorff), in milliseconds.
     pub measure_ms: f64,
     /// The trace: one row every `trace_every` pops, plus the first and the last.

@@ -1040,6 +1040,14 @@ pub(super) fn run(
             });
         }
     };
+    let mut fit = super::fit::FitOutcome::default();
+    if opts.fit_vertices {
+        let params = super::fit::FitParams {
+            features: w.features.as_ref(),
+            h_abs,
+        };
+        fit = super::fit::fit(w.mesh, &input, &params);
+    }
     let time_ms = t0.elapsed().as_secs_f64() * 1e3;
     let t1 = Instant::now();
     let nld_after = nld_pairs(w.mesh).len();
@@ -1065,7 +1073,19 @@ pub(super) fn run(
         nld_edges: nld_after,
     });
     let output = w.mesh.to_indexed();
-    let cmp = crate::metrics::compare(&output, &input, &crate::metrics::CompareOptions::default());
+    let mut cmp =
+        crate::metrics::compare(&output, &input, &crate::metrics::CompareOptions::default());
+    if fit.moved > 0
+        && opts
+            .max_hausdorff_rel
+            .is_some_and(|h| cmp.hausdorff_rel > h)
+    {
+        // The fit broke the bound: undo it (super::fit, "The shape bound and the fall-back").
+        fit.undo(w.mesh);
+        fit.reverted = true;
+        let output = w.mesh.to_indexed();
+        cmp = crate::metrics::compare(&output, &input, &crate::metrics::CompareOptions::default());
+    }
     let (delta_r, hausdorff_rel) = (cmp.delta_r, cmp.hausdorff_rel);
     let min_angle_after_deg = min_angle_deg(w.mesh);
     w.locked = w.count_locked();
@@ -1090,6 +1110,9 @@ pub(super) fn run(
         hausdorff_rel,
         time_ms,
         measure_ms: t1.elapsed().as_secs_f64() * 1e3,
+        fit_moved: fit.moved,
+        fit_ms: fit.ms,
+        fit_reverted: fit.reverted,
         trace,
     })
 }
