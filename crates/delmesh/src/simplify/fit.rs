@@ -299,6 +299,51 @@ fn correspond(mesh: &Mesh, faces: &[[VertexId; 3]], samples: &[Sample]) -> Vec<H
         .collect()
 }
 
+/// Output-to-input samples: four points per output face (centroid and the three points at
+/// barycentrics (2/3, 1/6, 1/6)), each with the residual to its closest input point along the
+/// face normal and a quarter of the face's area as weight; appended to `hits` and `w`.
+fn reverse_hits(
+    mesh: &Mesh,
+    faces: &[[VertexId; 3]],
+    input: &SurfaceDistance,
+    hits: &mut Vec<Hit>,
+    w: &mut Vec<f64>,
+) {
+    const B: [[f64; 3]; 4] = [
+        [1.0 / 3.0, 1.0 / 3.0, 1.0 / 3.0],
+        [2.0 / 3.0, 1.0 / 6.0, 1.0 / 6.0],
+        [1.0 / 6.0, 2.0 / 3.0, 1.0 / 6.0],
+        [1.0 / 6.0, 1.0 / 6.0, 2.0 / 3.0],
+    ];
+    let found: Vec<(Hit, f64)> = faces
+        .par_iter()
+        .enumerate()
+        .flat_map_iter(|(fi, tri)| {
+            let [a, b, c] = tri.map(|v| mesh.position(v));
+            let n2 = doubled_area_vector(a, b, c);
+            let area = 0.5 * n2.length();
+            let n = n2.normalize_or_zero();
+            B.iter().filter_map(move |bary| {
+                let p = a * bary[0] + b * bary[1] + c * bary[2];
+                let (q, d, _) = input.closest_point(p)?;
+                (n != DVec3::ZERO).then_some((
+                    Hit {
+                        face: fi as u32,
+                        b: *bary,
+                        r: n.dot(q - p),
+                        d,
+                    },
+                    0.25 * area,
+                ))
+            })
+        })
+        .collect();
+    for (h, a) in found {
+        hits.push(h);
+        w.push(a);
+    }
+}
+
 /// The fit parameters from the simplifier.
 pub(super) struct FitParams<'a> {
     /// Feature edges of the output (vertex pairs): their vertices never move.
@@ -331,11 +376,15 @@ pub(super) fn fit(mesh: &mut Mesh, input: &IndexedMesh, params: &FitParams<'_>) 
     let mut normal = vec![DVec3::ZERO; cap];
     let mut den = vec![0.0f64; cap];
     let mut num = vec![0.0f64; cap];
+    let mut weight: Vec<f64> = Vec::with_capacity(samples.len());
+    let input_bvh = SurfaceDistance::new(input);
     for round in 0..ROUNDS {
-        let hits = correspond(mesh, &faces, &samples);
+        let mut hits = correspond(mesh, &faces, &samples);
         if round == 0 {
             est_before = hits.iter().map(|h| h.d).fold(0.0, f64::max);
         }
+        let mut base_w: Vec<f64> = samples.iter().map(|s| s.w).collect();
+        reverse_hits(mesh, &faces, &input_bvh, &mut hits, &mut base_w);
         normal.iter_mut().for_each(|n| *n = DVec3::ZERO);
         for tri in &faces {
             let [a, b, c] = tri.map(|v| mesh.position(v));
@@ -353,19 +402,34 @@ pub(super) fn fit(mesh: &mut Mesh, input: &IndexedMesh, params: &FitParams<'_>) 
                 doubled_area_vector(a, b, c).normalize_or_zero()
             })
             .collect();
+        // Weights: area, raised where the residual is large (towards the largest distance).
+        let (sw, swr2) = base_w
+            .iter()
+            .zip(&hits)
+            .filter(|(_, h)| h.face != u32::MAX)
+            .fold((0.0, 0.0), |(a, b), (w, h)| (a + w, b + w * h.r * h.r));
+        let rms = if sw > 0.0 { (swr2 / sw).sqrt() } else { 0.0 };
+        weight.clear();
+        weight.extend(base_w.iter().zip(&hits).map(|(&w, h)| {
+            if rms > 0.0 {
+                w * (1.0 + (h.r / rms).powi(2))
+            } else {
+                w
+            }
+        }));
         den.iter_mut().for_each(|x| *x = 0.0);
-        for (s, h) in samples.iter().zip(&hits) {
+        for (w, h) in weight.iter().zip(&hits) {
             if h.face == u32::MAX {
                 continue;
             }
             for (i, v) in faces[h.face as usize].iter().enumerate() {
-                den[v.index()] += s.w * h.b[i];
+                den[v.index()] += w * h.b[i];
             }
         }
         t.iter_mut().for_each(|x| *x = 0.0);
         for _ in 0..SOLVE_ITERS {
             num.iter_mut().for_each(|x| *x = 0.0);
-            for (s, h) in samples.iter().zip(&hits) {
+            for (w, h) in weight.iter().zip(&hits) {
                 if h.face == u32::MAX {
                     continue;
                 }
@@ -376,7 +440,7 @@ pub(super) fn fit(mesh: &mut Mesh, input: &IndexedMesh, params: &FitParams<'_>) 
                     r1 -= h.b[i] * t[v.index()] * normal[v.index()].dot(nf);
                 }
                 for (i, v) in tri.iter().enumerate() {
-                    num[v.index()] += s.w * h.b[i] * r1;
+                    num[v.index()] += w * h.b[i] * r1;
                 }
             }
             for v in 0..cap {

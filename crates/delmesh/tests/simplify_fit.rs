@@ -1,0 +1,152 @@
+//! Vertex fitting (`SimplifyOptions::fit_vertices`, `simplify/fit.rs`): the output stays
+//! Delaunay and valid, locked vertices stay bit-identical, `fit_vertices = false` keeps the
+//! input's positions, fitting lowers the Hausdorff distance on a sphere, and the shape bound
+//! holds.
+
+mod simplify_fixtures;
+use delmesh::generate::icosphere;
+use delmesh::mesh::Mesh;
+use delmesh::simplify::{simplify, SimplifyOptions, SimplifyReport, Target};
+use delmesh::IndexedMesh;
+use simplify_fixtures::*;
+use std::collections::HashSet;
+
+fn run(input: &IndexedMesh, ratio: f64, fit: bool) -> (Mesh, SimplifyReport) {
+    let mut mesh = build(input);
+    let opts = SimplifyOptions {
+        target: Target::Ratio(ratio),
+        fit_vertices: fit,
+        trace_every: 0,
+        ..Default::default()
+    };
+    let report = simplify(&mut mesh, &opts).expect("simplify");
+    (mesh, report)
+}
+
+fn assert_delaunay_valid(mesh: &Mesh, report: &SimplifyReport, what: &str) {
+    mesh.validate()
+        .unwrap_or_else(|e| panic!("{what}: invalid after fitting: {e}"));
+    assert_eq!(
+        nld(mesh),
+        0,
+        "{what}: NLD edges after fitting (metrics recount)"
+    );
+    assert_eq!(report.nld_after, 0, "{what}: report NLD");
+    for f in mesh.faces() {
+        assert!(!mesh.is_degenerate_face(f), "{what}: degenerate face {f:?}");
+    }
+}
+
+#[test]
+fn fitting_lowers_the_hausdorff_distance_of_a_sphere_at_20_percent() {
+    let input = icosphere(4);
+    let (plain, r0) = run(&input, 0.2, false);
+    let (fitted, r1) = run(&input, 0.2, true);
+    assert_delaunay_valid(&plain, &r0, "sphere without fit");
+    assert_delaunay_valid(&fitted, &r1, "sphere with fit");
+    assert!(r1.fit_moved > 0, "no vertex moved");
+    assert!(!r1.fit_reverted);
+    assert!(
+        r1.hausdorff_rel < 0.8 * r0.hausdorff_rel,
+        "fit {} vs plain {}",
+        r1.hausdorff_rel,
+        r0.hausdorff_rel
+    );
+    assert!(r1.min_angle_after_deg >= r0.min_angle_after_deg - 1e-9);
+    assert!(r1.fit_ms <= r1.time_ms);
+}
+
+#[test]
+fn fitted_torus_and_jittered_sphere_stay_delaunay_and_valid() {
+    for (name, input) in [
+        ("torus", torus(48, 24, 1.0, 0.35)),
+        ("jittered sphere", jitter(&icosphere(3), 0.002, 7)),
+    ] {
+        for ratio in [0.5, 0.2] {
+            let (mesh, report) = run(&input, ratio, true);
+            assert_delaunay_valid(&mesh, &report, name);
+            assert!(report.reached, "{name} {ratio}: {}", report.summary());
+        }
+    }
+}
+
+#[test]
+fn without_fit_every_output_position_is_an_input_position() {
+    let input = icosphere(4);
+    let (mesh, report) = run(&input, 0.2, false);
+    assert_eq!(report.fit_moved, 0);
+    let positions: HashSet<[u64; 3]> = input
+        .positions
+        .iter()
+        .map(|p| p.map(f64::to_bits))
+        .collect();
+    for v in mesh.vertices() {
+        let p = mesh.position(v).to_array().map(f64::to_bits);
+        assert!(positions.contains(&p), "{v:?} is not an input position");
+    }
+    // And with the fit, some are not.
+    let (fitted, _) = run(&input, 0.2, true);
+    let off = fitted
+        .vertices()
+        .filter(|&v| !positions.contains(&fitted.position(v).to_array().map(f64::to_bits)))
+        .count();
+    assert!(off > 0);
+}
+
+#[test]
+fn boundary_vertices_do_not_move() {
+    let input = bumpy_grid(30, 30);
+    let before = build(&input);
+    let (mesh, report) = run(&input, 0.3, true);
+    assert_delaunay_valid(&mesh, &report, "bumpy grid");
+    let mut boundary = 0;
+    for v in mesh.vertices().filter(|&v| mesh.is_boundary_vertex(v)) {
+        assert_eq!(
+            mesh.position(v).to_array().map(f64::to_bits),
+            before.position(v).to_array().map(f64::to_bits),
+            "boundary vertex {v:?} moved"
+        );
+        boundary += 1;
+    }
+    assert_eq!(boundary, 4 * 30);
+    assert!(report.fit_moved > 0, "no interior vertex moved");
+}
+
+#[test]
+fn the_shape_bound_holds_with_fitting() {
+    let input = icosphere(4);
+    let bound = 0.004;
+    let mut mesh = build(&input);
+    let opts = SimplifyOptions {
+        target: Target::Ratio(0.1),
+        max_hausdorff_rel: Some(bound),
+        trace_every: 0,
+        ..Default::default()
+    };
+    let report = simplify(&mut mesh, &opts).expect("simplify");
+    assert!(
+        report.hausdorff_rel <= bound,
+        "{} > {bound}: {}",
+        report.hausdorff_rel,
+        report.summary()
+    );
+    assert_delaunay_valid(&mesh, &report, "bounded sphere");
+}
+
+#[test]
+fn shared_meshes_stay_delaunay_and_valid_after_fitting() {
+    let Some(dir) = shared_meshes() else {
+        return;
+    };
+    for name in ["bunny.off", "fandisk.off", "bumpy.off"] {
+        let path = dir.join(name);
+        if !path.exists() {
+            eprintln!("SKIP: {} absent", path.display());
+            continue;
+        }
+        let input = read_shared(&path);
+        let (mesh, report) = run(&input, 0.2, true);
+        assert_delaunay_valid(&mesh, &report, name);
+        assert!(report.reached, "{name}: {}", report.summary());
+    }
+}
