@@ -248,7 +248,8 @@ fn construct<'py>(
 }
 
 #[pyfunction]
-#[pyo3(signature = (v, f, target_vertices=None, ratio=None, max_hausdorff=None, feature_angle=None))]
+#[pyo3(signature = (v, f, target_vertices=None, ratio=None, max_hausdorff=None, feature_angle=None, fit=true))]
+#[allow(clippy::too_many_arguments)]
 fn simplify<'py>(
     py: Python<'py>,
     v: PyReadonlyArray2<'py, f64>,
@@ -257,6 +258,7 @@ fn simplify<'py>(
     ratio: Option<f64>,
     max_hausdorff: Option<f64>,
     feature_angle: Option<f64>,
+    fit: bool,
 ) -> PyResult<(Arrays<'py>, String)> {
     let indexed = mesh_from_arrays(&v, &f)?;
     let target = match (target_vertices, ratio) {
@@ -272,6 +274,7 @@ fn simplify<'py>(
         target,
         max_hausdorff_rel: max_hausdorff,
         feature_angle_deg: feature_angle,
+        fit_vertices: fit,
         ..SimplifyOptions::default()
     };
     let (out, report) = py

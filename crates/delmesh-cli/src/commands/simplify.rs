@@ -32,6 +32,10 @@ pub struct SimplifyArgs {
     /// Lock vertices on edges whose dihedral angle exceeds this many degrees.
     #[arg(long, value_name = "DEG")]
     feature_angle: Option<f64>,
+    /// Keep every output vertex at its input position: skip the vertex fitting that moves them
+    /// off the input surface to split the error on both sides (the paper's behaviour).
+    #[arg(long)]
+    no_fit: bool,
     /// Write one CSV row (step, vertices, nld_edges) per block of iterations.
     #[arg(long, value_name = "TRACE.csv")]
     trace: Option<PathBuf>,
@@ -57,6 +61,7 @@ pub fn run(args: SimplifyArgs) -> Result<ExitCode, Error> {
         target,
         max_hausdorff_rel: args.max_hausdorff,
         feature_angle_deg: args.feature_angle,
+        fit_vertices: !args.no_fit,
         ..SimplifyOptions::default()
     };
     let bar = progress_bar(args.progress, "simplify");

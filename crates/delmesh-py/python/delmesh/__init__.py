@@ -211,6 +211,7 @@ def simplify(
     ratio: Optional[float] = None,
     max_hausdorff: Optional[float] = None,
     feature_angle: Optional[float] = None,
+    fit: bool = True,
 ) -> Tuple[np.ndarray, np.ndarray, dict]:
     """Simplifies ``(V, F)`` to ``target_vertices`` (or ``ratio`` of its vertices) keeping it a
     Delaunay mesh (the paper's Algorithm 2); returns ``(V, F, info)``.
@@ -218,8 +219,11 @@ def simplify(
     ``max_hausdorff`` bounds how far the surface may move (fraction of the bounding-box
     diagonal); ``feature_angle`` (degrees) locks vertices on sharper edges. ``info["reached"]``
     says whether the target was met and ``info["stopped_short"]`` why not; ``info["trace"]`` has
-    rows of (step, vertices, nld_edges).
+    rows of (step, vertices, nld_edges). ``fit=False`` keeps every output vertex at an input
+    position (no vertex fitting; ``info["fit_moved"]`` counts the vertices the fit moved).
     """
     V, F = _mesh(V, F)
-    (V2, F2), report = _delmesh.simplify(V, F, target_vertices, ratio, max_hausdorff, feature_angle)
+    (V2, F2), report = _delmesh.simplify(
+        V, F, target_vertices, ratio, max_hausdorff, feature_angle, bool(fit)
+    )
     return V2, F2, json.loads(report)

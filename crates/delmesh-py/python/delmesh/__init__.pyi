@@ -65,4 +65,5 @@ def simplify(
     ratio: Optional[float] = None,
     max_hausdorff: Optional[float] = None,
     feature_angle: Optional[float] = None,
+    fit: bool = True,
 ) -> Tuple[Vertices, Faces, dict[str, Any]]: ...

@@ -74,6 +74,12 @@
 //!   an accumulated error estimate and a removal is refused when a new face's estimate would
 //!   exceed `H` times the input's bounding-box diagonal ([`bound`]). The exact symmetric
 //!   Hausdorff distance is measured at the end ([`crate::metrics::compare`]) and reported.
+//! - **Vertex fitting (not in the paper; issue 4).** After the loop, [`fit`] moves the free
+//!   vertices along their normals by a least-squares fit of samples of both surfaces, each move
+//!   checked to keep the mesh Delaunay, proper, and its smallest angle; boundary and feature
+//!   vertices stay. It lowered the Hausdorff distance on every organic shared row (2-22%; see
+//!   docs/simplification.md, Vertex fitting) and is undone when it breaks the shape bound.
+//!   [`SimplifyOptions::fit_vertices`]` = false` keeps the paper's input vertices.
 //!
 //! # Performance
 //!
