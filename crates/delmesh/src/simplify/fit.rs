@@ -19,6 +19,9 @@
 //! repeat ROUNDS times:
 //!     for each sample p (in parallel): its closest output point q on face f, the barycentrics
 //!         b of q, and the residual r_p = n_f . (p - q)          (exact BVH query)
+//!     for four points q per output face f (centroid, and barycentrics (2/3, 1/6, 1/6) and
+//!         its rotations): their closest input point p, r = n_f . (p - q), weight area / 4
+//!     weights w_p <- area * (1 + (r_p / rms(r))^2)     (leaning towards the largest distances)
 //!     n_v <- area-weighted output normal at v; t_v <- 0 for every vertex
 //!     SOLVE_ITERS times (Richardson, preconditioned by D_v = sum_p w_p b_v):
 //!         r'_p <- r_p - sum_i b_i t_i (n_i . n_f)
@@ -27,9 +30,11 @@
 //!         times until the move passes the checks below; otherwise v stays
 //! ```
 //!
-//! This minimises `sum_p w_p (signed distance of p to the output)^2` over offsets along the
-//! normals, linearised at the current correspondence: the input-to-output distance the
-//! Hausdorff measure samples. (`D^-1 A` has its eigenvalues in `(0, 1]`, Gershgorin on rows that
+//! This minimises `sum_p w_p (signed distance)^2` over offsets along the normals, linearised at
+//! the current correspondence, in both directions the Hausdorff measure samples. The
+//! output-to-input samples were added when, with input samples only, the largest distance on
+//! elephant moved into output faces that bridge a concave region, which no input sample sees;
+//! measurements of the variants in docs/simplification.md (Vertex fitting). (`D^-1 A` has its eigenvalues in `(0, 1]`, Gershgorin on rows that
 //! sum to `D`, so the unrelaxed iteration converges.) A quadric of planes per vertex was the
 //! alternative: it measures the distance of the *vertex* to the input's tangent planes, not of
 //! the output's faces to the input's points, which is what the Hausdorff distance and the
@@ -57,7 +62,8 @@
 //! # The shape bound and the fall-back
 //!
 //! With `max_hausdorff_rel`, no offset exceeds half the bound. After the rounds, the largest
-//! sample distance and the largest offset (an output vertex that started on the input is at
+//! distance of every `k`-th input sample (at most [`ESTIMATE_SAMPLES`] of them) and the largest
+//! offset (an output vertex that started on the input is at
 //! most its offset away from it) are compared with the largest sample distance before fitting;
 //! when the fit made that estimate worse, every move is undone (the positions restored
 //! bit-identical). The simplifier then measures the exact Hausdorff distance and, when it is
@@ -65,9 +71,11 @@
 //!
 //! # Performance
 //!
-//! Each round builds a [`SurfaceDistance`] over the output (`O(m log m)`) and runs one exact
-//! closest-point query per sample (`O(n log m)`, rayon); the solve and the checks are `O(n)`
-//! and `O(m)`. Measured in docs/simplification.md (1M-face sphere to 10%).
+//! One [`SurfaceDistance`] over the input (`O(n log n)`); each round builds one over the output
+//! (`O(m log m)`) and runs one exact closest-point query per sample (`O(n log m + m log n)`,
+//! rayon); the solve (parallel residuals) and the checks are `O(n)` and `O(m)`. Hand-written
+//! on top of [`SurfaceDistance`] (the metrics' own exact query) rather than a crate: the
+//! work is the correspondence, and that structure is already here. Measured in docs/simplification.md (1M-face sphere to 10%).
 
 use crate::geom::{
     barycentric_in_triangle, doubled_area_vector, is_nld, opposite_angle_sum, triangle_angles, v3,
@@ -92,6 +100,8 @@ pub const MAX_TURN_DEG: f64 = 30.0;
 const MAX_OFFSET_REL: f64 = 0.25;
 /// Face centroids join the samples below this many input vertices per output vertex.
 const CENTROIDS_BELOW: usize = 8;
+/// The most samples of the distance estimates before and after fitting.
+pub const ESTIMATE_SAMPLES: usize = 100_000;
 /// Samples per parallel chunk.
 const CHUNK: usize = 4096;
 
@@ -344,6 +354,16 @@ fn reverse_hits(
     }
 }
 
+/// One term of the least-squares solve: a sample's output face corners `v`, its weight times
+/// their barycentrics `wb`, the residual's derivative in each corner's offset `c`, and its
+/// residual `r` before the offsets.
+struct Row {
+    v: [u32; 3],
+    wb: [f64; 3],
+    c: [f64; 3],
+    r: f64,
+}
+
 /// The fit parameters from the simplifier.
 pub(super) struct FitParams<'a> {
     /// Feature edges of the output (vertex pairs): their vertices never move.
@@ -372,16 +392,18 @@ pub(super) fn fit(mesh: &mut Mesh, input: &IndexedMesh, params: &FitParams<'_>) 
     let faces: Vec<[VertexId; 3]> = face_ids.iter().map(|&f| mesh.face_vertices(f)).collect();
     let mut original: Vec<Option<DVec3>> = vec![None; cap];
     let mut est_before = 0.0f64;
+    let stride = samples.len().div_ceil(ESTIMATE_SAMPLES).max(1);
     let mut t = vec![0.0f64; cap];
     let mut normal = vec![DVec3::ZERO; cap];
     let mut den = vec![0.0f64; cap];
     let mut num = vec![0.0f64; cap];
     let mut weight: Vec<f64> = Vec::with_capacity(samples.len());
+    let mut resid: Vec<f64> = Vec::new();
     let input_bvh = SurfaceDistance::new(input);
     for round in 0..ROUNDS {
         let mut hits = correspond(mesh, &faces, &samples);
         if round == 0 {
-            est_before = hits.iter().map(|h| h.d).fold(0.0, f64::max);
+            est_before = hits.iter().step_by(stride).map(|h| h.d).fold(0.0, f64::max);
         }
         let mut base_w: Vec<f64> = samples.iter().map(|s| s.w).collect();
         reverse_hits(mesh, &faces, &input_bvh, &mut hits, &mut base_w);
@@ -427,20 +449,40 @@ pub(super) fn fit(mesh: &mut Mesh, input: &IndexedMesh, params: &FitParams<'_>) 
             }
         }
         t.iter_mut().for_each(|x| *x = 0.0);
-        for _ in 0..SOLVE_ITERS {
-            num.iter_mut().for_each(|x| *x = 0.0);
-            for (w, h) in weight.iter().zip(&hits) {
-                if h.face == u32::MAX {
-                    continue;
-                }
-                let tri = &faces[h.face as usize];
+        // One row per usable hit: corners, weighted barycentrics, and each corner's normal
+        // component along the face normal (the derivative of the residual in t).
+        let rows: Vec<Row> = hits
+            .par_iter()
+            .zip(weight.par_iter())
+            .filter(|(h, _)| h.face != u32::MAX)
+            .map(|(h, &w)| {
+                let tri = faces[h.face as usize];
                 let nf = face_n[h.face as usize];
-                let mut r1 = h.r;
-                for (i, v) in tri.iter().enumerate() {
-                    r1 -= h.b[i] * t[v.index()] * normal[v.index()].dot(nf);
+                Row {
+                    v: tri.map(|v| v.0),
+                    wb: h.b.map(|b| w * b),
+                    c: [0, 1, 2].map(|i| h.b[i] * normal[tri[i].index()].dot(nf)),
+                    r: h.r,
                 }
-                for (i, v) in tri.iter().enumerate() {
-                    num[v.index()] += w * h.b[i] * r1;
+            })
+            .collect();
+        resid.resize(rows.len(), 0.0);
+        for _ in 0..SOLVE_ITERS {
+            let tt = &t;
+            resid
+                .par_iter_mut()
+                .zip(rows.par_iter())
+                .with_min_len(CHUNK)
+                .for_each(|(r, row)| {
+                    *r = row.r
+                        - (0..3)
+                            .map(|i| row.c[i] * tt[row.v[i] as usize])
+                            .sum::<f64>();
+                });
+            num.iter_mut().for_each(|x| *x = 0.0);
+            for (row, &r) in rows.iter().zip(&resid) {
+                for i in 0..3 {
+                    num[row.v[i] as usize] += row.wb[i] * r;
                 }
             }
             for v in 0..cap {
@@ -482,7 +524,9 @@ pub(super) fn fit(mesh: &mut Mesh, input: &IndexedMesh, params: &FitParams<'_>) 
         ..Default::default()
     };
     // The estimate after: the samples' distances now, and each vertex's offset.
-    let hits_after = correspond(mesh, &faces, &samples);
+    // Every `stride`-th sample, as for the estimate before.
+    let sub: Vec<Sample> = samples.iter().step_by(stride).copied().collect();
+    let hits_after = correspond(mesh, &faces, &sub);
     let offset = outcome
         .original
         .iter()
