@@ -40,6 +40,8 @@ fn bench_large() {
             target: Target::Ratio(ratio),
             trace_every: 0,
             lazy_rekey,
+            // DELMESH_BENCH_NO_FIT=1: without the vertex fitting.
+            fit_vertices: std::env::var("DELMESH_BENCH_NO_FIT").is_err(),
             ..Default::default()
         };
         let r = simplify(&mut mesh, &opts).expect("simplify runs");
