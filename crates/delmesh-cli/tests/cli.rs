@@ -317,6 +317,22 @@ fn simplify_meets_the_target_and_writes_trace_and_report() {
     assert_eq!(m["euler_characteristic"], 0);
     let rows = fs::read_to_string(&trace).expect("trace");
     assert!(rows.starts_with("step,vertices,nld_edges\n") && rows.lines().count() >= 3);
+    assert!(json["fit_moved"].as_u64().is_some_and(|n| n > 0), "{json}");
+    // --no-fit: no vertex leaves its input position.
+    delmesh()
+        .arg("simplify")
+        .arg(&input)
+        .args(["--ratio", "0.5", "--no-fit", "-o"])
+        .arg(dir.path().join("plain.off"))
+        .arg("--json")
+        .arg(dir.path().join("plain.json"))
+        .assert()
+        .success();
+    let plain: serde_json::Value =
+        serde_json::from_slice(&fs::read(dir.path().join("plain.json")).expect("report"))
+            .expect("JSON");
+    assert_eq!(plain["fit_moved"], 0);
+    assert_eq!(plain["reached"], true);
     // Neither or both of --vertices and --ratio is a usage error.
     delmesh()
         .arg("simplify")
