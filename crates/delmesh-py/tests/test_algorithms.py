@@ -90,6 +90,16 @@ def test_simplify_reaches_the_target_and_stays_delaunay():
         delmesh.simplify(V, F)
 
 
+def test_simplify_fit_false_keeps_input_positions():
+    V, F = delmesh.generate("perturbed-icosphere", faces=2000, seed=5)
+    V2, _, info = delmesh.simplify(V, F, ratio=0.3, fit=False)
+    assert info["fit_moved"] == 0
+    inputs = {tuple(p) for p in np.asarray(V).tolist()}
+    assert all(tuple(p) in inputs for p in np.asarray(V2).tolist())
+    V3, F3, info3 = delmesh.simplify(V, F, ratio=0.3)
+    assert info3["fit_moved"] > 0 and delmesh.metrics(V3, F3)["nld_edges"] == 0
+
+
 def test_simplify_stops_short_on_a_tetrahedron():
     V = np.array([[1, 1, 1], [1, -1, -1], [-1, 1, -1], [-1, -1, 1]], dtype=float)
     F = np.array([[0, 1, 2], [0, 3, 1], [0, 2, 3], [1, 3, 2]])
