@@ -74,6 +74,12 @@
 //!   an accumulated error estimate and a removal is refused when a new face's estimate would
 //!   exceed `H` times the input's bounding-box diagonal ([`bound`]). The exact symmetric
 //!   Hausdorff distance is measured at the end ([`crate::metrics::compare`]) and reported.
+//! - **Vertex fitting (not in the paper; issue 4).** After the loop, [`fit`] moves the free
+//!   vertices along their normals by a least-squares fit of samples of both surfaces, each move
+//!   checked to keep the mesh Delaunay, proper, and its smallest angle; boundary and feature
+//!   vertices stay. It lowered the Hausdorff distance on every organic shared row (2-22%; see
+//!   docs/simplification.md, Vertex fitting) and is undone when it breaks the shape bound.
+//!   [`SimplifyOptions::fit_vertices`]` = false` keeps the paper's input vertices.
 //!
 //! # Performance
 //!
@@ -87,6 +93,7 @@
 
 pub mod bound;
 pub mod cost;
+pub mod fit;
 pub mod layout;
 pub mod patch;
 pub mod predicates;
@@ -153,6 +160,12 @@ pub struct SimplifyOptions {
     /// *down* comes up at its old, larger key; on the shared meshes this raised the Hausdorff
     /// distance by up to 30% (bench/simplify/results.md), hence off by default.
     pub lazy_rekey: bool,
+    /// Move the output vertices off the input surface after the removals, along their normals,
+    /// to split the error on both sides of the input (default `true`; see [`fit`]). Not in the
+    /// paper, which keeps the input vertices: `false` keeps every output vertex an input
+    /// vertex, bit-identical. Boundary vertices and vertices on feature edges never move, and
+    /// every move keeps the mesh Delaunay.
+    pub fit_vertices: bool,
 }
 
 impl Default for SimplifyOptions {
@@ -165,6 +178,7 @@ impl Default for SimplifyOptions {
             check_invariants: false,
             trace_every: 100,
             lazy_rekey: false,
+            fit_vertices: true,
         }
     }
 }
