@@ -10,36 +10,17 @@
 //! (comma-separated generator kinds, default `perturbed-icosphere`), `DELMESH_BENCH_SHELLS`
 //! (`1` sets `always_shells`), `DELMESH_BENCH_SLIVERS` (`0` turns the sliver pass off).
 
+mod shared_support;
+use shared_support::{mesh_names, meshes_dir};
+
 use delmesh::delaunay::{construct, ConstructOptions, ConstructReport, Delta};
 use delmesh::mesh::Mesh;
 use delmesh::IndexedMesh;
 use std::io::Write;
-use std::path::PathBuf;
 
-fn meshes_dir() -> Option<PathBuf> {
-    let local = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../../shared/meshes");
-    [local, PathBuf::from("/work/shared/meshes")]
-        .into_iter()
-        .find(|p| p.is_dir())
-}
-
-/// The input as the CLI would read it: the reader, then repair (STL welded).
+/// The input as the CLI would read it, or `None` (with a SKIP line) when it does not read.
 fn load(path: &std::path::Path) -> Option<IndexedMesh> {
-    let soup = match delmesh::io::read_soup(path) {
-        Ok(s) => s,
-        Err(e) => {
-            eprintln!("SKIP {}: {e}", path.display());
-            return None;
-        }
-    };
-    let is_stl = path
-        .extension()
-        .is_some_and(|e| e.eq_ignore_ascii_case("stl"));
-    let opts = delmesh::soup::RepairOptions {
-        weld: is_stl,
-        ..Default::default()
-    };
-    match delmesh::soup::repair(&soup, &opts) {
+    match delmesh::read_mesh(path, &delmesh::soup::RepairOptions::default()) {
         Ok((m, _)) => Some(m),
         Err(e) => {
             eprintln!("SKIP {}: {e}", path.display());
@@ -153,24 +134,12 @@ fn construct_benchmark() {
     let mut rows = vec![HEADER.to_string()];
     println!("{HEADER}");
     let shared = std::env::var("DELMESH_BENCH_SHARED").map_or(true, |v| v != "0");
-    match meshes_dir().filter(|_| shared) {
-        Some(dir) => {
-            let mut names: Vec<_> = std::fs::read_dir(&dir)
-                .map(|rd| {
-                    rd.filter_map(|e| e.ok())
-                        .map(|e| e.file_name().to_string_lossy().into_owned())
-                        .filter(|n| !n.ends_with(".md"))
-                        .collect()
-                })
-                .unwrap_or_default();
-            names.sort();
-            for name in names {
-                if let Some(m) = load(&dir.join(&name)) {
-                    run_one(&name, &m, &opts, &mut rows);
-                }
+    if let Some(dir) = shared.then(meshes_dir).flatten() {
+        for name in mesh_names(&dir) {
+            if let Some(m) = load(&dir.join(&name)) {
+                run_one(&name, &m, &opts, &mut rows);
             }
         }
-        None => eprintln!("SKIP: ../shared/meshes absent"),
     }
     let sizes =
         std::env::var("DELMESH_BENCH_SIZES").unwrap_or_else(|_| "100000,1000000,2000000".into());

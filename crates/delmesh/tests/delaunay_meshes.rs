@@ -5,13 +5,15 @@
 //! Euler characteristic and boundary loops unchanged, the report complete, and the symmetric
 //! Hausdorff distance to the input within 0.1% of the bounding-box diagonal.
 
+mod shared_support;
+use shared_support::shared;
+
 use delmesh::delaunay::{construct, ConstructOptions, ConstructReport, Delta};
 use delmesh::generate::{cad_box_with_hole, cad_cylinder, generate, GenerateOptions, Kind};
 use delmesh::geom::{is_nld, opposite_angle_sum, DVec3};
 use delmesh::mesh::Mesh;
 use delmesh::IndexedMesh;
 use std::collections::HashMap;
-use std::path::PathBuf;
 
 /// NLD interior edges counted from the arrays alone.
 fn count_nld(m: &IndexedMesh) -> usize {
@@ -155,33 +157,6 @@ fn exact_mode_on_a_perturbed_sphere_keeps_the_surface() {
             .fold(f64::INFINITY, f64::min);
         assert!(d < 1e-12, "new vertex {q} is {d} off every input edge");
     }
-}
-
-fn meshes_dir() -> Option<PathBuf> {
-    let local = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../../shared/meshes");
-    [local, PathBuf::from("/work/shared/meshes")]
-        .into_iter()
-        .find(|p| p.is_dir())
-}
-
-/// A shared mesh as the CLI reads it (STL welded), or `None` with a visible SKIP.
-fn shared(name: &str) -> Option<IndexedMesh> {
-    let Some(dir) = meshes_dir() else {
-        eprintln!("SKIP: ../shared/meshes absent");
-        return None;
-    };
-    let path = dir.join(name);
-    if !path.is_file() {
-        eprintln!("SKIP: {} absent", path.display());
-        return None;
-    }
-    let soup = delmesh::io::read_soup(&path).unwrap_or_else(|e| panic!("{name}: {e}"));
-    let opts = delmesh::soup::RepairOptions {
-        weld: name.ends_with(".stl"),
-        ..Default::default()
-    };
-    let (m, _) = delmesh::soup::repair(&soup, &opts).unwrap_or_else(|e| panic!("{name}: {e}"));
-    Some(m)
 }
 
 macro_rules! shared_mesh_tests {

@@ -2,40 +2,15 @@
 //! under 5 degrees than the input on cross.stl and rounded_cube.stl), plus an ignored
 //! diagnostic that says what the slivers are and where they lie.
 
+mod shared_support;
+use shared_support::shared;
+
 use delmesh::delaunay::{construct, ConstructOptions, ConstructReport, Delta};
 use delmesh::generate::{generate, GenerateOptions, Kind};
 use delmesh::geom::{angle_between, doubled_area_vector, triangle_angles, DVec3};
 use delmesh::mesh::Mesh;
 use delmesh::IndexedMesh;
 use std::collections::HashMap;
-use std::path::PathBuf;
-
-fn meshes_dir() -> Option<PathBuf> {
-    let local = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../../shared/meshes");
-    [local, PathBuf::from("/work/shared/meshes")]
-        .into_iter()
-        .find(|p| p.is_dir())
-}
-
-/// A shared mesh as the CLI reads it (STL welded), or `None` with a visible SKIP.
-fn shared(name: &str) -> Option<IndexedMesh> {
-    let Some(dir) = meshes_dir() else {
-        eprintln!("SKIP: ../shared/meshes absent");
-        return None;
-    };
-    let path = dir.join(name);
-    if !path.is_file() {
-        eprintln!("SKIP: {} absent", path.display());
-        return None;
-    }
-    let soup = delmesh::io::read_soup(&path).unwrap_or_else(|e| panic!("{name}: {e}"));
-    let opts = delmesh::soup::RepairOptions {
-        weld: name.ends_with(".stl"),
-        ..Default::default()
-    };
-    let (m, _) = delmesh::soup::repair(&soup, &opts).unwrap_or_else(|e| panic!("{name}: {e}"));
-    Some(m)
-}
 
 /// NLD interior edges counted from the arrays alone.
 fn count_nld(m: &IndexedMesh) -> usize {

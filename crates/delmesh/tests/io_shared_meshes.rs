@@ -1,14 +1,9 @@
 //! Every public test mesh reads and has the vertex/face counts of its README table.
 
-use std::collections::HashMap;
-use std::path::PathBuf;
+mod shared_support;
+use shared_support::meshes_dir;
 
-fn meshes_dir() -> Option<PathBuf> {
-    let rel = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../../shared/meshes");
-    [rel, PathBuf::from("/work/shared/meshes")]
-        .into_iter()
-        .find(|p| p.join("README.md").exists())
-}
+use std::collections::HashMap;
 
 #[test]
 fn shared_meshes_match_their_readme() {

@@ -2,21 +2,12 @@
 //! halfedge mesh; counts checked against the folder's README and volume/area against a plain
 //! independent summation.
 
-use std::path::PathBuf;
+mod shared_support;
+use shared_support::meshes_dir as shared_dir;
 
 use delmesh::geom::v3;
 use delmesh::mesh::Mesh;
 use delmesh::soup::RepairOptions;
-
-fn shared_dir() -> Option<PathBuf> {
-    let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../../shared/meshes");
-    if dir.is_dir() {
-        Some(dir)
-    } else {
-        eprintln!("SKIP: {} absent, shared-mesh tests skipped", dir.display());
-        None
-    }
-}
 
 /// (file, vertices, faces, Euler characteristic, boundary loops, NLD edges) from the README.
 /// halftunnel.off is stored as quads: the README split them along the other diagonal, so its
