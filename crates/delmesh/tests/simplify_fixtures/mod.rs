@@ -5,7 +5,6 @@
 use delmesh::geom::DVec3;
 use delmesh::mesh::Mesh;
 use delmesh::IndexedMesh;
-use std::path::PathBuf;
 
 /// A UV sphere of radius 1 with `rings` latitude bands and `segments` longitudes (closed,
 /// genus 0), every triangle ccw seen from outside.
@@ -148,17 +147,12 @@ pub fn build(m: &IndexedMesh) -> Mesh {
     Mesh::from_indexed(m).unwrap_or_else(|e| panic!("fixture does not build: {e}"))
 }
 
+#[path = "../shared_support/mod.rs"]
+mod shared_support;
 /// The shared meshes folder, or `None` (after printing a SKIP line) when absent.
-pub fn shared_meshes() -> Option<PathBuf> {
-    let here = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../../shared/meshes");
-    for p in [here, PathBuf::from("/work/shared/meshes")] {
-        if p.is_dir() {
-            return Some(p);
-        }
-    }
-    eprintln!("SKIP: ../shared/meshes absent");
-    None
-}
+#[allow(unused_imports)]
+// not every test binary that includes the fixtures reads shared meshes
+pub use shared_support::meshes_dir as shared_meshes;
 
 /// Reads a shared mesh into an indexed triangle mesh (triangles only; identical coordinates
 /// welded, which STL needs).
