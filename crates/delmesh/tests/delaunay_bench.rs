@@ -10,6 +10,9 @@
 //! (comma-separated generator kinds, default `perturbed-icosphere`), `DELMESH_BENCH_SHELLS`
 //! (`1` sets `always_shells`), `DELMESH_BENCH_SLIVERS` (`0` turns the sliver pass off).
 
+mod nld_support;
+use nld_support::count_nld;
+
 mod shared_support;
 use shared_support::{mesh_names, meshes_dir};
 
@@ -27,23 +30,6 @@ fn load(path: &std::path::Path) -> Option<IndexedMesh> {
             None
         }
     }
-}
-
-/// NLD interior edges counted from the output arrays alone (independent of the report).
-fn count_nld(m: &IndexedMesh) -> usize {
-    use delmesh::geom::{is_nld, opposite_angle_sum, DVec3};
-    let mut apex: std::collections::HashMap<(u32, u32), Vec<u32>> = Default::default();
-    for t in &m.triangles {
-        for c in 0..3 {
-            let (a, b, k) = (t[c], t[(c + 1) % 3], t[(c + 2) % 3]);
-            apex.entry((a.min(b), a.max(b))).or_default().push(k);
-        }
-    }
-    let p = |v: u32| DVec3::from_array(m.positions[v as usize]);
-    apex.iter()
-        .filter(|(_, ks)| ks.len() == 2)
-        .filter(|((a, b), ks)| is_nld(opposite_angle_sum(p(*a), p(*b), p(ks[0]), p(ks[1]))))
-        .count()
 }
 
 /// Liu et al. 2015's splitting, as quoted in the issue: (vertices out, NLD left).

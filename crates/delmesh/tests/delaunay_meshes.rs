@@ -5,31 +5,17 @@
 //! Euler characteristic and boundary loops unchanged, the report complete, and the symmetric
 //! Hausdorff distance to the input within 0.1% of the bounding-box diagonal.
 
+mod nld_support;
+use nld_support::count_nld;
+
 mod shared_support;
 use shared_support::shared;
 
 use delmesh::delaunay::{construct, ConstructOptions, ConstructReport, Delta};
 use delmesh::generate::{cad_box_with_hole, cad_cylinder, generate, GenerateOptions, Kind};
-use delmesh::geom::{is_nld, opposite_angle_sum, DVec3};
+use delmesh::geom::DVec3;
 use delmesh::mesh::Mesh;
 use delmesh::IndexedMesh;
-use std::collections::HashMap;
-
-/// NLD interior edges counted from the arrays alone.
-fn count_nld(m: &IndexedMesh) -> usize {
-    let mut apex: HashMap<(u32, u32), Vec<u32>> = HashMap::new();
-    for t in &m.triangles {
-        for c in 0..3 {
-            let (a, b, k) = (t[c], t[(c + 1) % 3], t[(c + 2) % 3]);
-            apex.entry((a.min(b), a.max(b))).or_default().push(k);
-        }
-    }
-    let p = |v: u32| DVec3::from_array(m.positions[v as usize]);
-    apex.iter()
-        .filter(|(_, ks)| ks.len() == 2)
-        .filter(|((a, b), ks)| is_nld(opposite_angle_sum(p(*a), p(*b), p(ks[0]), p(ks[1]))))
-        .count()
-}
 
 fn check(name: &str, input: &IndexedMesh, opts: &ConstructOptions) -> ConstructReport {
     let mut m = Mesh::from_indexed(input).unwrap_or_else(|e| panic!("{name}: {e}"));

@@ -2,6 +2,9 @@
 //! under 5 degrees than the input on cross.stl and rounded_cube.stl), plus an ignored
 //! diagnostic that says what the slivers are and where they lie.
 
+mod nld_support;
+use nld_support::count_nld;
+
 mod shared_support;
 use shared_support::shared;
 
@@ -11,29 +14,6 @@ use delmesh::geom::{angle_between, doubled_area_vector, triangle_angles, DVec3};
 use delmesh::mesh::Mesh;
 use delmesh::IndexedMesh;
 use std::collections::HashMap;
-
-/// NLD interior edges counted from the arrays alone.
-fn count_nld(m: &IndexedMesh) -> usize {
-    let mut apex: HashMap<(u32, u32), Vec<u32>> = HashMap::new();
-    for t in &m.triangles {
-        for c in 0..3 {
-            let (a, b, k) = (t[c], t[(c + 1) % 3], t[(c + 2) % 3]);
-            apex.entry((a.min(b), a.max(b))).or_default().push(k);
-        }
-    }
-    let p = |v: u32| DVec3::from_array(m.positions[v as usize]);
-    apex.iter()
-        .filter(|(_, ks)| ks.len() == 2)
-        .filter(|((a, b), ks)| {
-            delmesh::geom::is_nld(delmesh::geom::opposite_angle_sum(
-                p(*a),
-                p(*b),
-                p(ks[0]),
-                p(ks[1]),
-            ))
-        })
-        .count()
-}
 
 /// Construction with `opts`, checked: valid, complete, 0 NLD recounted, topology kept,
 /// Hausdorff within 0.1% of the diagonal.

@@ -1,7 +1,10 @@
 //! Quick construction tests on tiny hand-made meshes and random height fields (debug-fast).
 
+mod nld_support;
+use nld_support::count_nld;
+
 use delmesh::delaunay::{construct, ConstructOptions, Delta};
-use delmesh::geom::{is_nld, opposite_angle_sum, DVec3};
+use delmesh::geom::DVec3;
 use delmesh::mesh::Mesh;
 use delmesh::IndexedMesh;
 use proptest::prelude::*;
@@ -9,23 +12,6 @@ use proptest::prelude::*;
 fn mesh_of(positions: Vec<[f64; 3]>, triangles: Vec<[u32; 3]>) -> Mesh {
     let im = IndexedMesh::new(positions, triangles).expect("valid arrays");
     Mesh::from_indexed(&im).expect("valid mesh")
-}
-
-/// Counts NLD interior edges directly from the arrays (independent of the module's own count).
-fn count_nld(m: &IndexedMesh) -> usize {
-    use std::collections::HashMap;
-    let mut apex: HashMap<(u32, u32), Vec<u32>> = HashMap::new();
-    for t in &m.triangles {
-        for c in 0..3 {
-            let (a, b, k) = (t[c], t[(c + 1) % 3], t[(c + 2) % 3]);
-            apex.entry((a.min(b), a.max(b))).or_default().push(k);
-        }
-    }
-    let p = |v: u32| DVec3::from_array(m.positions[v as usize]);
-    apex.iter()
-        .filter(|(_, ks)| ks.len() == 2)
-        .filter(|((a, b), ks)| is_nld(opposite_angle_sum(p(*a), p(*b), p(ks[0]), p(ks[1]))))
-        .count()
 }
 
 fn exact_opts() -> ConstructOptions {

@@ -648,6 +648,19 @@ fn retest(mesh: &Mesh, queue: &mut EdgeQueue, e: EdgeId) {
     }
 }
 
+/// Re-tests the five edges of the two faces of the just-flipped edge `e`: only those faces
+/// changed (O(1), not the valence of the quad's vertices, which on CAD fans is huge).
+fn retest_flipped(mesh: &Mesh, queue: &mut EdgeQueue, e: EdgeId) {
+    let h = e.halfedge(0);
+    for x in [h, h.twin()] {
+        if mesh.face(x).is_some() {
+            retest(mesh, queue, mesh.next(x).edge());
+            retest(mesh, queue, mesh.prev(x).edge());
+        }
+    }
+    retest(mesh, queue, e);
+}
+
 /// Re-tests the star and the link of `v`: every edge whose opposite angles an edit at `v` can
 /// have changed.
 fn retest_around(mesh: &Mesh, queue: &mut EdgeQueue, v: VertexId) {
@@ -859,16 +872,7 @@ pub(super) fn run(
             {
                 flips += 1;
                 check(mesh, opts, edits + 1)?;
-                // Only the flipped edge's two faces changed: their five edges are re-tested
-                // (O(1), not the valence of the quad's vertices, which on CAD fans is huge).
-                let h = e.halfedge(0);
-                for x in [h, h.twin()] {
-                    if mesh.face(x).is_some() {
-                        retest(mesh, &mut queue, mesh.next(x).edge());
-                        retest(mesh, &mut queue, mesh.prev(x).edge());
-                    }
-                }
-                retest(mesh, &mut queue, e);
+                retest_flipped(mesh, &mut queue, e);
                 continue;
             }
             // Near-coplanar flip (deviation, docs/construction.md): where the paper's insertion
@@ -948,14 +952,7 @@ pub(super) fn run(
                         track.raise_err(v, out);
                     }
                     check(mesh, opts, edits + 1)?;
-                    let h = e.halfedge(0);
-                    for x in [h, h.twin()] {
-                        if mesh.face(x).is_some() {
-                            retest(mesh, &mut queue, mesh.next(x).edge());
-                            retest(mesh, &mut queue, mesh.prev(x).edge());
-                        }
-                    }
-                    retest(mesh, &mut queue, e);
+                    retest_flipped(mesh, &mut queue, e);
                     continue;
                 }
             }
