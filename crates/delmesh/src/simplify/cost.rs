@@ -31,14 +31,26 @@
 //! Both orders are scale-invariant; the chosen one is tested to be (the same mesh scaled by
 //! 1000 gives the same result, `tests/simplify_reading.rs`).
 //!
-//! # The key: volume times local move
+//! # The key: volume times the cube of the local move
 //!
-//! The queue orders by `volume * height` ([`Priority::key`]), `height` being the local move of
-//! the removal ([`super::bound::local_move`]). The volume destroyed is the paper's measure; the
-//! height weighs it by how far the surface moves, so that between two removals destroying the
-//! same volume the one that keeps the surface closer goes first (a wide, low star before a
-//! narrow, tall one). Still scale-invariant (a product of lengths^4 keys). Measured against
-//! volume alone in docs/simplification.md: lower Hausdorff distance on every shared mesh.
+//! The queue orders by `volume * height^3` ([`Priority::key`]), `height` being the local move of
+//! the removal ([`super::bound::local_move`]). This departs further from "cost = volume
+//! destroyed" than the first key (`volume * height`): the volume is still a factor, and between
+//! two removals of the same height the paper's order (less volume first) holds, but the height
+//! now weighs three times as much as a length. Why: the volume of a star is about its area times
+//! its height, so `volume * height` ~ `area * height^2` ranks a small tall detail (small area)
+//! as cheap and removes it early, while the goal metric (the Hausdorff distance) is the height
+//! alone; `volume * height^3` ~ `area * height^4` makes the height dominate and the area a
+//! tie-break. Measured on the ten shared rows against the other readings tried (exponents 0.5,
+//! 1, 2, 2.5, 3, 3.5, 4, 4.5, 5, 6, 10, the height alone, and the error already carried by the
+//! star's faces added to the height, as in the shape bound of [`super::bound`]; table in
+//! docs/simplification.md): exponent 3 gives the lowest Hausdorff distance on most rows (a
+//! geometric mean of 1.40x the best QEM tool over the eight organic rows, against 1.71x for
+//! exponent 1) while keeping the minimum angle; higher exponents lower it further on some rows
+//! but cost minimum angle (fertility, bunny) and are not better on the mean. The carried error
+//! made every row worse (1.7-2.7x): it spreads the removals away from already simplified regions,
+//! as the carried volume did before. Still scale-invariant (lengths^6 keys, tested in
+//! `tests/simplify_reading.rs`).
 
 use crate::geom::DVec3;
 use std::cmp::Ordering;
@@ -60,8 +72,9 @@ pub fn removal_volume(center: DVec3, ring: &[DVec3], patch: &[[u32; 3]]) -> f64 
         .sum()
 }
 
-/// The priority of a vertex in the simplification queue: the volume destroyed times the local
-/// move (see the [module docs](self)), the NLD count breaking ties. Smaller is popped first.
+/// The priority of a vertex in the simplification queue: the volume destroyed times the cube of
+/// the local move (see the [module docs](self)), the NLD count breaking ties. Smaller is popped
+/// first.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Priority {
     /// NLD edges among the edges of the vertex's star triangles.
@@ -73,11 +86,11 @@ pub struct Priority {
 }
 
 impl Priority {
-    /// The queue key: `volume * height` (infinite when there is no patch).
+    /// The queue key: `volume * height^3` (infinite when there is no patch).
     #[inline]
     pub fn key(&self) -> f64 {
         if self.volume.is_finite() {
-            self.volume * self.height
+            self.volume * (self.height * self.height * self.height)
         } else {
             f64::INFINITY
         }
@@ -170,6 +183,20 @@ mod tests {
             height: 0.5,
         };
         assert_eq!(flat.cmp_key(&tall), Ordering::Less);
+        // The height weighs as its cube: eight times the volume at half the height goes first
+        // (a wide low star before a small tall detail).
+        let wide_low = Priority {
+            nld: 0,
+            volume: 7.9,
+            height: 0.5,
+        };
+        let small_tall = Priority {
+            nld: 0,
+            volume: 1.0,
+            height: 1.0,
+        };
+        assert_eq!(wide_low.cmp_key(&small_tall), Ordering::Less);
+        assert!((small_tall.key() - 1.0).abs() < 1e-15 && (wide_low.key() - 0.9875).abs() < 1e-12);
         let none = Priority {
             nld: 0,
             volume: f64::INFINITY,
