@@ -44,11 +44,13 @@
 //! tie-break. Measured on the ten shared rows against the other readings tried (exponents 0.5,
 //! 1, 2, 2.5, 3, 3.5, 4, 4.5, 5, 6, 10, the height alone, and the error already carried by the
 //! star's faces added to the height, as in the shape bound of [`super::bound`]; table in
-//! docs/simplification.md): exponent 3 gives the lowest Hausdorff distance on most rows (a
-//! geometric mean of 1.40x the best QEM tool over the eight organic rows, against 1.71x for
-//! exponent 1) while keeping the minimum angle; higher exponents lower it further on some rows
-//! but cost minimum angle (fertility, bunny) and are not better on the mean. The carried error
-//! made every row worse (1.7-2.7x): it spreads the removals away from already simplified regions,
+//! docs/simplification.md): from exponent 1 to 3 the geometric mean of the Hausdorff ratio to
+//! the best QEM tool over the eight organic rows goes 1.71x -> 1.40x; exponents 3 to 5 are a
+//! plateau (1.37-1.40x, rows moving by up to 20% between neighbours), and exponent 3 is kept as
+//! the one that keeps the minimum angle (4 and 4.5 drop fertility below 6 degrees) and holds on
+//! held-out ratios (35%, 10%: lower than exponent 1 on 9 of 10). Beyond 5 the volume stops
+//! mattering and it gets worse again. The carried error made each key worse (mean 1.8-2.0x):
+//! it spreads the removals away from already simplified regions,
 //! as the carried volume did before. Still scale-invariant (lengths^6 keys, tested in
 //! `tests/simplify_reading.rs`).
 

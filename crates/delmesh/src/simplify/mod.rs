@@ -32,17 +32,22 @@
 //!   triangles) breaking ties*. The literal unit-box reading (NLD count first) was measured and
 //!   blows up the insertions on meshes with many NLD edges; see [`cost`] for both, and the test
 //!   that the order is scale-invariant.
-//! - **The queue key (an addition within "minimal volume destruction").** The queue is keyed by
-//!   the volume destroyed *times the local move* ([`bound::local_move`]: the distance from `v`
-//!   to its patch and from the patch's samples to the old star). Volume alone ranks a wide, low
-//!   star with a narrow, tall one; the product keeps the paper's order between stars of the
-//!   same height and prefers, at equal volume, the removal that moves the surface less. Measured
-//!   on the ten shared-mesh rows of bench/simplify: Hausdorff lower on all ten (e.g. bunny 20%
-//!   1.37% -> 0.74-1.0%, elephant 50% 0.33% -> 0.19%). Tried and dropped (worse Hausdorff on most
-//!   rows): adding the volume already destroyed in the star (carried per face, shared by area),
-//!   adding star area times the largest carried distance, and volume times the distance from
-//!   `v` to the patch alone (which is 0 whenever `v` lies on one patch triangle, e.g. on a
-//!   straight crease, however far the rest of the patch cuts: fandisk went 0.04% -> 0.45%).
+//! - **The queue key (an addition; a further departure from "cost = volume destroyed").** The
+//!   queue is keyed by the volume destroyed *times the cube of the local move*
+//!   ([`bound::local_move`]: the distance from `v` to its patch and from the patch's samples to
+//!   the old star). The paper's cost is the volume alone; here the volume is one factor, and it
+//!   orders only between stars of the same local move. The first addition, `volume * move`
+//!   (about `area * move^2`), ranked a small tall detail as cheap and removed it early, which is
+//!   where the largest distances sat; `volume * move^3` (about `area * move^4`) lets the move,
+//!   the quantity the Hausdorff distance measures, dominate. Measured on the ten shared-mesh rows
+//!   against exponents 0.5 to 10, the move alone, and the move plus the error already carried by
+//!   the star's faces (the shape bound's estimate): exponent 3 has the lowest mean Hausdorff
+//!   ratio to the best QEM tool without losing minimum angle (table in docs/simplification.md;
+//!   the carried error made each key worse on the mean). Earlier, with volume alone or the
+//!   first product: adding the volume already destroyed in the star, adding star area times the
+//!   largest carried distance, and volume times the distance from `v` to the patch alone (0
+//!   whenever `v` lies on one patch triangle, e.g. on a straight crease, however far the rest of
+//!   the patch cuts: fandisk went 0.04% -> 0.45%) were worse.
 //! - **Type I / type II (3.3).** A vertex is type I when its link `D(v)` has an NLD edge. A type-I
 //!   vertex gets the construction's improved vertex inserting
 //!   ([`crate::delaunay::insert_on_edge`]) on each NLD edge of its link, as a pure split
