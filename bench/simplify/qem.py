@@ -86,6 +86,17 @@ for r in rows:
         m = ms.current_mesh()
         write_off(os.path.join(out, f"{name}.{ratio}.pml.off"), m.vertex_matrix(), m.face_matrix())
         timings.append({"mesh": name, "ratio": ratio, "tool": "pymeshlab", "vertices": m.vertex_number(), "time_ms": 1e3 * dt})
+        # The same filter with its triangle-quality and normal-preservation options (the
+        # issue's "mlab_qem_q" anchor).
+        ms = pymeshlab.MeshSet()
+        ms.add_mesh(pymeshlab.Mesh(v, f))
+        t0 = time.time()
+        ms.meshing_decimation_quadric_edge_collapse(targetfacenum=int(2 * (target - chi)), preservetopology=True,
+                                                    qualityweight=True, preservenormal=True)
+        dt = time.time() - t0
+        m = ms.current_mesh()
+        write_off(os.path.join(out, f"{name}.{ratio}.pmlq.off"), m.vertex_matrix(), m.face_matrix())
+        timings.append({"mesh": name, "ratio": ratio, "tool": "pymeshlab-quality", "vertices": m.vertex_number(), "time_ms": 1e3 * dt})
     except ImportError:
         pass
 with open(os.path.join(out, "qem_times.jsonl"), "w") as fh:

@@ -30,3 +30,44 @@ if os.path.exists(lp):
     for r in map(json.loads, open(lp)):
         fps = (r["faces_in"] - r["faces_out"]) / (r["time_ms"] / 1e3)
         print(f"| {r['tool']} | {r['faces_in']} | {r['faces_out']} | {r['time_ms']:.0f} | {fps:.0f} | {r.get('nld_after', '')} |")
+
+# Against the issue's goals, computed from the table above ("best QEM" = the best QEM tool of
+# this run per column): Hausdorff <= 1.5x best QEM and a larger minimum angle on every row,
+# delta_r no worse than best QEM on the closed meshes with more than 2000 input vertices, 0 NLD.
+print("\n## Against the goals (computed by table.py from the rows above)\n")
+print("| mesh | ratio | Hausdorff / best QEM (<= 1.5) | delta_r ours / best QEM (goal if > 2000 V) | min angle ours / best QEM | NLD |")
+print("|---|---|---|---|---|---|")
+met = {"hausdorff": [0, 0], "delta_r": [0, 0], "angle": [0, 0]}
+rows = {}
+for m in meas:
+    rows.setdefault((m["mesh"], m["ratio"]), {})[m["tool"]] = m
+for (mesh, ratio), tools in sorted(rows.items(), key=lambda kv: (kv[0][0], -kv[0][1])):
+    ours_m = tools.get("delmesh")
+    qem = [t for name, t in tools.items() if name != "delmesh"]
+    if ours_m is None or not qem:
+        continue
+    h_best = min(t["hausdorff_rel"] for t in qem)
+    d_best = min(t["delta_r"] for t in qem)
+    a_best = max(t["min_angle_deg"] for t in qem)
+    h_ratio = ours_m["hausdorff_rel"] / h_best if h_best > 0 else float("inf")
+    h_ok = ours_m["hausdorff_rel"] <= 1.5 * h_best
+    v_in = ours.get((mesh, ratio), {}).get("vertices_in", 0)
+    d_goal = v_in > 2000
+    d_ok = ours_m["delta_r"] <= d_best
+    a_ok = ours_m["min_angle_deg"] > a_best
+    met["hausdorff"][0] += h_ok; met["hausdorff"][1] += 1
+    met["angle"][0] += a_ok; met["angle"][1] += 1
+    if d_goal:
+        met["delta_r"][0] += d_ok; met["delta_r"][1] += 1
+    yes = lambda ok: "met" if ok else "not met"
+    d_cell = f"{ours_m['delta_r']:.5f} / {d_best:.5f}" + (f" ({yes(d_ok)})" if d_goal else " (no goal)")
+    print(f"| {mesh} | {ratio} | {h_ratio:.2f}x ({yes(h_ok)}) | {d_cell} | {ours_m['min_angle_deg']:.2f} / {a_best:.2f} ({yes(a_ok)}) | {ours_m['nld_edges']} |")
+print()
+print(f"Rows meeting the goal: Hausdorff {met['hausdorff'][0]} of {met['hausdorff'][1]}, "
+      f"delta_r {met['delta_r'][0]} of {met['delta_r'][1]}, min angle {met['angle'][0]} of {met['angle'][1]}.")
+if os.path.exists(lp):
+    large = list(map(json.loads, open(lp)))
+    fs = [r for r in large if r["tool"] == "fast-simplification"]
+    for r in large:
+        if fs and r["tool"] != "fast-simplification":
+            print(f"Speed, 1M faces: {r['tool']} {r['time_ms'] / fs[0]['time_ms']:.1f}x the time of fast-simplification (goal <= 2x).")

@@ -27,10 +27,12 @@ fn bench_measure() {
         if !fname.ends_with(".off") {
             continue;
         }
-        // <mesh>.<ratio>[.fs|.pml].off
+        // <mesh>.<ratio>[.fs|.pml|.pmlq].off
         let stem = fname.trim_end_matches(".off");
         let (stem, tool) = if let Some(s) = stem.strip_suffix(".fs") {
             (s, "fast-simplification")
+        } else if let Some(s) = stem.strip_suffix(".pmlq") {
+            (s, "pymeshlab-quality")
         } else if let Some(s) = stem.strip_suffix(".pml") {
             (s, "pymeshlab")
         } else {
