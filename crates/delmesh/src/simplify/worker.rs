@@ -293,14 +293,10 @@ fn feature_degree(
     (count, at)
 }
 
-/// Evaluates `v`: its type, and for a removable type-II vertex its patch (left in `s.tris`,
-/// indices into `s.ring`), cost and new error estimate.
-///
-/// With `full = false` (re-keying after an edit) the patch is repaired by the 3D flips and its
-/// cost computed, but the remaining acceptance checks and the shape bound are left to the
-/// evaluation at pop time, which always runs `full`: a vertex that would be refused is then
-/// refused (and parked) when popped instead of now.
-fn evaluate(ctx: &Ctx<'_>, mesh: &Mesh, v: VertexId, s: &mut Scratch, full: bool) -> Eval {
+/// Loads the star of `v` into the scratch: outgoing halfedges, ring vertices and positions
+/// (ccw, from the vertex's own halfedge); clears the forced diagonal.
+#[inline]
+fn load_star(mesh: &Mesh, v: VertexId, s: &mut Scratch) {
     s.out.clear();
     s.out.extend(mesh.outgoing_halfedges(v));
     s.ring.clear();
@@ -308,8 +304,14 @@ fn evaluate(ctx: &Ctx<'_>, mesh: &Mesh, v: VertexId, s: &mut Scratch, full: bool
     s.pos.clear();
     s.pos.extend(s.ring.iter().map(|&u| mesh.position(u)));
     s.forced = None;
-    // The NLD counts come from the worker's tracked set (kept exact by every edit, recounted
-    // at the end): a hash lookup per edge instead of an angle test, none once it is empty.
+}
+
+/// The NLD spokes and NLD link edges of the star loaded in `s`.
+///
+/// The counts come from the worker's tracked set (kept exact by every edit, recounted at the
+/// end): a hash lookup per edge instead of an angle test, none once it is empty.
+#[inline]
+fn star_nld(ctx: &Ctx<'_>, mesh: &Mesh, v: VertexId, s: &Scratch) -> (u32, u32) {
     let mut nld_spokes = 0u32;
     let mut nld_link = 0u32;
     if !ctx.nld.is_empty() {
@@ -323,6 +325,158 @@ fn evaluate(ctx: &Ctx<'_>, mesh: &Mesh, v: VertexId, s: &mut Scratch, full: bool
             }
         }
     }
+    (nld_spokes, nld_link)
+}
+
+/// Stars of higher valence are not cached ([`CachedPatch`]): rare, and a fixed-size entry keeps
+/// the cache one flat array.
+const CACHE_VALENCE: usize = 12;
+
+/// The outcome of a vertex's last cost evaluation, reused when the vertex is popped.
+///
+/// Between a re-keying and the pop the vertex's star usually has not changed, and the pop
+/// evaluation would recompute the same layout, patch, 3D flips, volume and local move. Those
+/// are pure functions of the centre, the ring positions in ring order and the forced diagonal,
+/// so the entry is keyed by a fingerprint of exactly these ([`star_fingerprint`]), not by edit
+/// bookkeeping: a star changed in any way misses and is evaluated from scratch. The pop then
+/// runs only the checks that look beyond the star (the 3D acceptance test, the shape bound) on
+/// the cached patch, and its outcome is that of the plain evaluation.
+#[derive(Clone, Copy)]
+struct CachedPatch {
+    /// [`star_fingerprint`] of the evaluation's inputs; 0 for an empty entry.
+    fp: u64,
+    /// The priority computed with the patch after the 3D flips (its `height` is the local move).
+    priority: Priority,
+    n_tris: u8,
+    /// The patch after the 3D flips, in ring indices.
+    tris: [[u8; 3]; CACHE_VALENCE - 2],
+}
+
+const NO_CACHE: CachedPatch = CachedPatch {
+    fp: 0,
+    priority: Priority {
+        nld: 0,
+        volume: 0.0,
+        height: 0.0,
+    },
+    n_tris: 0,
+    tris: [[0; 3]; CACHE_VALENCE - 2],
+};
+
+/// A 64-bit fingerprint of an evaluation's inputs: the centre, the ring positions in order (bit
+/// patterns) and the forced diagonal. Never 0. Each word passes a bijective multiply-xorshift
+/// step, so two different inputs collide with probability about `2^-64`.
+fn star_fingerprint(center: DVec3, pos: &[DVec3], forced: Option<(u32, u32)>) -> u64 {
+    let mut h: u64 = 0x243F_6A88_85A3_08D3 ^ pos.len() as u64;
+    let mut mix = |w: u64| {
+        h = (h ^ w).wrapping_mul(0x9E37_79B9_7F4A_7C15);
+        h ^= h >> 29;
+    };
+    mix(forced.map_or(u64::MAX, |(a, b)| (u64::from(a) << 32) | u64::from(b)));
+    for p in std::iter::once(&center).chain(pos) {
+        mix(p.x.to_bits());
+        mix(p.y.to_bits());
+        mix(p.z.to_bits());
+    }
+    h | 1
+}
+
+/// The cache entry of a `Collapsible` evaluation whose patch is left in `s` (after the 3D
+/// flips), or an empty entry when the star is too large.
+fn cache_entry(center: DVec3, s: &Scratch, priority: Priority) -> CachedPatch {
+    if s.ring.len() > CACHE_VALENCE || s.tris.len() > CACHE_VALENCE - 2 {
+        return NO_CACHE;
+    }
+    let mut c = CachedPatch {
+        fp: star_fingerprint(center, &s.pos, s.forced),
+        priority,
+        n_tris: s.tris.len() as u8,
+        ..NO_CACHE
+    };
+    for (d, t) in c.tris.iter_mut().zip(&s.tris) {
+        *d = [t[0] as u8, t[1] as u8, t[2] as u8];
+    }
+    c
+}
+
+/// The pop-time evaluation of `v` (`evaluate(.., full = true)`) from its cache entry, when the
+/// entry matches the star as it is now; `None` when it does not (or the vertex is locked), and
+/// the caller evaluates from scratch. Leaves the patch in `s` as [`evaluate`] does.
+///
+/// The outcome equals the plain evaluation's, except the priority of a refused type-I vertex
+/// (the pre-flip key, which no caller at pop time reads).
+fn evaluate_cached(
+    ctx: &Ctx<'_>,
+    mesh: &Mesh,
+    v: VertexId,
+    s: &mut Scratch,
+    c: &CachedPatch,
+) -> Option<Eval> {
+    if c.fp == 0 || mesh.is_boundary_vertex(v) {
+        return None;
+    }
+    load_star(mesh, v, s);
+    if s.ring.len() != usize::from(c.n_tris) + 2 {
+        return None;
+    }
+    if let Some(features) = ctx.features {
+        let (deg, at) = feature_degree(features, v, &s.ring);
+        match deg {
+            0 => {}
+            2 => s.forced = Some((at[0].min(at[1]), at[0].max(at[1]))),
+            _ => return None,
+        }
+    }
+    let center = mesh.position(v);
+    if star_fingerprint(center, &s.pos, s.forced) != c.fp {
+        return None;
+    }
+    let (nld_spokes, nld_link) = star_nld(ctx, mesh, v, s);
+    s.tris.clear();
+    s.tris.extend(
+        c.tris[..usize::from(c.n_tris)]
+            .iter()
+            .map(|t| [u32::from(t[0]), u32::from(t[1]), u32::from(t[2])]),
+    );
+    let priority = Priority {
+        nld: nld_spokes + nld_link,
+        ..c.priority
+    };
+    let refuse = |r: Refusal| {
+        if nld_link > 0 {
+            Eval::TypeI { priority }
+        } else {
+            Eval::Refused(r)
+        }
+    };
+    let n_star = star_normal(center, &s.pos);
+    if !check_flipped_patch_3d(ctx, mesh, center, n_star, s) {
+        return Some(refuse(Refusal::Patch));
+    }
+    let mut new_err = 0.0;
+    if ctx.h_abs.is_finite() {
+        let old = mesh
+            .vertex_faces(v)
+            .map(|f| ctx.face_err.get(f.index()).copied().unwrap_or(0.0))
+            .fold(0.0, f64::max);
+        new_err = old + priority.height;
+        if new_err > ctx.h_abs {
+            return Some(refuse(Refusal::Hausdorff));
+        }
+    }
+    Some(Eval::Collapsible { priority, new_err })
+}
+
+/// Evaluates `v`: its type, and for a removable type-II vertex its patch (left in `s.tris`,
+/// indices into `s.ring`), cost and new error estimate.
+///
+/// With `full = false` (re-keying after an edit) the patch is repaired by the 3D flips and its
+/// cost computed, but the remaining acceptance checks and the shape bound are left to the
+/// evaluation at pop time, which always runs `full`: a vertex that would be refused is then
+/// refused (and parked) when popped instead of now.
+fn evaluate(ctx: &Ctx<'_>, mesh: &Mesh, v: VertexId, s: &mut Scratch, full: bool) -> Eval {
+    load_star(mesh, v, s);
+    let (nld_spokes, nld_link) = star_nld(ctx, mesh, v, s);
     let nld = nld_spokes + nld_link;
     let center = mesh.position(v);
     let boundary = mesh.is_boundary_vertex(v);
@@ -443,9 +597,21 @@ fn star_normal(center: DVec3, ring: &[DVec3]) -> DVec3 {
 /// The 3D acceptance test of the patch in `s.tris` (after Lawson repair); see the module docs
 /// of [`super`].
 fn check_patch_3d(ctx: &Ctx<'_>, mesh: &Mesh, center: DVec3, s: &mut Scratch) -> bool {
-    let n = s.ring.len();
     let n_star = star_normal(center, &s.pos);
     flip_patch_3d(mesh, &s.pos, n_star, s.forced, &mut s.tris, &mut s.diags);
+    check_flipped_patch_3d(ctx, mesh, center, n_star, s)
+}
+
+/// The checks of [`check_patch_3d`] after its Lawson repair, on the patch in `s.tris`; `n_star`
+/// is the star's area vector.
+fn check_flipped_patch_3d(
+    ctx: &Ctx<'_>,
+    mesh: &Mesh,
+    center: DVec3,
+    n_star: DVec3,
+    s: &mut Scratch,
+) -> bool {
+    let n = s.ring.len();
     patch_diagonals(n, &s.tris, &mut s.diags);
     if let Some(f) = s.forced {
         if !s.diags.contains(&f) {
@@ -553,6 +719,8 @@ struct Worker<'m> {
     /// Type-II vertices popped while the count was at the target but NLD edges remained.
     deferred: Vec<VertexId>,
     nld: NldSet,
+    /// The last cost evaluation of each vertex, reused at pop ([`CachedPatch`]).
+    cache: Vec<CachedPatch>,
     scratch: Scratch,
     /// Reused buffers of a removal: the patch in vertex ids, the ring.
     patch_buf: Vec<[VertexId; 3]>,
@@ -610,6 +778,11 @@ impl Worker<'_> {
         }
         let mut s = std::mem::take(&mut self.scratch);
         let eval = evaluate(&self.ctx(), self.mesh, v, &mut s, false);
+        let entry = match eval {
+            Eval::Collapsible { priority, .. } => cache_entry(self.mesh.position(v), &s, priority),
+            _ => NO_CACHE,
+        };
+        self.store_cache(v, entry);
         self.scratch = s;
         if let Some(p) = self.parked.get_mut(v.index()) {
             *p = false;
@@ -662,6 +835,17 @@ impl Worker<'_> {
         self.beyond_buf = beyond;
     }
 
+    fn store_cache(&mut self, v: VertexId, entry: CachedPatch) {
+        let i = v.index();
+        if i >= self.cache.len() {
+            if entry.fp == 0 {
+                return;
+            }
+            self.cache.resize(i + 1, NO_CACHE);
+        }
+        self.cache[i] = entry;
+    }
+
     /// Whether moving `x` would break a lock: a locked boundary vertex or any feature vertex.
     fn is_lock_relevant(&self, x: VertexId) -> bool {
         (self.lock_boundary && self.mesh.is_boundary_vertex(x))
@@ -697,7 +881,9 @@ impl Worker<'_> {
     /// Removes `v` if it is (still) collapsible. Returns whether it was removed.
     fn try_collapse(&mut self, v: VertexId, step: usize) -> Result<bool, SimplifyError> {
         let mut s = std::mem::take(&mut self.scratch);
-        let eval = evaluate(&self.ctx(), self.mesh, v, &mut s, true);
+        let cached = self.cache.get(v.index()).copied().unwrap_or(NO_CACHE);
+        let eval = evaluate_cached(&self.ctx(), self.mesh, v, &mut s, &cached)
+            .unwrap_or_else(|| evaluate(&self.ctx(), self.mesh, v, &mut s, true));
         let Eval::Collapsible { new_err, .. } = eval else {
             self.scratch = s;
             // A type-I vertex that is not removable is left to the caller, which inserts.
@@ -738,6 +924,7 @@ impl Worker<'_> {
         self.validate(step)?;
         self.collapses += 1;
         self.queue.remove(v.0);
+        self.store_cache(v, NO_CACHE);
         // The spokes are gone; the hole boundary and the patch were checked locally Delaunay.
         for (i, &u) in ring.iter().enumerate() {
             self.nld.remove(&pair(v, u));
@@ -933,6 +1120,7 @@ pub(super) fn run(
         deferred: Vec::new(),
         dirty: vec![false; mesh.vertex_capacity()],
         nld: NldSet::from_pairs(nld_init),
+        cache: vec![NO_CACHE; mesh.vertex_capacity()],
         scratch: Scratch::default(),
         patch_buf: Vec::new(),
         ring_buf: Vec::new(),
@@ -951,14 +1139,22 @@ pub(super) fn run(
         let ctx = w.ctx();
         let mesh: &Mesh = w.mesh;
         let verts: Vec<VertexId> = mesh.vertices().collect();
-        let evals: Vec<(VertexId, Eval)> = verts
+        let evals: Vec<(VertexId, Eval, CachedPatch)> = verts
             .par_iter()
             .map_init(Scratch::default, |s, &v| {
-                (v, evaluate(&ctx, mesh, v, s, true))
+                let e = evaluate(&ctx, mesh, v, s, true);
+                let c = match e {
+                    Eval::Collapsible { priority, .. } => {
+                        cache_entry(mesh.position(v), s, priority)
+                    }
+                    _ => NO_CACHE,
+                };
+                (v, e, c)
             })
             .collect();
         let mut locked = 0;
-        for (v, e) in evals {
+        for (v, e, c) in evals {
+            w.store_cache(v, c);
             match e {
                 Eval::TypeI { priority } | Eval::Collapsible { priority, .. } => {
                     w.queue.push(v.0, priority)
@@ -1190,4 +1386,105 @@ pub(super) fn run(
         fit_reverted: fit.reverted,
         trace,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::generate::{generate, GenerateOptions, Kind};
+
+    /// The outcome of a pop-time evaluation, without the priority of a refused type-I vertex
+    /// (the one part [`evaluate_cached`] does not reproduce).
+    fn outcome(e: &Eval, s: &Scratch) -> String {
+        match e {
+            Eval::TypeI { .. } => "type I".to_string(),
+            Eval::Refused(r) => format!("{r:?}"),
+            Eval::Collapsible { priority, new_err } => {
+                format!("{priority:?} {new_err} {:?}", s.tris)
+            }
+        }
+    }
+
+    /// On every vertex of a few meshes, with and without a shape bound: a cache entry made by
+    /// the re-keying evaluation gives the pop-time evaluation's outcome and patch, and an entry
+    /// of a changed star misses.
+    #[test]
+    fn cached_pop_evaluation_equals_the_plain_one() {
+        for kind in [Kind::PerturbedIcosphere, Kind::Torus, Kind::UvSphere] {
+            let mut mesh = Mesh::from_indexed(&generate(
+                kind,
+                &GenerateOptions {
+                    faces: 2000,
+                    ..Default::default()
+                },
+            ))
+            .expect("generated mesh builds");
+            let nld = NldSet::from_pairs(nld_pairs(&mesh));
+            // Face errors spread so that some removals exceed the bound and some do not.
+            let face_err: Vec<f64> = (0..mesh.face_capacity())
+                .map(|i| 0.004 * ((i * 7919) % 13) as f64 / 13.0)
+                .collect();
+            let verts: Vec<VertexId> = mesh.vertices().collect();
+            let (mut hits, mut collapsible, mut refused) = (0, 0, 0);
+            for h_abs in [f64::INFINITY, 0.004] {
+                let ctx = Ctx {
+                    features: None,
+                    nld: &nld,
+                    face_err: &face_err,
+                    h_abs,
+                    lock_boundary: true,
+                    crease_cos: FOLD_ANGLE_DEG.to_radians().cos(),
+                };
+                let (mut s, mut t) = (Scratch::default(), Scratch::default());
+                for &v in &verts {
+                    let entry = match evaluate(&ctx, &mesh, v, &mut s, false) {
+                        Eval::Collapsible { priority, .. } => {
+                            cache_entry(mesh.position(v), &s, priority)
+                        }
+                        _ => continue,
+                    };
+                    let plain = evaluate(&ctx, &mesh, v, &mut s, true);
+                    let Some(cached) = evaluate_cached(&ctx, &mesh, v, &mut t, &entry) else {
+                        assert_eq!(entry.fp, 0, "an unchanged star must hit");
+                        continue;
+                    };
+                    hits += 1;
+                    match plain {
+                        Eval::Collapsible { .. } => collapsible += 1,
+                        _ => refused += 1,
+                    }
+                    assert_eq!(outcome(&plain, &s), outcome(&cached, &t), "vertex {v:?}");
+                }
+            }
+            assert!(hits > verts.len(), "{kind:?}: {hits} hits");
+            assert!(collapsible > 0 && refused > 0, "{collapsible} {refused}");
+            // Move one vertex: its star and every neighbour's star miss.
+            let v = verts[verts.len() / 2];
+            let ctx = Ctx {
+                features: None,
+                nld: &nld,
+                face_err: &[],
+                h_abs: f64::INFINITY,
+                lock_boundary: true,
+                crease_cos: FOLD_ANGLE_DEG.to_radians().cos(),
+            };
+            let mut s = Scratch::default();
+            let mut around: Vec<VertexId> = mesh.one_ring(v).collect();
+            around.push(v);
+            let entries: Vec<CachedPatch> = around
+                .iter()
+                .map(|&u| match evaluate(&ctx, &mesh, u, &mut s, false) {
+                    Eval::Collapsible { priority, .. } => {
+                        cache_entry(mesh.position(u), &s, priority)
+                    }
+                    _ => NO_CACHE,
+                })
+                .collect();
+            let p = mesh.position(v);
+            mesh.set_position(v, p + DVec3::splat(1e-9));
+            for (&u, c) in around.iter().zip(&entries) {
+                assert!(evaluate_cached(&ctx, &mesh, u, &mut s, c).is_none());
+            }
+        }
+    }
 }
