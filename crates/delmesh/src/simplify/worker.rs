@@ -714,6 +714,9 @@ struct Worker<'m> {
     queue: VertexQueue,
     /// Vertices refused or deferred: re-evaluated when their neighbourhood changes.
     parked: Vec<bool>,
+    /// How many entries of `parked` are set: [`Worker::touch`] skips its walk beyond the
+    /// changed region when none is (most of a run on a smooth mesh).
+    n_parked: usize,
     /// Queued vertices whose star changed since their key (`SimplifyOptions::lazy_rekey`).
     dirty: Vec<bool>,
     /// Type-II vertices popped while the count was at the target but NLD edges remained.
@@ -760,7 +763,19 @@ impl Worker<'_> {
         if i >= self.parked.len() {
             self.parked.resize(i + 1, false);
         }
-        self.parked[i] = true;
+        if !self.parked[i] {
+            self.parked[i] = true;
+            self.n_parked += 1;
+        }
+    }
+
+    fn unpark(&mut self, v: VertexId) {
+        if let Some(p) = self.parked.get_mut(v.index()) {
+            if *p {
+                *p = false;
+                self.n_parked -= 1;
+            }
+        }
     }
 
     fn is_parked(&self, v: VertexId) -> bool {
@@ -774,6 +789,7 @@ impl Worker<'_> {
         }
         if !self.mesh.is_live_vertex(v) {
             self.queue.remove(v.0);
+            self.unpark(v);
             return;
         }
         let mut s = std::mem::take(&mut self.scratch);
@@ -784,9 +800,7 @@ impl Worker<'_> {
         };
         self.store_cache(v, entry);
         self.scratch = s;
-        if let Some(p) = self.parked.get_mut(v.index()) {
-            *p = false;
-        }
+        self.unpark(v);
         match eval {
             Eval::TypeI { priority } | Eval::Collapsible { priority, .. } => {
                 self.queue.push(v.0, priority)
@@ -802,6 +816,22 @@ impl Worker<'_> {
     /// Re-evaluates the ring of a changed region, and un-parks the vertices one face beyond it
     /// (their patch checks look across the region's boundary).
     fn touch(&mut self, changed: &[VertexId]) {
+        for &u in changed {
+            if self.lazy_rekey && self.mesh.is_live_vertex(u) && self.queue.contains(u.0) {
+                // Keep the old key; re-keyed at the top (`SimplifyOptions::lazy_rekey`).
+                if u.index() >= self.dirty.len() {
+                    self.dirty.resize(u.index() + 1, false);
+                }
+                self.dirty[u.index()] = true;
+            } else {
+                self.requeue(u);
+            }
+        }
+        // Re-evaluation does not edit the mesh, so the walk may follow it; with nothing parked
+        // (counted after those re-evaluations, which park and un-park) it would find nothing.
+        if self.n_parked == 0 {
+            return;
+        }
         let mut beyond = std::mem::take(&mut self.beyond_buf);
         beyond.clear();
         for &u in changed {
@@ -814,17 +844,6 @@ impl Worker<'_> {
                         beyond.push(x);
                     }
                 }
-            }
-        }
-        for &u in changed {
-            if self.lazy_rekey && self.mesh.is_live_vertex(u) && self.queue.contains(u.0) {
-                // Keep the old key; re-keyed at the top (`SimplifyOptions::lazy_rekey`).
-                if u.index() >= self.dirty.len() {
-                    self.dirty.resize(u.index() + 1, false);
-                }
-                self.dirty[u.index()] = true;
-            } else {
-                self.requeue(u);
             }
         }
         for &x in &beyond {
@@ -1005,6 +1024,9 @@ impl Worker<'_> {
                     .collect();
                 self.nld
                     .retain(|&(x, y)| !dead.contains(&x) && !dead.contains(&y));
+                for &x in &dead {
+                    self.unpark(VertexId(x));
+                }
             }
             self.validate(step)?;
             made += 1;
@@ -1117,6 +1139,7 @@ pub(super) fn run(
         max_deviation: COLLAPSE_DEVIATION_REL * diag,
         queue: VertexQueue::with_capacity(mesh.vertex_capacity()),
         parked: vec![false; mesh.vertex_capacity()],
+        n_parked: 0,
         deferred: Vec::new(),
         dirty: vec![false; mesh.vertex_capacity()],
         nld: NldSet::from_pairs(nld_init),
