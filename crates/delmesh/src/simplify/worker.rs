@@ -199,6 +199,8 @@ struct Scratch {
     uv: Vec<DVec2>,
     tris: Vec<[u32; 3]>,
     diags: Vec<(u32, u32)>,
+    /// Per hole boundary edge `i`, the position of the apex across it outside the star.
+    outer: Vec<Option<DVec3>>,
     patch: PatchScratch,
     forced: Option<(u32, u32)>,
 }
@@ -612,7 +614,22 @@ fn check_flipped_patch_3d(
     s: &mut Scratch,
 ) -> bool {
     let n = s.ring.len();
+    // The reads beyond the star first, in loops of independent loads: at 1M faces they are
+    // cache misses (a tenth of the run when interleaved with the arithmetic below, which kept
+    // them from overlapping). The answer is the same conjunction of the same tests.
+    s.outer.clear();
+    s.outer.extend(s.out.iter().map(|&h| {
+        mesh.opposite_vertex(mesh.next(h).twin())
+            .map(|g| mesh.position(g))
+    }));
     patch_diagonals(n, &s.tris, &mut s.diags);
+    let diagonal_exists = s.diags.iter().any(|&(a, b)| {
+        mesh.find_halfedge(s.ring[a as usize], s.ring[b as usize])
+            .is_some()
+    });
+    if diagonal_exists {
+        return false;
+    }
     if let Some(f) = s.forced {
         if !s.diags.contains(&f) {
             return false;
@@ -629,12 +646,6 @@ fn check_flipped_patch_3d(
         }
     }
     for &(a, b) in s.diags.iter() {
-        if mesh
-            .find_halfedge(s.ring[a as usize], s.ring[b as usize])
-            .is_some()
-        {
-            return false;
-        }
         let (Some((t0, k)), Some((t1, g))) = (patch_apex(&s.tris, a, b), patch_apex(&s.tris, b, a))
         else {
             return false;
@@ -669,16 +680,10 @@ fn check_flipped_patch_3d(
         let Some((ti, k)) = patch_apex(&s.tris, a, b) else {
             return false;
         };
-        let outer = mesh.next(s.out[i]).twin();
-        let Some(g) = mesh.opposite_vertex(outer) else {
+        let Some(pg) = s.outer[i] else {
             continue; // a mesh boundary edge: Delaunay by definition
         };
-        let (pa, pb, pk, pg) = (
-            s.pos[a as usize],
-            s.pos[b as usize],
-            s.pos[k as usize],
-            mesh.position(g),
-        );
+        let (pa, pb, pk) = (s.pos[a as usize], s.pos[b as usize], s.pos[k as usize]);
         if is_nld_quad(pa, pb, pk, pg) {
             return false;
         }
