@@ -322,7 +322,8 @@ fn star_nld(ctx: &Ctx<'_>, mesh: &Mesh, v: VertexId, s: &Scratch) -> (u32, u32) 
             if ctx.nld.contains(&pair(v, s.ring[i])) {
                 nld_spokes += 1;
             }
-            if mesh.face(h).is_some() && ctx.nld.contains(&pair(s.ring[i], s.ring[(i + 1) % n])) {
+            // The tracked set first: its per-vertex counts usually say no, and the face is not read.
+            if ctx.nld.contains(&pair(s.ring[i], s.ring[(i + 1) % n])) && mesh.face(h).is_some() {
                 nld_link += 1;
             }
         }
