@@ -248,7 +248,7 @@ fn construct<'py>(
 }
 
 #[pyfunction]
-#[pyo3(signature = (v, f, target_vertices=None, ratio=None, max_hausdorff=None, feature_angle=None, fit=true))]
+#[pyo3(signature = (v, f, target_vertices=None, ratio=None, max_hausdorff=None, feature_angle=None, fit=true, min_angle=10.0))]
 #[allow(clippy::too_many_arguments)]
 fn simplify<'py>(
     py: Python<'py>,
@@ -259,6 +259,7 @@ fn simplify<'py>(
     max_hausdorff: Option<f64>,
     feature_angle: Option<f64>,
     fit: bool,
+    min_angle: f64,
 ) -> PyResult<(Arrays<'py>, String)> {
     let indexed = mesh_from_arrays(&v, &f)?;
     let target = match (target_vertices, ratio) {
@@ -275,6 +276,7 @@ fn simplify<'py>(
         max_hausdorff_rel: max_hausdorff,
         feature_angle_deg: feature_angle,
         fit_vertices: fit,
+        min_angle_deg: min_angle,
         ..SimplifyOptions::default()
     };
     let (out, report) = py

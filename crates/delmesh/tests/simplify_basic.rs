@@ -62,9 +62,12 @@ fn lazy_rekeying_keeps_every_invariant() {
 #[test]
 fn a_grid_whose_boundary_outnumbers_the_target_stops_short_and_says_why() {
     let mut mesh = build(&bumpy_grid(14, 12)); // 195 vertices, 52 on the boundary
+                                               // No angle floor: the last interior vertices can only go by leaving slivers between the
+                                               // boundary vertices, which the default floor refuses (tested below).
     let opts = SimplifyOptions {
         target: Target::Vertices(39),
         check_invariants: true,
+        min_angle_deg: 0.0,
         ..Default::default()
     };
     let r = simplify(&mut mesh, &opts).expect("runs");
@@ -80,6 +83,23 @@ fn a_grid_whose_boundary_outnumbers_the_target_stops_short_and_says_why() {
         why.contains("blocked") && why.contains("52 locked"),
         "{why}"
     );
+    assert_eq!(nld(&mesh), 0);
+    mesh.validate().expect("valid");
+
+    // With the default floor it stops earlier, still Delaunay and valid, and says why.
+    let mut mesh = build(&bumpy_grid(14, 12));
+    let r = simplify(
+        &mut mesh,
+        &SimplifyOptions {
+            target: Target::Vertices(39),
+            ..Default::default()
+        },
+    )
+    .expect("runs");
+    assert!(!r.reached);
+    assert!(mesh.n_vertices() >= 52);
+    let why = r.stopped_short.as_deref().expect("a reason");
+    assert!(why.contains("blocked"), "{why}");
     assert_eq!(nld(&mesh), 0);
     mesh.validate().expect("valid");
 }

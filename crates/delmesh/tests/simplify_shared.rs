@@ -70,7 +70,6 @@ fn small_shared_meshes_reach_half_and_a_fifth() {
 }
 
 #[test]
-#[ignore = "slow: every closed shared mesh; run with --release -- --ignored"]
 fn every_closed_shared_mesh_reaches_half_and_a_fifth() {
     for name in CLOSED {
         for ratio in [0.5, 0.2] {

@@ -36,6 +36,10 @@ pub struct SimplifyArgs {
     /// off the input surface to split the error on both sides (the paper's behaviour).
     #[arg(long)]
     no_fit: bool,
+    /// Refuse removals that create a triangle sharper than this many degrees (unless the star
+    /// already had a sharper one); 0 turns the check off.
+    #[arg(long, value_name = "DEG", default_value_t = 10.0)]
+    min_angle: f64,
     /// Write one CSV row (step, vertices, nld_edges) per block of iterations.
     #[arg(long, value_name = "TRACE.csv")]
     trace: Option<PathBuf>,
@@ -62,6 +66,7 @@ pub fn run(args: SimplifyArgs) -> Result<ExitCode, Error> {
         max_hausdorff_rel: args.max_hausdorff,
         feature_angle_deg: args.feature_angle,
         fit_vertices: !args.no_fit,
+        min_angle_deg: args.min_angle,
         ..SimplifyOptions::default()
     };
     let bar = progress_bar(args.progress, "simplify");

@@ -212,6 +212,7 @@ def simplify(
     max_hausdorff: Optional[float] = None,
     feature_angle: Optional[float] = None,
     fit: bool = True,
+    min_angle: float = 10.0,
 ) -> Tuple[np.ndarray, np.ndarray, dict]:
     """Simplifies ``(V, F)`` to ``target_vertices`` (or ``ratio`` of its vertices) keeping it a
     Delaunay mesh (the paper's Algorithm 2); returns ``(V, F, info)``.
@@ -221,9 +222,11 @@ def simplify(
     says whether the target was met and ``info["stopped_short"]`` why not; ``info["trace"]`` has
     rows of (step, vertices, nld_edges). ``fit=False`` keeps every output vertex at an input
     position (no vertex fitting; ``info["fit_moved"]`` counts the vertices the fit moved).
+    ``min_angle`` (degrees, 0 to 30; 0 turns it off) refuses removals that create a triangle
+    sharper than it, unless the star already had a sharper one.
     """
     V, F = _mesh(V, F)
     (V2, F2), report = _delmesh.simplify(
-        V, F, target_vertices, ratio, max_hausdorff, feature_angle, bool(fit)
+        V, F, target_vertices, ratio, max_hausdorff, feature_angle, bool(fit), float(min_angle)
     )
     return V2, F2, json.loads(report)

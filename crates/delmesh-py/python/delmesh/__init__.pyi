@@ -66,4 +66,5 @@ def simplify(
     max_hausdorff: Optional[float] = None,
     feature_angle: Optional[float] = None,
     fit: bool = True,
+    min_angle: float = 10.0,
 ) -> Tuple[Vertices, Faces, dict[str, Any]]: ...

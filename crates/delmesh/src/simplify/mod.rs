@@ -79,6 +79,16 @@
 //!   an accumulated error estimate and a removal is refused when a new face's estimate would
 //!   exceed `H` times the input's bounding-box diagonal ([`bound`]). The exact symmetric
 //!   Hausdorff distance is measured at the end ([`crate::metrics::compare`]) and reported.
+//! - **Triangle quality (not in the paper; for the users' solvers).** A removal is also refused
+//!   when its patch has a triangle whose smallest angle is below both
+//!   [`SimplifyOptions::min_angle_deg`] (default 10 degrees) and the smallest angle already in
+//!   the star. The Delaunay patch maximises the smallest angle of the hole's triangulation in
+//!   the plane, but nothing stopped the greedy order from choosing a removal whose best
+//!   triangulation is still a sliver (fandisk at 50% came out with 1.66 degrees from an input of
+//!   18.4). Measured on the ten shared rows (docs/simplification.md, Triangle quality): floors
+//!   of 0, 10, 12, 13.5 and 15 degrees; 10 raised every row's smallest angle to about 10 (fandisk
+//!   1.66 -> 10.0) and kept the Hausdorff distance on eight rows, lowered it on two and raised it
+//!   on one (bunny 20%); higher floors cost Hausdorff on bumpy and fertility at 20%.
 //! - **Vertex fitting (not in the paper; issue 4).** After the loop, [`fit`] moves the free
 //!   vertices along their normals by a least-squares fit of samples of both surfaces, each move
 //!   checked to keep the mesh Delaunay, proper, and its smallest angle; boundary and feature
@@ -171,6 +181,12 @@ pub struct SimplifyOptions {
     /// vertex, bit-identical. Boundary vertices and vertices on feature edges never move, and
     /// every move keeps the mesh Delaunay.
     pub fit_vertices: bool,
+    /// Triangle quality floor, in degrees (default 10; 0 turns it off): a removal is refused
+    /// when its patch has a triangle whose smallest angle is below both this floor and the
+    /// smallest angle already in the star. So removals never make an angle worse than the
+    /// floor, and never make a star sharper than it was (not in the paper; see the module
+    /// docs, "Triangle quality").
+    pub min_angle_deg: f64,
 }
 
 impl Default for SimplifyOptions {
@@ -184,6 +200,7 @@ impl Default for SimplifyOptions {
             trace_every: 100,
             lazy_rekey: false,
             fit_vertices: true,
+            min_angle_deg: 10.0,
         }
     }
 }
@@ -282,6 +299,12 @@ fn check_options(opts: &SimplifyOptions) -> Result<(), SimplifyError> {
                 reason: format!("{h} is not a finite non-negative number"),
             });
         }
+    }
+    if !(opts.min_angle_deg.is_finite() && (0.0..=30.0).contains(&opts.min_angle_deg)) {
+        return Err(SimplifyError::BadOption {
+            name: "min_angle_deg",
+            reason: format!("{} is not in [0, 30]", opts.min_angle_deg),
+        });
     }
     if let Some(a) = opts.feature_angle_deg {
         if !(a.is_finite() && a > 0.0 && a < 180.0) {

@@ -188,6 +188,9 @@ struct Ctx<'a> {
     lock_boundary: bool,
     /// Cosine of the sharpest new crease allowed.
     crease_cos: f64,
+    /// Smallest angle (radians) a patch triangle may have unless the star already had a
+    /// sharper one; 0 turns the check off.
+    angle_floor: f64,
 }
 
 /// Per-thread buffers of an evaluation.
@@ -462,6 +465,27 @@ fn check_patch_3d(ctx: &Ctx<'_>, mesh: &Mesh, center: DVec3, s: &mut Scratch) ->
             return false;
         }
     }
+    if ctx.angle_floor > 0.0 {
+        // Triangle quality: no patch triangle sharper than both the floor and the star's own
+        // sharpest, so removals never make the mesh's smallest angle worse below the floor.
+        let smallest = |a: DVec3, b: DVec3, c: DVec3| {
+            let [x, y, z] = triangle_angles(a, b, c);
+            x.min(y).min(z)
+        };
+        let star_min = (0..n)
+            .map(|i| smallest(center, s.pos[i], s.pos[(i + 1) % n]))
+            .fold(f64::INFINITY, f64::min);
+        let bar = ctx.angle_floor.min(star_min);
+        if s.tris.iter().any(|t| {
+            smallest(
+                s.pos[t[0] as usize],
+                s.pos[t[1] as usize],
+                s.pos[t[2] as usize],
+            ) < bar
+        }) {
+            return false;
+        }
+    }
     for &(a, b) in s.diags.iter() {
         if mesh
             .find_halfedge(s.ring[a as usize], s.ring[b as usize])
@@ -539,6 +563,7 @@ struct Worker<'m> {
     h_abs: f64,
     lock_boundary: bool,
     crease_cos: f64,
+    angle_floor: f64,
     check_invariants: bool,
     lazy_rekey: bool,
     /// The narrow-triangle threshold of the insertions (paper 4.2's default).
@@ -576,6 +601,7 @@ impl Worker<'_> {
             h_abs: self.h_abs,
             lock_boundary: self.lock_boundary,
             crease_cos: self.crease_cos,
+            angle_floor: self.angle_floor,
         }
     }
 
@@ -924,6 +950,7 @@ pub(super) fn run(
         h_abs,
         lock_boundary: opts.lock_boundary,
         crease_cos,
+        angle_floor: opts.min_angle_deg.to_radians(),
         check_invariants: opts.check_invariants,
         lazy_rekey: opts.lazy_rekey,
         delta: 2.0 * mean_edge * 15f64.to_radians().sin(),
