@@ -1,7 +1,6 @@
 //! Simplification of the shared closed meshes to 50% and 20%: target met exactly, 0 NLD edges
-//! (recounted by the metrics module), valid, topology kept. The quick test runs two small
-//! meshes; the full set is `#[ignore]`d (run it with `--ignored`, in release; the benchmark runs
-//! it too).
+//! (recounted by the metrics module), valid, topology kept: the two small meshes, then every
+//! closed shared mesh (about 6 s in the test profile).
 
 mod simplify_fixtures;
 use delmesh::simplify::{simplify, SimplifyOptions, Target};
