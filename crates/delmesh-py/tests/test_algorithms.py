@@ -100,6 +100,19 @@ def test_simplify_fit_false_keeps_input_positions():
     assert info3["fit_moved"] > 0 and delmesh.metrics(V3, F3)["nld_edges"] == 0
 
 
+def test_simplify_min_angle_floor():
+    V, F = delmesh.generate("torus", faces=3000)
+    V, F, _ = delmesh.construct(V, F)
+    a_in = delmesh.metrics(V, F)["min_angle_deg"]
+    _, _, free = delmesh.simplify(V, F, ratio=0.2, min_angle=0)
+    V2, F2, info = delmesh.simplify(V, F, ratio=0.2, min_angle=20)
+    assert info["reached"] and info["insertions"] == 0
+    assert delmesh.metrics(V2, F2)["min_angle_deg"] >= min(20.0, a_in) - 1e-9
+    assert free["min_angle_after_deg"] < 20.0  # the floor is what kept the angles
+    with pytest.raises(delmesh.DelmeshError, match="min_angle"):
+        delmesh.simplify(V, F, ratio=0.5, min_angle=45)
+
+
 def test_simplify_stops_short_on_a_tetrahedron():
     V = np.array([[1, 1, 1], [1, -1, -1], [-1, 1, -1], [-1, -1, 1]], dtype=float)
     F = np.array([[0, 1, 2], [0, 3, 1], [0, 2, 3], [1, 3, 2]])
