@@ -341,4 +341,15 @@ fn simplify_meets_the_target_and_writes_trace_and_report() {
         .arg(dir.path().join("x.obj"))
         .assert()
         .code(2);
+    // An out-of-range angle floor: one line naming the option, no output written.
+    let refused = dir.path().join("floor.off");
+    delmesh()
+        .arg("simplify")
+        .arg(&input)
+        .args(["--ratio", "0.5", "--min-angle", "45", "-o"])
+        .arg(&refused)
+        .assert()
+        .failure()
+        .stderr(predicates::str::contains("min_angle_deg"));
+    assert!(!refused.exists());
 }
