@@ -18,7 +18,8 @@ def read_off_like(path):
         ms = pymeshlab.MeshSet()
         ms.load_new_mesh(path)
         m = ms.current_mesh()
-        return m.vertex_matrix(), m.face_matrix()
+        # Copies: the matrices may view memory the MeshSet frees when it goes away.
+        return np.array(m.vertex_matrix(), dtype=np.float64), np.array(m.face_matrix(), dtype=np.int32)
     except ImportError:
         pass
     v, f = [], []
@@ -76,23 +77,29 @@ for r in rows:
     try:
         import pymeshlab
         ms = pymeshlab.MeshSet()
-        ms.add_mesh(pymeshlab.Mesh(v, f))
+        ms.add_mesh(pymeshlab.Mesh(v.copy(), f.copy()))
         # Quadric edge collapse targets faces; 2 * target faces gives ~target vertices on a
         # closed genus-g mesh; adjust once for the exact count.
         t0 = time.time()
         chi = len(v) - len(f) // 2  # V - E + F with E = 3F/2
-        ms.meshing_decimation_quadric_edge_collapse(targetfacenum=int(2 * (target - chi)), preservetopology=True)
+        # Every option given: pymeshlab keeps the values of a filter's last call as the defaults
+        # of the next one in the same process (measured: a default run after the quality run
+        # below gave the quality run's output).
+        ms.meshing_decimation_quadric_edge_collapse(targetfacenum=int(2 * (target - chi)), preservetopology=True,
+                                                    qualitythr=0.3, preservenormal=False, qualityweight=False,
+                                                    optimalplacement=True, planarquadric=False)
         dt = time.time() - t0
         m = ms.current_mesh()
         write_off(os.path.join(out, f"{name}.{ratio}.pml.off"), m.vertex_matrix(), m.face_matrix())
         timings.append({"mesh": name, "ratio": ratio, "tool": "pymeshlab", "vertices": m.vertex_number(), "time_ms": 1e3 * dt})
         # The same filter with its triangle-quality and normal-preservation options (the
-        # issue's "mlab_qem_q" anchor).
+        # issue's "mlab_qem_q" anchor): a higher quality threshold, planar quadrics, normals kept.
         ms = pymeshlab.MeshSet()
-        ms.add_mesh(pymeshlab.Mesh(v, f))
+        ms.add_mesh(pymeshlab.Mesh(v.copy(), f.copy()))
         t0 = time.time()
         ms.meshing_decimation_quadric_edge_collapse(targetfacenum=int(2 * (target - chi)), preservetopology=True,
-                                                    qualityweight=True, preservenormal=True)
+                                                    qualitythr=0.5, preservenormal=True, qualityweight=False,
+                                                    optimalplacement=True, planarquadric=True)
         dt = time.time() - t0
         m = ms.current_mesh()
         write_off(os.path.join(out, f"{name}.{ratio}.pmlq.off"), m.vertex_matrix(), m.face_matrix())
