@@ -1490,6 +1490,7 @@ mod tests {
                     h_abs,
                     lock_boundary: true,
                     crease_cos: FOLD_ANGLE_DEG.to_radians().cos(),
+                    angle_floor: SimplifyOptions::default().min_angle_deg.to_radians(),
                 };
                 let (mut s, mut t) = (Scratch::default(), Scratch::default());
                 for &v in &verts {
@@ -1523,6 +1524,7 @@ mod tests {
                 h_abs: f64::INFINITY,
                 lock_boundary: true,
                 crease_cos: FOLD_ANGLE_DEG.to_radians().cos(),
+                angle_floor: SimplifyOptions::default().min_angle_deg.to_radians(),
             };
             let mut s = Scratch::default();
             let mut around: Vec<VertexId> = mesh.one_ring(v).collect();
