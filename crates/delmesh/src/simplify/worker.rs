@@ -461,11 +461,7 @@ fn evaluate_cached(
     }
     let mut new_err = 0.0;
     if ctx.h_abs.is_finite() {
-        let old = mesh
-            .vertex_faces(v)
-            .map(|f| ctx.face_err.get(f.index()).copied().unwrap_or(0.0))
-            .fold(0.0, f64::max);
-        new_err = old + priority.height;
+        new_err = star_err(ctx, mesh, v) + priority.height;
         if new_err > ctx.h_abs {
             return Some(refuse(Refusal::Hausdorff));
         }
@@ -571,11 +567,7 @@ fn evaluate(ctx: &Ctx<'_>, mesh: &Mesh, v: VertexId, s: &mut Scratch, full: bool
     let mv = local_move(center, &s.pos, &s.tris);
     let mut new_err = 0.0;
     if ctx.h_abs.is_finite() {
-        let old = mesh
-            .vertex_faces(v)
-            .map(|f| ctx.face_err.get(f.index()).copied().unwrap_or(0.0))
-            .fold(0.0, f64::max);
-        new_err = old + mv;
+        new_err = star_err(ctx, mesh, v) + mv;
         if new_err > ctx.h_abs {
             return refuse(Refusal::Hausdorff);
         }
@@ -598,6 +590,13 @@ fn star_normal(center: DVec3, ring: &[DVec3]) -> DVec3 {
         n_star += doubled_area_vector(center, ring[i], ring[(i + 1) % n]);
     }
     n_star
+}
+
+/// The largest error estimate carried by the faces of `v`'s star (the shape bound's state).
+fn star_err(ctx: &Ctx<'_>, mesh: &Mesh, v: VertexId) -> f64 {
+    mesh.vertex_faces(v)
+        .map(|f| ctx.face_err.get(f.index()).copied().unwrap_or(0.0))
+        .fold(0.0, f64::max)
 }
 
 /// The 3D acceptance test of the patch in `s.tris` (after Lawson repair); see the module docs
