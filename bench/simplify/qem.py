@@ -76,34 +76,26 @@ for r in rows:
         pass
     try:
         import pymeshlab
-        ms = pymeshlab.MeshSet()
-        ms.add_mesh(pymeshlab.Mesh(v.copy(), f.copy()))
-        # Quadric edge collapse targets faces; 2 * target faces gives ~target vertices on a
-        # closed genus-g mesh; adjust once for the exact count.
-        t0 = time.time()
-        chi = len(v) - len(f) // 2  # V - E + F with E = 3F/2
-        # Every option given: pymeshlab keeps the values of a filter's last call as the defaults
-        # of the next one in the same process (measured: a default run after the quality run
-        # below gave the quality run's output).
-        ms.meshing_decimation_quadric_edge_collapse(targetfacenum=int(2 * (target - chi)), preservetopology=True,
-                                                    qualitythr=0.3, preservenormal=False, qualityweight=False,
-                                                    optimalplacement=True, planarquadric=False)
-        dt = time.time() - t0
-        m = ms.current_mesh()
-        write_off(os.path.join(out, f"{name}.{ratio}.pml.off"), m.vertex_matrix(), m.face_matrix())
-        timings.append({"mesh": name, "ratio": ratio, "tool": "pymeshlab", "vertices": m.vertex_number(), "time_ms": 1e3 * dt})
-        # The same filter with its triangle-quality and normal-preservation options (the
-        # issue's "mlab_qem_q" anchor): a higher quality threshold, planar quadrics, normals kept.
-        ms = pymeshlab.MeshSet()
-        ms.add_mesh(pymeshlab.Mesh(v.copy(), f.copy()))
-        t0 = time.time()
-        ms.meshing_decimation_quadric_edge_collapse(targetfacenum=int(2 * (target - chi)), preservetopology=True,
-                                                    qualitythr=0.5, preservenormal=True, qualityweight=False,
-                                                    optimalplacement=True, planarquadric=True)
-        dt = time.time() - t0
-        m = ms.current_mesh()
-        write_off(os.path.join(out, f"{name}.{ratio}.pmlq.off"), m.vertex_matrix(), m.face_matrix())
-        timings.append({"mesh": name, "ratio": ratio, "tool": "pymeshlab-quality", "vertices": m.vertex_number(), "time_ms": 1e3 * dt})
+        # Every option is given: pymeshlab keeps the values of a filter's last call as the
+        # defaults of its next one in the same process (measured: a default run after a quality
+        # run gave the quality run's output).
+        defaults = dict(qualitythr=0.3, preservenormal=False, qualityweight=False,
+                        optimalplacement=True, planarquadric=False)
+        # The "mlab_qem_q" anchor: a higher quality threshold, planar quadrics, normals kept.
+        quality = dict(defaults, qualitythr=0.5, preservenormal=True, planarquadric=True)
+        for suffix, tool, opts in [("pml", "pymeshlab", defaults), ("pmlq", "pymeshlab-quality", quality)]:
+            ms = pymeshlab.MeshSet()
+            ms.add_mesh(pymeshlab.Mesh(v.copy(), f.copy()))
+            # Quadric edge collapse targets faces; 2 * (target - chi) faces gives the target
+            # vertex count on a closed mesh (V - E + F = chi with E = 3F/2).
+            chi = len(v) - len(f) // 2
+            t0 = time.time()
+            ms.meshing_decimation_quadric_edge_collapse(targetfacenum=int(2 * (target - chi)),
+                                                        preservetopology=True, **opts)
+            dt = time.time() - t0
+            m = ms.current_mesh()
+            write_off(os.path.join(out, f"{name}.{ratio}.{suffix}.off"), m.vertex_matrix(), m.face_matrix())
+            timings.append({"mesh": name, "ratio": ratio, "tool": tool, "vertices": m.vertex_number(), "time_ms": 1e3 * dt})
     except ImportError:
         pass
 with open(os.path.join(out, "qem_times.jsonl"), "w") as fh:
