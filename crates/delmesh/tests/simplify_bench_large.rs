@@ -10,7 +10,6 @@
 use delmesh::generate::{generate, GenerateOptions, Kind};
 use delmesh::mesh::Mesh;
 use delmesh::simplify::{simplify, SimplifyOptions, Target};
-use std::io::Write;
 use std::time::Instant;
 
 #[test]
@@ -73,19 +72,13 @@ fn bench_large() {
     }
 }
 
+/// Writes a benchmark output for the external measurement (replacing an earlier run's file).
 fn write_off(m: &delmesh::IndexedMesh, path: &str) {
-    let Ok(mut f) = std::fs::File::create(path) else {
-        eprintln!("cannot write {path}");
-        return;
+    let opts = delmesh::io::WriteOptions {
+        overwrite: true,
+        ..Default::default()
     };
-    let mut s = format!("OFF\n{} {} 0\n", m.positions.len(), m.triangles.len());
-    for p in &m.positions {
-        s.push_str(&format!("{} {} {}\n", p[0], p[1], p[2]));
-    }
-    for t in &m.triangles {
-        s.push_str(&format!("3 {} {} {}\n", t[0], t[1], t[2]));
-    }
-    if f.write_all(s.as_bytes()).is_err() {
-        eprintln!("cannot write {path}");
+    if let Err(e) = delmesh::io::write_mesh(std::path::Path::new(path), m, &opts) {
+        eprintln!("cannot write {path}: {e}");
     }
 }

@@ -7,10 +7,8 @@
 //! quality floor (`min_angle_deg`; 0 turns it off).
 
 mod simplify_fixtures;
-use delmesh::mesh::Mesh;
 use delmesh::simplify::{simplify, SimplifyOptions, Target};
 use simplify_fixtures::*;
-use std::io::Write;
 
 #[test]
 #[ignore = "benchmark driver"]
@@ -64,7 +62,7 @@ fn bench_rows() {
                     }
                     println!("ROW {json}");
                     if let Some(d) = &out_dir {
-                        write_off(&mesh, &format!("{d}/{name}.{ratio}.off"));
+                        write_off(&mesh.to_indexed(), &format!("{d}/{name}.{ratio}.off"));
                     }
                 }
                 Err(e) => {
@@ -75,20 +73,13 @@ fn bench_rows() {
     }
 }
 
-fn write_off(mesh: &Mesh, path: &str) {
-    let m = mesh.to_indexed();
-    let Ok(mut f) = std::fs::File::create(path) else {
-        eprintln!("cannot write {path}");
-        return;
+/// Writes a benchmark output for the external measurement (replacing an earlier run's file).
+fn write_off(m: &delmesh::IndexedMesh, path: &str) {
+    let opts = delmesh::io::WriteOptions {
+        overwrite: true,
+        ..Default::default()
     };
-    let mut s = format!("OFF\n{} {} 0\n", m.positions.len(), m.triangles.len());
-    for p in &m.positions {
-        s.push_str(&format!("{} {} {}\n", p[0], p[1], p[2]));
-    }
-    for t in &m.triangles {
-        s.push_str(&format!("3 {} {} {}\n", t[0], t[1], t[2]));
-    }
-    if f.write_all(s.as_bytes()).is_err() {
-        eprintln!("cannot write {path}");
+    if let Err(e) = delmesh::io::write_mesh(std::path::Path::new(path), m, &opts) {
+        eprintln!("cannot write {path}: {e}");
     }
 }
