@@ -84,28 +84,60 @@ impl IndexedMesh {
         positions: Vec<[f64; 3]>,
         triangles: Vec<[u32; 3]>,
     ) -> Result<Self, crate::error::IndexError> {
-        let n = positions.len();
-        if let Some((row, p)) = positions
-            .iter()
-            .enumerate()
-            .find(|(_, p)| !p.iter().all(|c| c.is_finite()))
-        {
-            return Err(crate::error::IndexError::NonFinite { row, value: *p });
-        }
-        if let Some((row, t)) = triangles
-            .iter()
-            .enumerate()
-            .find(|(_, t)| t.iter().any(|&i| i as usize >= n))
-        {
-            return Err(crate::error::IndexError::OutOfRange {
-                row,
-                triangle: *t,
-                vertices: n,
-            });
-        }
-        Ok(Self {
+        let mesh = Self {
             positions,
             triangles,
-        })
+        };
+        match mesh.first_defect() {
+            Some(ArrayDefect::NonFinite { vertex }) => Err(crate::error::IndexError::NonFinite {
+                row: vertex,
+                value: mesh.positions[vertex],
+            }),
+            Some(ArrayDefect::IndexOutOfRange { triangle }) => {
+                Err(crate::error::IndexError::OutOfRange {
+                    row: triangle,
+                    triangle: mesh.triangles[triangle],
+                    vertices: mesh.positions.len(),
+                })
+            }
+            None => Ok(mesh),
+        }
     }
+
+    /// The first defect of the arrays themselves: a non-finite coordinate (checked first), or a
+    /// triangle with an index outside `0..#V`. Every front end (construction of an
+    /// `IndexedMesh`, writers, heat, render) reports it in its own error type.
+    ///
+    /// # Performance
+    /// `O(#V + #F)`, in parallel; the *first* bad row is found whatever the thread count.
+    pub fn first_defect(&self) -> Option<ArrayDefect> {
+        use rayon::prelude::*;
+        let n = self.positions.len();
+        if let Some(vertex) = self
+            .positions
+            .par_iter()
+            .position_first(|p| !p.iter().all(|c| c.is_finite()))
+        {
+            return Some(ArrayDefect::NonFinite { vertex });
+        }
+        self.triangles
+            .par_iter()
+            .position_first(|t| t.iter().any(|&i| i as usize >= n))
+            .map(|triangle| ArrayDefect::IndexOutOfRange { triangle })
+    }
+}
+
+/// What [`IndexedMesh::first_defect`] found: the row of the first bad vertex or triangle.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ArrayDefect {
+    /// Vertex `vertex` has a NaN or infinite coordinate.
+    NonFinite {
+        /// The vertex row.
+        vertex: usize,
+    },
+    /// Triangle `triangle` refers to a vertex that does not exist.
+    IndexOutOfRange {
+        /// The triangle row.
+        triangle: usize,
+    },
 }

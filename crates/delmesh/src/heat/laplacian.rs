@@ -4,6 +4,7 @@ use rayon::prelude::*;
 
 use super::HeatError;
 use crate::geom::{v3, DVec3};
+use crate::soup::ArrayDefect;
 use crate::IndexedMesh;
 
 /// The cotan Laplacian `L` and lumped mass matrix `M` of an [`IndexedMesh`].
@@ -56,26 +57,15 @@ pub(crate) fn check_mesh(mesh: &IndexedMesh) -> Result<(), HeatError> {
     if mesh.triangles.is_empty() {
         return Err(HeatError::EmptyMesh);
     }
-    let n = mesh.positions.len();
-    if let Some(vertex) = mesh
-        .positions
-        .par_iter()
-        .position_first(|p| !p.iter().all(|c| c.is_finite()))
-    {
-        return Err(HeatError::NonFinitePosition { vertex });
-    }
-    if let Some(triangle) = mesh
-        .triangles
-        .par_iter()
-        .position_first(|t| t.iter().any(|&i| i as usize >= n))
-    {
-        return Err(HeatError::MeshIndexOutOfRange {
+    match mesh.first_defect() {
+        Some(ArrayDefect::NonFinite { vertex }) => Err(HeatError::NonFinitePosition { vertex }),
+        Some(ArrayDefect::IndexOutOfRange { triangle }) => Err(HeatError::MeshIndexOutOfRange {
             triangle,
             vertices: mesh.triangles[triangle],
-            n_vertices: n,
-        });
+            n_vertices: mesh.positions.len(),
+        }),
+        None => Ok(()),
     }
-    Ok(())
 }
 
 fn corners(mesh: &IndexedMesh, t: &[u32; 3]) -> [DVec3; 3] {

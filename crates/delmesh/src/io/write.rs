@@ -7,7 +7,7 @@ use std::path::{Path, PathBuf};
 use tempfile::NamedTempFile;
 
 use super::{obj, off, ply, stl, Format};
-use crate::soup::IndexedMesh;
+use crate::soup::{ArrayDefect, IndexedMesh};
 
 /// How [`write_mesh`] and [`write_ply_with_scalar`] may write.
 #[derive(Clone, Debug, PartialEq, Eq)]
@@ -153,28 +153,18 @@ fn check_mesh(path: &Path, mesh: &IndexedMesh) -> Result<(), WriteError> {
         path: path.to_path_buf(),
         problem,
     };
-    if let Some(v) = mesh
-        .positions
-        .iter()
-        .position(|p| !p.iter().all(|c| c.is_finite()))
-    {
-        return Err(invalid(format!(
-            "vertex {v} has a non-finite coordinate {:?}",
-            mesh.positions[v]
-        )));
-    }
     let n = mesh.positions.len();
-    if let Some(t) = mesh
-        .triangles
-        .iter()
-        .position(|t| t.iter().any(|&i| i as usize >= n))
-    {
-        return Err(invalid(format!(
-            "triangle {t} {:?} refers to a vertex outside 0..{n}",
-            mesh.triangles[t]
-        )));
+    match mesh.first_defect() {
+        Some(ArrayDefect::NonFinite { vertex }) => Err(invalid(format!(
+            "vertex {vertex} has a non-finite coordinate {:?}",
+            mesh.positions[vertex]
+        ))),
+        Some(ArrayDefect::IndexOutOfRange { triangle }) => Err(invalid(format!(
+            "triangle {triangle} {:?} refers to a vertex outside 0..{n}",
+            mesh.triangles[triangle]
+        ))),
+        None => Ok(()),
     }
-    Ok(())
 }
 
 /// `path` made absolute with symlinks resolved, also when the file does not exist yet.

@@ -35,6 +35,7 @@ use thiserror::Error;
 
 use crate::geom::{is_nld, opposite_angle_sum, v3, DVec3};
 use crate::io::{WriteError, WriteOptions};
+use crate::soup::ArrayDefect;
 use crate::IndexedMesh;
 pub use colormap::viridis;
 use text::{format_value, text_width, Canvas};
@@ -272,23 +273,18 @@ fn check_mesh(mesh: &IndexedMesh, opts: &RenderOptions) -> Result<(), RenderErro
         return Err(RenderError::EmptyMesh);
     }
     let n = mesh.positions.len();
-    if let Some(vertex) = mesh
-        .positions
-        .iter()
-        .position(|p| !p.iter().all(|c| c.is_finite()))
-    {
-        return Err(RenderError::NonFinitePosition { vertex });
-    }
-    if let Some(triangle) = mesh
-        .triangles
-        .iter()
-        .position(|t| t.iter().any(|&i| i as usize >= n))
-    {
-        return Err(RenderError::MeshIndexOutOfRange {
-            triangle,
-            vertices: mesh.triangles[triangle],
-            n_vertices: n,
-        });
+    match mesh.first_defect() {
+        Some(ArrayDefect::NonFinite { vertex }) => {
+            return Err(RenderError::NonFinitePosition { vertex })
+        }
+        Some(ArrayDefect::IndexOutOfRange { triangle }) => {
+            return Err(RenderError::MeshIndexOutOfRange {
+                triangle,
+                vertices: mesh.triangles[triangle],
+                n_vertices: n,
+            })
+        }
+        None => {}
     }
     if let Some(s) = &opts.scalar {
         if s.len() != n {
