@@ -4,6 +4,8 @@ mod repair;
 
 pub use repair::*;
 
+use crate::error::IndexError;
+
 /// A polygon soup as read from a file: positions and polygons of any size, with every index
 /// already checked to be in range by the reader, and every coordinate finite.
 #[derive(Clone, Debug, Default, PartialEq)]
@@ -79,65 +81,49 @@ impl IndexedMesh {
     /// Builds from arrays, checking that every index is in range.
     ///
     /// # Errors
-    /// [`crate::error::IndexError`] naming the first bad triangle.
-    pub fn new(
-        positions: Vec<[f64; 3]>,
-        triangles: Vec<[u32; 3]>,
-    ) -> Result<Self, crate::error::IndexError> {
+    /// [`IndexError`] naming the first bad row.
+    pub fn new(positions: Vec<[f64; 3]>, triangles: Vec<[u32; 3]>) -> Result<Self, IndexError> {
         let mesh = Self {
             positions,
             triangles,
         };
-        match mesh.first_defect() {
-            Some(ArrayDefect::NonFinite { vertex }) => Err(crate::error::IndexError::NonFinite {
-                row: vertex,
-                value: mesh.positions[vertex],
-            }),
-            Some(ArrayDefect::IndexOutOfRange { triangle }) => {
-                Err(crate::error::IndexError::OutOfRange {
-                    row: triangle,
-                    triangle: mesh.triangles[triangle],
-                    vertices: mesh.positions.len(),
-                })
-            }
-            None => Ok(mesh),
-        }
+        mesh.check_arrays()?;
+        Ok(mesh)
     }
 
-    /// The first defect of the arrays themselves: a non-finite coordinate (checked first), or a
-    /// triangle with an index outside `0..#V`. Every front end (construction of an
-    /// `IndexedMesh`, writers, heat, render) reports it in its own error type.
+    /// Checks the arrays themselves: every coordinate finite (checked first), every index in
+    /// `0..#V`. Every front end (construction of an `IndexedMesh`, writers, heat, render)
+    /// reports the same error for the same defect.
+    ///
+    /// # Errors
+    /// [`IndexError`] naming the first bad row.
     ///
     /// # Performance
     /// `O(#V + #F)`, in parallel; the *first* bad row is found whatever the thread count.
-    pub fn first_defect(&self) -> Option<ArrayDefect> {
+    pub fn check_arrays(&self) -> Result<(), IndexError> {
         use rayon::prelude::*;
         let n = self.positions.len();
-        if let Some(vertex) = self
+        if let Some(row) = self
             .positions
             .par_iter()
             .position_first(|p| !p.iter().all(|c| c.is_finite()))
         {
-            return Some(ArrayDefect::NonFinite { vertex });
+            return Err(IndexError::NonFinite {
+                row,
+                value: self.positions[row],
+            });
         }
-        self.triangles
+        match self
+            .triangles
             .par_iter()
             .position_first(|t| t.iter().any(|&i| i as usize >= n))
-            .map(|triangle| ArrayDefect::IndexOutOfRange { triangle })
+        {
+            Some(row) => Err(IndexError::OutOfRange {
+                row,
+                triangle: self.triangles[row],
+                vertices: n,
+            }),
+            None => Ok(()),
+        }
     }
-}
-
-/// What [`IndexedMesh::first_defect`] found: the row of the first bad vertex or triangle.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum ArrayDefect {
-    /// Vertex `vertex` has a NaN or infinite coordinate.
-    NonFinite {
-        /// The vertex row.
-        vertex: usize,
-    },
-    /// Triangle `triangle` refers to a vertex that does not exist.
-    IndexOutOfRange {
-        /// The triangle row.
-        triangle: usize,
-    },
 }

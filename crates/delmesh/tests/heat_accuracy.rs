@@ -3,6 +3,7 @@
 
 mod heat_support;
 
+use delmesh::error::IndexError;
 use delmesh::heat::{
     cotan_laplacian, heat_distance, Boundary, HeatError, HeatOptions, HeatSolver, Source,
 };
@@ -320,14 +321,14 @@ fn bad_input_is_rejected_with_the_culprit() {
     bad_index.triangles[4][2] = 1000;
     assert!(matches!(
         HeatSolver::new(&bad_index, &opts),
-        Err(HeatError::MeshIndexOutOfRange { triangle: 4, .. })
+        Err(HeatError::Input(IndexError::OutOfRange { row: 4, .. }))
     ));
     let mut nan = mesh.clone();
     nan.positions[2][1] = f64::NAN;
-    assert_eq!(
-        HeatSolver::new(&nan, &opts).map(|_| ()),
-        Err(HeatError::NonFinitePosition { vertex: 2 })
-    );
+    assert!(matches!(
+        HeatSolver::new(&nan, &opts),
+        Err(HeatError::Input(IndexError::NonFinite { row: 2, .. }))
+    ));
 }
 
 #[test]

@@ -3,6 +3,7 @@
 
 mod heat_support;
 
+use delmesh::error::IndexError;
 use delmesh::heat::{heat_distance, HeatOptions, Source};
 use delmesh::render::{render, render_compare, Image, RenderError, RenderOptions, NLD_RED};
 use delmesh::IndexedMesh;
@@ -297,7 +298,7 @@ fn bad_input_is_rejected() {
     bad.triangles[5] = [0, 1, 99];
     assert!(matches!(
         render(&bad, &opts),
-        Err(RenderError::MeshIndexOutOfRange { triangle: 5, .. })
+        Err(RenderError::Input(IndexError::OutOfRange { row: 5, .. }))
     ));
     let broken = Image {
         width: 3,

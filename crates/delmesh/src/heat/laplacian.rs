@@ -4,7 +4,6 @@ use rayon::prelude::*;
 
 use super::HeatError;
 use crate::geom::{v3, DVec3};
-use crate::soup::ArrayDefect;
 use crate::IndexedMesh;
 
 /// The cotan Laplacian `L` and lumped mass matrix `M` of an [`IndexedMesh`].
@@ -57,15 +56,7 @@ pub(crate) fn check_mesh(mesh: &IndexedMesh) -> Result<(), HeatError> {
     if mesh.triangles.is_empty() {
         return Err(HeatError::EmptyMesh);
     }
-    match mesh.first_defect() {
-        Some(ArrayDefect::NonFinite { vertex }) => Err(HeatError::NonFinitePosition { vertex }),
-        Some(ArrayDefect::IndexOutOfRange { triangle }) => Err(HeatError::MeshIndexOutOfRange {
-            triangle,
-            vertices: mesh.triangles[triangle],
-            n_vertices: mesh.positions.len(),
-        }),
-        None => Ok(()),
-    }
+    Ok(mesh.check_arrays()?)
 }
 
 fn corners(mesh: &IndexedMesh, t: &[u32; 3]) -> [DVec3; 3] {
@@ -86,8 +77,8 @@ fn cot(apex: DVec3, b: DVec3, c: DVec3, doubled_area: f64) -> f64 {
 /// Assembles the cotan Laplacian and lumped mass matrix.
 ///
 /// # Errors
-/// [`HeatError::EmptyMesh`] without triangles, [`HeatError::NonFinitePosition`],
-/// [`HeatError::MeshIndexOutOfRange`], and [`HeatError::DegenerateTriangle`] for the first
+/// [`HeatError::EmptyMesh`] without triangles, [`HeatError::Input`]
+/// for bad arrays, and [`HeatError::DegenerateTriangle`] for the first
 /// triangle with a repeated vertex, zero area or a non-finite cotangent.
 ///
 /// # Performance

@@ -42,21 +42,14 @@ pub enum HeatError {
     /// The mesh has no triangles.
     #[error("the mesh has no triangles")]
     EmptyMesh,
-    /// A position is NaN or infinite.
-    #[error("vertex {vertex} has a non-finite coordinate")]
-    NonFinitePosition {
-        /// The vertex.
-        vertex: usize,
-    },
-    /// A triangle refers to a vertex that does not exist.
-    #[error("triangle {triangle} {vertices:?} refers to a vertex outside 0..{n_vertices}")]
-    MeshIndexOutOfRange {
-        /// The triangle.
-        triangle: usize,
-        /// Its vertex indices.
-        vertices: [u32; 3],
-        /// `#V`.
-        n_vertices: usize,
+    /// The mesh arrays themselves are bad (a non-finite coordinate, an index out of range).
+    #[error(transparent)]
+    Input(#[from] crate::error::IndexError),
+    /// A point given by coordinates (a source point) is NaN or infinite.
+    #[error("the point {point:?} has a non-finite coordinate")]
+    NonFinitePoint {
+        /// The point given.
+        point: [f64; 3],
     },
     /// A triangle has a repeated vertex, zero area or an infinite cotangent: the cotan
     /// Laplacian is undefined there. Repair the mesh (e.g. collapse slivers) first.

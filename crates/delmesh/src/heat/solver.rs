@@ -77,12 +77,14 @@ impl Source {
     /// a mesh before and after remeshing).
     ///
     /// # Errors
-    /// [`HeatError::EmptyMesh`] when there is no triangle, [`HeatError::NonFinitePosition`] for a
-    /// non-finite `point` (reported as vertex 0), [`HeatError::DegenerateTriangle`] when the
+    /// [`HeatError::EmptyMesh`] when there is no triangle, [`HeatError::NonFinitePoint`] for a
+    /// non-finite `point`, [`HeatError::DegenerateTriangle`] when the
     /// nearest triangle has no area.
     pub fn nearest_point(mesh: &IndexedMesh, point: DVec3) -> Result<Source, HeatError> {
         if !point.is_finite() {
-            return Err(HeatError::NonFinitePosition { vertex: 0 });
+            return Err(HeatError::NonFinitePoint {
+                point: point.to_array(),
+            });
         }
         let surface = crate::metrics::SurfaceDistance::new(mesh);
         let (q, _, triangle) = surface.closest_point(point).ok_or(HeatError::EmptyMesh)?;

@@ -7,7 +7,7 @@ use std::path::{Path, PathBuf};
 use tempfile::NamedTempFile;
 
 use super::{obj, off, ply, stl, Format};
-use crate::soup::{ArrayDefect, IndexedMesh};
+use crate::soup::IndexedMesh;
 
 /// How [`write_mesh`] and [`write_ply_with_scalar`] may write.
 #[derive(Clone, Debug, PartialEq, Eq)]
@@ -149,22 +149,10 @@ pub fn write_ply_with_scalar(
 }
 
 fn check_mesh(path: &Path, mesh: &IndexedMesh) -> Result<(), WriteError> {
-    let invalid = |problem: String| WriteError::Invalid {
+    mesh.check_arrays().map_err(|e| WriteError::Invalid {
         path: path.to_path_buf(),
-        problem,
-    };
-    let n = mesh.positions.len();
-    match mesh.first_defect() {
-        Some(ArrayDefect::NonFinite { vertex }) => Err(invalid(format!(
-            "vertex {vertex} has a non-finite coordinate {:?}",
-            mesh.positions[vertex]
-        ))),
-        Some(ArrayDefect::IndexOutOfRange { triangle }) => Err(invalid(format!(
-            "triangle {triangle} {:?} refers to a vertex outside 0..{n}",
-            mesh.triangles[triangle]
-        ))),
-        None => Ok(()),
-    }
+        problem: e.to_string(),
+    })
 }
 
 /// `path` made absolute with symlinks resolved, also when the file does not exist yet.

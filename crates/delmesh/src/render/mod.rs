@@ -35,7 +35,6 @@ use thiserror::Error;
 
 use crate::geom::{is_nld, opposite_angle_sum, v3, DVec3};
 use crate::io::{WriteError, WriteOptions};
-use crate::soup::ArrayDefect;
 use crate::IndexedMesh;
 pub use colormap::viridis;
 use text::{format_value, text_width, Canvas};
@@ -99,22 +98,9 @@ pub enum RenderError {
     /// The mesh has no triangles.
     #[error("the mesh has no triangles to draw")]
     EmptyMesh,
-    /// A position is NaN or infinite.
-    #[error("vertex {vertex} has a non-finite coordinate")]
-    NonFinitePosition {
-        /// The vertex.
-        vertex: usize,
-    },
-    /// A triangle refers to a vertex that does not exist.
-    #[error("triangle {triangle} {vertices:?} refers to a vertex outside 0..{n_vertices}")]
-    MeshIndexOutOfRange {
-        /// The triangle.
-        triangle: usize,
-        /// Its vertex indices.
-        vertices: [u32; 3],
-        /// `#V`.
-        n_vertices: usize,
-    },
+    /// The mesh arrays themselves are bad (a non-finite coordinate, an index out of range).
+    #[error(transparent)]
+    Input(#[from] crate::error::IndexError),
     /// The image size is zero or too large.
     #[error("image size {width} x {height} must be 1..={MAX_SIDE} per side and at most {MAX_PIXELS} pixels")]
     InvalidSize {
@@ -273,19 +259,7 @@ fn check_mesh(mesh: &IndexedMesh, opts: &RenderOptions) -> Result<(), RenderErro
         return Err(RenderError::EmptyMesh);
     }
     let n = mesh.positions.len();
-    match mesh.first_defect() {
-        Some(ArrayDefect::NonFinite { vertex }) => {
-            return Err(RenderError::NonFinitePosition { vertex })
-        }
-        Some(ArrayDefect::IndexOutOfRange { triangle }) => {
-            return Err(RenderError::MeshIndexOutOfRange {
-                triangle,
-                vertices: mesh.triangles[triangle],
-                n_vertices: n,
-            })
-        }
-        None => {}
-    }
+    mesh.check_arrays()?;
     if let Some(s) = &opts.scalar {
         if s.len() != n {
             return Err(RenderError::ScalarLength {
@@ -354,7 +328,7 @@ struct Frame {
 ///
 /// # Errors
 /// [`RenderError::InvalidSize`], [`RenderError::InvalidView`], [`RenderError::EmptyMesh`],
-/// [`RenderError::NonFinitePosition`], [`RenderError::MeshIndexOutOfRange`],
+/// [`RenderError::Input`] (bad arrays),
 /// [`RenderError::ScalarLength`].
 ///
 /// # Performance
