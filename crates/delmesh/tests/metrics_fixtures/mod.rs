@@ -82,25 +82,7 @@ pub fn annulus(m: u32) -> IndexedMesh {
 
 /// A closed torus (major radius `big`, minor `small`) of `2 n m` triangles, oriented outwards.
 pub fn torus(n: u32, m: u32, big: f64, small: f64) -> IndexedMesh {
-    use std::f64::consts::TAU;
-    let id = |i: u32, j: u32| (i % n) * m + (j % m);
-    let mut positions = Vec::with_capacity((n * m) as usize);
-    for i in 0..n {
-        let u = TAU * i as f64 / n as f64;
-        for j in 0..m {
-            let v = TAU * j as f64 / m as f64;
-            let r = big + small * v.cos();
-            positions.push([r * u.cos(), r * u.sin(), small * v.sin()]);
-        }
-    }
-    let mut triangles = Vec::with_capacity((2 * n * m) as usize);
-    for i in 0..n {
-        for j in 0..m {
-            triangles.push([id(i, j), id(i + 1, j), id(i + 1, j + 1)]);
-            triangles.push([id(i, j), id(i + 1, j + 1), id(i, j + 1)]);
-        }
-    }
-    mesh(positions, triangles)
+    delmesh::generate::torus(big, small, n, m)
 }
 
 /// A closed UV sphere of radius `radius` about `centre`, `rings` >= 2 latitude bands and

@@ -7,61 +7,14 @@ use delmesh::mesh::Mesh;
 use delmesh::IndexedMesh;
 
 /// A UV sphere of radius 1 with `rings` latitude bands and `segments` longitudes (closed,
-/// genus 0), every triangle ccw seen from outside.
+/// genus 0): the library's generator, argument order of these tests.
 pub fn uv_sphere(rings: u32, segments: u32) -> IndexedMesh {
-    let mut positions = vec![[0.0, 0.0, 1.0]];
-    for r in 1..rings {
-        let th = std::f64::consts::PI * r as f64 / rings as f64;
-        for s in 0..segments {
-            let ph = std::f64::consts::TAU * s as f64 / segments as f64;
-            positions.push([th.sin() * ph.cos(), th.sin() * ph.sin(), th.cos()]);
-        }
-    }
-    positions.push([0.0, 0.0, -1.0]);
-    let south = positions.len() as u32 - 1;
-    let at = |r: u32, s: u32| 1 + (r - 1) * segments + s % segments;
-    let mut triangles = Vec::new();
-    for s in 0..segments {
-        triangles.push([0, at(1, s), at(1, s + 1)]);
-        triangles.push([south, at(rings - 1, s + 1), at(rings - 1, s)]);
-    }
-    for r in 1..rings - 1 {
-        for s in 0..segments {
-            let (a, b, c, d) = (at(r, s), at(r, s + 1), at(r + 1, s), at(r + 1, s + 1));
-            triangles.push([a, c, d]);
-            triangles.push([a, d, b]);
-        }
-    }
-    IndexedMesh {
-        positions,
-        triangles,
-    }
+    delmesh::generate::uv_sphere(segments, rings)
 }
 
 /// A torus grid (genus 1): `n` around the tube's centre line, `m` around the tube.
 pub fn torus(n: u32, m: u32, big: f64, small: f64) -> IndexedMesh {
-    let mut positions = Vec::new();
-    for i in 0..n {
-        let u = std::f64::consts::TAU * i as f64 / n as f64;
-        for j in 0..m {
-            let v = std::f64::consts::TAU * j as f64 / m as f64;
-            let r = big + small * v.cos();
-            positions.push([r * u.cos(), r * u.sin(), small * v.sin()]);
-        }
-    }
-    let at = |i: u32, j: u32| (i % n) * m + j % m;
-    let mut triangles = Vec::new();
-    for i in 0..n {
-        for j in 0..m {
-            let (a, b, c, d) = (at(i, j), at(i + 1, j), at(i, j + 1), at(i + 1, j + 1));
-            triangles.push([a, b, d]);
-            triangles.push([a, d, c]);
-        }
-    }
-    IndexedMesh {
-        positions,
-        triangles,
-    }
+    delmesh::generate::torus(big, small, n, m)
 }
 
 /// A planar grid of `nx x ny` quads split into triangles, slightly bumped (boundary, one loop).
@@ -87,42 +40,10 @@ pub fn bumpy_grid(nx: u32, ny: u32) -> IndexedMesh {
     }
 }
 
-/// A regular tetrahedron.
-pub fn tetrahedron() -> IndexedMesh {
-    IndexedMesh {
-        positions: vec![
-            [1.0, 1.0, 1.0],
-            [1.0, -1.0, -1.0],
-            [-1.0, 1.0, -1.0],
-            [-1.0, -1.0, 1.0],
-        ],
-        triangles: vec![[0, 1, 2], [0, 3, 1], [0, 2, 3], [1, 3, 2]],
-    }
-}
-
-/// A regular octahedron.
-pub fn octahedron() -> IndexedMesh {
-    IndexedMesh {
-        positions: vec![
-            [1.0, 0.0, 0.0],
-            [-1.0, 0.0, 0.0],
-            [0.0, 1.0, 0.0],
-            [0.0, -1.0, 0.0],
-            [0.0, 0.0, 1.0],
-            [0.0, 0.0, -1.0],
-        ],
-        triangles: vec![
-            [0, 2, 4],
-            [2, 1, 4],
-            [1, 3, 4],
-            [3, 0, 4],
-            [2, 0, 5],
-            [1, 2, 5],
-            [3, 1, 5],
-            [0, 3, 5],
-        ],
-    }
-}
+#[path = "../common/mod.rs"]
+mod common;
+#[allow(unused_imports)] // not every test binary that includes the fixtures uses each
+pub use common::{build, octahedron, tetrahedron};
 
 /// Moves every vertex by a deterministic pseudo-random offset of at most `amount` per axis.
 pub fn jitter(m: &IndexedMesh, amount: f64, seed: u64) -> IndexedMesh {
@@ -140,11 +61,6 @@ pub fn jitter(m: &IndexedMesh, amount: f64, seed: u64) -> IndexedMesh {
         }
     }
     out
-}
-
-/// Builds the halfedge mesh, panicking with the error (test helper).
-pub fn build(m: &IndexedMesh) -> Mesh {
-    Mesh::from_indexed(m).unwrap_or_else(|e| panic!("fixture does not build: {e}"))
 }
 
 #[path = "../shared_support/mod.rs"]
