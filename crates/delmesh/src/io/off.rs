@@ -154,20 +154,7 @@ pub(crate) fn write(w: &mut impl Write, mesh: &IndexedMesh) -> std::io::Result<(
         mesh.positions.len(),
         mesh.triangles.len()
     )?;
-    let mut buf = ryu::Buffer::new();
-    for p in &mesh.positions {
-        for (i, &c) in p.iter().enumerate() {
-            if i > 0 {
-                w.write_all(b" ")?;
-            }
-            w.write_all(buf.format_finite(c).as_bytes())?;
-        }
-        w.write_all(b"\n")?;
-    }
-    for t in &mesh.triangles {
-        writeln!(w, "3 {} {} {}", t[0], t[1], t[2])?;
-    }
-    Ok(())
+    super::write::write_ascii_rows(w, mesh, None)
 }
 
 #[cfg(test)]

@@ -611,22 +611,10 @@ pub(crate) fn write(
                 w.write_all(&i.to_le_bytes())?;
             }
         }
+        Ok(())
     } else {
-        let mut buf = ryu::Buffer::new();
-        for (v, p) in mesh.positions.iter().enumerate() {
-            for (k, &c) in p.iter().chain(value(v).as_ref()).enumerate() {
-                if k > 0 {
-                    w.write_all(b" ")?;
-                }
-                w.write_all(buf.format_finite(c).as_bytes())?;
-            }
-            w.write_all(b"\n")?;
-        }
-        for t in &mesh.triangles {
-            writeln!(w, "3 {} {} {}", t[0], t[1], t[2])?;
-        }
+        super::write::write_ascii_rows(w, mesh, scalar.map(|(_, s)| s))
     }
-    Ok(())
 }
 
 #[cfg(test)]

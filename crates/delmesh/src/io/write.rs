@@ -148,6 +148,30 @@ pub fn write_ply_with_scalar(
     })
 }
 
+/// The body shared by OFF and ASCII PLY: one line of shortest round-trip coordinates per vertex
+/// (followed by its `scalar` value, if any), then one `3 a b c` line per triangle.
+pub(super) fn write_ascii_rows(
+    w: &mut impl Write,
+    mesh: &IndexedMesh,
+    scalar: Option<&[f64]>,
+) -> std::io::Result<()> {
+    let mut buf = ryu::Buffer::new();
+    for (v, p) in mesh.positions.iter().enumerate() {
+        let extra = scalar.map(|s| s[v]);
+        for (k, &c) in p.iter().chain(extra.as_ref()).enumerate() {
+            if k > 0 {
+                w.write_all(b" ")?;
+            }
+            w.write_all(buf.format_finite(c).as_bytes())?;
+        }
+        w.write_all(b"\n")?;
+    }
+    for t in &mesh.triangles {
+        writeln!(w, "3 {} {} {}", t[0], t[1], t[2])?;
+    }
+    Ok(())
+}
+
 fn check_mesh(path: &Path, mesh: &IndexedMesh) -> Result<(), WriteError> {
     mesh.check_arrays().map_err(|e| WriteError::Invalid {
         path: path.to_path_buf(),
