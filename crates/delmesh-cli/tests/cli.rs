@@ -10,17 +10,18 @@ fn delmesh() -> Command {
     Command::cargo_bin("delmesh").expect("the delmesh binary is built for its tests")
 }
 
-fn shared_meshes() -> Option<PathBuf> {
-    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared/meshes");
-    if dir.is_dir() {
-        Some(dir)
-    } else {
-        eprintln!(
-            "SKIP: {} absent, shared-mesh CLI tests skipped",
-            dir.display()
-        );
-        None
-    }
+#[path = "../../delmesh/tests/shared_support/mod.rs"]
+mod shared_support;
+
+/// Generates `kind` with about `faces` faces into `dir/name` with the command itself.
+fn generated(dir: &Path, kind: &str, faces: u32, name: &str) -> PathBuf {
+    let path = dir.join(name);
+    delmesh()
+        .args(["generate", kind, "--faces", &faces.to_string(), "-o"])
+        .arg(&path)
+        .assert()
+        .success();
+    path
 }
 
 #[test]
@@ -64,12 +65,7 @@ fn demo_json_has_the_documented_keys() {
 #[test]
 fn generate_inspect_convert_round_trip() {
     let dir = tempfile::tempdir().expect("tempdir");
-    let off = dir.path().join("torus.off");
-    delmesh()
-        .args(["generate", "perturbed-torus", "--faces", "2000", "-o"])
-        .arg(&off)
-        .assert()
-        .success();
+    let off = generated(dir.path(), "perturbed-torus", 2000, "torus.off");
     let ply = dir.path().join("torus.ply");
     delmesh()
         .arg("convert")
@@ -160,24 +156,22 @@ fn bad_inputs_give_one_line_and_a_non_zero_exit() {
 
 #[test]
 fn every_shared_mesh_inspects() {
-    let Some(dir) = shared_meshes() else { return };
-    for entry in fs::read_dir(dir).expect("readable") {
-        let path = entry.expect("entry").path();
-        if path.extension().is_some_and(|e| e != "md") {
-            delmesh().arg("inspect").arg(&path).assert().success();
-        }
+    let Some(dir) = shared_support::meshes_dir() else {
+        return;
+    };
+    for name in shared_support::mesh_names(&dir) {
+        delmesh()
+            .arg("inspect")
+            .arg(dir.join(name))
+            .assert()
+            .success();
     }
 }
 
 #[test]
 fn construct_heat_and_render_chain() {
     let dir = tempfile::tempdir().expect("tempdir");
-    let input = dir.path().join("sphere.off");
-    delmesh()
-        .args(["generate", "perturbed-icosphere", "--faces", "1500", "-o"])
-        .arg(&input)
-        .assert()
-        .success();
+    let input = generated(dir.path(), "perturbed-icosphere", 1500, "sphere.off");
     let output = dir.path().join("delaunay.obj");
     let report = dir.path().join("report.json");
     delmesh()
@@ -282,12 +276,7 @@ fn construct_heat_and_render_chain() {
 #[test]
 fn simplify_meets_the_target_and_writes_trace_and_report() {
     let dir = tempfile::tempdir().expect("tempdir");
-    let input = dir.path().join("torus.off");
-    delmesh()
-        .args(["generate", "perturbed-torus", "--faces", "2000", "-o"])
-        .arg(&input)
-        .assert()
-        .success();
+    let input = generated(dir.path(), "perturbed-torus", 2000, "torus.off");
     let output = dir.path().join("small.ply");
     let trace = dir.path().join("trace.csv");
     let report = dir.path().join("report.json");
