@@ -342,3 +342,45 @@ fn simplify_meets_the_target_and_writes_trace_and_report() {
         .stderr(predicates::str::contains("min_angle_deg"));
     assert!(!refused.exists());
 }
+
+#[test]
+fn simplify_unlock_boundary_goes_below_the_boundary_count() {
+    // A flat 6 x 6 grid of squares: 49 vertices, 24 of them on the boundary.
+    let dir = tempfile::tempdir().expect("tempdir");
+    let n = 6;
+    let mut off = format!("OFF\n{} {} 0\n", (n + 1) * (n + 1), 2 * n * n);
+    for j in 0..=n {
+        for i in 0..=n {
+            off += &format!("{i} {j} 0\n");
+        }
+    }
+    for j in 0..n {
+        for i in 0..n {
+            let a = j * (n + 1) + i;
+            let (b, c, d) = (a + 1, a + n + 2, a + n + 1);
+            off += &format!("3 {a} {b} {c}\n3 {a} {c} {d}\n");
+        }
+    }
+    let input = dir.path().join("grid.off");
+    fs::write(&input, off).expect("write");
+    let run = |extra: &[&str], name: &str| -> serde_json::Value {
+        let report = dir.path().join(format!("{name}.json"));
+        delmesh()
+            .arg("simplify")
+            .arg(&input)
+            .args(["--vertices", "10", "-o"])
+            .arg(dir.path().join(format!("{name}.off")))
+            .args(extra)
+            .arg("--json")
+            .arg(&report)
+            .assert()
+            .success();
+        serde_json::from_slice(&fs::read(&report).expect("report")).expect("JSON")
+    };
+    let locked = run(&[], "locked");
+    assert_eq!(locked["reached"], false, "{locked}");
+    let free = run(&["--unlock-boundary"], "free");
+    assert_eq!(free["reached"], true, "{free}");
+    assert_eq!(free["vertices_out"], 10);
+    assert_eq!(free["nld_after"], 0);
+}

@@ -113,6 +113,29 @@ def test_simplify_min_angle_floor():
         delmesh.simplify(V, F, ratio=0.5, min_angle=45)
 
 
+def bumpy_grid(n):
+    """An open (n+1) x (n+1) height field: one boundary loop of 4 n vertices."""
+    x, y = np.meshgrid(np.linspace(0, 1, n + 1), np.linspace(0, 1, n + 1))
+    z = 0.05 * np.sin(5 * x) * np.cos(4 * y)
+    V = np.stack([x.ravel(), y.ravel(), z.ravel()], axis=1)
+    i, j = np.meshgrid(np.arange(n), np.arange(n))
+    a = (j * (n + 1) + i).ravel()
+    b, c, d = a + 1, a + n + 2, a + n + 1
+    F = np.concatenate([np.stack([a, b, c], 1), np.stack([a, c, d], 1)])
+    return V, F
+
+
+def test_simplify_lock_boundary_false_removes_boundary_vertices():
+    V, F = bumpy_grid(12)
+    target = 24  # the boundary alone has 48 vertices
+    _, _, locked = delmesh.simplify(V, F, target_vertices=target)
+    assert not locked["reached"] and locked["stopped_short"]
+    V2, F2, info = delmesh.simplify(V, F, target_vertices=target, lock_boundary=False)
+    m = delmesh.metrics(V2, F2)
+    assert info["reached"] and m["vertices"] == target
+    assert m["nld_edges"] == 0 and m["boundary_loops"] == 1 and m["euler_characteristic"] == 1
+
+
 def test_simplify_stops_short_on_a_tetrahedron():
     V = np.array([[1, 1, 1], [1, -1, -1], [-1, 1, -1], [-1, -1, 1]], dtype=float)
     F = np.array([[0, 1, 2], [0, 3, 1], [0, 2, 3], [1, 3, 2]])

@@ -402,15 +402,6 @@ fn remove_vertex_existing_edge_tetrahedron_boundary() {
         EditError::TopologyChange { .. }
     ));
     let mut g = build(&grid(2, 2));
-    assert_eq!(
-        refused(&mut g, |m| m.remove_vertex(
-            VertexId(1),
-            &[[VertexId(0), VertexId(2), VertexId(4)]]
-        )),
-        EditError::BoundaryVertex {
-            vertex: VertexId(1)
-        }
-    );
     // interior grid vertex 4: fan patch from ring[0]
     let r = ring(&g, 4);
     let patch: Vec<[VertexId; 3]> = (1..r.len() - 1).map(|k| [r[0], r[k], r[k + 1]]).collect();
@@ -423,6 +414,80 @@ fn remove_vertex_existing_edge_tetrahedron_boundary() {
         }
         Err(e) => assert!(matches!(e, EditError::EdgeExists { .. }), "{e:?}"),
     }
+}
+
+/// The fan patch of `v`'s hole from its first ring vertex (for a boundary vertex, the one across
+/// its boundary halfedge): it covers the new edge `r_0 -> r_1` of an open fan.
+fn fan_patch(m: &Mesh, v: u32) -> Vec<[VertexId; 3]> {
+    let r = ring(m, v);
+    (1..r.len().saturating_sub(1))
+        .map(|k| [r[0], r[k], r[k + 1]])
+        .collect()
+}
+
+fn boundary_loop_lengths(m: &Mesh) -> Vec<usize> {
+    let mut lens: Vec<usize> = m.boundary_loops().iter().map(|l| l.len()).collect();
+    lens.sort();
+    lens
+}
+
+#[test]
+fn remove_boundary_vertex_keeps_the_loop_one_vertex_shorter() {
+    // 2x2 grid: vertex 1 (bottom middle) has 3 faces and boundary neighbours 0 and 2.
+    let mut g = build(&grid(2, 2));
+    assert_eq!(topo(&g), (9, 16, 8, 1, 1));
+    let r = ring(&g, 1);
+    let mut ends = [r[0], r[1]];
+    ends.sort();
+    assert_eq!(
+        ends,
+        [VertexId(0), VertexId(2)],
+        "the ring starts at the boundary neighbours"
+    );
+    let patch = fan_patch(&g, 1);
+    assert_eq!(g.can_remove_vertex(VertexId(1), &patch), Ok(()));
+    let faces = g
+        .remove_vertex(VertexId(1), &patch)
+        .unwrap_or_else(|e| panic!("{e}"));
+    same_topology(&g, 1, 1);
+    assert_eq!(topo(&g), (8, 14, 7, 1, 1));
+    assert_eq!(faces.len(), 2);
+    assert_eq!(boundary_loop_lengths(&g), vec![7]);
+    let new_edge = g
+        .find_halfedge(r[0], r[1])
+        .unwrap_or_else(|| panic!("no r0 -> r1"));
+    assert!(!g.is_boundary_halfedge(new_edge));
+    assert!(g.is_boundary_halfedge(new_edge.twin()));
+    assert!(g.is_boundary_halfedge(g.vertex_halfedge(r[1])));
+    // Then a corner (2 faces) and, on the square left of a quad, its last removable vertex.
+    let mut q = build(&grid(1, 1));
+    let patch = fan_patch(&q, 0);
+    q.remove_vertex(VertexId(0), &patch)
+        .unwrap_or_else(|e| panic!("{e}"));
+    same_topology(&q, 1, 1);
+    assert_eq!(topo(&q), (3, 3, 1, 1, 1));
+    // Every vertex of the last triangle has one face: refused, unchanged.
+    for v in q.vertices().collect::<Vec<_>>() {
+        let e = refused(&mut q, |m| m.remove_vertex(v, &[]));
+        assert!(matches!(e, EditError::TopologyChange { .. }), "{e:?}");
+    }
+}
+
+#[test]
+fn remove_boundary_vertex_refuses_to_close_a_three_edge_loop() {
+    // A tetrahedron without one face: the open loop has three edges, so removing one of its
+    // vertices would need the loop's third edge twice.
+    let mut t = tetrahedron();
+    t.triangles.pop();
+    let mut m = build(&t);
+    assert_eq!(m.n_boundary_loops(), 1);
+    let v = m
+        .vertices()
+        .find(|&v| m.is_boundary_vertex(v) && m.valence(v) == 3)
+        .unwrap_or_else(|| panic!("no boundary vertex of valence 3"));
+    let patch = fan_patch(&m, v.0);
+    let e = refused(&mut m, |m| m.remove_vertex(v, &patch));
+    assert!(matches!(e, EditError::EdgeExists { .. }), "{e:?}");
 }
 
 #[test]

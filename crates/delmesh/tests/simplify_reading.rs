@@ -167,13 +167,4 @@ fn bad_options_are_refused() {
             Err(SimplifyError::BadOption { .. })
         ));
     }
-    let mut grid = build(&bumpy_grid(4, 4));
-    let o = SimplifyOptions {
-        lock_boundary: false,
-        ..Default::default()
-    };
-    assert!(matches!(
-        simplify(&mut grid, &o),
-        Err(SimplifyError::Unsupported(_))
-    ));
 }

@@ -40,6 +40,10 @@ pub struct SimplifyArgs {
     /// already had a sharper one); 0 turns the check off.
     #[arg(long, value_name = "DEG", default_value_t = 10.0)]
     min_angle: f64,
+    /// Let boundary vertices be removed too, along the boundary (by default every boundary
+    /// vertex is kept).
+    #[arg(long)]
+    unlock_boundary: bool,
     /// Write one CSV row (step, vertices, nld_edges) per block of iterations.
     #[arg(long, value_name = "TRACE.csv")]
     trace: Option<PathBuf>,
@@ -67,6 +71,7 @@ pub fn run(args: SimplifyArgs) -> Result<ExitCode, Error> {
         feature_angle_deg: args.feature_angle,
         fit_vertices: !args.no_fit,
         min_angle_deg: args.min_angle,
+        lock_boundary: !args.unlock_boundary,
         ..SimplifyOptions::default()
     };
     let bar = progress_bar(args.progress, "simplify");

@@ -213,6 +213,7 @@ def simplify(
     feature_angle: Optional[float] = None,
     fit: bool = True,
     min_angle: float = 10.0,
+    lock_boundary: bool = True,
 ) -> Tuple[np.ndarray, np.ndarray, dict]:
     """Simplifies ``(V, F)`` to ``target_vertices`` (or ``ratio`` of its vertices) keeping it a
     Delaunay mesh (the paper's Algorithm 2); returns ``(V, F, info)``.
@@ -223,10 +224,19 @@ def simplify(
     rows of (step, vertices, nld_edges). ``fit=False`` keeps every output vertex at an input
     position (no vertex fitting; ``info["fit_moved"]`` counts the vertices the fit moved).
     ``min_angle`` (degrees, 0 to 30; 0 turns it off) refuses removals that create a triangle
-    sharper than it, unless the star already had a sharper one.
+    sharper than it, unless the star already had a sharper one. ``lock_boundary=False`` lets
+    boundary vertices be removed too, along the boundary (the loops keep their number).
     """
     V, F = _mesh(V, F)
     (V2, F2), report = _delmesh.simplify(
-        V, F, target_vertices, ratio, max_hausdorff, feature_angle, bool(fit), float(min_angle)
+        V,
+        F,
+        target_vertices,
+        ratio,
+        max_hausdorff,
+        feature_angle,
+        bool(fit),
+        float(min_angle),
+        bool(lock_boundary),
     )
     return V2, F2, json.loads(report)

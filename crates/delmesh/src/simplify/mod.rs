@@ -70,7 +70,11 @@
 //!   how far it got ([`SimplifyReport::stopped_short`]); the output is still Delaunay unless the
 //!   report says otherwise.
 //! - **Features (not in the paper; the issue's requirement).** Boundary vertices are locked by
-//!   default, so the boundary keeps every vertex and the boundary loops stay as they are.
+//!   default, so the boundary keeps every vertex and the boundary loops stay as they are. With
+//!   `lock_boundary = false` a boundary vertex is removed along the boundary: its open fan is
+//!   unrolled, patched and checked like an interior star, its two boundary neighbours joined by
+//!   the new boundary edge, and its local move counts how far the boundary moves (see
+//!   `worker/border.rs`); a boundary vertex on a feature edge stays locked.
 //!   With `feature_angle_deg`, an edge is a feature edge when the angle between its faces'
 //!   normals exceeds it. A vertex on 1 or 3+ feature edges (a corner or an end) is locked; a
 //!   vertex on exactly 2 may be removed only along its feature line: its two feature neighbours
@@ -159,8 +163,9 @@ pub struct SimplifyOptions {
     /// Edges whose dihedral angle (between face normals) exceeds this, in degrees, are feature
     /// edges: their corners are locked and their lines are kept. `None`: no features.
     pub feature_angle_deg: Option<f64>,
-    /// Keep every boundary vertex (default `true`). `false` is not supported yet on meshes with
-    /// a boundary ([`SimplifyError::Unsupported`]).
+    /// Keep every boundary vertex (default `true`). `false` lets boundary vertices be removed
+    /// too, along the boundary (each removal joins its two boundary neighbours; the boundary
+    /// loops keep their number and no vertex leaves the boundary).
     pub lock_boundary: bool,
     /// Run [`Mesh::validate`] after every edit and recount the NLD edges at the end (slow: for
     /// tests).
@@ -217,9 +222,6 @@ pub enum SimplifyError {
         /// What is wrong.
         reason: String,
     },
-    /// The requested configuration is not implemented.
-    #[error("unsupported: {0}")]
-    Unsupported(String),
     /// `check_invariants` found a broken mesh after an edit (a bug).
     #[error("mesh invalid after step {step}: {error}")]
     Invariant {
@@ -242,8 +244,7 @@ pub enum SimplifyError {
 /// see the [module docs](self) for the algorithm and every reading of the paper it makes.
 ///
 /// # Errors
-/// [`SimplifyError::BadOption`] for out-of-range options, [`SimplifyError::Unsupported`] for
-/// `lock_boundary = false` on a mesh with a boundary, and the invariant errors when
+/// [`SimplifyError::BadOption`] for out-of-range options, and the invariant errors when
 /// `check_invariants` catches a bug. Not reaching the target is reported, not an error.
 ///
 /// # Example
@@ -273,13 +274,6 @@ pub fn simplify_with_progress(
     progress: &mut dyn FnMut(Progress),
 ) -> Result<SimplifyReport, SimplifyError> {
     check_options(opts)?;
-    if !opts.lock_boundary && mesh.vertices().any(|v| mesh.is_boundary_vertex(v)) {
-        return Err(SimplifyError::Unsupported(
-            "lock_boundary = false on a mesh with a boundary (boundary vertices cannot be \
-             removed yet)"
-                .into(),
-        ));
-    }
     worker::run(mesh, opts, progress)
 }
 

@@ -18,6 +18,8 @@ use rayon::prelude::*;
 use rustc_hash::FxHashSet as HashSet;
 use std::time::Instant;
 
+mod border;
+
 /// New creases sharper than this (angle between face normals, degrees) are refused when no
 /// feature angle is set: they would be folds, not features.
 const FOLD_ANGLE_DEG: f64 = 150.0;
@@ -477,6 +479,9 @@ fn evaluate_cached(
 /// evaluation at pop time, which always runs `full`: a vertex that would be refused is then
 /// refused (and parked) when popped instead of now.
 fn evaluate(ctx: &Ctx<'_>, mesh: &Mesh, v: VertexId, s: &mut Scratch, full: bool) -> Eval {
+    if !ctx.lock_boundary && mesh.is_boundary_vertex(v) {
+        return border::evaluate(ctx, mesh, v, s, full);
+    }
     load_star(mesh, v, s);
     let (nld_spokes, nld_link) = star_nld(ctx, mesh, v, s);
     let nld = nld_spokes + nld_link;
@@ -621,7 +626,11 @@ fn check_flipped_patch_3d(
     // cache misses (a tenth of the run when interleaved with the arithmetic below, which kept
     // them from overlapping). The answer is the same conjunction of the same tests.
     s.outer.clear();
+    // (An open fan's `out[0]` is its boundary halfedge: hole edge 0 is the new boundary edge.)
     s.outer.extend(s.out.iter().map(|&h| {
+        if mesh.is_boundary_halfedge(h) {
+            return None;
+        }
         mesh.opposite_vertex(mesh.next(h).twin())
             .map(|g| mesh.position(g))
     }));
@@ -656,6 +665,7 @@ fn check_flipped_patch_3d(
             x.min(y).min(z)
         };
         let star_min = (0..n)
+            .filter(|&i| !mesh.is_boundary_halfedge(s.out[i]))
             .map(|i| smallest(center, s.pos[i], s.pos[(i + 1) % n]))
             .fold(f64::INFINITY, f64::min);
         let bar = ctx.angle_floor.min(star_min);

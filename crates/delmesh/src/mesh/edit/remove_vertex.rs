@@ -8,13 +8,27 @@
 //!     \  /    \  /          \       `.  /       reusing the ids of the first k - 2 faces and
 //!      r5 ---- r0            r5 ---- r0         first k - 3 edges (v, r_i) in ccw order.
 //! ```
+//!
+//! A boundary vertex (meshoptimizer's "border" vertex) is removed the same way with its fan
+//! open: `r0` and `r1` are its boundary neighbours (`v -> r0` is its boundary halfedge, the
+//! loop runs `r1 -> v -> r0`), its `k - 1` faces die, and the patch's `k - 2` triangles
+//! include the new edge `r0 -> r1`, whose other side becomes the boundary `r1 -> r0`:
+//!
+//! ```text
+//!   r1 ---- v ---- r0        r1 ------------ r0      boundary loop one vertex shorter;
+//!    \    / | \    /          \  `.        /         k - 1 faces -> k - 2, k edges -> k - 2,
+//!     \  /  |  \  /    ==>     \    `.    /          so the Euler characteristic and the
+//!      r2 - r3 - r4             r2 - r3 - r4         loops are kept.
+//! ```
 
 use super::super::{EdgeId, EditError, FaceId, HalfedgeId, Mesh, VertexId};
 
 /// The hole of `v` with its patch checked: everything `remove_vertex` needs.
 struct Plan {
-    /// Outgoing halfedges `v -> r_i`, ccw.
+    /// Outgoing halfedges `v -> r_i`, ccw (for a boundary vertex, `out[0]` is the boundary one).
     out: Vec<HalfedgeId>,
+    /// Whether `v` is a boundary vertex (the hole edge `(0, 1)` is then new).
+    open: bool,
     /// Per patch triangle, its ring indices.
     tris: Vec<[usize; 3]>,
     /// Interior patch edges `(i, j)` with `i < j`, sorted.
@@ -24,11 +38,25 @@ struct Plan {
 impl Mesh {
     fn plan_removal(&self, v: VertexId, patch: &[[VertexId; 3]]) -> Result<Plan, EditError> {
         self.check_vertex(v)?;
-        if self.is_boundary_vertex(v) {
-            return Err(EditError::BoundaryVertex { vertex: v });
-        }
+        let open = self.is_boundary_vertex(v);
         let out: Vec<HalfedgeId> = self.outgoing_halfedges(v).collect();
         let k = out.len();
+        if open {
+            // The boundary halfedge first (the mesh keeps it as the vertex's halfedge).
+            if !self.is_boundary_halfedge(out[0]) {
+                return Err(EditError::BoundaryVertex { vertex: v });
+            }
+            if k < 3 {
+                return Err(EditError::TopologyChange {
+                    reason: "a boundary vertex of a single face (removing it removes the face)",
+                });
+            }
+            let (a, b) = (self.head(out[0]), self.head(out[1]));
+            if self.find_halfedge(a, b).is_some() {
+                // Also the case of a boundary loop of three edges, which would close.
+                return Err(EditError::EdgeExists { a, b });
+            }
+        }
         if patch.len() + 2 != k {
             return Err(EditError::BadPatch {
                 reason: "the patch must have exactly valence - 2 triangles",
@@ -142,7 +170,7 @@ impl Mesh {
         }
         // A triangle hole whose other side is a single face: the result would be a doubled
         // triangle (the tetrahedron case).
-        if k == 3 {
+        if k == 3 && !open {
             let g: Vec<Option<FaceId>> = out
                 .iter()
                 .map(|&h| self.face(self.next(h).twin()))
@@ -155,6 +183,7 @@ impl Mesh {
         }
         Ok(Plan {
             out,
+            open,
             tris,
             interior,
         })
@@ -167,18 +196,21 @@ impl Mesh {
     /// faces were), covering each hole boundary edge once, every other patch edge used twice in
     /// opposite directions, forming a disk (one fan per ring vertex), and with no interior
     /// patch edge already in the mesh. No geometric check is made: the caller chooses the patch.
+    /// For a boundary vertex the one-ring starts at its boundary halfedge (`r_0`, then `r_1`, its
+    /// other boundary neighbour) and the hole edge `r_0 -> r_1` is new: it must not exist, and
+    /// the vertex needs at least two faces.
     ///
     /// # Errors
-    /// `NotLive`, `BoundaryVertex`, `BadPatch` (saying what is wrong), `EdgeExists`,
-    /// `TopologyChange`.
+    /// `NotLive`, `BadPatch` (saying what is wrong), `EdgeExists`, `TopologyChange`.
     pub fn can_remove_vertex(&self, v: VertexId, patch: &[[VertexId; 3]]) -> Result<(), EditError> {
         self.plan_removal(v, patch).map(|_| ())
     }
 
-    /// Removes interior vertex `v` and fills its hole with `patch`; returns the new faces in
-    /// patch order (they reuse the ids of the first `valence - 2` faces around `v` in ccw
-    /// order from [`Mesh::vertex_halfedge`]; the interior patch edges reuse the ids of the first
-    /// `valence - 3` edges `(v, r_i)`). O(valence log valence).
+    /// Removes vertex `v` and fills its hole with `patch`; returns the new faces in patch order
+    /// (they reuse the ids of the first `valence - 2` faces around `v` in ccw order from
+    /// [`Mesh::vertex_halfedge`]; the interior patch edges reuse the ids of the first
+    /// `valence - 3` edges `(v, r_i)`, and a boundary vertex's new boundary edge `r_0 r_1` the
+    /// next one, its halfedge 0 being `r_0 -> r_1`). O(valence log valence).
     ///
     /// # Errors
     /// As [`Mesh::can_remove_vertex`]; the mesh is unchanged on error.
@@ -189,19 +221,24 @@ impl Mesh {
     ) -> Result<Vec<FaceId>, EditError> {
         let plan = self.plan_removal(v, patch)?;
         let k = plan.out.len();
+        let open = plan.open;
         let ring: Vec<VertexId> = plan.out.iter().map(|&h| self.head(h)).collect();
+        // link[i] = r_i -> r_i+1; an open fan has none at 0 (r_0 -> r_1 is made below).
         let link: Vec<HalfedgeId> = plan.out.iter().map(|&h| self.next(h)).collect();
-        let old_faces: Vec<FaceId> = plan
-            .out
+        let first_face = usize::from(open);
+        let old_faces: Vec<FaceId> = plan.out[first_face..]
             .iter()
             .map(|&h| {
                 self.face(h)
-                    .unwrap_or_else(|| unreachable!("interior vertex"))
+                    .unwrap_or_else(|| unreachable!("only out[0] of an open fan is a boundary"))
             })
             .collect();
         let old_edges: Vec<EdgeId> = plan.out.iter().map(|&h| h.edge()).collect();
+        // The boundary around an open fan: before_r1 -> r1 -> v -> r0 -> after_r0.
+        let before_r1 = self.prev(self.prev(plan.out[0]));
+        let after_r0 = self.next(plan.out[0]);
         // ring vertices leaving through r_i -> v now leave through the link halfedge r_i -> r_i+1
-        for i in 0..k {
+        for i in first_face..k {
             if self.vertex_halfedge(ring[i]) == plan.out[i].twin() {
                 self.v_halfedge[ring[i].index()] = link[i].0;
             }
@@ -220,7 +257,24 @@ impl Mesh {
             self.set_tail(e.halfedge(1), ring[j]);
             self.n_edges += 1;
         }
+        // An open fan's new edge: r_0 -> r_1 in the patch, r_1 -> r_0 on the boundary, which
+        // is r_1's boundary halfedge now.
+        let closing = open.then(|| {
+            let e = old_edges[plan.interior.len()];
+            self.set_tail(e.halfedge(0), ring[0]);
+            self.set_tail(e.halfedge(1), ring[1]);
+            self.n_edges += 1;
+            let boundary = e.halfedge(1);
+            self.he_face[boundary.index()] = super::super::ids::INVALID;
+            self.link_next(before_r1, boundary);
+            self.link_next(boundary, after_r0);
+            self.v_halfedge[ring[1].index()] = boundary.0;
+            e.halfedge(0)
+        });
         let halfedge_of = |i: usize, j: usize| -> HalfedgeId {
+            if let (Some(h), (0, 1)) = (closing, (i, j)) {
+                return h;
+            }
             if j == (i + 1) % k {
                 return link[i];
             }
