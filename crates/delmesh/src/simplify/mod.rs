@@ -113,6 +113,7 @@ pub mod layout;
 pub mod patch;
 pub mod predicates;
 pub mod queue;
+pub mod relax;
 mod report;
 mod worker;
 
@@ -187,6 +188,12 @@ pub struct SimplifyOptions {
     /// floor, and never make a star sharper than it was (not in the paper; see the module
     /// docs, "Triangle quality").
     pub min_angle_deg: f64,
+    /// Slide the vertices of triangles sharper than [`relax::TARGET_DEG`] along the input
+    /// surface after the removals, before the fit, to raise their stars' smallest angle
+    /// (default `true`; see [`relax`]). Not in the paper. Every move keeps the vertex on the
+    /// input surface, the mesh Delaunay and proper, and raises its star's smallest angle;
+    /// boundary vertices and vertices on feature edges never move.
+    pub relax_angles: bool,
 }
 
 impl Default for SimplifyOptions {
@@ -201,6 +208,7 @@ impl Default for SimplifyOptions {
             lazy_rekey: false,
             fit_vertices: true,
             min_angle_deg: 10.0,
+            relax_angles: true,
         }
     }
 }

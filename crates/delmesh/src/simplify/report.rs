@@ -68,7 +68,8 @@ pub struct SimplifyReport {
     /// Symmetric Hausdorff distance between input and output, as a fraction of the input's
     /// bounding-box diagonal, measured at the end.
     pub hausdorff_rel: f64,
-    /// Wall time of the simplification itself, in milliseconds, vertex fitting included.
+    /// Wall time of the simplification itself, in milliseconds, relaxation and vertex fitting
+    /// included.
     pub time_ms: f64,
     /// Vertices moved off their input position by the vertex fitting
     /// ([`super::SimplifyOptions::fit_vertices`]); 0 without it or when it was undone.
@@ -78,6 +79,19 @@ pub struct SimplifyReport {
     /// Whether the fit was undone: its own distance estimate got worse, or the exact Hausdorff
     /// distance measured at the end exceeded `max_hausdorff_rel`.
     pub fit_reverted: bool,
+    /// Vertices moved by the tangential relaxation ([`super::SimplifyOptions::relax_angles`]);
+    /// 0 without it or when it was undone.
+    pub relax_moved: usize,
+    /// Wall time of the relaxation, in milliseconds (part of `time_ms`).
+    pub relax_ms: f64,
+    /// Smallest triangle angle just before the relaxation, in degrees (after the removals;
+    /// without the relaxation both fields hold that angle).
+    pub relax_min_angle_before_deg: f64,
+    /// Smallest triangle angle just after the relaxation, in degrees (before the fit).
+    pub relax_min_angle_after_deg: f64,
+    /// Whether the relaxation was undone because the exact Hausdorff distance measured at the
+    /// end exceeded `max_hausdorff_rel` even without the fit.
+    pub relax_reverted: bool,
     /// Wall time of the final measurements (NLD recount, angles, r, Hausdorff), in milliseconds.
     pub measure_ms: f64,
     /// The trace: one row every `trace_every` pops, plus the first and the last.

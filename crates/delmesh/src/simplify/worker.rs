@@ -1366,6 +1366,18 @@ pub(super) fn run(
             });
         }
     };
+    let mut relax = super::relax::RelaxOutcome::default();
+    if opts.relax_angles {
+        let params = super::relax::RelaxParams {
+            features: w.features.as_ref(),
+            h_abs,
+        };
+        relax = super::relax::relax(w.mesh, &input, &params);
+    } else {
+        let m = min_angle_deg(w.mesh);
+        relax.min_angle_before_deg = m;
+        relax.min_angle_after_deg = m;
+    }
     let mut fit = super::fit::FitOutcome::default();
     if opts.fit_vertices {
         let params = super::fit::FitParams {
@@ -1412,6 +1424,17 @@ pub(super) fn run(
         let output = w.mesh.to_indexed();
         cmp = crate::metrics::compare(&output, &input, &crate::metrics::CompareOptions::default());
     }
+    if relax.moved > 0
+        && opts
+            .max_hausdorff_rel
+            .is_some_and(|h| cmp.hausdorff_rel > h)
+    {
+        // Still above the bound: undo the relaxation too (super::relax, "What a move must keep").
+        relax.undo(w.mesh);
+        relax.reverted = true;
+        let output = w.mesh.to_indexed();
+        cmp = crate::metrics::compare(&output, &input, &crate::metrics::CompareOptions::default());
+    }
     let (delta_r, hausdorff_rel) = (cmp.delta_r, cmp.hausdorff_rel);
     let min_angle_after_deg = min_angle_deg(w.mesh);
     w.locked = w.count_locked();
@@ -1439,6 +1462,11 @@ pub(super) fn run(
         fit_moved: fit.moved,
         fit_ms: fit.ms,
         fit_reverted: fit.reverted,
+        relax_moved: relax.moved,
+        relax_ms: relax.ms,
+        relax_min_angle_before_deg: relax.min_angle_before_deg,
+        relax_min_angle_after_deg: relax.min_angle_after_deg,
+        relax_reverted: relax.reverted,
         trace,
     })
 }

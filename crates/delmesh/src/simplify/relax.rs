@@ -1,0 +1,469 @@
+//! Tangential relaxation after the removals: slides the vertices of the sharpest triangles
+//! along the surface to raise the smallest angle of their stars, each kept on the *input*
+//! surface and the mesh kept Delaunay. Not in the paper (Algorithm 2, section 3.3, keeps every
+//! output vertex an input vertex, and its only angle control is the Delaunay patch of each
+//! hole); it answers the triangle-quality goal of issue 4.
+//! [`SimplifyOptions::relax_angles`](super::SimplifyOptions::relax_angles)` = false` skips it.
+//!
+//! # Why
+//!
+//! Each removal's Delaunay patch maximises the smallest angle of *that hole's* triangulation,
+//! but with the surviving vertices where the input had them; where the best triangulation of a
+//! hole is still sharp, only moving a vertex helps. The removals' quality floor
+//! ([`SimplifyOptions::min_angle_deg`](super::SimplifyOptions::min_angle_deg)) refuses such
+//! removals instead, and a higher floor costs shape (docs/simplification.md, Triangle quality).
+//!
+//! # The pass
+//!
+//! ```text
+//! repeat ROUNDS times:
+//!     C <- free vertices of the faces whose smallest angle is below TARGET_DEG, ordered by the
+//!          smallest such angle (worst first; ties by vertex id)
+//!     for v in C, in order:
+//!         n <- the star's area-weighted normal
+//!         for each goal g in {ODT centroid (area-weighted circumcentres), area-weighted
+//!                             centroid, one-ring average}, each step s in {1, 1/2, 1/4}:
+//!             d <- s * (g - v) with its component along n removed        (tangent plane)
+//!             q <- closest point of the INPUT surface to v + d           (exact BVH query)
+//!             keep q if it passes the checks below and raises the star's smallest angle most
+//!         move v to the best q, if any
+//!     stop early when a round moves nothing
+//! ```
+//!
+//! The ODT centroid is the vertex update of optimal Delaunay triangulations (Chen and Xu,
+//! 2004): it pulls a vertex towards the point that best equalises its star. The two centroids
+//! are fall-backs where the circumcentres of obtuse triangles point the wrong way.
+//!
+//! # What a move must keep
+//!
+//! A move changes only the star of `v`, hence only the opposite angles of its spokes and of
+//! its link edges. It is accepted only if:
+//! - the star's smallest angle rises (by more than 1e-9 rad);
+//! - every spoke and every link edge is locally Delaunay by the metrics' own test
+//!   ([`crate::geom::is_nld`] of [`crate::geom::opposite_angle_sum`], pi + 1e-9);
+//! - no star triangle becomes degenerate ([`Mesh::is_degenerate_triangle`]) or turns more than
+//!   [`super::fit::MAX_TURN_DEG`] from its normal before the pass (so none turns over);
+//! - the projection is not a jump: the closest input point is no further from the tangent-plane
+//!   point than the step is long (a thin part's other side is refused);
+//! - with a shape bound `h` (`max_hausdorff_rel`), the centroid and edge midpoints of every
+//!   new star triangle are within `h` of the input (the vertex itself is on it). The simplifier
+//!   then measures the exact distance and undoes the pass if the bound is broken
+//!   ([`RelaxOutcome::undo`]).
+//!
+//! Fixed vertices: boundary vertices, and every vertex on a feature edge when a feature angle
+//! is set (not slid along its line: kept where it is).
+//!
+//! # Performance
+//!
+//! One [`SurfaceDistance`] over the input (`O(n log n)`, parallel), built only when some face
+//! is below the target. Each round is one parallel scan of the faces (`O(m)`), a sort of the
+//! candidates, and for each candidate at most nine `O(log n)` queries and `O(k)` checks; the
+//! moves are sequential, so the result does not depend on the thread count. Hand-written on
+//! top of the metrics' exact closest-point query: the pass is the checks, and the query is
+//! already here.
+
+use super::fit::MAX_TURN_DEG;
+use crate::geom::{
+    circumcenter, closest_point_on_triangle, doubled_area_vector, is_nld, opposite_angle_sum,
+    triangle_angles, DVec3,
+};
+use crate::mesh::{FaceId, Mesh, VertexId};
+use crate::metrics::{QueryHint, SurfaceDistance};
+use crate::IndexedMesh;
+use rayon::prelude::*;
+use rustc_hash::FxHashSet as HashSet;
+use std::time::Instant;
+
+/// Faces whose smallest angle is below this, in degrees, have their vertices relaxed.
+pub const TARGET_DEG: f64 = 20.0;
+/// Rounds of the pass (each one scan of the faces and one sweep over the candidates).
+pub const ROUNDS: usize = 6;
+/// Fractions of the way to each goal position that are tried.
+const STEPS: [f64; 4] = [1.0, 0.5, 0.25, 0.125];
+/// The least rise of the star's smallest angle that counts as one, in radians.
+const MIN_RISE: f64 = 1e-9;
+/// A spoke whose faces' normals differ by more than this, in degrees, is a crease spoke.
+pub const CREASE_DEG: f64 = 40.0;
+/// A moved star may come within this fraction of the estimated largest distance of the output
+/// to the input, even when that takes it further from the input than it was.
+pub const SLACK: f64 = 0.5;
+/// The most face centroids of that estimate.
+const ESTIMATE_FACES: usize = 100_000;
+
+/// What one relaxation pass did, and how to undo it.
+#[derive(Clone, Debug, Default)]
+pub struct RelaxOutcome {
+    /// Vertices at a position other than their position before the pass.
+    pub moved: usize,
+    /// Accepted moves (a vertex moved in several rounds counts once per round).
+    pub moves: usize,
+    /// Wall time, in milliseconds.
+    pub ms: f64,
+    /// Whether the simplifier undid the pass (the exact distance broke the shape bound).
+    pub reverted: bool,
+    /// Smallest triangle angle before the pass, in degrees.
+    pub min_angle_before_deg: f64,
+    /// Smallest triangle angle after the pass, in degrees.
+    pub min_angle_after_deg: f64,
+    /// The positions before the pass of every vertex it moved.
+    original: Vec<(VertexId, DVec3)>,
+}
+
+impl RelaxOutcome {
+    /// Puts every moved vertex back where it was before the pass (bit-identical).
+    pub fn undo(&mut self, mesh: &mut Mesh) {
+        for &(v, p) in &self.original {
+            mesh.set_position(v, p);
+        }
+        self.original.clear();
+        self.moved = 0;
+    }
+}
+
+/// The pass parameters from the simplifier.
+pub(super) struct RelaxParams<'a> {
+    /// Feature edges of the output (vertex pairs): their vertices never move.
+    pub features: Option<&'a HashSet<(u32, u32)>>,
+    /// The shape bound in mesh units (infinite when none).
+    pub h_abs: f64,
+}
+
+/// The smallest angle of triangle (a, b, c), in radians.
+#[inline]
+fn min_angle(a: DVec3, b: DVec3, c: DVec3) -> f64 {
+    triangle_angles(a, b, c)
+        .into_iter()
+        .fold(f64::INFINITY, f64::min)
+}
+
+/// The smallest angle of every live face (indexed by face id; infinite for dead slots).
+fn face_min_angles(mesh: &Mesh) -> Vec<f64> {
+    let mut out = vec![f64::INFINITY; mesh.face_capacity()];
+    out.par_iter_mut().enumerate().for_each(|(i, a)| {
+        let f = FaceId(i as u32);
+        if mesh.is_live_face(f) {
+            let [p, q, r] = mesh.face_positions(f);
+            *a = min_angle(p, q, r);
+        }
+    });
+    out
+}
+
+/// The smallest angle of the star of `v` with `v` at `p`, or `None` when the move to `p`
+/// breaks a check of the [module docs](self) (the shape bound aside).
+fn star_min_angle(
+    mesh: &Mesh,
+    normal0: &[DVec3],
+    cos_turn: f64,
+    v: VertexId,
+    p: DVec3,
+) -> Option<f64> {
+    let mut m = f64::INFINITY;
+    for h in mesh.outgoing_halfedges(v) {
+        let u = mesh.head(h);
+        let pu = mesh.position(u);
+        // The star triangle (v, u, w) left of spoke v -> u.
+        if let Some(f) = mesh.face(h) {
+            let w = mesh.head(mesh.next(h));
+            let pw = mesh.position(w);
+            if mesh.is_degenerate_triangle(p, pu, pw) {
+                return None;
+            }
+            let n = doubled_area_vector(p, pu, pw).normalize_or_zero();
+            if n.dot(normal0[f.index()]) < cos_turn {
+                return None;
+            }
+            m = m.min(min_angle(p, pu, pw));
+            // Link edge (u, w): apexes v (moved) and the vertex beyond it.
+            if let Some(g) = mesh.opposite_vertex(mesh.next(h).twin()) {
+                if is_nld(opposite_angle_sum(pu, pw, p, mesh.position(g))) {
+                    return None;
+                }
+            }
+        }
+        // Spoke (v, u): both apexes are in the star.
+        if let [Some(k), Some(g)] = mesh.opposite_vertices(h.edge()) {
+            if is_nld(opposite_angle_sum(
+                p,
+                pu,
+                mesh.position(k),
+                mesh.position(g),
+            )) {
+                return None;
+            }
+        }
+    }
+    m.is_finite().then_some(m)
+}
+
+/// Barycentrics (at `v`, `u`, `w`) of the samples of a star triangle (`v`, `u`, `w`): its
+/// centroid, three inner points and the midpoint of spoke (`v`, `u`). (Link edges do not move.)
+const SAMPLES: [[f64; 3]; 5] = [
+    [1.0 / 3.0, 1.0 / 3.0, 1.0 / 3.0],
+    [2.0 / 3.0, 1.0 / 6.0, 1.0 / 6.0],
+    [1.0 / 6.0, 2.0 / 3.0, 1.0 / 6.0],
+    [1.0 / 6.0, 1.0 / 6.0, 2.0 / 3.0],
+    [0.5, 0.5, 0.0],
+];
+
+/// How far the star of `v`, with `v` at `p`, is from the input: the largest distance of its
+/// samples ([`SAMPLES`]) to the input and of the input point `anchor` (where `v` was before
+/// the pass) to the star.
+fn star_deviation(
+    mesh: &Mesh,
+    input: &SurfaceDistance,
+    v: VertexId,
+    p: DVec3,
+    anchor: DVec3,
+) -> f64 {
+    let mut hint = QueryHint::default();
+    let mut dev = 0.0f64;
+    let mut to_anchor = f64::INFINITY;
+    for h in mesh.outgoing_halfedges(v) {
+        if mesh.face(h).is_none() {
+            continue;
+        }
+        let pu = mesh.position(mesh.head(h));
+        let pw = mesh.position(mesh.head(mesh.next(h)));
+        for b in SAMPLES {
+            dev = dev.max(input.distance_with_hint(b[0] * p + b[1] * pu + b[2] * pw, &mut hint));
+        }
+        to_anchor = to_anchor.min((closest_point_on_triangle(anchor, p, pu, pw) - anchor).length());
+    }
+    dev.max(if to_anchor.is_finite() {
+        to_anchor
+    } else {
+        0.0
+    })
+}
+
+/// How a vertex may move: in its tangent plane (the star's unit normal), and, on a crease,
+/// also along the crease (its unit direction).
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct Freedom {
+    normal: DVec3,
+    crease: Option<DVec3>,
+}
+
+/// The goal positions of `v` (see the [module docs](self)) and how it may move (`None`: a
+/// degenerate star). A spoke whose two faces' normals differ by more than [`CREASE_DEG`] is a
+/// crease spoke: with exactly two, `v` is on a crease and may also slide along it.
+fn goals(mesh: &Mesh, v: VertexId, cos_crease: f64) -> ([Option<DVec3>; 3], Option<Freedom>) {
+    let p = mesh.position(v);
+    let (mut n, mut area, mut odt, mut cen, mut odt_ok) =
+        (DVec3::ZERO, 0.0, DVec3::ZERO, DVec3::ZERO, true);
+    let (mut ring, mut k) = (DVec3::ZERO, 0usize);
+    let (mut creases, mut sharp) = (0usize, [DVec3::ZERO; 2]);
+    for h in mesh.outgoing_halfedges(v) {
+        let pu = mesh.position(mesh.head(h));
+        ring += pu;
+        k += 1;
+        if mesh.face(h).is_some() {
+            let pw = mesh.position(mesh.head(mesh.next(h)));
+            let n2 = doubled_area_vector(p, pu, pw);
+            let a = 0.5 * n2.length();
+            n += n2;
+            area += a;
+            cen += a * (p + pu + pw) / 3.0;
+            match circumcenter(p, pu, pw) {
+                Some(c) => odt += a * c,
+                None => odt_ok = false,
+            }
+            // The face right of the spoke: (v, x, u), x the tail of the twin's previous.
+            if let Some(g) = mesh.opposite_vertex(h.twin()) {
+                let pg = mesh.position(g);
+                let m = doubled_area_vector(p, pg, pu).normalize_or_zero();
+                if n2.normalize_or_zero().dot(m) < cos_crease {
+                    if creases < 2 {
+                        sharp[creases] = (pu - p).normalize_or_zero();
+                    }
+                    creases += 1;
+                }
+            }
+        }
+    }
+    let normal = n.normalize_or_zero();
+    if area.is_nan() || area <= 0.0 || k == 0 || normal == DVec3::ZERO {
+        return ([None; 3], None);
+    }
+    let crease = (creases == 2)
+        .then(|| (sharp[0] - sharp[1]).normalize_or_zero())
+        .filter(|t| *t != DVec3::ZERO);
+    let freedom = Some(Freedom { normal, crease });
+    let odt = (odt_ok && odt.is_finite()).then(|| odt / area);
+    ([odt, Some(cen / area), Some(ring / k as f64)], freedom)
+}
+
+/// A lower estimate of the largest distance of the output to the input: the largest distance
+/// of the centroids of at most [`ESTIMATE_FACES`] faces.
+fn deviation_estimate(mesh: &Mesh, input: &SurfaceDistance) -> f64 {
+    let faces: Vec<FaceId> = mesh.faces().collect();
+    let stride = faces.len().div_ceil(ESTIMATE_FACES).max(1);
+    faces
+        .par_iter()
+        .step_by(stride)
+        .map(|&f| {
+            let [a, b, c] = mesh.face_positions(f);
+            input.distance((a + b + c) / 3.0)
+        })
+        .reduce(|| 0.0, f64::max)
+}
+
+/// Relaxes the sharpest triangles of the simplified `mesh` against `input` (see the
+/// [module docs](self)).
+pub(super) fn relax(
+    mesh: &mut Mesh,
+    input: &IndexedMesh,
+    params: &RelaxParams<'_>,
+) -> RelaxOutcome {
+    let t0 = Instant::now();
+    let target = TARGET_DEG.to_radians();
+    let mut angles = face_min_angles(mesh);
+    let min0 = angles.iter().copied().fold(f64::INFINITY, f64::min);
+    let mut outcome = RelaxOutcome {
+        min_angle_before_deg: min0.min(std::f64::consts::PI).to_degrees(),
+        min_angle_after_deg: min0.min(std::f64::consts::PI).to_degrees(),
+        ..Default::default()
+    };
+    if min0.is_nan() || min0 >= target {
+        outcome.ms = t0.elapsed().as_secs_f64() * 1e3;
+        return outcome;
+    }
+    let cap = mesh.vertex_capacity();
+    let mut fixed = vec![true; cap];
+    for v in mesh.vertices() {
+        let on_feature = params.features.is_some_and(|fs| {
+            mesh.one_ring(v)
+                .any(|u| fs.contains(&(v.0.min(u.0), v.0.max(u.0))))
+        });
+        fixed[v.index()] = on_feature || mesh.is_boundary_vertex(v);
+    }
+    let mut normal0 = vec![DVec3::ZERO; mesh.face_capacity()];
+    for f in mesh.faces() {
+        let [a, b, c] = mesh.face_positions(f);
+        normal0[f.index()] = doubled_area_vector(a, b, c).normalize_or_zero();
+    }
+    let cos_turn = MAX_TURN_DEG.to_radians().cos();
+    let cos_crease = CREASE_DEG.to_radians().cos();
+    let surface = SurfaceDistance::new(input);
+    // Any star may come this close to the largest distance (a lower estimate of it), bounded by
+    // the shape bound; a star already further may not get further.
+    let slack = (SLACK * deviation_estimate(mesh, &surface)).min(params.h_abs);
+    let mut original: Vec<Option<DVec3>> = vec![None; cap];
+    // Vertices whose star changed in the last round (all of them before the first).
+    let mut dirty = vec![true; cap];
+    let mut next_dirty = vec![false; cap];
+    let mut seen = vec![false; cap];
+    let mut cand: Vec<(f64, u32)> = Vec::new();
+    let mut best: Vec<(f64, DVec3)> = Vec::new();
+    for round in 0..ROUNDS {
+        if round > 0 {
+            angles = face_min_angles(mesh);
+        }
+        cand.clear();
+        for f in mesh.faces() {
+            let a = angles[f.index()];
+            if a < target {
+                for v in mesh.face_vertices(f) {
+                    if !fixed[v.index()] && dirty[v.index()] {
+                        cand.push((a, v.0));
+                    }
+                }
+            }
+        }
+        cand.sort_unstable_by(|x, y| x.0.total_cmp(&y.0).then(x.1.cmp(&y.1)));
+        seen.iter_mut().for_each(|s| *s = false);
+        next_dirty.iter_mut().for_each(|s| *s = false);
+        let mut moves = 0;
+        for &(_, vi) in &cand {
+            let v = VertexId(vi);
+            if std::mem::replace(&mut seen[v.index()], true) {
+                continue;
+            }
+            let p0 = mesh.position(v);
+            let Some(m0) = star_min_angle(mesh, &normal0, cos_turn, v, p0) else {
+                // An already broken star (e.g. an NLD edge left by a run that stopped short):
+                // no move can pass the checks that it fails now.
+                continue;
+            };
+            let (goal, Some(freedom)) = goals(mesh, v, cos_crease) else {
+                continue;
+            };
+            // Every trial that passes the local checks, best first. The trial is first checked
+            // in the tangent plane (no query), then projected and checked again.
+            best.clear();
+            for g in goal.into_iter().flatten() {
+                let d = g - p0;
+                let n = freedom.normal;
+                let dirs = [Some(d - d.dot(n) * n), freedom.crease.map(|t| d.dot(t) * t)];
+                for s in dirs
+                    .into_iter()
+                    .flatten()
+                    .flat_map(|d| STEPS.map(|s| s * d))
+                {
+                    let len = s.length();
+                    if len == 0.0 || !len.is_finite() {
+                        continue;
+                    }
+                    if star_min_angle(mesh, &normal0, cos_turn, v, p0 + s)
+                        .is_none_or(|m| m <= m0 + MIN_RISE)
+                    {
+                        continue;
+                    }
+                    let Some((q, dist, _)) = surface.closest_point(p0 + s) else {
+                        continue;
+                    };
+                    if dist > len || q == p0 {
+                        continue;
+                    }
+                    if let Some(m) = star_min_angle(mesh, &normal0, cos_turn, v, q) {
+                        if m > m0 + MIN_RISE {
+                            best.push((m, q));
+                        }
+                    }
+                }
+            }
+            if best.is_empty() {
+                continue;
+            }
+            best.sort_by(|x, y| y.0.total_cmp(&x.0));
+            let anchor = original[v.index()].unwrap_or(p0);
+            let limit = star_deviation(mesh, &surface, v, p0, anchor)
+                .min(params.h_abs)
+                .max(slack);
+            let chosen = best
+                .iter()
+                .map(|&(_, q)| q)
+                .find(|&q| star_deviation(mesh, &surface, v, q, anchor) <= limit);
+            if let Some(q) = chosen {
+                original[v.index()].get_or_insert(p0);
+                mesh.set_position(v, q);
+                moves += 1;
+                next_dirty[v.index()] = true;
+                for u in mesh.one_ring(v) {
+                    next_dirty[u.index()] = true;
+                }
+            }
+        }
+        std::mem::swap(&mut dirty, &mut next_dirty);
+        outcome.moves += moves;
+        if moves == 0 {
+            break;
+        }
+    }
+    outcome.original = mesh
+        .vertices()
+        .filter_map(|v| original[v.index()].map(|p| (v, p)))
+        .collect();
+    outcome.moved = outcome
+        .original
+        .iter()
+        .filter(|&&(v, p)| mesh.position(v) != p)
+        .count();
+    let min1 = face_min_angles(mesh)
+        .into_iter()
+        .fold(f64::INFINITY, f64::min);
+    outcome.min_angle_after_deg = min1.min(std::f64::consts::PI).to_degrees();
+    outcome.ms = t0.elapsed().as_secs_f64() * 1e3;
+    outcome
+}
