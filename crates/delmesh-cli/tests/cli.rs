@@ -333,6 +333,25 @@ fn simplify_meets_the_target_and_writes_trace_and_report() {
             .expect("JSON");
     assert_eq!(plain["fit_moved"], 0);
     assert_eq!(plain["reached"], true);
+    // --no-relax: the relaxation moves nothing and reports so.
+    delmesh()
+        .arg("simplify")
+        .arg(&input)
+        .args(["--ratio", "0.5", "--no-relax", "-o"])
+        .arg(dir.path().join("unrelaxed.off"))
+        .arg("--json")
+        .arg(dir.path().join("unrelaxed.json"))
+        .assert()
+        .success();
+    let unrelaxed: serde_json::Value =
+        serde_json::from_slice(&fs::read(dir.path().join("unrelaxed.json")).expect("report"))
+            .expect("JSON");
+    assert_eq!(unrelaxed["relax_moved"], 0);
+    assert_eq!(
+        unrelaxed["relax_min_angle_before_deg"],
+        unrelaxed["relax_min_angle_after_deg"]
+    );
+    assert!(json["relax_ms"].as_f64().is_some(), "{json}");
     // Neither or both of --vertices and --ratio is a usage error.
     delmesh()
         .arg("simplify")

@@ -248,7 +248,7 @@ fn construct<'py>(
 }
 
 #[pyfunction]
-#[pyo3(signature = (v, f, target_vertices=None, ratio=None, max_hausdorff=None, feature_angle=None, fit=true, min_angle=10.0))]
+#[pyo3(signature = (v, f, target_vertices=None, ratio=None, max_hausdorff=None, feature_angle=None, fit=true, min_angle=10.0, relax=true))]
 #[allow(clippy::too_many_arguments)]
 fn simplify<'py>(
     py: Python<'py>,
@@ -260,6 +260,7 @@ fn simplify<'py>(
     feature_angle: Option<f64>,
     fit: bool,
     min_angle: f64,
+    relax: bool,
 ) -> PyResult<(Arrays<'py>, String)> {
     let indexed = mesh_from_arrays(&v, &f)?;
     let target = match (target_vertices, ratio) {
@@ -277,6 +278,7 @@ fn simplify<'py>(
         feature_angle_deg: feature_angle,
         fit_vertices: fit,
         min_angle_deg: min_angle,
+        relax_angles: relax,
         ..SimplifyOptions::default()
     };
     let (out, report) = py

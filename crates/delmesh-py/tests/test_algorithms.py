@@ -90,10 +90,10 @@ def test_simplify_reaches_the_target_and_stays_delaunay():
         delmesh.simplify(V, F)
 
 
-def test_simplify_fit_false_keeps_input_positions():
+def test_simplify_fit_and_relax_false_keep_input_positions():
     V, F = delmesh.generate("perturbed-icosphere", faces=2000, seed=5)
-    V2, _, info = delmesh.simplify(V, F, ratio=0.3, fit=False)
-    assert info["fit_moved"] == 0
+    V2, _, info = delmesh.simplify(V, F, ratio=0.3, fit=False, relax=False)
+    assert info["fit_moved"] == 0 and info["relax_moved"] == 0
     inputs = {tuple(p) for p in np.asarray(V).tolist()}
     assert all(tuple(p) in inputs for p in np.asarray(V2).tolist())
     V3, F3, info3 = delmesh.simplify(V, F, ratio=0.3)
@@ -111,6 +111,16 @@ def test_simplify_min_angle_floor():
     assert free["min_angle_after_deg"] < 20.0  # the floor is what kept the angles
     with pytest.raises(delmesh.DelmeshError, match="min_angle"):
         delmesh.simplify(V, F, ratio=0.5, min_angle=45)
+
+
+def test_simplify_relax_raises_the_smallest_angle():
+    V, F = delmesh.generate("perturbed-icosphere", faces=4000, seed=3)
+    V1, F1, plain = delmesh.simplify(V, F, ratio=0.2, fit=False, relax=False)
+    V2, F2, info = delmesh.simplify(V, F, ratio=0.2, fit=False)
+    assert plain["relax_moved"] == 0 and info["relax_moved"] > 0
+    assert len(V2) == len(V1) and delmesh.metrics(V2, F2)["nld_edges"] == 0
+    assert info["relax_min_angle_after_deg"] > info["relax_min_angle_before_deg"]
+    assert delmesh.metrics(V2, F2)["min_angle_deg"] > delmesh.metrics(V1, F1)["min_angle_deg"]
 
 
 def test_simplify_stops_short_on_a_tetrahedron():

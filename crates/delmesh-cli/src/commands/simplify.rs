@@ -36,6 +36,10 @@ pub struct SimplifyArgs {
     /// off the input surface to split the error on both sides (the paper's behaviour).
     #[arg(long)]
     no_fit: bool,
+    /// Skip the tangential relaxation that slides the vertices of triangles sharper than 20
+    /// degrees along the input surface to raise their smallest angle (not in the paper).
+    #[arg(long)]
+    no_relax: bool,
     /// Refuse removals that create a triangle sharper than this many degrees (unless the star
     /// already had a sharper one); 0 turns the check off.
     #[arg(long, value_name = "DEG", default_value_t = 10.0)]
@@ -66,6 +70,7 @@ pub fn run(args: SimplifyArgs) -> Result<ExitCode, Error> {
         max_hausdorff_rel: args.max_hausdorff,
         feature_angle_deg: args.feature_angle,
         fit_vertices: !args.no_fit,
+        relax_angles: !args.no_relax,
         min_angle_deg: args.min_angle,
         ..SimplifyOptions::default()
     };

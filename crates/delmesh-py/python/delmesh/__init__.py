@@ -213,6 +213,7 @@ def simplify(
     feature_angle: Optional[float] = None,
     fit: bool = True,
     min_angle: float = 10.0,
+    relax: bool = True,
 ) -> Tuple[np.ndarray, np.ndarray, dict]:
     """Simplifies ``(V, F)`` to ``target_vertices`` (or ``ratio`` of its vertices) keeping it a
     Delaunay mesh (the paper's Algorithm 2); returns ``(V, F, info)``.
@@ -220,13 +221,17 @@ def simplify(
     ``max_hausdorff`` bounds how far the surface may move (fraction of the bounding-box
     diagonal); ``feature_angle`` (degrees) locks vertices on sharper edges. ``info["reached"]``
     says whether the target was met and ``info["stopped_short"]`` why not; ``info["trace"]`` has
-    rows of (step, vertices, nld_edges). ``fit=False`` keeps every output vertex at an input
-    position (no vertex fitting; ``info["fit_moved"]`` counts the vertices the fit moved).
-    ``min_angle`` (degrees, 0 to 30; 0 turns it off) refuses removals that create a triangle
-    sharper than it, unless the star already had a sharper one.
+    rows of (step, vertices, nld_edges). ``fit=False`` skips the vertex fitting that moves
+    vertices off the input surface (``info["fit_moved"]`` counts the vertices it moved).
+    ``relax=False`` skips the tangential relaxation that slides the vertices of triangles
+    sharper than 20 degrees along the input surface (``info["relax_moved"]``); with both off
+    every output vertex is at an input position. ``min_angle`` (degrees, 0 to 30; 0 turns it
+    off) refuses removals that create a triangle sharper than it, unless the star already had
+    a sharper one.
     """
     V, F = _mesh(V, F)
     (V2, F2), report = _delmesh.simplify(
-        V, F, target_vertices, ratio, max_hausdorff, feature_angle, bool(fit), float(min_angle)
+        V, F, target_vertices, ratio, max_hausdorff, feature_angle, bool(fit), float(min_angle),
+        bool(relax),
     )
     return V2, F2, json.loads(report)

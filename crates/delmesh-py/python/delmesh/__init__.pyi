@@ -67,4 +67,5 @@ def simplify(
     feature_angle: Optional[float] = None,
     fit: bool = True,
     min_angle: float = 10.0,
+    relax: bool = True,
 ) -> Tuple[Vertices, Faces, dict[str, Any]]: ...

@@ -86,9 +86,13 @@ const MIN_RISE: f64 = 1e-9;
 pub const CREASE_DEG: f64 = 40.0;
 /// A moved star may come within this fraction of the estimated largest distance of the output
 /// to the input, even when that takes it further from the input than it was.
-pub const SLACK: f64 = 0.5;
+pub const SLACK: f64 = 0.25;
 /// The most face centroids of that estimate.
 const ESTIMATE_FACES: usize = 100_000;
+/// Above this fraction of the vertices within reach, the pass queries the whole input.
+const SUBSET_BELOW: f64 = 0.25;
+/// An input triangle whose box spans more grid cells than this is kept without a look-up.
+const MAX_CELLS: u64 = 64;
 
 /// What one relaxation pass did, and how to undo it.
 #[derive(Clone, Debug, Default)]
@@ -294,10 +298,9 @@ fn goals(mesh: &Mesh, v: VertexId, cos_crease: f64) -> ([Option<DVec3>; 3], Opti
     ([odt, Some(cen / area), Some(ring / k as f64)], freedom)
 }
 
-/// A lower estimate of the largest distance of the output to the input: the largest distance
-/// of the centroids of at most [`ESTIMATE_FACES`] faces.
-fn deviation_estimate(mesh: &Mesh, input: &SurfaceDistance) -> f64 {
-    let faces: Vec<FaceId> = mesh.faces().collect();
+/// A lower estimate of the largest distance of the output to the input near the pass: the
+/// largest distance of the centroids of at most [`ESTIMATE_FACES`] faces of `faces`.
+fn deviation_estimate(mesh: &Mesh, input: &SurfaceDistance, faces: &[FaceId]) -> f64 {
     let stride = faces.len().div_ceil(ESTIMATE_FACES).max(1);
     faces
         .par_iter()
@@ -307,6 +310,75 @@ fn deviation_estimate(mesh: &Mesh, input: &SurfaceDistance) -> f64 {
             input.distance((a + b + c) / 3.0)
         })
         .reduce(|| 0.0, f64::max)
+}
+
+/// The input triangles the pass can reach from the `covered` vertices, as a triangle soup (each
+/// triangle its own three corners), or `None` when `covered` is more than [`SUBSET_BELOW`] of
+/// the mesh and the whole input is cheaper.
+///
+/// A covered vertex reaches the ball of twice its longest spoke around it (its star, and every
+/// trial position, lies within one spoke). The balls' boxes mark cells of a grid as large as
+/// the largest ball, and every input triangle whose box touches a marked cell (or spans more
+/// than [`MAX_CELLS`] cells) is kept: a superset of the triangles within reach. A query outside
+/// reach can only find a point further than the true closest one, which the checks refuse.
+fn nearby_input(mesh: &Mesh, input: &IndexedMesh, covered: &[VertexId]) -> Option<IndexedMesh> {
+    if covered.len() as f64 > SUBSET_BELOW * mesh.n_vertices() as f64 {
+        return None;
+    }
+    let balls: Vec<(DVec3, f64)> = covered
+        .iter()
+        .map(|&v| {
+            let p = mesh.position(v);
+            let r = mesh
+                .one_ring(v)
+                .map(|u| (mesh.position(u) - p).length())
+                .fold(0.0, f64::max);
+            (p, 2.0 * r)
+        })
+        .collect();
+    let cell = balls.iter().map(|b| b.1).fold(0.0, f64::max);
+    if !(cell.is_finite() && cell > 0.0) {
+        return None;
+    }
+    let key = |x: DVec3| (x / cell).floor().as_i64vec3().to_array();
+    let mut marked: HashSet<[i64; 3]> = HashSet::default();
+    for &(p, r) in &balls {
+        let (lo, hi) = (key(p - DVec3::splat(r)), key(p + DVec3::splat(r)));
+        for i in lo[0]..=hi[0] {
+            for j in lo[1]..=hi[1] {
+                for k in lo[2]..=hi[2] {
+                    marked.insert([i, j, k]);
+                }
+            }
+        }
+    }
+    let n = input.positions.len();
+    let positions: Vec<[f64; 3]> = input
+        .triangles
+        .par_iter()
+        .filter(|t| t.iter().all(|&i| (i as usize) < n))
+        .filter_map(|t| {
+            let c = t.map(|i| crate::geom::v3(input.positions[i as usize]));
+            if !c.iter().all(|x| x.is_finite()) {
+                return None;
+            }
+            let (lo, hi) = (key(c[0].min(c[1]).min(c[2])), key(c[0].max(c[1]).max(c[2])));
+            let span = (0..3).map(|a| (hi[a] - lo[a] + 1) as u64).product::<u64>();
+            let near = span > MAX_CELLS
+                || (lo[0]..=hi[0]).any(|i| {
+                    (lo[1]..=hi[1]).any(|j| (lo[2]..=hi[2]).any(|k| marked.contains(&[i, j, k])))
+                });
+            near.then(|| c.map(|x| x.to_array()))
+        })
+        .flatten_iter()
+        .collect();
+    let triangles = (0..positions.len() as u32 / 3)
+        .map(|t| [3 * t, 3 * t + 1, 3 * t + 2])
+        .collect();
+    Some(IndexedMesh {
+        positions,
+        triangles,
+    })
 }
 
 /// Relaxes the sharpest triangles of the simplified `mesh` against `input` (see the
@@ -345,10 +417,35 @@ pub(super) fn relax(
     }
     let cos_turn = MAX_TURN_DEG.to_radians().cos();
     let cos_crease = CREASE_DEG.to_radians().cos();
-    let surface = SurfaceDistance::new(input);
-    // Any star may come this close to the largest distance (a lower estimate of it), bounded by
-    // the shape bound; a star already further may not get further.
-    let slack = (SLACK * deviation_estimate(mesh, &surface)).min(params.h_abs);
+    // The vertices the pass may try (round-0 candidates) and their rings: the input near them.
+    let mut covered = vec![false; cap];
+    let mut star_faces: Vec<FaceId> = Vec::new();
+    for f in mesh.faces() {
+        if angles[f.index()] < target {
+            for v in mesh.face_vertices(f) {
+                if !fixed[v.index()] && !covered[v.index()] {
+                    covered[v.index()] = true;
+                    star_faces.extend(mesh.vertex_faces(v));
+                }
+            }
+        }
+    }
+    let first: Vec<VertexId> = mesh.vertices().filter(|v| covered[v.index()]).collect();
+    for &v in &first {
+        for u in mesh.one_ring(v) {
+            covered[u.index()] = true;
+        }
+    }
+    let reach: Vec<VertexId> = mesh.vertices().filter(|v| covered[v.index()]).collect();
+    let surface = match nearby_input(mesh, input, &reach) {
+        Some(part) => SurfaceDistance::new(&part),
+        None => SurfaceDistance::new(input),
+    };
+    star_faces.sort_unstable();
+    star_faces.dedup();
+    // Any star may come this close to the largest distance (a lower estimate of it near the
+    // candidates), bounded by the shape bound; a star already further may not get further.
+    let slack = (SLACK * deviation_estimate(mesh, &surface, &star_faces)).min(params.h_abs);
     let mut original: Vec<Option<DVec3>> = vec![None; cap];
     // Vertices whose star changed in the last round (all of them before the first).
     let mut dirty = vec![true; cap];
@@ -365,7 +462,7 @@ pub(super) fn relax(
             let a = angles[f.index()];
             if a < target {
                 for v in mesh.face_vertices(f) {
-                    if !fixed[v.index()] && dirty[v.index()] {
+                    if !fixed[v.index()] && dirty[v.index()] && covered[v.index()] {
                         cand.push((a, v.0));
                     }
                 }
@@ -466,4 +563,174 @@ pub(super) fn relax(
     outcome.min_angle_after_deg = min1.min(std::f64::consts::PI).to_degrees();
     outcome.ms = t0.elapsed().as_secs_f64() * 1e3;
     outcome
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A flat hexagon fan whose centre (vertex 0) sits off-centre at `(x, 0, 0)`.
+    fn fan(x: f64) -> IndexedMesh {
+        let mut positions = vec![[x, 0.0, 0.0]];
+        for i in 0..6 {
+            let a = i as f64 * std::f64::consts::PI / 3.0;
+            positions.push([a.cos(), a.sin(), 0.0]);
+        }
+        let triangles = (0..6).map(|i| [0, 1 + i, 1 + (i + 1) % 6]).collect();
+        IndexedMesh {
+            positions,
+            triangles,
+        }
+    }
+
+    fn params() -> RelaxParams<'static> {
+        RelaxParams {
+            features: None,
+            h_abs: f64::INFINITY,
+        }
+    }
+
+    fn min_deg(mesh: &Mesh) -> f64 {
+        face_min_angles(mesh)
+            .into_iter()
+            .fold(f64::INFINITY, f64::min)
+            .to_degrees()
+    }
+
+    fn nld_count(mesh: &Mesh) -> usize {
+        mesh.edges()
+            .filter(|&e| {
+                let [i, j] = mesh.edge_vertices(e);
+                let [k, g] = mesh.opposite_vertices(e);
+                k.zip(g).is_some_and(|(k, g)| {
+                    is_nld(opposite_angle_sum(
+                        mesh.position(i),
+                        mesh.position(j),
+                        mesh.position(k),
+                        mesh.position(g),
+                    ))
+                })
+            })
+            .count()
+    }
+
+    #[test]
+    fn an_off_centre_vertex_slides_in_its_plane_and_the_angle_rises() {
+        let input = fan(0.0);
+        let mut mesh = Mesh::from_indexed(&fan(0.8)).expect("fan builds");
+        let before = min_deg(&mesh);
+        assert!(before < TARGET_DEG, "the fixture must be sharp: {before}");
+        let ring: Vec<[u64; 3]> = (1..7)
+            .map(|i| mesh.position(VertexId(i)).to_array().map(f64::to_bits))
+            .collect();
+        let out = relax(&mut mesh, &input, &params());
+        assert_eq!(out.moved, 1);
+        assert!(out.min_angle_after_deg > before + 5.0, "{out:?}");
+        assert!((min_deg(&mesh) - out.min_angle_after_deg).abs() < 1e-12);
+        let c = mesh.position(VertexId(0));
+        assert!(c.z.abs() < 1e-12 && c.x < 0.8, "{c:?}");
+        // The boundary ring stays bit-identical; the mesh stays valid and Delaunay.
+        for (i, bits) in (1..7).zip(&ring) {
+            assert_eq!(
+                &mesh.position(VertexId(i)).to_array().map(f64::to_bits),
+                bits
+            );
+        }
+        mesh.validate().expect("valid after relaxing");
+        assert_eq!(nld_count(&mesh), 0);
+    }
+
+    #[test]
+    fn undo_restores_the_positions_bit_for_bit() {
+        let input = fan(0.0);
+        let mut mesh = Mesh::from_indexed(&fan(0.8)).expect("fan builds");
+        let p0 = mesh.position(VertexId(0));
+        let mut out = relax(&mut mesh, &input, &params());
+        assert!(out.moved > 0);
+        out.undo(&mut mesh);
+        assert_eq!(out.moved, 0);
+        assert_eq!(
+            mesh.position(VertexId(0)).to_array().map(f64::to_bits),
+            p0.to_array().map(f64::to_bits)
+        );
+    }
+
+    #[test]
+    fn feature_vertices_and_good_meshes_are_left_alone() {
+        let input = fan(0.0);
+        // A spoke of the centre is a feature edge: the centre stays.
+        let features: HashSet<(u32, u32)> = [(0, 1)].into_iter().collect();
+        let mut mesh = Mesh::from_indexed(&fan(0.8)).expect("fan builds");
+        let out = relax(
+            &mut mesh,
+            &input,
+            &RelaxParams {
+                features: Some(&features),
+                h_abs: f64::INFINITY,
+            },
+        );
+        assert!(out.min_angle_before_deg < TARGET_DEG);
+        assert_eq!((out.moved, out.moves), (0, 0));
+        assert_eq!(mesh.position(VertexId(0)).x, 0.8);
+        // No triangle under the target: nothing to do.
+        let mut good = Mesh::from_indexed(&input).expect("fan builds");
+        let out = relax(&mut good, &input, &params());
+        assert_eq!(out.moved, 0);
+        assert_eq!(out.min_angle_before_deg, out.min_angle_after_deg);
+        assert!(out.min_angle_before_deg >= TARGET_DEG);
+    }
+
+    #[test]
+    fn a_ridge_vertex_slides_along_the_ridge() {
+        // A roof: ridge along x (z = 0), slopes down to z = -1 at y = +-1. The ridge vertex
+        // 0 sits at x = 0.7 between ridge vertices at x = -1 and 1.
+        let ridge = |x: f64| IndexedMesh {
+            positions: vec![
+                [x, 0.0, 0.0],
+                [1.0, 0.0, 0.0],
+                [0.0, 1.0, -1.0],
+                [-1.0, 0.0, 0.0],
+                [0.0, -1.0, -1.0],
+            ],
+            triangles: vec![[0, 1, 2], [0, 2, 3], [0, 3, 4], [0, 4, 1]],
+        };
+        let input = ridge(0.0);
+        let mut mesh = Mesh::from_indexed(&ridge(0.7)).expect("roof builds");
+        let before = min_deg(&mesh);
+        let out = relax(&mut mesh, &input, &params());
+        let c = mesh.position(VertexId(0));
+        assert_eq!(out.moved, 1, "{out:?}");
+        assert!(out.min_angle_after_deg > before);
+        assert!(c.y.abs() < 1e-12 && c.z.abs() < 1e-12 && c.x < 0.7, "{c:?}");
+        mesh.validate().expect("valid");
+    }
+
+    #[test]
+    fn a_tight_shape_bound_refuses_moves_that_leave_the_input() {
+        // A bent fan: the input is the flat hexagon, the mesh's centre is lifted off it, so
+        // every star is already `0.2` from the input; with a bound below that, moves that keep
+        // the star that far are refused (the limit is min(star's distance, bound)).
+        let input = fan(0.0);
+        let mut lifted = fan(0.8);
+        lifted.positions[0][2] = 0.2;
+        let mut mesh = Mesh::from_indexed(&lifted).expect("fan builds");
+        assert!(min_deg(&mesh) < TARGET_DEG);
+        let out = relax(
+            &mut mesh,
+            &input,
+            &RelaxParams {
+                features: None,
+                h_abs: 1e-3,
+            },
+        );
+        // Projected onto the input the centre drops to z = 0, which brings the star within
+        // the bound: that move is allowed, and nothing ends further than the bound allows.
+        if out.moved > 0 {
+            assert!(mesh.position(VertexId(0)).z.abs() < 1e-12);
+        }
+        let surface = SurfaceDistance::new(&input);
+        let p = mesh.position(VertexId(0));
+        let dev = star_deviation(&mesh, &surface, VertexId(0), p, p);
+        assert!(out.moved == 0 || dev <= 1e-3, "{dev}");
+    }
 }

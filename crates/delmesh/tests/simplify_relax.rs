@@ -1,0 +1,105 @@
+//! Tangential relaxation (`SimplifyOptions::relax_angles`, `simplify/relax.rs`): on a generated
+//! mesh and on a shared mesh it raises the smallest angle, keeps the vertex count, the mesh
+//! valid and Delaunay, and the Hausdorff distance within a quarter (generated) or a tenth
+//! (shared) of the run without it; with a shape bound the bound holds.
+
+mod simplify_fixtures;
+use delmesh::generate::{generate, GenerateOptions, Kind};
+use delmesh::mesh::Mesh;
+use delmesh::simplify::{simplify, SimplifyOptions, SimplifyReport, Target};
+use delmesh::IndexedMesh;
+use simplify_fixtures::*;
+
+fn run(input: &IndexedMesh, ratio: f64, relax: bool, bound: Option<f64>) -> (Mesh, SimplifyReport) {
+    let mut mesh = build(input);
+    let opts = SimplifyOptions {
+        target: Target::Ratio(ratio),
+        relax_angles: relax,
+        max_hausdorff_rel: bound,
+        trace_every: 0,
+        ..Default::default()
+    };
+    let report = simplify(&mut mesh, &opts).expect("simplify");
+    (mesh, report)
+}
+
+/// Both runs reach the target, stay valid and Delaunay; the relaxed one has a larger smallest
+/// angle and a Hausdorff distance at most `factor` times the other's.
+fn compare(name: &str, input: &IndexedMesh, ratio: f64, factor: f64) {
+    let (plain, r0) = run(input, ratio, false, None);
+    let (mesh, r1) = run(input, ratio, true, None);
+    for (m, r, what) in [(&plain, &r0, "without"), (&mesh, &r1, "with")] {
+        m.validate()
+            .unwrap_or_else(|e| panic!("{name} {what} relaxation: invalid: {e}"));
+        assert_eq!(nld(m), 0, "{name} {what}: NLD edges (recount)");
+        assert!(r.reached, "{name} {what}: {}", r.summary());
+    }
+    assert_eq!(
+        mesh.n_vertices(),
+        plain.n_vertices(),
+        "{name}: vertex count"
+    );
+    assert_eq!(r0.relax_moved, 0);
+    assert!(r1.relax_moved > 0, "{name}: nothing relaxed");
+    assert!(
+        r1.relax_min_angle_after_deg > r1.relax_min_angle_before_deg,
+        "{name}: {} -> {}",
+        r1.relax_min_angle_before_deg,
+        r1.relax_min_angle_after_deg
+    );
+    // The fit after it does not undo it.
+    assert!(r1.min_angle_after_deg >= r1.relax_min_angle_after_deg - 1e-9);
+    assert!(
+        r1.min_angle_after_deg > r0.min_angle_after_deg,
+        "{name}: min angle {} (relaxed) vs {}",
+        r1.min_angle_after_deg,
+        r0.min_angle_after_deg
+    );
+    assert!(
+        r1.hausdorff_rel <= factor * r0.hausdorff_rel,
+        "{name}: Hausdorff {} (relaxed) vs {}",
+        r1.hausdorff_rel,
+        r0.hausdorff_rel
+    );
+}
+
+#[test]
+fn relaxation_raises_the_smallest_angle_of_a_generated_torus() {
+    let input = generate(
+        Kind::PerturbedTorus,
+        &GenerateOptions {
+            faces: 6000,
+            ..Default::default()
+        },
+    );
+    compare("perturbed torus", &input, 0.2, 1.25);
+}
+
+#[test]
+fn the_shape_bound_holds_with_relaxation() {
+    let input = generate(
+        Kind::PerturbedTorus,
+        &GenerateOptions {
+            faces: 6000,
+            ..Default::default()
+        },
+    );
+    let h = 0.004;
+    let (mesh, r) = run(&input, 0.2, true, Some(h));
+    mesh.validate().expect("valid");
+    assert_eq!(nld(&mesh), 0);
+    assert!(r.hausdorff_rel <= h, "{} > {h}", r.hausdorff_rel);
+}
+
+#[test]
+fn relaxation_raises_the_smallest_angle_of_bunny_at_20_percent() {
+    let Some(dir) = shared_meshes() else {
+        return;
+    };
+    let path = dir.join("bunny.off");
+    if !path.exists() {
+        eprintln!("SKIP: {} absent", path.display());
+        return;
+    }
+    compare("bunny", &read_shared(&path), 0.2, 1.1);
+}
