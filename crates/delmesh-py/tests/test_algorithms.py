@@ -114,7 +114,7 @@ def test_simplify_min_angle_floor():
 
 
 def test_simplify_relax_raises_the_smallest_angle():
-    V, F = delmesh.generate("perturbed-icosphere", faces=4000, seed=3)
+    V, F = delmesh.generate("perturbed-torus", faces=6000)
     V1, F1, plain = delmesh.simplify(V, F, ratio=0.2, fit=False, relax=False)
     V2, F2, info = delmesh.simplify(V, F, ratio=0.2, fit=False)
     assert plain["relax_moved"] == 0 and info["relax_moved"] > 0

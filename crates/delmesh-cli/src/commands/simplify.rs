@@ -32,8 +32,9 @@ pub struct SimplifyArgs {
     /// Lock vertices on edges whose dihedral angle exceeds this many degrees.
     #[arg(long, value_name = "DEG")]
     feature_angle: Option<f64>,
-    /// Keep every output vertex at its input position: skip the vertex fitting that moves them
-    /// off the input surface to split the error on both sides (the paper's behaviour).
+    /// Skip the vertex fitting that moves vertices off the input surface to split the error on
+    /// both sides; with --no-relax every output vertex keeps its input position (the paper's
+    /// behaviour).
     #[arg(long)]
     no_fit: bool,
     /// Skip the tangential relaxation that slides the vertices of triangles sharper than 20

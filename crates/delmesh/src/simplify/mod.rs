@@ -94,7 +94,14 @@
 //!   checked to keep the mesh Delaunay, proper, and its smallest angle; boundary and feature
 //!   vertices stay. It lowered the Hausdorff distance on every organic shared row (2-22%; see
 //!   docs/simplification.md, Vertex fitting) and is undone when it breaks the shape bound.
-//!   [`SimplifyOptions::fit_vertices`]` = false` keeps the paper's input vertices.
+//!   [`SimplifyOptions::fit_vertices`]` = false` and
+//!   [`SimplifyOptions::relax_angles`]` = false` keep the paper's input vertices.
+//! - **Tangential relaxation (not in the paper; issue 4).** Between the loop and the fit,
+//!   [`relax`] slides the free vertices of triangles sharper than [`relax::TARGET_DEG`] along
+//!   the input surface (each put back on it by an exact closest-point query) when that raises
+//!   their star's smallest angle, keeps the mesh Delaunay and proper, and does not take the
+//!   star further from the input; it is undone when the shape bound breaks. Measured in
+//!   docs/simplification.md (Tangential relaxation).
 //!
 //! # Performance
 //!
@@ -178,9 +185,9 @@ pub struct SimplifyOptions {
     pub lazy_rekey: bool,
     /// Move the output vertices off the input surface after the removals, along their normals,
     /// to split the error on both sides of the input (default `true`; see [`fit`]). Not in the
-    /// paper, which keeps the input vertices: `false` keeps every output vertex an input
-    /// vertex, bit-identical. Boundary vertices and vertices on feature edges never move, and
-    /// every move keeps the mesh Delaunay.
+    /// paper, which keeps the input vertices: `false`, with `relax_angles = false`, keeps every
+    /// output vertex an input vertex, bit-identical. Boundary vertices and vertices on feature
+    /// edges never move, and every move keeps the mesh Delaunay.
     pub fit_vertices: bool,
     /// Triangle quality floor, in degrees (default 10; 0 turns it off): a removal is refused
     /// when its patch has a triangle whose smallest angle is below both this floor and the

@@ -16,18 +16,21 @@
 //! # The pass
 //!
 //! ```text
-//! repeat ROUNDS times:
+//! repeat ROUNDS times (stop early when a round moves nothing):
 //!     C <- free vertices of the faces whose smallest angle is below TARGET_DEG, ordered by the
-//!          smallest such angle (worst first; ties by vertex id)
+//!          smallest such angle (worst first; ties by vertex id); from the second round only
+//!          those whose star changed in the last one
 //!     for v in C, in order:
-//!         n <- the star's area-weighted normal
+//!         n <- the star's area-weighted normal; on a crease (exactly two spokes whose faces'
+//!              normals differ by more than CREASE_DEG) also t, the crease's direction
 //!         for each goal g in {ODT centroid (area-weighted circumcentres), area-weighted
-//!                             centroid, one-ring average}, each step s in {1, 1/2, 1/4}:
-//!             d <- s * (g - v) with its component along n removed        (tangent plane)
+//!                             centroid, one-ring average}, each step s in STEPS:
+//!             d <- s * (g - v) in the tangent plane (and, on a crease, s * (g - v) along t)
+//!             skip d unless the star's smallest angle rises with v at v + d (no query)
 //!             q <- closest point of the INPUT surface to v + d           (exact BVH query)
-//!             keep q if it passes the checks below and raises the star's smallest angle most
-//!         move v to the best q, if any
-//!     stop early when a round moves nothing
+//!             keep q if it passes the checks below
+//!         move v to the kept q with the largest smallest angle whose star passes the distance
+//!         check, if any
 //! ```
 //!
 //! The ODT centroid is the vertex update of optimal Delaunay triangulations (Chen and Xu,
@@ -38,29 +41,37 @@
 //!
 //! A move changes only the star of `v`, hence only the opposite angles of its spokes and of
 //! its link edges. It is accepted only if:
-//! - the star's smallest angle rises (by more than 1e-9 rad);
+//! - the star's smallest angle rises (by more than 1e-9 rad), so the mesh's never falls;
 //! - every spoke and every link edge is locally Delaunay by the metrics' own test
 //!   ([`crate::geom::is_nld`] of [`crate::geom::opposite_angle_sum`], pi + 1e-9);
 //! - no star triangle becomes degenerate ([`Mesh::is_degenerate_triangle`]) or turns more than
 //!   [`super::fit::MAX_TURN_DEG`] from its normal before the pass (so none turns over);
 //! - the projection is not a jump: the closest input point is no further from the tangent-plane
 //!   point than the step is long (a thin part's other side is refused);
-//! - with a shape bound `h` (`max_hausdorff_rel`), the centroid and edge midpoints of every
-//!   new star triangle are within `h` of the input (the vertex itself is on it). The simplifier
-//!   then measures the exact distance and undoes the pass if the bound is broken
-//!   ([`RelaxOutcome::undo`]).
+//! - the star does not get further from the input: the largest distance to the input of five
+//!   samples per star triangle (`SAMPLES`), and of `v`'s position before the pass (an input
+//!   point) to the star, stays below the larger of its value before the move and [`SLACK`]
+//!   times the largest face-centroid distance among the first candidates' stars, and below the
+//!   shape bound `h` (`max_hausdorff_rel`) when there is one. Without this check the first
+//!   version moved crease vertices off fandisk's creases (Hausdorff 0.001% -> 1.1% of the
+//!   diagonal) and bump tops down their sides. The simplifier measures the exact distance at
+//!   the end and undoes the pass if the bound is broken ([`RelaxOutcome::undo`]).
 //!
 //! Fixed vertices: boundary vertices, and every vertex on a feature edge when a feature angle
-//! is set (not slid along its line: kept where it is).
+//! is set (not slid along its line: kept where it is). A vertex on a geometric crease moves
+//! where the checks allow (on a straight crease, along it).
 //!
 //! # Performance
 //!
-//! One [`SurfaceDistance`] over the input (`O(n log n)`, parallel), built only when some face
-//! is below the target. Each round is one parallel scan of the faces (`O(m)`), a sort of the
-//! candidates, and for each candidate at most nine `O(log n)` queries and `O(k)` checks; the
-//! moves are sequential, so the result does not depend on the thread count. Hand-written on
-//! top of the metrics' exact closest-point query: the pass is the checks, and the query is
-//! already here.
+//! Built only when some face is below the target: one [`SurfaceDistance`] over the input
+//! triangles within reach of the candidates (a grid over the candidates' balls and one parallel
+//! pass over the input, `nearby_input`; the whole input when many vertices are within reach),
+//! `O(n)` plus `O(r log r)` for `r` triangles within reach. Each round is one parallel scan
+//! of the faces (`O(m)`), a sort of the candidates, and for each candidate at most 24
+//! `O(log n)` queries, `O(k)` angle checks, and the distance samples (`5k` queries) of the
+//! star before and of each kept trial until one passes; the moves are sequential, so the result does not depend on the
+//! thread count. Hand-written on top of the metrics' exact closest-point query: the pass is
+//! the checks, and the query is already here.
 
 use super::fit::MAX_TURN_DEG;
 use crate::geom::{
@@ -211,7 +222,7 @@ const SAMPLES: [[f64; 3]; 5] = [
 ];
 
 /// How far the star of `v`, with `v` at `p`, is from the input: the largest distance of its
-/// samples ([`SAMPLES`]) to the input and of the input point `anchor` (where `v` was before
+/// samples (`SAMPLES`) to the input and of the input point `anchor` (where `v` was before
 /// the pass) to the star.
 fn star_deviation(
     mesh: &Mesh,
