@@ -89,6 +89,9 @@ fn the_shape_bound_holds_with_relaxation() {
     mesh.validate().expect("valid");
     assert_eq!(nld(&mesh), 0);
     assert!(r.hausdorff_rel <= h, "{} > {h}", r.hausdorff_rel);
+    // The bound binds the removals, and the relaxation still has work to do under it.
+    assert!(r.refused_hausdorff > 0, "{}", r.summary());
+    assert!(r.relax_moved > 0 && !r.relax_reverted, "{r:?}");
 }
 
 #[test]
