@@ -32,10 +32,15 @@ pub struct SimplifyArgs {
     /// Lock vertices on edges whose dihedral angle exceeds this many degrees.
     #[arg(long, value_name = "DEG")]
     feature_angle: Option<f64>,
-    /// Keep every output vertex at its input position: skip the vertex fitting that moves them
-    /// off the input surface to split the error on both sides (the paper's behaviour).
+    /// Skip the vertex fitting that moves vertices off the input surface to split the error on
+    /// both sides; with --no-relax every output vertex keeps its input position (the paper's
+    /// behaviour).
     #[arg(long)]
     no_fit: bool,
+    /// Skip the tangential relaxation that slides the vertices of triangles sharper than 20
+    /// degrees along the input surface to raise their smallest angle (not in the paper).
+    #[arg(long)]
+    no_relax: bool,
     /// Refuse removals that create a triangle sharper than this many degrees (unless the star
     /// already had a sharper one); 0 turns the check off.
     #[arg(long, value_name = "DEG", default_value_t = 10.0)]
@@ -70,6 +75,7 @@ pub fn run(args: SimplifyArgs) -> Result<ExitCode, Error> {
         max_hausdorff_rel: args.max_hausdorff,
         feature_angle_deg: args.feature_angle,
         fit_vertices: !args.no_fit,
+        relax_angles: !args.no_relax,
         min_angle_deg: args.min_angle,
         lock_boundary: !args.unlock_boundary,
         ..SimplifyOptions::default()

@@ -67,5 +67,6 @@ def simplify(
     feature_angle: Optional[float] = None,
     fit: bool = True,
     min_angle: float = 10.0,
+    relax: bool = True,
     lock_boundary: bool = True,
 ) -> Tuple[Vertices, Faces, dict[str, Any]]: ...

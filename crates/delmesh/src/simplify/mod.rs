@@ -98,7 +98,14 @@
 //!   checked to keep the mesh Delaunay, proper, and its smallest angle; boundary and feature
 //!   vertices stay. It lowered the Hausdorff distance on every organic shared row (2-22%; see
 //!   docs/simplification.md, Vertex fitting) and is undone when it breaks the shape bound.
-//!   [`SimplifyOptions::fit_vertices`]` = false` keeps the paper's input vertices.
+//!   [`SimplifyOptions::fit_vertices`]` = false` and
+//!   [`SimplifyOptions::relax_angles`]` = false` keep the paper's input vertices.
+//! - **Tangential relaxation (not in the paper; issue 4).** Between the loop and the fit,
+//!   [`relax`] slides the free vertices of triangles sharper than [`relax::TARGET_DEG`] along
+//!   the input surface (each put back on it by an exact closest-point query) when that raises
+//!   their star's smallest angle, keeps the mesh Delaunay and proper, and does not take the
+//!   star further from the input; it is undone when the shape bound breaks. Measured in
+//!   docs/simplification.md (Tangential relaxation).
 //!
 //! # Performance
 //!
@@ -117,6 +124,7 @@ pub mod layout;
 pub mod patch;
 pub mod predicates;
 pub mod queue;
+pub mod relax;
 mod report;
 mod worker;
 
@@ -182,9 +190,9 @@ pub struct SimplifyOptions {
     pub lazy_rekey: bool,
     /// Move the output vertices off the input surface after the removals, along their normals,
     /// to split the error on both sides of the input (default `true`; see [`fit`]). Not in the
-    /// paper, which keeps the input vertices: `false` keeps every output vertex an input
-    /// vertex, bit-identical. Boundary vertices and vertices on feature edges never move, and
-    /// every move keeps the mesh Delaunay.
+    /// paper, which keeps the input vertices: `false`, with `relax_angles = false`, keeps every
+    /// output vertex an input vertex, bit-identical. Boundary vertices and vertices on feature
+    /// edges never move, and every move keeps the mesh Delaunay.
     pub fit_vertices: bool,
     /// Triangle quality floor, in degrees (default 10; 0 turns it off): a removal is refused
     /// when its patch has a triangle whose smallest angle is below both this floor and the
@@ -192,6 +200,12 @@ pub struct SimplifyOptions {
     /// floor, and never make a star sharper than it was (not in the paper; see the module
     /// docs, "Triangle quality").
     pub min_angle_deg: f64,
+    /// Slide the vertices of triangles sharper than [`relax::TARGET_DEG`] along the input
+    /// surface after the removals, before the fit, to raise their stars' smallest angle
+    /// (default `true`; see [`relax`]). Not in the paper. Every move keeps the vertex on the
+    /// input surface, the mesh Delaunay and proper, and raises its star's smallest angle;
+    /// boundary vertices and vertices on feature edges never move.
+    pub relax_angles: bool,
 }
 
 impl Default for SimplifyOptions {
@@ -206,6 +220,7 @@ impl Default for SimplifyOptions {
             lazy_rekey: false,
             fit_vertices: true,
             min_angle_deg: 10.0,
+            relax_angles: true,
         }
     }
 }
