@@ -41,9 +41,103 @@ pub fn is_nld_quad(i: DVec3, j: DVec3, k: DVec3, g: DVec3) -> bool {
     }
 }
 
+/// Relative band around `tan(floor)` inside which [`has_angle_below`] runs the `atan2` test.
+const ANGLE_GUARD: f64 = 1e-9;
+
+/// Whether triangle (a, b, c) has an interior angle below `floor` (radians, in `(0, pi/2)`;
+/// `tan_floor = floor.tan()`): the same answer as `min(triangle_angles(a, b, c)) < floor`,
+/// mostly without `atan2`.
+///
+/// A corner's angle is `atan2(|u x w|, u . w)`; for `u . w > 0` it is below `floor` exactly when
+/// `|u x w| < (u . w) tan(floor)`, which decides outside a relative band of [`ANGLE_GUARD`]
+/// (far wider than the rounding of `atan2` and of `tan`); a corner with `u . w <= 0` and a
+/// nonzero cross product is at least `pi / 2`. Inside the band, and for degenerate corners,
+/// the `atan2` of [`crate::geom::angle_between`] decides. Three trig calls per triangle were a
+/// fifth of the pop-time checks.
+#[inline]
+pub fn has_angle_below(a: DVec3, b: DVec3, c: DVec3, floor: f64, tan_floor: f64) -> bool {
+    let corner = |apex: DVec3, p: DVec3, q: DVec3| {
+        let (u, w) = (p - apex, q - apex);
+        let cr = u.cross(w).length();
+        let d = u.dot(w);
+        if d > 0.0 && cr > 0.0 {
+            let t = d * tan_floor;
+            if cr < t * (1.0 - ANGLE_GUARD) {
+                return true;
+            }
+            if cr > t * (1.0 + ANGLE_GUARD) {
+                return false;
+            }
+        } else if d <= 0.0 && cr > 0.0 {
+            return false;
+        }
+        // In the band, degenerate, or NaN: the angle itself.
+        cr.atan2(d) < floor
+    };
+    corner(a, b, c) || corner(b, c, a) || corner(c, a, b)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::geom::triangle_angles;
+
+    #[test]
+    fn angle_below_agrees_with_the_angle_test() {
+        let mut x = 0x9e37_79b9_7f4a_7c15u64;
+        let mut r = || {
+            x ^= x << 13;
+            x ^= x >> 7;
+            x ^= x << 17;
+            (x >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
+        };
+        let (mut below, mut total) = (0, 0);
+        for floor_deg in [1.0f64, 10.0, 13.5, 30.0] {
+            let floor = floor_deg.to_radians();
+            let tf = floor.tan();
+            let plain = |a: DVec3, b: DVec3, c: DVec3| {
+                triangle_angles(a, b, c)
+                    .into_iter()
+                    .fold(f64::INFINITY, f64::min)
+                    < floor
+            };
+            for _ in 0..50_000 {
+                let p = |r: &mut dyn FnMut() -> f64| DVec3::new(r(), r(), 0.3 * r());
+                let (a, b, c) = (p(&mut r), p(&mut r), p(&mut r));
+                let want = plain(a, b, c);
+                assert_eq!(
+                    has_angle_below(a, b, c, floor, tf),
+                    want,
+                    "{a:?} {b:?} {c:?}"
+                );
+                below += usize::from(want);
+                total += 1;
+            }
+            // Triangles whose smallest angle is the floor up to rounding, on both sides.
+            for n in 0..2000 {
+                let u = n as f64 * 1e-3;
+                for eps in [0.0, 1e-15, -1e-15, 1e-12, -1e-12, 1e-9, -1e-9, 1e-7, -1e-7] {
+                    let t = floor * (1.0 + eps);
+                    let a = DVec3::new(u, 0.3 * u, 0.0);
+                    let b = a + DVec3::new(1.0 + u, 0.0, 0.0);
+                    let c = a + 0.8 * DVec3::new(t.cos(), t.sin(), 0.0);
+                    assert_eq!(has_angle_below(a, b, c, floor, tf), plain(a, b, c));
+                    total += 1;
+                }
+            }
+        }
+        // Degenerate: a repeated corner (atan2(0, 0) = 0) and a flat triangle.
+        let z = DVec3::ZERO;
+        for (a, b, c) in [(z, z, DVec3::X), (z, DVec3::X, 2.0 * DVec3::X)] {
+            let floor = 0.1f64;
+            let want = triangle_angles(a, b, c)
+                .into_iter()
+                .fold(f64::INFINITY, f64::min)
+                < floor;
+            assert_eq!(has_angle_below(a, b, c, floor, floor.tan()), want);
+        }
+        assert!(below > 1000 && total > 200_000, "{below} of {total}");
+    }
 
     #[test]
     fn agrees_with_the_angle_test_on_random_and_cocircular_quads() {

@@ -6,7 +6,7 @@ use super::bound::local_move;
 use super::cost::{removal_volume, Priority};
 use super::layout::exp_map_layout;
 use super::patch::{delaunay_patch, patch_diagonals, PatchScratch};
-use super::predicates::is_nld_quad;
+use super::predicates::{has_angle_below, is_nld_quad};
 use super::queue::VertexQueue;
 use super::report::{Progress, SimplifyReport, TraceRow};
 use super::{SimplifyError, SimplifyOptions};
@@ -191,6 +191,8 @@ struct Ctx<'a> {
     /// Smallest angle (radians) a patch triangle may have unless the star already had a
     /// sharper one; 0 turns the check off.
     angle_floor: f64,
+    /// `tan(angle_floor)`.
+    tan_angle_floor: f64,
 }
 
 /// Per-thread buffers of an evaluation.
@@ -648,9 +650,21 @@ fn check_flipped_patch_3d(
             return false;
         }
     }
-    if ctx.angle_floor > 0.0 {
-        // Triangle quality: no patch triangle sharper than both the floor and the star's own
-        // sharpest, so removals never make the mesh's smallest angle worse below the floor.
+    // Triangle quality: no patch triangle sharper than both the floor and the star's own
+    // sharpest, so removals never make the mesh's smallest angle worse below the floor. The
+    // star's sharpest matters only for a patch triangle below the floor, found without trig
+    // first (usually none is).
+    if ctx.angle_floor > 0.0
+        && s.tris.iter().any(|t| {
+            has_angle_below(
+                s.pos[t[0] as usize],
+                s.pos[t[1] as usize],
+                s.pos[t[2] as usize],
+                ctx.angle_floor,
+                ctx.tan_angle_floor,
+            )
+        })
+    {
         let smallest = |a: DVec3, b: DVec3, c: DVec3| {
             let [x, y, z] = triangle_angles(a, b, c);
             x.min(y).min(z)
@@ -735,6 +749,7 @@ struct Worker<'m> {
     lock_boundary: bool,
     crease_cos: f64,
     angle_floor: f64,
+    tan_angle_floor: f64,
     check_invariants: bool,
     lazy_rekey: bool,
     /// The narrow-triangle threshold of the insertions (paper 4.2's default).
@@ -778,6 +793,7 @@ impl Worker<'_> {
             lock_boundary: self.lock_boundary,
             crease_cos: self.crease_cos,
             angle_floor: self.angle_floor,
+            tan_angle_floor: self.tan_angle_floor,
         }
     }
 
@@ -1165,6 +1181,7 @@ pub(super) fn run(
         lock_boundary: opts.lock_boundary,
         crease_cos,
         angle_floor: opts.min_angle_deg.to_radians(),
+        tan_angle_floor: opts.min_angle_deg.to_radians().tan(),
         check_invariants: opts.check_invariants,
         lazy_rekey: opts.lazy_rekey,
         delta: 2.0 * mean_edge * 15f64.to_radians().sin(),
@@ -1490,6 +1507,7 @@ mod tests {
                     lock_boundary: true,
                     crease_cos: FOLD_ANGLE_DEG.to_radians().cos(),
                     angle_floor: SimplifyOptions::default().min_angle_deg.to_radians(),
+                    tan_angle_floor: SimplifyOptions::default().min_angle_deg.to_radians().tan(),
                 };
                 let (mut s, mut t) = (Scratch::default(), Scratch::default());
                 for &v in &verts {
@@ -1524,6 +1542,7 @@ mod tests {
                 lock_boundary: true,
                 crease_cos: FOLD_ANGLE_DEG.to_radians().cos(),
                 angle_floor: SimplifyOptions::default().min_angle_deg.to_radians(),
+                tan_angle_floor: SimplifyOptions::default().min_angle_deg.to_radians().tan(),
             };
             let mut s = Scratch::default();
             let mut around: Vec<VertexId> = mesh.one_ring(v).collect();
