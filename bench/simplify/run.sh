@@ -30,8 +30,15 @@ DELMESH_BENCH_MEASURE="$out" \
 # Speed on a generated 1M-face perturbed icosphere to 10% (both re-keying modes), and
 # fast-simplification on the same mesh in the same run.
 DELMESH_BENCH_OUT="$out" \
-  cargo test --release -p delmesh --test simplify_bench_large -- --ignored --nocapture \
+  cargo test --release -p delmesh --test simplify_bench_large bench_large -- --ignored --nocapture \
   | grep '^LARGE ' > "$out/large_ours.txt"
 bench/.venv/bin/python bench/simplify/large.py "$out"
+# Growth: 100k, 1M and 2M faces to 10% (DELMESH_BENCH_GROWTH to change), fast-simplification on
+# the same meshes; ns per (n log2 n) in results.md.
+DELMESH_BENCH_OUT="$out" \
+  cargo test --release -p delmesh --test simplify_bench_large bench_growth -- --ignored --nocapture \
+  | grep '^GROWTH ' > "$out/growth_ours.txt"
+bench/.venv/bin/python bench/simplify/growth.py "$out"
+rm -f "$out"/growth_*.off
 bench/.venv/bin/python bench/simplify/table.py "$out" > bench/simplify/results.md
 cat bench/simplify/results.md

@@ -31,6 +31,23 @@ if os.path.exists(lp):
         fps = (r["faces_in"] - r["faces_out"]) / (r["time_ms"] / 1e3)
         print(f"| {r['tool']} | {r['faces_in']} | {r['faces_out']} | {r['time_ms']:.0f} | {fps:.0f} | {r.get('nld_after', '')} |")
 
+gp = os.path.join(out, "growth.jsonl")
+if os.path.exists(gp):
+    print("\n## Growth (generated spheres to 10%, default options)\n")
+    print("`simplify_bench_large` `bench_growth`: delmesh's `report.time_ms` (with the vertex fit; its share")
+    print("in brackets) and fast-simplification's `simplify` call (best of two) on the same meshes, same run.")
+    print("ns / (n log2 n), n = input faces: flat when the time grows like n log n.\n")
+    print("| faces in | delmesh ms (fit ms) | ns / (n log2 n) | without the fit | fast-simplification ms | ns / (n log2 n) | ratio |")
+    print("|---|---|---|---|---|---|---|")
+    g = list(map(json.loads, open(gp)))
+    fsg = {r["faces_in"]: r for r in g if r["tool"] == "fast-simplification"}
+    for r in g:
+        if r["tool"] != "delmesh":
+            continue
+        b = fsg.get(r["faces_in"])
+        bcells = f"{b['time_ms']:.0f} | {b['ns_per_nlog2n']:.2f} | {r['time_ms'] / b['time_ms']:.1f}x" if b else " | | "
+        print(f"| {r['faces_in']} | {r['time_ms']:.0f} ({r['fit_ms']:.0f}) | {r['ns_per_nlog2n']:.1f} | {r['ns_per_nlog2n_without_fit']:.1f} | {bcells} |")
+
 # Against the goals, computed from the table above ("best QEM" = the best QEM tool of
 # this run per column): Hausdorff <= 1.5x best QEM and a larger minimum angle on every row,
 # delta_r no worse than best QEM on the closed meshes with more than 2000 input vertices, 0 NLD.

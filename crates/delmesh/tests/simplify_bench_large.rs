@@ -6,6 +6,13 @@
 //! the modes: `eager` (the default options), `lazy` (`lazy_rekey`) or `both` (the default).
 //! With `DELMESH_BENCH_OUT=dir` it writes the input as `dir/large.off` so that the QEM tools run
 //! on the same mesh.
+//!
+//! `bench_growth` (run it alone: `... --test simplify_bench_large bench_growth -- --ignored
+//! --nocapture`) times the default options on generated spheres of `DELMESH_BENCH_GROWTH`
+//! faces (default `100000,1000000,2000000`) to 10% and prints one `GROWTH {json}` line per size,
+//! with `ns_per_nlog2n` = `time_ms` in ns / (n log2 n), n the input faces (flat when the run
+//! grows like n log n), and the fit's and the loop's share; with `DELMESH_BENCH_OUT=dir` each
+//! input is written as `dir/growth_<faces>.off` for the fast-simplification baseline.
 
 use delmesh::generate::{generate, GenerateOptions, Kind};
 use delmesh::mesh::Mesh;
@@ -68,6 +75,51 @@ fn bench_large() {
         }
         println!("LARGE {json}");
         assert!(mesh.validate().is_ok());
+        assert!(r.reached && r.nld_after == 0, "{}", r.summary());
+    }
+}
+
+#[test]
+#[ignore = "benchmark driver"]
+fn bench_growth() {
+    let sizes: Vec<usize> = std::env::var("DELMESH_BENCH_GROWTH")
+        .unwrap_or_else(|_| "100000,1000000,2000000".to_string())
+        .split(',')
+        .filter_map(|x| x.trim().parse().ok())
+        .collect();
+    for faces in sizes {
+        let input = generate(
+            Kind::PerturbedIcosphere,
+            &GenerateOptions {
+                faces,
+                ..Default::default()
+            },
+        );
+        if let Ok(d) = std::env::var("DELMESH_BENCH_OUT") {
+            write_off(&input, &format!("{d}/growth_{faces}.off"));
+        }
+        let mut mesh = Mesh::from_indexed(&input).expect("generated mesh builds");
+        let opts = SimplifyOptions {
+            target: Target::Ratio(0.1),
+            trace_every: 0,
+            ..Default::default()
+        };
+        let r = simplify(&mut mesh, &opts).expect("simplify runs");
+        let n = input.triangles.len() as f64;
+        let per = |ms: f64| ms * 1e6 / (n * n.log2());
+        let json = serde_json::json!({
+            "faces_in": input.triangles.len(),
+            "faces_out": mesh.n_faces(),
+            "vertices_out": mesh.n_vertices(),
+            "time_ms": r.time_ms,
+            "fit_ms": r.fit_ms,
+            "measure_ms": r.measure_ms,
+            "ns_per_nlog2n": per(r.time_ms),
+            "ns_per_nlog2n_without_fit": per(r.time_ms - r.fit_ms),
+            "hausdorff_rel": r.hausdorff_rel,
+            "nld_after": r.nld_after,
+        });
+        println!("GROWTH {json}");
         assert!(r.reached && r.nld_after == 0, "{}", r.summary());
     }
 }

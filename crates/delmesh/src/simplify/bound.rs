@@ -82,10 +82,18 @@ pub fn local_move(center: DVec3, ring: &[DVec3], patch: &[[u32; 3]]) -> f64 {
     };
     // The sample's squared distance to the star, only as far as needed to tell whether it
     // exceeds `worst2` (when it does not, the value returned is some distance <= worst2).
-    let to_star2 = |p: DVec3, worst2: f64| {
+    //
+    // The answer does not depend on the order of the scan (the nearest triangle is never pruned,
+    // so an early return happens exactly when the minimum is <= worst2), so each scan starts at
+    // the triangle where the previous sample's ended: consecutive samples (a patch triangle's
+    // centroid, then its diagonals' midpoints) lie over neighbouring star triangles.
+    let mut hint = 0usize;
+    let mut to_star2 = |p: DVec3, worst2: f64| {
         let q = p - center;
+        // Index wraps by compare, not `%`: an integer division per use was a visible cost.
+        let wrap = |i: usize| if i >= n { i - n } else { i };
         let bound = |i: usize| {
-            let j = (i + 1) % n;
+            let j = wrap(i + 1);
             let (next, prev) = sides[i];
             let (di, dj) = (planes[i].dot(q), planes[j].dot(q));
             let mut lb = 0.0f64;
@@ -101,7 +109,8 @@ pub fn local_move(center: DVec3, ring: &[DVec3], patch: &[[u32; 3]]) -> f64 {
         // The triangles the sample is not separated from first (usually the one under it),
         // then the others unless their bound shows them farther than the nearest so far.
         for pass in 0..2 {
-            for i in 0..n {
+            for k in 0..n {
+                let i = wrap(hint + k);
                 let lb = bound(i);
                 if (pass == 0) != (lb == 0.0) {
                     continue;
@@ -111,9 +120,10 @@ pub fn local_move(center: DVec3, ring: &[DVec3], patch: &[[u32; 3]]) -> f64 {
                 }
                 best2 = best2.min(point_triangle_distance2(
                     p,
-                    [center, ring[i], ring[(i + 1) % n]],
+                    [center, ring[i], ring[wrap(i + 1)]],
                 ));
                 if best2 <= worst2 {
+                    hint = i;
                     return best2;
                 }
             }
@@ -140,8 +150,10 @@ pub fn local_move(center: DVec3, ring: &[DVec3], patch: &[[u32; 3]]) -> f64 {
     worst2.sqrt()
 }
 
-/// Rings longer than this take the unpruned loop (the worker patches at most 48).
-const MAX_PRUNED_RING: usize = 64;
+/// Rings longer than this take the unpruned loop (same result; the worker patches at most 48,
+/// and valences above 16 are rare): the pruned loop's arrays live on the stack and are
+/// cleared per call.
+const MAX_PRUNED_RING: usize = 16;
 
 /// The squared distance from `p` to triangle (a, b, c).
 #[inline]
@@ -236,7 +248,7 @@ mod tests {
         };
         let mut nonzero = 0;
         for trial in 0..20_000 {
-            let n = 3 + trial % 10;
+            let n = 3 + trial % 18; // past MAX_PRUNED_RING too
             let bump = 0.6 * (r() - 0.5);
             let center = DVec3::new(0.1 * (r() - 0.5), 0.1 * (r() - 0.5), bump);
             let ring: Vec<DVec3> = (0..n)

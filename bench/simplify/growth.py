@@ -1,0 +1,34 @@
+"""fast-simplification on the generated spheres written by simplify_bench_large's bench_growth
+(out/growth_<faces>.off), each to the face count delmesh reached; writes out/growth.jsonl with
+both tools' times and ns per (n log2 n)."""
+import json, math, os, sys, time
+import numpy as np
+
+out = sys.argv[1]
+rows = [json.loads(l[7:]) for l in open(os.path.join(out, "growth_ours.txt")) if l.startswith("GROWTH ")]
+try:
+    import fast_simplification as fs
+except ImportError:
+    fs = None
+    print("fast-simplification absent: growth rows without a baseline")
+with open(os.path.join(out, "growth.jsonl"), "w") as fh:
+    for r in rows:
+        n = r["faces_in"]
+        r["tool"] = "delmesh"
+        fh.write(json.dumps(r) + "\n")
+        path = os.path.join(out, f"growth_{n}.off")
+        if fs is None or not os.path.exists(path):
+            continue
+        toks = open(path).read().split()
+        nv, nf = int(toks[1]), int(toks[2])
+        v = np.array(toks[4:4 + 3 * nv], float).reshape(nv, 3)
+        f = np.array(toks[4 + 3 * nv:4 + 3 * nv + 4 * nf], np.int64).reshape(nf, 4)[:, 1:]
+        best = None
+        for _ in range(2):  # best of two: the machine is shared
+            t = time.perf_counter()
+            v2, f2 = fs.simplify(v, f, target_reduction=1.0 - r["faces_out"] / nf)
+            dt = (time.perf_counter() - t) * 1e3
+            best = dt if best is None else min(best, dt)
+        fh.write(json.dumps({"tool": "fast-simplification", "faces_in": nf, "faces_out": len(f2),
+                             "time_ms": best,
+                             "ns_per_nlog2n": best * 1e6 / (nf * math.log2(nf))}) + "\n")
