@@ -10,6 +10,7 @@
 //! samples can miss the farthest point), which is why the exact Hausdorff distance is measured at
 //! the end and reported.
 
+use super::predicates::succ;
 use crate::geom::DVec3;
 
 /// The point of a triangle closest to a point (robust to slivers): the shared kernel.
@@ -58,7 +59,7 @@ pub fn local_move(center: DVec3, ring: &[DVec3], patch: &[[u32; 3]]) -> f64 {
     // distance away from it.
     let mut n_star = DVec3::ZERO;
     for i in 0..n {
-        n_star += (ring[i] - center).cross(ring[(i + 1) % n] - center);
+        n_star += (ring[i] - center).cross(ring[succ(i, n)] - center);
     }
     let mut planes = [DVec3::ZERO; MAX_PRUNED_RING];
     for (j, pl) in planes.iter_mut().enumerate().take(n) {
@@ -69,7 +70,7 @@ pub fn local_move(center: DVec3, ring: &[DVec3], patch: &[[u32; 3]]) -> f64 {
     // The side of triangle i's third corner for plane i (`next`) and plane i + 1 (`prev`).
     let mut sides = [(0.0f64, 0.0f64); MAX_PRUNED_RING];
     for (i, sd) in sides.iter_mut().enumerate().take(n) {
-        let j = (i + 1) % n;
+        let j = succ(i, n);
         *sd = (
             planes[i].dot(ring[j] - center),
             planes[j].dot(ring[i] - center),
@@ -105,7 +106,11 @@ pub fn local_move(center: DVec3, ring: &[DVec3], patch: &[[u32; 3]]) -> f64 {
             }
             lb
         };
-        let mut best2 = f64::INFINITY;
+        // The previous sample's triangle first, without its bound: usually already <= worst2.
+        let mut best2 = point_triangle_distance2(p, [center, ring[hint], ring[wrap(hint + 1)]]);
+        if best2 <= worst2 {
+            return best2;
+        }
         // The triangles the sample is not separated from first (usually the one under it),
         // then the others unless their bound shows them farther than the nearest so far.
         for pass in 0..2 {

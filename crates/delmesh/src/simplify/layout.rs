@@ -8,6 +8,7 @@
 //! polygon star-shaped around the origin, hence simple. It distorts distances between ring
 //! vertices when the star is far from flat, which is why the patch is checked again in 3D.
 
+use super::predicates::succ;
 use crate::geom::{angle_between, DVec3};
 use glam::DVec2;
 use std::f64::consts::TAU;
@@ -27,7 +28,7 @@ pub fn exp_map_layout(center: DVec3, ring: &[DVec3], out: &mut Vec<DVec2>) -> bo
     // One pass for the corner angles (kept in `out` as (spoke length, angle)), one to place.
     let mut total = 0.0;
     for i in 0..n {
-        let a = angle_between(ring[i] - center, ring[(i + 1) % n] - center);
+        let a = angle_between(ring[i] - center, ring[succ(i, n)] - center);
         total += a;
         out.push(DVec2::new((ring[i] - center).length(), a));
     }

@@ -40,6 +40,7 @@
 //! triangle that is nearly flat in the layout is refused anyway, and the final word is the 3D check
 //! made by the caller.
 
+use super::predicates::{pred, succ};
 use glam::DVec2;
 
 /// Triangles whose doubled area is below this times their longest side squared count as
@@ -83,7 +84,7 @@ pub fn orient(a: DVec2, b: DVec2, c: DVec2) -> f64 {
 /// Twice the signed area of a closed polygon (positive when ccw).
 pub fn doubled_signed_area(ring: &[DVec2]) -> f64 {
     let n = ring.len();
-    (0..n).map(|i| ring[i].perp_dot(ring[(i + 1) % n])).sum()
+    (0..n).map(|i| ring[i].perp_dot(ring[succ(i, n)])).sum()
 }
 
 /// Whether triangle (a, b, c) is ccw and not degenerate by the relative tolerance.
@@ -192,7 +193,7 @@ fn patch_impl(
     // visibility test (the patch's hot spot) is skipped. The margin (corner sines above
     // CONVEX_SIN) keeps every other vertex clearly off each candidate triangle.
     let convex = (0..n).all(|t| {
-        let (p, q, r) = (ring[(t + n - 1) % n], ring[t], ring[(t + 1) % n]);
+        let (p, q, r) = (ring[pred(t, n)], ring[t], ring[succ(t, n)]);
         orient(p, q, r) > CONVEX_SIN * (q - p).length() * (r - q).length()
     });
     let at = |t: u32| ring[(t % n32) as usize];
@@ -293,7 +294,7 @@ fn diagonal_is_interior(ring: &[DVec2], p: usize, q: usize) -> bool {
     let n = ring.len();
     let (a, b) = (ring[p], ring[q]);
     for u in 0..n {
-        let w = (u + 1) % n;
+        let w = succ(u, n);
         if u == p || u == q || w == p || w == q {
             continue;
         }
@@ -310,7 +311,7 @@ fn diagonal_is_interior(ring: &[DVec2], p: usize, q: usize) -> bool {
         let mut s = 0.0;
         let mut t = from;
         while t != to {
-            let u = (t + 1) % n;
+            let u = succ(t, n);
             s += ring[t].perp_dot(ring[u]);
             t = u;
         }
@@ -665,7 +666,7 @@ mod tests {
                 })
                 .collect();
             let convex = (0..n).all(|t| {
-                let (p, q, w) = (ring[(t + n - 1) % n], ring[t], ring[(t + 1) % n]);
+                let (p, q, w) = (ring[pred(t, n)], ring[t], ring[succ(t, n)]);
                 orient(p, q, w) > 0.0
             });
             if !convex {

@@ -41,6 +41,26 @@ pub fn is_nld_quad(i: DVec3, j: DVec3, k: DVec3, g: DVec3) -> bool {
     }
 }
 
+/// `(i + 1) % n` for `i < n`, without the integer division (ring walks run per evaluation).
+#[inline]
+pub(crate) fn succ(i: usize, n: usize) -> usize {
+    if i + 1 == n {
+        0
+    } else {
+        i + 1
+    }
+}
+
+/// `(i + n - 1) % n` for `i < n`, without the integer division.
+#[inline]
+pub(crate) fn pred(i: usize, n: usize) -> usize {
+    if i == 0 {
+        n - 1
+    } else {
+        i - 1
+    }
+}
+
 /// Relative band around `tan(floor)` inside which [`has_angle_below`] runs the `atan2` test.
 const ANGLE_GUARD: f64 = 1e-9;
 

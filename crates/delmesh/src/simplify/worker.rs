@@ -6,7 +6,7 @@ use super::bound::local_move;
 use super::cost::{removal_volume, Priority};
 use super::layout::exp_map_layout;
 use super::patch::{delaunay_patch, patch_diagonals, PatchScratch};
-use super::predicates::{has_angle_below, is_nld_quad};
+use super::predicates::{has_angle_below, is_nld_quad, succ};
 use super::queue::VertexQueue;
 use super::report::{Progress, SimplifyReport, TraceRow};
 use super::{SimplifyError, SimplifyOptions};
@@ -328,7 +328,7 @@ fn star_nld(ctx: &Ctx<'_>, mesh: &Mesh, v: VertexId, s: &Scratch) -> (u32, u32) 
                 nld_spokes += 1;
             }
             // The tracked set first: its per-vertex counts usually say no, and the face is not read.
-            if ctx.nld.contains(&pair(s.ring[i], s.ring[(i + 1) % n])) && mesh.face(h).is_some() {
+            if ctx.nld.contains(&pair(s.ring[i], s.ring[succ(i, n)])) && mesh.face(h).is_some() {
                 nld_link += 1;
             }
         }
@@ -589,7 +589,7 @@ fn star_normal(center: DVec3, ring: &[DVec3]) -> DVec3 {
     let n = ring.len();
     let mut n_star = DVec3::ZERO;
     for i in 0..n {
-        n_star += doubled_area_vector(center, ring[i], ring[(i + 1) % n]);
+        n_star += doubled_area_vector(center, ring[i], ring[succ(i, n)]);
     }
     n_star
 }
@@ -670,7 +670,7 @@ fn check_flipped_patch_3d(
             x.min(y).min(z)
         };
         let star_min = (0..n)
-            .map(|i| smallest(center, s.pos[i], s.pos[(i + 1) % n]))
+            .map(|i| smallest(center, s.pos[i], s.pos[succ(i, n)]))
             .fold(f64::INFINITY, f64::min);
         let bar = ctx.angle_floor.min(star_min);
         if s.tris.iter().any(|t| {
@@ -714,7 +714,7 @@ fn check_flipped_patch_3d(
     }
     // Hole boundary edges: the patch apex inside, the old apex outside.
     for i in 0..n {
-        let (a, b) = (i as u32, ((i + 1) % n) as u32);
+        let (a, b) = (i as u32, succ(i, n) as u32);
         let Some((ti, k)) = patch_apex(&s.tris, a, b) else {
             return false;
         };
