@@ -106,11 +106,7 @@ pub fn local_move(center: DVec3, ring: &[DVec3], patch: &[[u32; 3]]) -> f64 {
             }
             lb
         };
-        // The previous sample's triangle first, without its bound: usually already <= worst2.
-        let mut best2 = point_triangle_distance2(p, [center, ring[hint], ring[wrap(hint + 1)]]);
-        if best2 <= worst2 {
-            return best2;
-        }
+        let mut best2 = f64::INFINITY;
         // The triangles the sample is not separated from first (usually the one under it),
         // then the others unless their bound shows them farther than the nearest so far.
         for pass in 0..2 {
