@@ -7,6 +7,8 @@ root="$(cd "$(dirname "$0")/../.." && pwd)"
 cd "$root"
 out="$root/bench/simplify/out"
 mkdir -p "$out"
+# The machine may be shared: the load averages go into results.md next to the times.
+echo "start: $(cat /proc/loadavg)" > "$out/load.txt"
 export CARGO_TARGET_DIR="${CARGO_TARGET_DIR:-$root/target}"
 meshes="${DELMESH_BENCH_MESHES:-bumpy.off,elephant.obj,fertility.off,bunny.off,fandisk.off}"
 
@@ -27,6 +29,7 @@ DELMESH_BENCH_MESHES="$meshes" bench/.venv/bin/python bench/simplify/qem.py "$ou
 DELMESH_BENCH_MEASURE="$out" \
   cargo test --release -p delmesh --test simplify_bench_measure -- --ignored --nocapture \
   | grep '^MEASURE ' | sed 's/^MEASURE //' > "$out/measured.jsonl"
+echo "before the speed rows: $(cat /proc/loadavg)" >> "$out/load.txt"
 # Speed on a generated 1M-face perturbed icosphere to 10% (both re-keying modes), and
 # fast-simplification on the same mesh in the same run.
 DELMESH_BENCH_OUT="$out" \

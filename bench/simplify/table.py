@@ -24,7 +24,12 @@ if os.path.exists(lp):
     print("\n## Speed on a 1M-face mesh\n")
     print("Generated `PerturbedIcosphere` (`delmesh::generate`, about 1M faces, seed 1), simplified to 10%")
     print("of its vertices; time of the simplification call only (delmesh: `report.time_ms`, without")
-    print("the final measurements; fast-simplification: its `simplify` call), same run, same machine.\n")
+    print("the final measurements; fast-simplification: its `simplify` call), same run, same machine.")
+    ld = os.path.join(out, "load.txt")
+    if os.path.exists(ld):
+        print("Load averages (1, 5, 15 min; 2 cores, shared machine: times vary with it): " +
+              "; ".join(l.strip() for l in open(ld)) + ".")
+    print()
     print("| tool | faces in | faces out | time ms | faces removed / s | NLD after |")
     print("|---|---|---|---|---|---|")
     for r in map(json.loads, open(lp)):

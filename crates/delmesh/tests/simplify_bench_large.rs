@@ -12,7 +12,7 @@
 //! faces (default `100000,1000000,2000000`) to 10% and prints one `GROWTH {json}` line per size,
 //! with `ns_per_nlog2n` = `time_ms` in ns / (n log2 n), n the input faces (flat when the run
 //! grows like n log n), and the fit's and the loop's share; with `DELMESH_BENCH_OUT=dir` each
-//! input is written as `dir/growth_<faces>.off` for the fast-simplification baseline.
+//! input is written as `dir/growth_<faces_in>.off` for the fast-simplification baseline.
 
 use delmesh::generate::{generate, GenerateOptions, Kind};
 use delmesh::mesh::Mesh;
@@ -96,7 +96,8 @@ fn bench_growth() {
             },
         );
         if let Ok(d) = std::env::var("DELMESH_BENCH_OUT") {
-            write_off(&input, &format!("{d}/growth_{faces}.off"));
+            // Named by the faces the generator made (the JSON's `faces_in`).
+            write_off(&input, &format!("{d}/growth_{}.off", input.triangles.len()));
         }
         let mut mesh = Mesh::from_indexed(&input).expect("generated mesh builds");
         let opts = SimplifyOptions {
