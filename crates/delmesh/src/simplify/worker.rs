@@ -6,7 +6,7 @@ use super::bound::local_move;
 use super::cost::{removal_volume, Priority};
 use super::layout::exp_map_layout;
 use super::patch::{delaunay_patch, patch_diagonals, PatchScratch};
-use super::predicates::is_nld_quad;
+use super::predicates::{has_angle_below, is_nld_quad, succ};
 use super::queue::VertexQueue;
 use super::report::{Progress, SimplifyReport, TraceRow};
 use super::{SimplifyError, SimplifyOptions};
@@ -193,6 +193,8 @@ struct Ctx<'a> {
     /// Smallest angle (radians) a patch triangle may have unless the star already had a
     /// sharper one; 0 turns the check off.
     angle_floor: f64,
+    /// `tan(angle_floor)`.
+    tan_angle_floor: f64,
 }
 
 /// Per-thread buffers of an evaluation.
@@ -328,7 +330,7 @@ fn star_nld(ctx: &Ctx<'_>, mesh: &Mesh, v: VertexId, s: &Scratch) -> (u32, u32) 
                 nld_spokes += 1;
             }
             // The tracked set first: its per-vertex counts usually say no, and the face is not read.
-            if ctx.nld.contains(&pair(s.ring[i], s.ring[(i + 1) % n])) && mesh.face(h).is_some() {
+            if ctx.nld.contains(&pair(s.ring[i], s.ring[succ(i, n)])) && mesh.face(h).is_some() {
                 nld_link += 1;
             }
         }
@@ -592,7 +594,7 @@ fn star_normal(center: DVec3, ring: &[DVec3]) -> DVec3 {
     let n = ring.len();
     let mut n_star = DVec3::ZERO;
     for i in 0..n {
-        n_star += doubled_area_vector(center, ring[i], ring[(i + 1) % n]);
+        n_star += doubled_area_vector(center, ring[i], ring[succ(i, n)]);
     }
     n_star
 }
@@ -657,16 +659,28 @@ fn check_flipped_patch_3d(
             return false;
         }
     }
-    if ctx.angle_floor > 0.0 {
-        // Triangle quality: no patch triangle sharper than both the floor and the star's own
-        // sharpest, so removals never make the mesh's smallest angle worse below the floor.
+    // Triangle quality: no patch triangle sharper than both the floor and the star's own
+    // sharpest, so removals never make the mesh's smallest angle worse below the floor. The
+    // star's sharpest matters only for a patch triangle below the floor, found without trig
+    // first (usually none is).
+    if ctx.angle_floor > 0.0
+        && s.tris.iter().any(|t| {
+            has_angle_below(
+                s.pos[t[0] as usize],
+                s.pos[t[1] as usize],
+                s.pos[t[2] as usize],
+                ctx.angle_floor,
+                ctx.tan_angle_floor,
+            )
+        })
+    {
         let smallest = |a: DVec3, b: DVec3, c: DVec3| {
             let [x, y, z] = triangle_angles(a, b, c);
             x.min(y).min(z)
         };
         let star_min = (0..n)
             .filter(|&i| !mesh.is_boundary_halfedge(s.out[i]))
-            .map(|i| smallest(center, s.pos[i], s.pos[(i + 1) % n]))
+            .map(|i| smallest(center, s.pos[i], s.pos[succ(i, n)]))
             .fold(f64::INFINITY, f64::min);
         let bar = ctx.angle_floor.min(star_min);
         if s.tris.iter().any(|t| {
@@ -710,7 +724,7 @@ fn check_flipped_patch_3d(
     }
     // Hole boundary edges: the patch apex inside, the old apex outside.
     for i in 0..n {
-        let (a, b) = (i as u32, ((i + 1) % n) as u32);
+        let (a, b) = (i as u32, succ(i, n) as u32);
         let Some((ti, k)) = patch_apex(&s.tris, a, b) else {
             return false;
         };
@@ -745,6 +759,7 @@ struct Worker<'m> {
     lock_boundary: bool,
     crease_cos: f64,
     angle_floor: f64,
+    tan_angle_floor: f64,
     check_invariants: bool,
     lazy_rekey: bool,
     /// The narrow-triangle threshold of the insertions (paper 4.2's default).
@@ -788,6 +803,7 @@ impl Worker<'_> {
             lock_boundary: self.lock_boundary,
             crease_cos: self.crease_cos,
             angle_floor: self.angle_floor,
+            tan_angle_floor: self.tan_angle_floor,
         }
     }
 
@@ -1175,6 +1191,7 @@ pub(super) fn run(
         lock_boundary: opts.lock_boundary,
         crease_cos,
         angle_floor: opts.min_angle_deg.to_radians(),
+        tan_angle_floor: opts.min_angle_deg.to_radians().tan(),
         check_invariants: opts.check_invariants,
         lazy_rekey: opts.lazy_rekey,
         delta: 2.0 * mean_edge * 15f64.to_radians().sin(),
@@ -1528,6 +1545,7 @@ mod tests {
                     lock_boundary: true,
                     crease_cos: FOLD_ANGLE_DEG.to_radians().cos(),
                     angle_floor: SimplifyOptions::default().min_angle_deg.to_radians(),
+                    tan_angle_floor: SimplifyOptions::default().min_angle_deg.to_radians().tan(),
                 };
                 let (mut s, mut t) = (Scratch::default(), Scratch::default());
                 for &v in &verts {
@@ -1562,6 +1580,7 @@ mod tests {
                 lock_boundary: true,
                 crease_cos: FOLD_ANGLE_DEG.to_radians().cos(),
                 angle_floor: SimplifyOptions::default().min_angle_deg.to_radians(),
+                tan_angle_floor: SimplifyOptions::default().min_angle_deg.to_radians().tan(),
             };
             let mut s = Scratch::default();
             let mut around: Vec<VertexId> = mesh.one_ring(v).collect();
