@@ -26,8 +26,13 @@
 //!     SOLVE_ITERS times (Richardson, preconditioned by D_v = sum_p w_p b_v):
 //!         r'_p <- r_p - sum_i b_i t_i (n_i . n_f)
 //!         t_v  <- t_v + sum_p w_p b_v r'_p / D_v          (fixed vertices keep t_v = 0)
+//!     SMOOTH_ITERS times: t_v <- (1 - SMOOTH_ALPHA) t_v + SMOOTH_ALPHA mean(t_u, u in ring(v))
 //!     for each free vertex v, in order: try v + t_v n_v, halving t_v up to MAX_HALVINGS
 //!         times until the move passes the checks below; otherwise v stays
+//! if the mesh is closed, once (keeping r = area / volume):
+//!     f <- ln(A / A_in) - ln(V / V_in); g_v <- df / dt_v     (exact gradients, see ratio_step)
+//!     t <- -f g / |g|^2, moved as above
+//!     undone when it raised the distance estimate by more than RATIO_TOLERANCE
 //! ```
 //!
 //! This minimises `sum_p w_p (signed distance)^2` over offsets along the normals, linearised at
@@ -41,6 +46,25 @@
 //! volume (delta_r) see. On a crease of the input where the output already lies on both
 //! planes the residuals are zero and the crease vertex stays put: fandisk without a feature
 //! angle is measured in docs/simplification.md.
+//!
+//! # Smoothing the offsets, keeping `r`
+//!
+//! The per-vertex solve leaves neighbouring offsets uneven; two light Jacobi passes over `t`
+//! (weight 0.3 on the ring's mean) lowered the Hausdorff distance on 6 of the 8 organic
+//! benchmark rows by 5-20%. The inscribed output has lost less area than volume, and the
+//! least-squares fit then raises its area by about as much as its volume or more (on the
+//! benchmark rows area +0.3..+2.7%, volume +0.2..+2.1%; a smooth offset would raise the area
+//! by less, 2/3 of the volume on a sphere: the faces' tilt adds area), so `r = area / volume`,
+//! the paper's shape measure (section 4), ends above the input's. The correction is the
+//! smallest set of normal offsets (Euclidean norm) that brings the linearised `ln r` back to
+//! the input's: `t = -f g / |g|^2`, one step (it leaves 1-4% of the gap, the second order),
+//! each move checked as below. It trades distance for `r`; where the output cannot keep the
+//! input's area at its resolution (a finely perturbed sphere to 10%: +47% Hausdorff) the
+//! estimate catches it and the correction is undone. `delta_r` is then small by construction
+//! where the correction is kept: it measures the constraint, not an independent property; the
+//! Hausdorff distance stays the independent measure. Keeping area and volume each (two
+//! constraints) was measured worse (the 1.5x Hausdorff goal met on 5 rows instead of 7);
+//! docs/simplification.md (Vertex fitting) has the variants.
 //!
 //! # What a move must keep (checked for each move, against the mesh as it is)
 //!
@@ -66,14 +90,17 @@
 //! offset (an output vertex that started on the input is at
 //! most its offset away from it) are compared with the largest sample distance before fitting;
 //! when the fit made that estimate worse, every move is undone (the positions restored
-//! bit-identical). The simplifier then measures the exact Hausdorff distance and, when it is
+//! bit-identical). The `r` correction is judged by the same estimate, taken before and after
+//! it. The simplifier then measures the exact Hausdorff distance and, when it is
 //! above the bound, undoes the fit and measures again ([`FitOutcome::undo`]).
 //!
 //! # Performance
 //!
 //! One [`SurfaceDistance`] over the input (`O(n log n)`); each round builds one over the output
 //! (`O(m log m)`) and runs one exact closest-point query per sample (`O(n log m + m log n)`,
-//! rayon); the solve (parallel residuals) and the checks are `O(n)` and `O(m)`. Hand-written
+//! rayon); the solve (parallel residuals), the smoothing, the `r` correction (gradients, one
+//! pass of checked moves, one more sampled estimate) and the checks are `O(n)` and `O(m)`.
+//! Hand-written
 //! on top of [`SurfaceDistance`] (the metrics' own exact query) rather than a crate: the
 //! work is the correspondence, and that structure is already here. Measured in docs/simplification.md (1M-face sphere to 10%).
 
@@ -96,6 +123,13 @@ pub const SOLVE_ITERS: usize = 12;
 pub const MAX_HALVINGS: usize = 4;
 /// The most a star triangle may turn from its normal before fitting, in degrees.
 pub const MAX_TURN_DEG: f64 = 30.0;
+/// Smoothing passes over the solved offsets per round (`t_v <- (1 - a) t_v + a mean(t_ring)`).
+pub const SMOOTH_ITERS: usize = 2;
+/// The weight `a` of the ring's mean in each smoothing pass.
+pub const SMOOTH_ALPHA: f64 = 0.3;
+/// The most the `r` correction may raise the fit's distance estimate (relative); beyond, it is
+/// undone.
+pub const RATIO_TOLERANCE: f64 = 0.1;
 /// Offsets are clamped to this fraction of the vertex's shortest spoke.
 const MAX_OFFSET_REL: f64 = 0.25;
 /// Face centroids join the samples below this many input vertices per output vertex.
@@ -364,6 +398,143 @@ struct Row {
     r: f64,
 }
 
+/// Total area and enclosed (signed) volume of `mesh`, as `metrics` computes them.
+fn area_volume(mesh: &Mesh) -> (f64, f64) {
+    mesh.faces().fold((0.0, 0.0), |(a, v), f| {
+        let [p, q, r] = mesh.face_positions(f);
+        (
+            a + 0.5 * doubled_area_vector(p, q, r).length(),
+            v + p.dot(q.cross(r)) / 6.0,
+        )
+    })
+}
+
+/// Total area and enclosed (signed) volume of the valid triangles of `input`.
+fn input_area_volume(input: &IndexedMesh) -> (f64, f64) {
+    let n = input.positions.len();
+    input
+        .triangles
+        .iter()
+        .filter(|t| t.iter().all(|&i| (i as usize) < n))
+        .fold((0.0, 0.0), |(a, v), t| {
+            let [p, q, r] = t.map(|i| v3(input.positions[i as usize]));
+            (
+                a + 0.5 * doubled_area_vector(p, q, r).length(),
+                v + p.dot(q.cross(r)) / 6.0,
+            )
+        })
+}
+
+/// Smooths the offsets `t` of the free vertices: [`SMOOTH_ITERS`] Jacobi passes of
+/// `t_v <- (1 - a) t_v + a mean(t_u, u in ring(v))` (fixed vertices count with their 0).
+fn smooth_offsets(mesh: &Mesh, fixed: &[bool], t: &mut [f64], prev: &mut Vec<f64>) {
+    for _ in 0..SMOOTH_ITERS {
+        prev.clear();
+        prev.extend_from_slice(t);
+        for v in mesh.vertices() {
+            if fixed[v.index()] {
+                continue;
+            }
+            let (sum, k) = mesh
+                .one_ring(v)
+                .fold((0.0, 0.0), |(s, k), u| (s + prev[u.index()], k + 1.0));
+            if k > 0.0 {
+                t[v.index()] = (1.0 - SMOOTH_ALPHA) * prev[v.index()] + SMOOTH_ALPHA * sum / k;
+            }
+        }
+    }
+}
+
+/// The state every move reads: the checks' reference, the clamp, and the undo record.
+struct Mover<'a> {
+    fixed: &'a [bool],
+    start: FaceStart,
+    cos_turn: f64,
+    h_abs: f64,
+    original: Vec<Option<DVec3>>,
+}
+
+impl Mover<'_> {
+    /// Moves each free vertex `v` by `t_v` along `normal_v`, in vertex order, each move clamped
+    /// and checked against the mesh as it is now, halved up to [`MAX_HALVINGS`] times.
+    fn apply(&mut self, mesh: &mut Mesh, t: &[f64], normal: &[DVec3]) {
+        for v in mesh.vertices().collect::<Vec<_>>() {
+            let tv = t[v.index()];
+            if self.fixed[v.index()] || tv == 0.0 || !tv.is_finite() {
+                continue;
+            }
+            let p0 = mesh.position(v);
+            let shortest = mesh
+                .one_ring(v)
+                .map(|u| (mesh.position(u) - p0).length())
+                .fold(f64::INFINITY, f64::min);
+            let limit = (MAX_OFFSET_REL * shortest).min(0.5 * self.h_abs);
+            let mut step = tv.clamp(-limit, limit);
+            let n = normal[v.index()];
+            for _ in 0..=MAX_HALVINGS {
+                let p = p0 + step * n;
+                if move_ok(mesh, &self.start, self.cos_turn, v, p) {
+                    self.original[v.index()].get_or_insert(p0);
+                    mesh.set_position(v, p);
+                    break;
+                }
+                step *= 0.5;
+            }
+        }
+    }
+}
+
+/// One correction step towards the input's `r = area / volume`: with
+/// `f = ln(A / A_in) - ln(V / V_in)` and `g_v` its derivative in an offset of `v` along its
+/// normal (`dA/dp_v = sum 1/2 n_f x (p_c - p_b)`, `dV/dp_v = sum 1/6 p_b x p_c` over the star's
+/// faces `(v, b, c)`), the offsets `t = -f g / |g|^2` are the smallest (Euclidean) offsets that
+/// bring the linearised `f` to 0. Sets `t` and `normal`; false when there is nothing to do (no
+/// volume, or `f` or `g` zero).
+fn ratio_step(
+    mesh: &Mesh,
+    faces: &[[VertexId; 3]],
+    fixed: &[bool],
+    (a_in, v_in): (f64, f64),
+    t: &mut [f64],
+    normal: &mut [DVec3],
+) -> bool {
+    let (a, vol) = area_volume(mesh);
+    if !(a > 0.0 && a_in > 0.0 && vol / v_in > 0.0) {
+        return false;
+    }
+    let f = (a / a_in).ln() - (vol / v_in).ln();
+    let mut grad_a = vec![DVec3::ZERO; t.len()];
+    let mut grad_v = vec![DVec3::ZERO; t.len()];
+    normal.iter_mut().for_each(|n| *n = DVec3::ZERO);
+    for tri in faces {
+        let p = tri.map(|v| mesh.position(v));
+        let n2 = doubled_area_vector(p[0], p[1], p[2]);
+        let n = n2.normalize_or_zero();
+        for i in 0..3 {
+            let (b, c) = (p[(i + 1) % 3], p[(i + 2) % 3]);
+            let k = tri[i].index();
+            grad_a[k] += 0.5 * n.cross(c - b);
+            grad_v[k] += b.cross(c) / 6.0;
+            normal[k] += n2;
+        }
+    }
+    normal.iter_mut().for_each(|n| *n = n.normalize_or_zero());
+    for (k, tk) in t.iter_mut().enumerate() {
+        *tk = if fixed[k] {
+            0.0
+        } else {
+            grad_a[k].dot(normal[k]) / a - grad_v[k].dot(normal[k]) / vol
+        };
+    }
+    let gg: f64 = t.iter().map(|g| g * g).sum();
+    if f == 0.0 || !f.is_finite() || gg.is_nan() || gg <= 0.0 {
+        return false;
+    }
+    let mu = -f / gg;
+    t.iter_mut().for_each(|tk| *tk *= mu);
+    true
+}
+
 /// The fit parameters from the simplifier.
 pub(super) struct FitParams<'a> {
     /// Feature edges of the output (vertex pairs): their vertices never move.
@@ -377,7 +548,9 @@ pub(super) fn fit(mesh: &mut Mesh, input: &IndexedMesh, params: &FitParams<'_>) 
     let t0 = Instant::now();
     let cap = mesh.vertex_capacity();
     let mut fixed = vec![true; cap];
+    let mut closed = true;
     for v in mesh.vertices() {
+        closed &= !mesh.is_boundary_vertex(v);
         let on_feature = params.features.is_some_and(|fs| {
             mesh.one_ring(v)
                 .any(|u| fs.contains(&(v.0.min(u.0), v.0.max(u.0))))
@@ -386,11 +559,15 @@ pub(super) fn fit(mesh: &mut Mesh, input: &IndexedMesh, params: &FitParams<'_>) 
         fixed[v.index()] = on_feature || mesh.is_boundary_vertex(v);
     }
     let samples = samples(input, mesh.n_vertices());
-    let start = face_start(mesh);
-    let cos_turn = MAX_TURN_DEG.to_radians().cos();
+    let mut mover = Mover {
+        fixed: &fixed,
+        start: face_start(mesh),
+        cos_turn: MAX_TURN_DEG.to_radians().cos(),
+        h_abs: params.h_abs,
+        original: vec![None; cap],
+    };
     let face_ids: Vec<FaceId> = mesh.faces().collect();
     let faces: Vec<[VertexId; 3]> = face_ids.iter().map(|&f| mesh.face_vertices(f)).collect();
-    let mut original: Vec<Option<DVec3>> = vec![None; cap];
     let mut est_before = 0.0f64;
     let stride = samples.len().div_ceil(ESTIMATE_SAMPLES).max(1);
     let mut t = vec![0.0f64; cap];
@@ -399,6 +576,7 @@ pub(super) fn fit(mesh: &mut Mesh, input: &IndexedMesh, params: &FitParams<'_>) 
     let mut num = vec![0.0f64; cap];
     let mut weight: Vec<f64> = Vec::with_capacity(samples.len());
     let mut resid: Vec<f64> = Vec::new();
+    let mut scratch: Vec<f64> = Vec::new();
     let input_bvh = SurfaceDistance::new(input);
     for round in 0..ROUNDS {
         let mut hits = correspond(mesh, &faces, &samples);
@@ -491,48 +669,60 @@ pub(super) fn fit(mesh: &mut Mesh, input: &IndexedMesh, params: &FitParams<'_>) 
                 }
             }
         }
-        // Move, in vertex order, each checked against the mesh as it is now.
-        for v in mesh.vertices().collect::<Vec<_>>() {
-            let tv = t[v.index()];
-            if fixed[v.index()] || tv == 0.0 || !tv.is_finite() {
-                continue;
+        // Independent per-vertex offsets roughen the surface: smooth them a little.
+        smooth_offsets(mesh, &fixed, &mut t, &mut scratch);
+        mover.apply(mesh, &t, &normal);
+    }
+    // The estimate of the distance: every `stride`-th sample (as for the estimate before) and
+    // each moved vertex's offset.
+    let sub: Vec<Sample> = samples.iter().step_by(stride).copied().collect();
+    let estimate = |mesh: &Mesh, original: &[Option<DVec3>]| {
+        let offset = mesh
+            .vertices()
+            .filter_map(|v| original[v.index()].map(|p| (mesh.position(v) - p).length()))
+            .fold(0.0, f64::max);
+        correspond(mesh, &faces, &sub)
+            .iter()
+            .map(|h| h.d)
+            .fold(offset, f64::max)
+    };
+    let mut est_after = estimate(mesh, &mover.original);
+    // Keep the input's area-to-volume ratio (closed meshes; see the module docs), undone when
+    // it raised the estimate by more than RATIO_TOLERANCE.
+    if closed
+        && ratio_step(
+            mesh,
+            &faces,
+            &fixed,
+            input_area_volume(input),
+            &mut t,
+            &mut normal,
+        )
+    {
+        let kept: Vec<(VertexId, DVec3)> = mesh
+            .vertices()
+            .filter(|v| !fixed[v.index()])
+            .map(|v| (v, mesh.position(v)))
+            .collect();
+        let kept_original = mover.original.clone();
+        mover.apply(mesh, &t, &normal);
+        let est_ratio = estimate(mesh, &mover.original);
+        if est_ratio > (1.0 + RATIO_TOLERANCE) * est_after {
+            for &(v, p) in &kept {
+                mesh.set_position(v, p);
             }
-            let p0 = mesh.position(v);
-            let shortest = mesh
-                .one_ring(v)
-                .map(|u| (mesh.position(u) - p0).length())
-                .fold(f64::INFINITY, f64::min);
-            let limit = (MAX_OFFSET_REL * shortest).min(0.5 * params.h_abs);
-            let mut step = tv.clamp(-limit, limit);
-            let n = normal[v.index()];
-            for _ in 0..=MAX_HALVINGS {
-                let p = p0 + step * n;
-                if move_ok(mesh, &start, cos_turn, v, p) {
-                    original[v.index()].get_or_insert(p0);
-                    mesh.set_position(v, p);
-                    break;
-                }
-                step *= 0.5;
-            }
+            mover.original = kept_original;
+        } else {
+            est_after = est_ratio;
         }
     }
     let mut outcome = FitOutcome {
         original: mesh
             .vertices()
-            .filter_map(|v| original[v.index()].map(|p| (v, p)))
+            .filter_map(|v| mover.original[v.index()].map(|p| (v, p)))
             .collect(),
         ..Default::default()
     };
-    // The estimate after: the samples' distances now, and each vertex's offset.
-    // Every `stride`-th sample, as for the estimate before.
-    let sub: Vec<Sample> = samples.iter().step_by(stride).copied().collect();
-    let hits_after = correspond(mesh, &faces, &sub);
-    let offset = outcome
-        .original
-        .iter()
-        .map(|&(v, p)| (mesh.position(v) - p).length())
-        .fold(0.0, f64::max);
-    let est_after = hits_after.iter().map(|h| h.d).fold(offset, f64::max);
     outcome.moved = outcome
         .original
         .iter()
@@ -544,4 +734,93 @@ pub(super) fn fit(mesh: &mut Mesh, input: &IndexedMesh, params: &FitParams<'_>) 
     }
     outcome.ms = t0.elapsed().as_secs_f64() * 1e3;
     outcome
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// An icosphere with its vertices pushed in or out by a deterministic pattern, so its
+    /// `r` differs from the round sphere's.
+    fn bumpy_sphere() -> (Mesh, (f64, f64)) {
+        let input = crate::generate::icosphere(3);
+        let reference = input_area_volume(&input);
+        let mut mesh = Mesh::from_indexed(&input).expect("icosphere builds");
+        for v in mesh.vertices().collect::<Vec<_>>() {
+            let p = mesh.position(v);
+            let s = 1.0 + 0.03 * (7.0 * p.x).sin() * (5.0 * p.y).cos();
+            mesh.set_position(v, p * s);
+        }
+        (mesh, reference)
+    }
+
+    fn log_ratio_gap(mesh: &Mesh, (a_in, v_in): (f64, f64)) -> f64 {
+        let (a, v) = area_volume(mesh);
+        (a / a_in).ln() - (v / v_in).ln()
+    }
+
+    #[test]
+    fn area_volume_of_the_mesh_matches_the_indexed_input() {
+        let input = crate::generate::icosphere(2);
+        let mesh = Mesh::from_indexed(&input).expect("icosphere builds");
+        let (a, v) = area_volume(&mesh);
+        let (ai, vi) = input_area_volume(&input);
+        assert!((a - ai).abs() < 1e-12 * ai && (v - vi).abs() < 1e-12 * vi);
+        // Close to the unit sphere's 4 pi and 4/3 pi, below them (inscribed).
+        assert!(a < 4.0 * std::f64::consts::PI && a > 0.95 * 4.0 * std::f64::consts::PI);
+        assert!(v < 4.0 / 3.0 * std::f64::consts::PI && v > 0.9 * 4.0 / 3.0 * std::f64::consts::PI);
+    }
+
+    #[test]
+    fn ratio_steps_close_the_gap_like_newton_steps() {
+        let (mut mesh, reference) = bumpy_sphere();
+        let faces: Vec<[VertexId; 3]> = mesh.faces().map(|f| mesh.face_vertices(f)).collect();
+        let fixed = vec![false; mesh.vertex_capacity()];
+        let mut t = vec![0.0; mesh.vertex_capacity()];
+        let mut normal = vec![DVec3::ZERO; mesh.vertex_capacity()];
+        let mut gaps = vec![log_ratio_gap(&mesh, reference)];
+        assert!(gaps[0].abs() > 1e-3, "the pattern must move r: {}", gaps[0]);
+        for _ in 0..2 {
+            assert!(ratio_step(
+                &mesh,
+                &faces,
+                &fixed,
+                reference,
+                &mut t,
+                &mut normal
+            ));
+            for v in mesh.vertices().collect::<Vec<_>>() {
+                let p = mesh.position(v) + t[v.index()] * normal[v.index()];
+                mesh.set_position(v, p);
+            }
+            gaps.push(log_ratio_gap(&mesh, reference));
+        }
+        // A wrong gradient (sign, factor, or a missing term) leaves a first-order gap; the
+        // exact one leaves the second-order rest (3% here), and less again after a second step.
+        assert!(gaps[1].abs() < 0.1 * gaps[0].abs(), "gaps {gaps:?}");
+        assert!(gaps[2].abs() < 0.1 * gaps[1].abs(), "gaps {gaps:?}");
+    }
+
+    #[test]
+    fn a_ratio_step_leaves_fixed_vertices_and_a_matching_mesh_alone() {
+        let (mesh, _) = bumpy_sphere();
+        let faces: Vec<[VertexId; 3]> = mesh.faces().map(|f| mesh.face_vertices(f)).collect();
+        let mut fixed = vec![false; mesh.vertex_capacity()];
+        fixed[0] = true;
+        let mut t = vec![0.0; mesh.vertex_capacity()];
+        let mut normal = vec![DVec3::ZERO; mesh.vertex_capacity()];
+        assert!(ratio_step(
+            &mesh,
+            &faces,
+            &fixed,
+            (1.0, 1.0),
+            &mut t,
+            &mut normal
+        ));
+        assert_eq!(t[0], 0.0);
+        assert!(t[1..].iter().any(|&x| x != 0.0));
+        // Its own area and volume as the reference: nothing to correct.
+        let own = area_volume(&mesh);
+        assert!(!ratio_step(&mesh, &faces, &fixed, own, &mut t, &mut normal));
+    }
 }
