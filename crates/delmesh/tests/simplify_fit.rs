@@ -150,3 +150,22 @@ fn shared_meshes_stay_delaunay_and_valid_after_fitting() {
         assert!(report.reached, "{name}: {}", report.summary());
     }
 }
+
+#[test]
+fn fitting_keeps_the_area_to_volume_ratio_of_a_closed_mesh() {
+    // A torus at 20%: the inscribed output's r is off by about 5e-2; the fit's r correction
+    // (kept when it costs at most 10% of the distance estimate) brings it close to the input's.
+    let input = torus(48, 24, 1.0, 0.35);
+    let (plain, r0) = run(&input, 0.2, false);
+    let (fitted, r1) = run(&input, 0.2, true);
+    assert_delaunay_valid(&plain, &r0, "torus without fit");
+    assert_delaunay_valid(&fitted, &r1, "torus with fit");
+    let (d0, d1) = (r0.delta_r.expect("closed"), r1.delta_r.expect("closed"));
+    eprintln!(
+        "torus 20%: delta_r {d0:.2e} -> {d1:.2e}, Hausdorff {:.3e} -> {:.3e}",
+        r0.hausdorff_rel, r1.hausdorff_rel
+    );
+    assert!(!r1.fit_reverted);
+    assert!(d1 < 0.1 * d0, "delta_r {d0} -> {d1}");
+    assert!(r1.hausdorff_rel < r0.hausdorff_rel);
+}
