@@ -71,10 +71,19 @@ fn fitted_torus_and_jittered_sphere_stay_delaunay_and_valid() {
 }
 
 #[test]
-fn without_fit_every_output_position_is_an_input_position() {
+fn without_fit_and_relaxation_every_output_position_is_an_input_position() {
     let input = icosphere(4);
-    let (mesh, report) = run(&input, 0.2, false);
-    assert_eq!(report.fit_moved, 0);
+    // The relaxation pass slides vertices along the input too: both off.
+    let mut mesh = build(&input);
+    let opts = SimplifyOptions {
+        target: Target::Ratio(0.2),
+        fit_vertices: false,
+        relax_angles: false,
+        trace_every: 0,
+        ..Default::default()
+    };
+    let report = simplify(&mut mesh, &opts).expect("simplify");
+    assert_eq!((report.fit_moved, report.relax_moved), (0, 0));
     let positions: HashSet<[u64; 3]> = input
         .positions
         .iter()
