@@ -93,3 +93,9 @@ if os.path.exists(lp):
     for r in large:
         if fs and r["tool"] != "fast-simplification":
             print(f"Speed, 1M faces: {r['tool']} {r['time_ms'] / fs[0]['time_ms']:.1f}x the time of fast-simplification (goal <= 2x).")
+
+# Hand-written notes survive regeneration: they live beside this script.
+notes = os.path.join(os.path.dirname(os.path.abspath(__file__)), "notes.md")
+if os.path.exists(notes):
+    print()
+    print(open(notes).read().rstrip())
