@@ -16,7 +16,8 @@
 //! # The pass
 //!
 //! ```text
-//! repeat ROUNDS times (stop early when a round moves nothing):
+//! repeat ROUNDS times (stop early when a round moves nothing, or when it neither raised the
+//!         smallest angle nor lowered the number of faces under TARGET_DEG):
 //!     C <- free vertices of the faces whose smallest angle is below TARGET_DEG, ordered by the
 //!          smallest such angle (worst first; ties by vertex id); from the second round only
 //!          those whose star changed in the last one
@@ -149,6 +150,12 @@ fn min_angle(a: DVec3, b: DVec3, c: DVec3) -> f64 {
     triangle_angles(a, b, c)
         .into_iter()
         .fold(f64::INFINITY, f64::min)
+}
+
+/// The smallest face angle and how many faces are below `target`, of [`face_min_angles`].
+fn sharp_summary(angles: &[f64], target: f64) -> (f64, usize) {
+    let min = angles.iter().copied().fold(f64::INFINITY, f64::min);
+    (min, angles.iter().filter(|&&a| a < target).count())
 }
 
 /// The smallest angle of every live face (indexed by face id; infinite for dead slots).
@@ -464,9 +471,20 @@ pub(super) fn relax(
     let mut seen = vec![false; cap];
     let mut cand: Vec<(f64, u32)> = Vec::new();
     let mut best: Vec<(f64, DVec3)> = Vec::new();
+    // A round must raise the smallest angle or lower the number of faces under the target:
+    // each move raises its own star's smallest angle but may lower a neighbour's, and on
+    // meshes made of slivers (a CAD part's long faces) the moves then circle without progress
+    // (a 20k-face box with a hole: 1600-2000 moves in each of 6 rounds, the same 8796 faces
+    // under 20 degrees and the same smallest angle after every round).
+    let mut progress = sharp_summary(&angles, target);
     for round in 0..ROUNDS {
         if round > 0 {
             angles = face_min_angles(mesh);
+            let now = sharp_summary(&angles, target);
+            if now.0 <= progress.0 && now.1 >= progress.1 {
+                break;
+            }
+            progress = now;
         }
         cand.clear();
         for f in mesh.faces() {
