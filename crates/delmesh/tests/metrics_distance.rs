@@ -104,6 +104,54 @@ fn bvh_query_matches_brute_force() {
 }
 
 #[test]
+fn bounded_query_gives_the_fresh_answer_ties_included() {
+    // A flat grid has many exact ties (a point on a vertex or an edge touches several
+    // triangles at distance 0); the bounded query must pick the same triangle as a fresh one.
+    let sphere = jitter(&uv_sphere(20, 30, 1.0, [0.3, 0.0, -0.2]), 0.02);
+    for m in [grid(12), sphere] {
+        let surface = SurfaceDistance::new(&m);
+        let corners = |f: usize| m.triangles[f].map(|i| p3(m.positions[i as usize]));
+        for k in 0..3000u64 {
+            let p = if k % 3 == 0 {
+                // A mesh vertex, or the midpoint of a triangle's edge.
+                let t = m.triangles[(k as usize / 3) % m.triangles.len()];
+                let [a, b, _] = t.map(|i| p3(m.positions[i as usize]));
+                if k % 2 == 0 {
+                    a
+                } else {
+                    0.5 * (a + b)
+                }
+            } else {
+                DVec3::new(
+                    1.5 * (2.0 * hash01(3 * k) - 1.0),
+                    1.5 * (2.0 * hash01(3 * k + 1) - 1.0),
+                    1.5 * (2.0 * hash01(3 * k + 2) - 1.0),
+                )
+            };
+            let fresh = surface.closest_point(p).expect("not empty");
+            // Any triangle's distance bounds the answer; a near one (the answer's) and a far
+            // one (an arbitrary triangle) must both give the fresh answer, bit for bit.
+            for seed in [fresh.2 as usize, (7 * k as usize) % m.triangles.len()] {
+                let [a, b, c] = corners(seed);
+                let bound = (closest_point_on_triangle(p, a, b, c) - p).length();
+                let got = surface.closest_point_within(p, bound);
+                assert_eq!(got, Some(fresh), "seed {seed} at {p}");
+            }
+            // Below the distance there is nothing to find.
+            if fresh.1 > 0.0 {
+                assert_eq!(surface.closest_point_within(p, 0.5 * fresh.1), None);
+            }
+        }
+    }
+    let empty = SurfaceDistance::new(&IndexedMesh::default());
+    assert_eq!(empty.closest_point_within(DVec3::ZERO, 1.0), None);
+    assert_eq!(
+        SurfaceDistance::new(&grid(2)).closest_point_within(DVec3::ZERO, f64::NAN),
+        None
+    );
+}
+
+#[test]
 fn empty_surface_has_infinite_distance() {
     let s = SurfaceDistance::new(&IndexedMesh::default());
     assert!(s.is_empty());

@@ -160,6 +160,25 @@ impl SurfaceDistance {
             .map(|(q, d2, slot)| (q, d2.sqrt(), self.ids[slot]))
     }
 
+    /// [`closest_point`](Self::closest_point) with a known upper bound on the distance (say,
+    /// the distance to a triangle found by an earlier, nearby query): subtrees farther than
+    /// `bound` are never entered. The answer is the same as `closest_point`'s, triangle included
+    /// on ties, whenever the distance is at most `bound`; otherwise (a bound that was too small)
+    /// it is `None`, and so for an empty surface or a non-finite `p`.
+    ///
+    /// # Performance
+    /// A tight bound skips most of the descent and backtracking of a fresh query.
+    pub fn closest_point_within(&self, p: DVec3, bound: f64) -> Option<(DVec3, f64, u32)> {
+        if bound.is_nan() || bound < 0.0 {
+            return None;
+        }
+        // A relative margin for the rounding of `bound` (a square root of a squared distance):
+        // it must only ever be looser than the exact bound, never tighter.
+        let b2 = bound * bound * (1.0 + 1e-9) + f64::MIN_POSITIVE;
+        self.nearest_below(p, None, b2)
+            .map(|(q, d2, slot)| (q, d2.sqrt(), self.ids[slot]))
+    }
+
     /// [`distance`](Self::distance) for a stream of nearby points: `hint` remembers where the
     /// last answer was, and its triangle's distance bounds the search for the next point.
     /// The result is exactly the same distance; only the work changes. Sorting queries
@@ -177,10 +196,26 @@ impl SurfaceDistance {
 
     /// The nearest point, its squared distance and its triangle slot.
     fn nearest(&self, p: DVec3, hint: Option<usize>) -> Option<(DVec3, f64, usize)> {
+        self.nearest_below(p, hint, f64::INFINITY)
+    }
+
+    /// [`nearest`](Self::nearest) among the triangles at squared distance below `below`:
+    /// the search starts as if a triangle at `below` had been found. Since a subtree is entered
+    /// and a triangle taken only when strictly nearer than the best so far, every triangle
+    /// nearer than `below` is reached in the same order as without the bound, so the answer
+    /// (ties included) is the unbounded one whenever that one is below `below`.
+    fn nearest_below(
+        &self,
+        p: DVec3,
+        hint: Option<usize>,
+        below: f64,
+    ) -> Option<(DVec3, f64, usize)> {
         if self.nodes.is_empty() || !p.is_finite() {
             return None;
         }
-        let (mut best_d2, mut best) = (f64::INFINITY, (p, usize::MAX));
+        let (mut best_d2, mut best) = (below, (p, usize::MAX));
+        // A hint comes only without a bound (its triangle is taken as the first best).
+        debug_assert!(hint.is_none() || below == f64::INFINITY);
         if let Some(s) = hint.filter(|&s| s < self.corners.len()) {
             let [a, b, c] = self.corners[s];
             let q = closest_point_on_triangle(p, a, b, c);

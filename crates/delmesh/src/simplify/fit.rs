@@ -98,15 +98,21 @@
 //!
 //! One [`SurfaceDistance`] over the input (`O(n log n)`); each round builds one over the output
 //! (`O(m log m)`) and runs one exact closest-point query per sample (`O(n log m + m log n)`,
-//! rayon); the solve (parallel residuals), the smoothing, the `r` correction (gradients, one
-//! pass of checked moves, one more sampled estimate) and the checks are `O(n)` and `O(m)`.
+//! rayon). Each query is bounded by the distance to the triangle the same sample found in the
+//! previous pass (in the first, the previous sample's), so it skips most of the tree; the
+//! answer is the unbounded query's, ties included
+//! ([`SurfaceDistance::closest_point_within`]). The solve runs in parallel over the rows
+//! (residuals) and over the vertices (each gathers its rows in row order, so the sums are
+//! those of a sequential pass, to the bit); the smoothing, the `r` correction (gradients, one
+//! pass of checked moves, one more sampled estimate) and the checks are `O(n)` and `O(m)`;
+//! the checked moves are sequential (their order decides which neighbour a check sees).
 //! Hand-written
 //! on top of [`SurfaceDistance`] (the metrics' own exact query) rather than a crate: the
 //! work is the correspondence, and that structure is already here. Measured in docs/simplification.md (1M-face sphere to 10%).
 
 use crate::geom::{
-    barycentric_in_triangle, doubled_area_vector, is_nld, opposite_angle_sum, triangle_angles, v3,
-    DVec3,
+    barycentric_in_triangle, closest_point_on_triangle, doubled_area_vector, is_nld,
+    opposite_angle_sum, triangle_angles, v3, DVec3,
 };
 use crate::mesh::{FaceId, Mesh, VertexId};
 use crate::metrics::SurfaceDistance;
@@ -295,9 +301,32 @@ fn move_ok(mesh: &Mesh, start: &FaceStart, cos_turn: f64, v: VertexId, p: DVec3)
     true
 }
 
+/// The exact closest point of `surface` to `p`, searched below the distance to the triangle
+/// `seed` (corners as `surface` holds them) when there is one: the same answer as a fresh
+/// [`SurfaceDistance::closest_point`], found with less work when `seed` is near.
+#[inline]
+fn closest_seeded(
+    surface: &SurfaceDistance,
+    p: DVec3,
+    seed: Option<[DVec3; 3]>,
+) -> Option<(DVec3, f64, u32)> {
+    seed.and_then(|[a, b, c]| {
+        let bound = (closest_point_on_triangle(p, a, b, c) - p).length();
+        surface.closest_point_within(p, bound)
+    })
+    .or_else(|| surface.closest_point(p))
+}
+
 /// The correspondence of every sample with the output faces `faces` (a positions array indexed
-/// by vertex id, so no renumbering).
-fn correspond(mesh: &Mesh, faces: &[[VertexId; 3]], samples: &[Sample]) -> Vec<Hit> {
+/// by vertex id, so no renumbering). `seeds` (a face index per sample, `u32::MAX` for none,
+/// e.g. the previous round's hits) bound each query; without them a sample is bounded by the
+/// previous sample's face (samples come in mesh order, so neighbours are usually close).
+fn correspond(
+    mesh: &Mesh,
+    faces: &[[VertexId; 3]],
+    samples: &[Sample],
+    seeds: Option<&[u32]>,
+) -> Vec<Hit> {
     let positions: Vec<[f64; 3]> = (0..mesh.vertex_capacity())
         .map(|i| {
             let v = VertexId(i as u32);
@@ -314,19 +343,32 @@ fn correspond(mesh: &Mesh, faces: &[[VertexId; 3]], samples: &[Sample]) -> Vec<H
         triangles,
     };
     let bvh = SurfaceDistance::new(&out);
+    let corners = |f: u32| {
+        out.triangles
+            .get(f as usize)
+            .map(|t| t.map(|i| v3(out.positions[i as usize])))
+    };
+    let (bvh, corners) = (&bvh, &corners);
     samples
         .par_chunks(CHUNK)
-        .flat_map_iter(|chunk| {
-            chunk.iter().map(|s| {
+        .enumerate()
+        .flat_map_iter(|(ci, chunk)| {
+            let mut prev = u32::MAX;
+            chunk.iter().enumerate().map(move |(k, s)| {
                 let none = Hit {
                     face: u32::MAX,
                     b: [0.0; 3],
                     r: 0.0,
                     d: 0.0,
                 };
-                let Some((q, d, f)) = bvh.closest_point(s.p) else {
+                let seed = match seeds {
+                    Some(sd) => sd.get(ci * CHUNK + k).copied().unwrap_or(u32::MAX),
+                    None => prev,
+                };
+                let Some((q, d, f)) = closest_seeded(bvh, s.p, corners(seed)) else {
                     return none;
                 };
+                prev = f;
                 let [a, b, c] = faces[f as usize].map(|v| mesh.position(v));
                 let n = doubled_area_vector(a, b, c).normalize_or_zero();
                 match barycentric_in_triangle(q, a, b, c) {
@@ -343,15 +385,25 @@ fn correspond(mesh: &Mesh, faces: &[[VertexId; 3]], samples: &[Sample]) -> Vec<H
         .collect()
 }
 
+/// The face of each hit (`u32::MAX` where the query found none or the face was unusable), as
+/// seeds for the next queries of the same samples.
+fn hit_faces(hits: &[Hit]) -> Vec<u32> {
+    hits.iter().map(|h| h.face).collect()
+}
+
 /// Output-to-input samples: four points per output face (centroid and the three points at
 /// barycentrics (2/3, 1/6, 1/6)), each with the residual to its closest input point along the
 /// face normal and a quarter of the face's area as weight; appended to `hits` and `w`.
+/// `seeds` holds the input triangle found for each point (four per face, `u32::MAX` for none):
+/// when filled (by the previous round) it bounds each query, and it is refilled; when empty,
+/// each point after a face's first is bounded by the previous point's triangle.
 fn reverse_hits(
     mesh: &Mesh,
     faces: &[[VertexId; 3]],
-    input: &SurfaceDistance,
+    input: (&IndexedMesh, &SurfaceDistance),
     hits: &mut Vec<Hit>,
     w: &mut Vec<f64>,
+    seeds: &mut Vec<u32>,
 ) {
     const B: [[f64; 3]; 4] = [
         [1.0 / 3.0, 1.0 / 3.0, 1.0 / 3.0],
@@ -359,34 +411,61 @@ fn reverse_hits(
         [1.0 / 6.0, 2.0 / 3.0, 1.0 / 6.0],
         [1.0 / 6.0, 1.0 / 6.0, 2.0 / 3.0],
     ];
-    let found: Vec<(Hit, f64)> = faces
+    let (mesh_in, bvh) = input;
+    let corners = |f: u32| {
+        mesh_in
+            .triangles
+            .get(f as usize)
+            .map(|t| t.map(|i| v3(mesh_in.positions[i as usize])))
+    };
+    let old: &[u32] = seeds;
+    let found: Vec<[ReverseHit; 4]> = faces
         .par_iter()
         .enumerate()
-        .flat_map_iter(|(fi, tri)| {
+        .with_min_len(CHUNK / 4)
+        .map(|(fi, tri)| {
             let [a, b, c] = tri.map(|v| mesh.position(v));
             let n2 = doubled_area_vector(a, b, c);
             let area = 0.5 * n2.length();
             let n = n2.normalize_or_zero();
-            B.iter().filter_map(move |bary| {
+            let mut prev = u32::MAX;
+            let mut one = |k: usize| {
+                let bary = B[k];
                 let p = a * bary[0] + b * bary[1] + c * bary[2];
-                let (q, d, _) = input.closest_point(p)?;
-                (n != DVec3::ZERO).then_some((
+                let seed = old.get(4 * fi + k).copied().unwrap_or(prev);
+                let Some((q, d, t)) = closest_seeded(bvh, p, corners(seed)) else {
+                    return (None, u32::MAX);
+                };
+                prev = t;
+                let hit = (n != DVec3::ZERO).then_some((
                     Hit {
                         face: fi as u32,
-                        b: *bary,
+                        b: bary,
                         r: n.dot(q - p),
                         d,
                     },
                     0.25 * area,
-                ))
-            })
+                ));
+                (hit, t)
+            };
+            [one(0), one(1), one(2), one(3)]
         })
         .collect();
-    for (h, a) in found {
-        hits.push(h);
-        w.push(a);
+    seeds.clear();
+    for quad in found {
+        for (h, t) in quad {
+            seeds.push(t);
+            if let Some((h, a)) = h {
+                hits.push(h);
+                w.push(a);
+            }
+        }
     }
 }
+
+/// A reverse point's hit (with its weight) and the input triangle its query found
+/// (`u32::MAX`: none).
+type ReverseHit = (Option<(Hit, f64)>, u32);
 
 /// One term of the least-squares solve: a sample's output face corners `v`, its weight times
 /// their barycentrics `wb`, the residual's derivative in each corner's offset `c`, and its
@@ -396,6 +475,55 @@ struct Row {
     wb: [f64; 3],
     c: [f64; 3],
     r: f64,
+}
+
+/// The rows of the solve grouped by vertex (compressed sparse rows): for vertex `v`, the rows
+/// that have it as a corner, in row order, with that corner's weighted barycentric.
+#[derive(Default)]
+struct Incidence {
+    /// `start[v]..start[v + 1]` indexes `row` and `wb` for vertex `v`.
+    start: Vec<u32>,
+    row: Vec<u32>,
+    wb: Vec<f64>,
+}
+
+impl Incidence {
+    /// Groups `rows` by corner (a counting sort, stable in row order).
+    fn build(&mut self, rows: &[Row], n_vertices: usize) {
+        self.start.clear();
+        self.start.resize(n_vertices + 1, 0);
+        for row in rows {
+            for &v in &row.v {
+                self.start[v as usize + 1] += 1;
+            }
+        }
+        for v in 0..n_vertices {
+            self.start[v + 1] += self.start[v];
+        }
+        let n = self.start[n_vertices] as usize;
+        self.row.resize(n, 0);
+        self.wb.resize(n, 0.0);
+        let mut next: Vec<u32> = self.start[..n_vertices].to_vec();
+        for (k, row) in rows.iter().enumerate() {
+            for i in 0..3 {
+                let e = &mut next[row.v[i] as usize];
+                self.row[*e as usize] = k as u32;
+                self.wb[*e as usize] = row.wb[i];
+                *e += 1;
+            }
+        }
+    }
+
+    /// `out[v] = sum of wb * value(row)` over the rows of `v`, added in row order from 0.
+    fn sums(&self, value: impl Fn(usize) -> f64 + Sync, out: &mut [f64]) {
+        out.par_iter_mut()
+            .with_min_len(CHUNK)
+            .enumerate()
+            .for_each(|(v, o)| {
+                let (a, b) = (self.start[v] as usize, self.start[v + 1] as usize);
+                *o = (a..b).fold(0.0, |acc, e| acc + self.wb[e] * value(self.row[e] as usize));
+            });
+    }
 }
 
 /// Total area and enclosed (signed) volume of `mesh`, as `metrics` computes them.
@@ -577,14 +705,26 @@ pub(super) fn fit(mesh: &mut Mesh, input: &IndexedMesh, params: &FitParams<'_>) 
     let mut weight: Vec<f64> = Vec::with_capacity(samples.len());
     let mut resid: Vec<f64> = Vec::new();
     let mut scratch: Vec<f64> = Vec::new();
+    let mut incidence = Incidence::default();
     let input_bvh = SurfaceDistance::new(input);
+    // Each query is bounded by the same sample's hit in the previous pass (see `correspond`).
+    let mut seeds: Option<Vec<u32>> = None;
+    let mut reverse_seeds: Vec<u32> = Vec::new();
     for round in 0..ROUNDS {
-        let mut hits = correspond(mesh, &faces, &samples);
+        let mut hits = correspond(mesh, &faces, &samples, seeds.as_deref());
+        seeds = Some(hit_faces(&hits));
         if round == 0 {
             est_before = hits.iter().step_by(stride).map(|h| h.d).fold(0.0, f64::max);
         }
         let mut base_w: Vec<f64> = samples.iter().map(|s| s.w).collect();
-        reverse_hits(mesh, &faces, &input_bvh, &mut hits, &mut base_w);
+        reverse_hits(
+            mesh,
+            &faces,
+            (input, &input_bvh),
+            &mut hits,
+            &mut base_w,
+            &mut reverse_seeds,
+        );
         normal.iter_mut().for_each(|n| *n = DVec3::ZERO);
         for tri in &faces {
             let [a, b, c] = tri.map(|v| mesh.position(v));
@@ -617,15 +757,6 @@ pub(super) fn fit(mesh: &mut Mesh, input: &IndexedMesh, params: &FitParams<'_>) 
                 w
             }
         }));
-        den.iter_mut().for_each(|x| *x = 0.0);
-        for (w, h) in weight.iter().zip(&hits) {
-            if h.face == u32::MAX {
-                continue;
-            }
-            for (i, v) in faces[h.face as usize].iter().enumerate() {
-                den[v.index()] += w * h.b[i];
-            }
-        }
         t.iter_mut().for_each(|x| *x = 0.0);
         // One row per usable hit: corners, weighted barycentrics, and each corner's normal
         // component along the face normal (the derivative of the residual in t).
@@ -645,6 +776,10 @@ pub(super) fn fit(mesh: &mut Mesh, input: &IndexedMesh, params: &FitParams<'_>) 
             })
             .collect();
         resid.resize(rows.len(), 0.0);
+        // Each vertex gathers its rows' terms in row order (the order of a sequential scatter,
+        // so the sums are the same to the bit), which lets the vertices run in parallel.
+        incidence.build(&rows, cap);
+        incidence.sums(|_| 1.0, &mut den);
         for _ in 0..SOLVE_ITERS {
             let tt = &t;
             resid
@@ -657,17 +792,15 @@ pub(super) fn fit(mesh: &mut Mesh, input: &IndexedMesh, params: &FitParams<'_>) 
                             .map(|i| row.c[i] * tt[row.v[i] as usize])
                             .sum::<f64>();
                 });
-            num.iter_mut().for_each(|x| *x = 0.0);
-            for (row, &r) in rows.iter().zip(&resid) {
-                for i in 0..3 {
-                    num[row.v[i] as usize] += row.wb[i] * r;
-                }
-            }
-            for v in 0..cap {
-                if !fixed[v] && den[v] > 0.0 {
-                    t[v] += num[v] / den[v];
-                }
-            }
+            incidence.sums(|row| resid[row], &mut num);
+            t.par_iter_mut()
+                .with_min_len(CHUNK)
+                .enumerate()
+                .for_each(|(v, tv)| {
+                    if !fixed[v] && den[v] > 0.0 {
+                        *tv += num[v] / den[v];
+                    }
+                });
         }
         // Independent per-vertex offsets roughen the surface: smooth them a little.
         smooth_offsets(mesh, &fixed, &mut t, &mut scratch);
@@ -676,15 +809,19 @@ pub(super) fn fit(mesh: &mut Mesh, input: &IndexedMesh, params: &FitParams<'_>) 
     // The estimate of the distance: every `stride`-th sample (as for the estimate before) and
     // each moved vertex's offset.
     let sub: Vec<Sample> = samples.iter().step_by(stride).copied().collect();
-    let estimate = |mesh: &Mesh, original: &[Option<DVec3>]| {
+    let mut sub_seeds: Vec<u32> = seeds
+        .unwrap_or_default()
+        .into_iter()
+        .step_by(stride)
+        .collect();
+    let mut estimate = |mesh: &Mesh, original: &[Option<DVec3>]| {
         let offset = mesh
             .vertices()
             .filter_map(|v| original[v.index()].map(|p| (mesh.position(v) - p).length()))
             .fold(0.0, f64::max);
-        correspond(mesh, &faces, &sub)
-            .iter()
-            .map(|h| h.d)
-            .fold(offset, f64::max)
+        let hits = correspond(mesh, &faces, &sub, Some(&sub_seeds));
+        sub_seeds = hit_faces(&hits);
+        hits.iter().map(|h| h.d).fold(offset, f64::max)
     };
     let mut est_after = estimate(mesh, &mover.original);
     // Keep the input's area-to-volume ratio (closed meshes; see the module docs), undone when
