@@ -110,9 +110,10 @@
 //! on top of [`SurfaceDistance`] (the metrics' own exact query) rather than a crate: the
 //! work is the correspondence, and that structure is already here. Measured in docs/simplification.md (1M-face sphere to 10%).
 
+use super::predicates::{has_angle_below, is_nld_quad};
 use crate::geom::{
-    barycentric_in_triangle, closest_point_on_triangle, doubled_area_vector, is_nld,
-    opposite_angle_sum, triangle_angles, v3, DVec3,
+    barycentric_in_triangle, closest_point_on_triangle, doubled_area_vector, triangle_angles, v3,
+    DVec3,
 };
 use crate::mesh::{FaceId, Mesh, VertexId};
 use crate::metrics::SurfaceDistance;
@@ -234,10 +235,12 @@ fn min_angle(a: DVec3, b: DVec3, c: DVec3) -> f64 {
         .fold(f64::INFINITY, f64::min)
 }
 
-/// Per-face state before fitting: unit normal and angle floor (indexed by face id).
+/// Per-face state before fitting: unit normal and angle floor, and the floor's tangent for
+/// [`has_angle_below`] (indexed by face id).
 struct FaceStart {
     normal: Vec<DVec3>,
     floor: Vec<f64>,
+    tan_floor: Vec<f64>,
 }
 
 fn face_start(mesh: &Mesh) -> FaceStart {
@@ -251,11 +254,16 @@ fn face_start(mesh: &Mesh) -> FaceStart {
         angle[f.index()] = m;
         m0 = m0.min(m);
     }
-    let floor = angle
+    let floor: Vec<f64> = angle
         .into_iter()
         .map(|a0| a0.min((0.9 * a0).max(m0)))
         .collect();
-    FaceStart { normal, floor }
+    let tan_floor = floor.iter().map(|a| a.tan()).collect();
+    FaceStart {
+        normal,
+        floor,
+        tan_floor,
+    }
 }
 
 /// Whether `v` may move to `p`: the checks of the [module docs](self).
@@ -274,13 +282,14 @@ fn move_ok(mesh: &Mesh, start: &FaceStart, cos_turn: f64, v: VertexId, p: DVec3)
             if n.dot(start.normal[f.index()]) < cos_turn {
                 return false;
             }
-            if min_angle(p, pu, pw) < start.floor[f.index()] {
+            let fi = f.index();
+            if has_angle_below(p, pu, pw, start.floor[fi], start.tan_floor[fi]) {
                 return false;
             }
             // Link edge (u, w): apexes v (moved) and the vertex beyond it.
             let beyond = mesh.next(h).twin();
             if let Some(g) = mesh.opposite_vertex(beyond) {
-                if is_nld(opposite_angle_sum(pu, pw, p, mesh.position(g))) {
+                if is_nld_quad(pu, pw, p, mesh.position(g)) {
                     return false;
                 }
             }
@@ -288,12 +297,7 @@ fn move_ok(mesh: &Mesh, start: &FaceStart, cos_turn: f64, v: VertexId, p: DVec3)
         // Spoke (v, u): both apexes are in the star.
         let [k, g] = mesh.opposite_vertices(h.edge());
         if let (Some(k), Some(g)) = (k, g) {
-            if is_nld(opposite_angle_sum(
-                p,
-                pu,
-                mesh.position(k),
-                mesh.position(g),
-            )) {
+            if is_nld_quad(p, pu, mesh.position(k), mesh.position(g)) {
                 return false;
             }
         }
@@ -467,12 +471,12 @@ fn reverse_hits(
 /// (`u32::MAX`: none).
 type ReverseHit = (Option<(Hit, f64)>, u32);
 
-/// One term of the least-squares solve: a sample's output face corners `v`, its weight times
-/// their barycentrics `wb`, the residual's derivative in each corner's offset `c`, and its
-/// residual `r` before the offsets.
+/// One term of the least-squares solve: a sample's output face corners `v`, the residual's
+/// derivative in each corner's offset `c`, and its residual `r` before the offsets (its weight
+/// times the barycentrics is in [`Incidence`], the only place that reads it; the residual pass
+/// reads every row twelve times per round, so rows are kept small).
 struct Row {
     v: [u32; 3],
-    wb: [f64; 3],
     c: [f64; 3],
     r: f64,
 }
@@ -488,8 +492,9 @@ struct Incidence {
 }
 
 impl Incidence {
-    /// Groups `rows` by corner (a counting sort, stable in row order).
-    fn build(&mut self, rows: &[Row], n_vertices: usize) {
+    /// Groups `rows` by corner (a counting sort, stable in row order); `wb` yields each row's
+    /// weight times its barycentrics, in row order.
+    fn build(&mut self, rows: &[Row], wb: impl Iterator<Item = [f64; 3]>, n_vertices: usize) {
         self.start.clear();
         self.start.resize(n_vertices + 1, 0);
         for row in rows {
@@ -504,11 +509,11 @@ impl Incidence {
         self.row.resize(n, 0);
         self.wb.resize(n, 0.0);
         let mut next: Vec<u32> = self.start[..n_vertices].to_vec();
-        for (k, row) in rows.iter().enumerate() {
+        for (k, (row, wb)) in rows.iter().zip(wb).enumerate() {
             for i in 0..3 {
                 let e = &mut next[row.v[i] as usize];
                 self.row[*e as usize] = k as u32;
-                self.wb[*e as usize] = row.wb[i];
+                self.wb[*e as usize] = wb[i];
                 *e += 1;
             }
         }
@@ -758,18 +763,16 @@ pub(super) fn fit(mesh: &mut Mesh, input: &IndexedMesh, params: &FitParams<'_>) 
             }
         }));
         t.iter_mut().for_each(|x| *x = 0.0);
-        // One row per usable hit: corners, weighted barycentrics, and each corner's normal
-        // component along the face normal (the derivative of the residual in t).
+        // One row per usable hit: corners and each corner's normal component along the face
+        // normal (the derivative of the residual in t).
         let rows: Vec<Row> = hits
             .par_iter()
-            .zip(weight.par_iter())
-            .filter(|(h, _)| h.face != u32::MAX)
-            .map(|(h, &w)| {
+            .filter(|h| h.face != u32::MAX)
+            .map(|h| {
                 let tri = faces[h.face as usize];
                 let nf = face_n[h.face as usize];
                 Row {
                     v: tri.map(|v| v.0),
-                    wb: h.b.map(|b| w * b),
                     c: [0, 1, 2].map(|i| h.b[i] * normal[tri[i].index()].dot(nf)),
                     r: h.r,
                 }
@@ -778,7 +781,12 @@ pub(super) fn fit(mesh: &mut Mesh, input: &IndexedMesh, params: &FitParams<'_>) 
         resid.resize(rows.len(), 0.0);
         // Each vertex gathers its rows' terms in row order (the order of a sequential scatter,
         // so the sums are the same to the bit), which lets the vertices run in parallel.
-        incidence.build(&rows, cap);
+        let wb = hits
+            .iter()
+            .zip(&weight)
+            .filter(|(h, _)| h.face != u32::MAX)
+            .map(|(h, &w)| h.b.map(|b| w * b));
+        incidence.build(&rows, wb, cap);
         incidence.sums(|_| 1.0, &mut den);
         for _ in 0..SOLVE_ITERS {
             let tt = &t;
