@@ -481,6 +481,15 @@ struct Row {
     r: f64,
 }
 
+impl Row {
+    /// The row of a hit without a usable face: no vertex reads it.
+    const UNUSED: Row = Row {
+        v: [u32::MAX; 3],
+        c: [0.0; 3],
+        r: 0.0,
+    };
+}
+
 /// The rows of the solve grouped by vertex (compressed sparse rows): for vertex `v`, the rows
 /// that have it as a corner, in row order, with that corner's weighted barycentric.
 #[derive(Default)]
@@ -492,12 +501,12 @@ struct Incidence {
 }
 
 impl Incidence {
-    /// Groups `rows` by corner (a counting sort, stable in row order); `wb` yields each row's
-    /// weight times its barycentrics, in row order.
+    /// Groups `rows` by corner (a counting sort, stable in row order; unused rows left out);
+    /// `wb` yields each row's weight times its barycentrics, in row order.
     fn build(&mut self, rows: &[Row], wb: impl Iterator<Item = [f64; 3]>, n_vertices: usize) {
         self.start.clear();
         self.start.resize(n_vertices + 1, 0);
-        for row in rows {
+        for row in rows.iter().filter(|row| row.v[0] != u32::MAX) {
             for &v in &row.v {
                 self.start[v as usize + 1] += 1;
             }
@@ -510,6 +519,9 @@ impl Incidence {
         self.wb.resize(n, 0.0);
         let mut next: Vec<u32> = self.start[..n_vertices].to_vec();
         for (k, (row, wb)) in rows.iter().zip(wb).enumerate() {
+            if row.v[0] == u32::MAX {
+                continue;
+            }
             for i in 0..3 {
                 let e = &mut next[row.v[i] as usize];
                 self.row[*e as usize] = k as u32;
@@ -711,6 +723,7 @@ pub(super) fn fit(mesh: &mut Mesh, input: &IndexedMesh, params: &FitParams<'_>) 
     let mut resid: Vec<f64> = Vec::new();
     let mut scratch: Vec<f64> = Vec::new();
     let mut incidence = Incidence::default();
+    let mut rows: Vec<Row> = Vec::new();
     let input_bvh = SurfaceDistance::new(input);
     // Each query is bounded by the same sample's hit in the previous pass (see `correspond`).
     let mut seeds: Option<Vec<u32>> = None;
@@ -763,12 +776,15 @@ pub(super) fn fit(mesh: &mut Mesh, input: &IndexedMesh, params: &FitParams<'_>) 
             }
         }));
         t.iter_mut().for_each(|x| *x = 0.0);
-        // One row per usable hit: corners and each corner's normal component along the face
-        // normal (the derivative of the residual in t).
-        let rows: Vec<Row> = hits
-            .par_iter()
-            .filter(|h| h.face != u32::MAX)
+        // One row per hit: corners and each corner's normal component along the face normal
+        // (the derivative of the residual in t); a hit without a usable face gets an unused
+        // row (corners `u32::MAX`), which keeps the collect indexed (a filtered parallel
+        // collect cost a third of the solve) and the rows of the usable hits in their order.
+        hits.par_iter()
             .map(|h| {
+                if h.face == u32::MAX {
+                    return Row::UNUSED;
+                }
                 let tri = faces[h.face as usize];
                 let nf = face_n[h.face as usize];
                 Row {
@@ -777,15 +793,11 @@ pub(super) fn fit(mesh: &mut Mesh, input: &IndexedMesh, params: &FitParams<'_>) 
                     r: h.r,
                 }
             })
-            .collect();
+            .collect_into_vec(&mut rows);
         resid.resize(rows.len(), 0.0);
         // Each vertex gathers its rows' terms in row order (the order of a sequential scatter,
         // so the sums are the same to the bit), which lets the vertices run in parallel.
-        let wb = hits
-            .iter()
-            .zip(&weight)
-            .filter(|(h, _)| h.face != u32::MAX)
-            .map(|(h, &w)| h.b.map(|b| w * b));
+        let wb = hits.iter().zip(&weight).map(|(h, &w)| h.b.map(|b| w * b));
         incidence.build(&rows, wb, cap);
         incidence.sums(|_| 1.0, &mut den);
         for _ in 0..SOLVE_ITERS {
@@ -795,6 +807,9 @@ pub(super) fn fit(mesh: &mut Mesh, input: &IndexedMesh, params: &FitParams<'_>) 
                 .zip(rows.par_iter())
                 .with_min_len(CHUNK)
                 .for_each(|(r, row)| {
+                    if row.v[0] == u32::MAX {
+                        return;
+                    }
                     *r = row.r
                         - (0..3)
                             .map(|i| row.c[i] * tt[row.v[i] as usize])
