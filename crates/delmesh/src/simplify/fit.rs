@@ -110,6 +110,7 @@
 //! on top of [`SurfaceDistance`] (the metrics' own exact query) rather than a crate: the
 //! work is the correspondence, and that structure is already here. Measured in docs/simplification.md (1M-face sphere to 10%).
 
+use super::moved::MovedFrom;
 use super::predicates::{has_angle_below, is_nld_quad};
 use crate::geom::{
     barycentric_in_triangle, closest_point_on_triangle, doubled_area_vector, triangle_angles, v3,
@@ -156,16 +157,13 @@ pub struct FitOutcome {
     /// Whether the fit undid itself (its estimate of the distance got worse).
     pub reverted: bool,
     /// The positions before fitting of every vertex it moved.
-    original: Vec<(VertexId, DVec3)>,
+    original: MovedFrom,
 }
 
 impl FitOutcome {
     /// Puts every moved vertex back where it was before fitting (bit-identical).
     pub fn undo(&mut self, mesh: &mut Mesh) {
-        for &(v, p) in &self.original {
-            mesh.set_position(v, p);
-        }
-        self.original.clear();
+        self.original.restore(mesh);
         self.moved = 0;
     }
 }
@@ -877,17 +875,10 @@ pub(super) fn fit(mesh: &mut Mesh, input: &IndexedMesh, params: &FitParams<'_>) 
         }
     }
     let mut outcome = FitOutcome {
-        original: mesh
-            .vertices()
-            .filter_map(|v| mover.original[v.index()].map(|p| (v, p)))
-            .collect(),
+        original: MovedFrom::collect(mesh, &mover.original),
         ..Default::default()
     };
-    outcome.moved = outcome
-        .original
-        .iter()
-        .filter(|&&(v, p)| mesh.position(v) != p)
-        .count();
+    outcome.moved = outcome.original.count_moved(mesh);
     if est_after > est_before && outcome.moved > 0 {
         outcome.undo(mesh);
         outcome.reverted = true;

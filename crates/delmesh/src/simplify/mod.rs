@@ -121,6 +121,7 @@ pub mod bound;
 pub mod cost;
 pub mod fit;
 pub mod layout;
+mod moved;
 pub mod patch;
 pub mod predicates;
 pub mod queue;

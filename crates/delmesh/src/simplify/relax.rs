@@ -75,6 +75,7 @@
 //! the checks, and the query is already here.
 
 use super::fit::MAX_TURN_DEG;
+use super::moved::MovedFrom;
 use crate::geom::{
     circumcenter, closest_point_on_triangle, doubled_area_vector, is_nld, opposite_angle_sum,
     triangle_angles, DVec3,
@@ -122,16 +123,13 @@ pub struct RelaxOutcome {
     /// Smallest triangle angle after the pass, in degrees.
     pub min_angle_after_deg: f64,
     /// The positions before the pass of every vertex it moved.
-    original: Vec<(VertexId, DVec3)>,
+    original: MovedFrom,
 }
 
 impl RelaxOutcome {
     /// Puts every moved vertex back where it was before the pass (bit-identical).
     pub fn undo(&mut self, mesh: &mut Mesh) {
-        for &(v, p) in &self.original {
-            mesh.set_position(v, p);
-        }
-        self.original.clear();
+        self.original.restore(mesh);
         self.moved = 0;
     }
 }
@@ -577,15 +575,8 @@ pub(super) fn relax(
             break;
         }
     }
-    outcome.original = mesh
-        .vertices()
-        .filter_map(|v| original[v.index()].map(|p| (v, p)))
-        .collect();
-    outcome.moved = outcome
-        .original
-        .iter()
-        .filter(|&&(v, p)| mesh.position(v) != p)
-        .count();
+    outcome.original = MovedFrom::collect(mesh, &original);
+    outcome.moved = outcome.original.count_moved(mesh);
     let min1 = face_min_angles(mesh)
         .into_iter()
         .fold(f64::INFINITY, f64::min);
