@@ -19,6 +19,20 @@ use delmesh::mesh::Mesh;
 use delmesh::simplify::{simplify, SimplifyOptions, Target};
 use std::time::Instant;
 
+mod simplify_fixtures;
+use simplify_fixtures::write_off;
+
+/// The benchmark input: a generated perturbed icosphere of about `faces` faces.
+fn perturbed_icosphere(faces: usize) -> delmesh::IndexedMesh {
+    generate(
+        Kind::PerturbedIcosphere,
+        &GenerateOptions {
+            faces,
+            ..Default::default()
+        },
+    )
+}
+
 #[test]
 #[ignore = "benchmark driver"]
 fn bench_large() {
@@ -30,13 +44,7 @@ fn bench_large() {
         .ok()
         .and_then(|s| s.parse().ok())
         .unwrap_or(0.1);
-    let input = generate(
-        Kind::PerturbedIcosphere,
-        &GenerateOptions {
-            faces,
-            ..Default::default()
-        },
-    );
+    let input = perturbed_icosphere(faces);
     if let Ok(d) = std::env::var("DELMESH_BENCH_OUT") {
         write_off(&input, &format!("{d}/large.off"));
     }
@@ -88,13 +96,7 @@ fn bench_growth() {
         .filter_map(|x| x.trim().parse().ok())
         .collect();
     for faces in sizes {
-        let input = generate(
-            Kind::PerturbedIcosphere,
-            &GenerateOptions {
-                faces,
-                ..Default::default()
-            },
-        );
+        let input = perturbed_icosphere(faces);
         if let Ok(d) = std::env::var("DELMESH_BENCH_OUT") {
             // Named by the faces the generator made (the JSON's `faces_in`).
             write_off(&input, &format!("{d}/growth_{}.off", input.triangles.len()));
@@ -122,16 +124,5 @@ fn bench_growth() {
         });
         println!("GROWTH {json}");
         assert!(r.reached && r.nld_after == 0, "{}", r.summary());
-    }
-}
-
-/// Writes a benchmark output for the external measurement (replacing an earlier run's file).
-fn write_off(m: &delmesh::IndexedMesh, path: &str) {
-    let opts = delmesh::io::WriteOptions {
-        overwrite: true,
-        ..Default::default()
-    };
-    if let Err(e) = delmesh::io::write_mesh(std::path::Path::new(path), m, &opts) {
-        eprintln!("cannot write {path}: {e}");
     }
 }

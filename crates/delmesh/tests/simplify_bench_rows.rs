@@ -72,14 +72,3 @@ fn bench_rows() {
         }
     }
 }
-
-/// Writes a benchmark output for the external measurement (replacing an earlier run's file).
-fn write_off(m: &delmesh::IndexedMesh, path: &str) {
-    let opts = delmesh::io::WriteOptions {
-        overwrite: true,
-        ..Default::default()
-    };
-    if let Err(e) = delmesh::io::write_mesh(std::path::Path::new(path), m, &opts) {
-        eprintln!("cannot write {path}: {e}");
-    }
-}

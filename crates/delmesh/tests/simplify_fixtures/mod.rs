@@ -123,3 +123,14 @@ pub fn topology(m: &Mesh) -> (usize, usize, usize, i64) {
 pub fn dist(a: [f64; 3], b: [f64; 3]) -> f64 {
     (DVec3::from_array(a) - DVec3::from_array(b)).length()
 }
+
+/// Writes a benchmark output for the external measurement (replacing an earlier run's file).
+pub fn write_off(m: &delmesh::IndexedMesh, path: &str) {
+    let opts = delmesh::io::WriteOptions {
+        overwrite: true,
+        ..Default::default()
+    };
+    if let Err(e) = delmesh::io::write_mesh(std::path::Path::new(path), m, &opts) {
+        eprintln!("cannot write {path}: {e}");
+    }
+}
