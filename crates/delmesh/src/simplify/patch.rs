@@ -101,7 +101,7 @@ fn is_proper_ccw(a: DVec2, b: DVec2, c: DVec2) -> bool {
 /// Whether the open segments (p, q) and (r, s) intersect or touch (collinear overlap included).
 /// Shared endpoints must be excluded by the caller.
 #[inline]
-fn segments_meet(p: DVec2, q: DVec2, r: DVec2, s: DVec2) -> bool {
+pub(crate) fn segments_meet(p: DVec2, q: DVec2, r: DVec2, s: DVec2) -> bool {
     let d1 = orient(p, q, r);
     let d2 = orient(p, q, s);
     let d3 = orient(r, s, p);

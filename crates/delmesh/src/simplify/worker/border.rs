@@ -22,7 +22,8 @@
 //! - **Features.** A boundary vertex on a feature edge is locked.
 
 use super::*;
-use crate::geom::closest_point_on_triangle;
+use crate::geom::{angle_between, closest_point_on_triangle};
+use crate::simplify::patch::segments_meet;
 use std::f64::consts::TAU;
 
 /// Fans turning by more than this (radians) are refused: the unrolled polygon would overlap
@@ -124,20 +125,7 @@ fn open_fan_layout(center: DVec3, ring: &[DVec3], out: &mut Vec<DVec2>) -> bool 
     }
     // The new boundary edge r_0 r_1 against the link edges not touching it.
     let (a, b) = (out[0], out[1]);
-    !(2..k - 1).any(|i| segments_cross(a, b, out[i], out[i + 1]))
-}
-
-/// Whether segments `ab` and `cd` share a point (touching counts).
-fn segments_cross(a: DVec2, b: DVec2, c: DVec2, d: DVec2) -> bool {
-    let orient = |p: DVec2, q: DVec2, r: DVec2| (q - p).perp_dot(r - p);
-    let (d1, d2) = (orient(a, b, c), orient(a, b, d));
-    let (d3, d4) = (orient(c, d, a), orient(c, d, b));
-    d1 * d2 <= 0.0 && d3 * d4 <= 0.0
-}
-
-/// The angle between two vectors, in `[0, pi]`.
-fn angle_between(x: DVec3, y: DVec3) -> f64 {
-    x.cross(y).length().atan2(x.dot(y))
+    !(2..k - 1).any(|i| segments_meet(a, b, out[i], out[i + 1]))
 }
 
 /// The boundary's share of the cost, in the volume's units: the area of the corner `(r_0, v,
