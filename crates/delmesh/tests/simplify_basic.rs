@@ -103,3 +103,48 @@ fn a_grid_whose_boundary_outnumbers_the_target_stops_short_and_says_why() {
     assert_eq!(nld(&mesh), 0);
     mesh.validate().expect("valid");
 }
+
+/// A raw CAD tessellation (long slivers on flat faces, not made Delaunay first) converts and
+/// simplifies without cascading: its NLD edges between coplanar triangles are flipped, not
+/// split. Without the flips this mesh took 846 insertions (and a 20k-face one ran out its step
+/// budget with 128 NLD edges left).
+#[test]
+fn a_raw_cad_mesh_is_converted_by_flips_not_a_cascade_of_splits() {
+    use delmesh::generate::{generate, GenerateOptions, Kind};
+    let m = generate(
+        Kind::CadBoxWithHole,
+        &GenerateOptions {
+            faces: 2000,
+            ..Default::default()
+        },
+    );
+    let mut mesh = build(&m);
+    let (_, _, loops, chi) = topology(&mesh);
+    let opts = SimplifyOptions {
+        target: Target::Ratio(0.5),
+        check_invariants: true,
+        ..Default::default()
+    };
+    let r = simplify(&mut mesh, &opts).unwrap();
+    eprintln!("cad box: {} (flips {})", r.summary(), r.flips);
+    assert!(r.nld_before > 0, "the raw box should start non-Delaunay");
+    assert!(r.reached, "{}", r.summary());
+    assert_eq!(nld(&mesh), 0);
+    assert!(r.flips > 0);
+    assert!(
+        r.insertions <= 2 * r.nld_before,
+        "{} insertions for {} NLD edges: a cascade",
+        r.insertions,
+        r.nld_before
+    );
+    // The end game goes to the NLD edges directly instead of cycling through the queue.
+    assert!(
+        r.steps < 4 * r.collapses,
+        "{} pops for {} removals",
+        r.steps,
+        r.collapses
+    );
+    mesh.validate().unwrap();
+    assert_eq!(mesh.n_boundary_loops(), loops);
+    assert_eq!(mesh.euler_characteristic(), chi);
+}

@@ -740,7 +740,9 @@ fn dist_to_pair(x: DVec3, tris: &[[DVec3; 3]; 2]) -> f64 {
 }
 
 /// Whether the two triangles of `q` are coplanar (and not folded onto each other).
-fn is_coplanar(q: &Quad, tolerance: f64) -> bool {
+/// Whether the quad's two triangles are coplanar: their normals within `tolerance` radians
+/// (the construction's coplanar flips and the simplifier's, which share this rule).
+pub(crate) fn is_coplanar(q: &Quad, tolerance: f64) -> bool {
     let n1 = doubled_area_vector(q.i, q.j, q.k);
     let n2 = doubled_area_vector(q.j, q.i, q.g);
     angle_between(n1, n2) <= tolerance

@@ -189,6 +189,7 @@ pub mod insertion;
 mod queue;
 mod report;
 
+pub(crate) use construct::is_coplanar;
 pub use construct::{insert_on_edge, InsertOutcome, InsertParams, Inserted};
 pub use insertion::{Choice, Insertion, Quad};
 pub use report::{ConstructReport, Progress};
@@ -207,6 +208,10 @@ pub enum Delta {
     /// (3.2); `k = 1` is the theoretical lower bound (4.2).
     Factor(f64),
 }
+
+/// The default [`ConstructOptions::coplanar_tolerance`] (radians between the two normals),
+/// also the simplifier's rule for flipping an NLD edge instead of splitting it.
+pub const COPLANAR_TOLERANCE: f64 = 1e-10;
 
 /// Options of [`construct`].
 #[derive(Clone, Debug, PartialEq)]
@@ -257,7 +262,7 @@ impl Default for ConstructOptions {
             max_insertions: None,
             max_hausdorff_rel: 5e-4,
             flip_coplanar: true,
-            coplanar_tolerance: 1e-10,
+            coplanar_tolerance: COPLANAR_TOLERANCE,
             check_invariants: cfg!(debug_assertions),
             measure_hausdorff: true,
             always_shells: false,

@@ -60,9 +60,16 @@
 //!   type-I vertex whose removal is refused, or any type-I vertex once the count is at the target,
 //!   gets insertions. Removing a vertex with NLD spokes destroys them, so the removals convert the
 //!   mesh as they simplify it (the paper: "this operation can still work on `v_i` as long as the
-//!   edges of `D(v_i)` are locally Delaunay").
+//!   edges of `D(v_i)` are locally Delaunay"). An NLD link edge between coplanar triangles is
+//!   flipped instead of split, as in the construction ([`crate::delaunay`], "coplanar flips"):
+//!   the surface does not move, and on the flat faces of raw CAD tessellations splits alone
+//!   cascade (a 20k-face `cad-box-with-hole` to 50% ran out of queue pops with 15 646
+//!   insertions and 128 NLD edges left; with the flips: 8 insertions, 3 298 flips, 0 NLD).
 //! - **Stopping (Algorithm 2 "until the number of vertices matches").** The loop ends when the
-//!   mesh has exactly the target count and no NLD edge. Every loop is bounded: a refused vertex
+//!   mesh has exactly the target count and no NLD edge. At the target, the loop goes to the
+//!   apexes of the tracked NLD edges directly (smallest vertex pair first) instead of popping
+//!   the queue, which would defer every type-II vertex on its way to the next type-I one (on
+//!   the CAD box above: 1 066 828 pops for 5 008 removals, then 9 704). Every loop is bounded: a refused vertex
 //!   is retried only after an edit touches its neighbourhood, insertions have a budget of
 //!   `4 #V + 16 #NLD + 64`, and the queue pops have a budget of 40 times the number of
 //!   operations possible. When the target cannot be reached -- every remaining vertex locked or

@@ -45,6 +45,9 @@ pub struct SimplifyReport {
     pub collapses: usize,
     /// Vertices inserted on NLD edges (improved vertex inserting).
     pub insertions: usize,
+    /// NLD edges between coplanar triangles flipped instead of split (the construction's
+    /// coplanar flip; the surface does not move).
+    pub flips: usize,
     /// Queue pops.
     pub steps: usize,
     /// Vertex evaluations that refused removal because no Delaunay patch passed the 3D checks

@@ -10,7 +10,9 @@ use super::predicates::{has_angle_below, is_nld_quad, succ};
 use super::queue::VertexQueue;
 use super::report::{Progress, SimplifyReport, TraceRow};
 use super::{SimplifyError, SimplifyOptions};
-use crate::delaunay::{insert_on_edge, InsertOutcome, InsertParams};
+use crate::delaunay::{
+    insert_on_edge, is_coplanar, InsertOutcome, InsertParams, Quad, COPLANAR_TOLERANCE,
+};
 use crate::geom::{doubled_area_vector, triangle_angles, DVec3};
 use crate::mesh::{EdgeId, HalfedgeId, Mesh, VertexId};
 use glam::DVec2;
@@ -787,6 +789,7 @@ struct Worker<'m> {
     beyond_buf: Vec<VertexId>,
     collapses: usize,
     insertions: usize,
+    flips: usize,
     refused_patch: usize,
     refused_hausdorff: usize,
     locked: usize,
@@ -1024,7 +1027,73 @@ impl Worker<'_> {
         Ok(true)
     }
 
-    /// Improved vertex inserting on every NLD edge of `D(v)`. Returns how many were made.
+    /// Flips the NLD edge of `h` when its two triangles are coplanar (the construction's first
+    /// deviation, [`crate::delaunay`]): the surface does not move and no vertex is added. On
+    /// the flat faces of CAD meshes, splits alone cascade: a 20k-face `cad-box-with-hole`
+    /// simplified to 50% spent its whole step budget inserting and removing (15 646
+    /// insertions) and ended with 128 NLD edges. Returns whether it flipped.
+    fn flip_if_coplanar(&mut self, h: HalfedgeId, step: usize) -> Result<bool, SimplifyError> {
+        let (a, b) = (self.mesh.tail(h), self.mesh.head(h));
+        let (Some(k), Some(g)) = (
+            self.mesh.opposite_vertex(h),
+            self.mesh.opposite_vertex(h.twin()),
+        ) else {
+            return Ok(false);
+        };
+        let quad = Quad {
+            i: self.mesh.position(a),
+            j: self.mesh.position(b),
+            k: self.mesh.position(k),
+            g: self.mesh.position(g),
+        };
+        let feature = self
+            .features
+            .as_ref()
+            .is_some_and(|f| f.contains(&pair(a, b)));
+        if feature || !is_coplanar(&quad, COPLANAR_TOLERANCE) || self.mesh.flip(h.edge()).is_err() {
+            return Ok(false);
+        }
+        self.validate(step)?;
+        self.flips += 1;
+        self.nld.remove(&pair(a, b));
+        // The flip keeps the edge and both face ids; the surface is unchanged, so each new
+        // face carries the larger of the two old error estimates.
+        if self.h_abs.is_finite() {
+            let faces = [self.mesh.face(h), self.mesh.face(h.twin())];
+            let err = faces
+                .iter()
+                .flatten()
+                .map(|f| self.face_err.get(f.index()).copied().unwrap_or(0.0))
+                .fold(0.0, f64::max);
+            for f in faces.into_iter().flatten() {
+                if let Some(x) = self.face_err.get_mut(f.index()) {
+                    *x = err;
+                }
+            }
+        }
+        for (x, y) in [(k, g), (a, k), (k, b), (b, g), (g, a)] {
+            if let Some(hx) = self.mesh.find_halfedge(x, y) {
+                if edge_is_nld(self.mesh, hx.edge()) {
+                    self.nld.insert(pair(x, y));
+                } else {
+                    self.nld.remove(&pair(x, y));
+                }
+            }
+        }
+        let mut changed: Vec<VertexId> = vec![a, b, k, g];
+        for u in [a, b, k, g] {
+            for w in self.mesh.one_ring(u).collect::<Vec<_>>() {
+                if !changed.contains(&w) {
+                    changed.push(w);
+                }
+            }
+        }
+        self.touch(&changed);
+        Ok(true)
+    }
+
+    /// Improved vertex inserting on every NLD edge of `D(v)` (an edge between coplanar
+    /// triangles is flipped instead). Returns how many edits were made.
     fn insert_around(&mut self, v: VertexId, step: usize) -> Result<usize, SimplifyError> {
         let link: Vec<(VertexId, VertexId)> = self
             .mesh
@@ -1040,6 +1109,10 @@ impl Worker<'_> {
             };
             let e = h.edge();
             if !edge_is_nld(self.mesh, e) {
+                continue;
+            }
+            if self.flip_if_coplanar(h, step)? {
+                made += 1;
                 continue;
             }
             let err = if self.h_abs.is_finite() {
@@ -1209,6 +1282,7 @@ pub(super) fn run(
         beyond_buf: Vec::new(),
         collapses: 0,
         insertions: 0,
+        flips: 0,
         refused_patch: 0,
         refused_hausdorff: 0,
         locked: 0,
@@ -1262,6 +1336,27 @@ pub(super) fn run(
     }];
     let mut step = 0usize;
     let mut recounts = 0;
+    let mut end_game_tried: HashSet<(u32, u32)> = HashSet::default();
+    let trace_every = opts.trace_every;
+    let trace_row = |trace: &mut Vec<TraceRow>,
+                     step: usize,
+                     w: &Worker<'_>,
+                     progress: &mut dyn FnMut(Progress)| {
+        if trace_every > 0 && step % trace_every == 0 {
+            let row = TraceRow {
+                step,
+                vertices: w.mesh.n_vertices(),
+                nld_edges: w.nld.len(),
+            };
+            trace.push(row);
+            progress(Progress {
+                step,
+                vertices: row.vertices,
+                target,
+                nld_edges: row.nld_edges,
+            });
+        }
+    };
     let stopped_short: Option<String> = loop {
         let n = w.mesh.n_vertices();
         if n <= target && !w.nld.is_empty() {
@@ -1319,6 +1414,46 @@ pub(super) fn run(
                 "insertion budget of {max_insertions} exhausted with {} NLD edges left",
                 w.nld.len()
             ));
+        }
+        if n <= target && !w.nld.is_empty() {
+            // At the target only NLD edges keep the loop going. Popping would walk the whole
+            // queue (deferring every type-II vertex) to reach the next type-I one: go to an
+            // apex of a tracked NLD edge directly, the smallest pair first (deterministic).
+            // A pair whose apexes make no edit is skipped until some edit succeeds.
+            let next = w
+                .nld
+                .set
+                .iter()
+                .filter(|p| !end_game_tried.contains(*p))
+                .min()
+                .copied();
+            if let Some((a, b)) = next {
+                step += 1;
+                let before = w.mesh.n_vertices();
+                let mut made = 0;
+                if let Some(h) = w.mesh.find_halfedge(VertexId(a), VertexId(b)) {
+                    for apex in [w.mesh.opposite_vertex(h), w.mesh.opposite_vertex(h.twin())]
+                        .into_iter()
+                        .flatten()
+                    {
+                        if w.nld.contains(&(a, b)) {
+                            made += w.insert_around(apex, step)?;
+                        }
+                    }
+                }
+                if made == 0 {
+                    end_game_tried.insert((a, b));
+                } else {
+                    end_game_tried.clear();
+                }
+                if before <= target && w.mesh.n_vertices() > target {
+                    for u in std::mem::take(&mut w.deferred) {
+                        w.requeue(u);
+                    }
+                }
+                trace_row(&mut trace, step, &w, progress);
+                continue;
+            }
         }
         let Some((vi, _)) = w.queue.pop() else {
             if !w.nld.is_empty() && recounts < 3 {
@@ -1378,20 +1513,7 @@ pub(super) fn run(
             // At the target with NLD edges elsewhere: wait for an insertion to make room.
             w.deferred.push(v);
         }
-        if opts.trace_every > 0 && step % opts.trace_every == 0 {
-            let row = TraceRow {
-                step,
-                vertices: w.mesh.n_vertices(),
-                nld_edges: w.nld.len(),
-            };
-            trace.push(row);
-            progress(Progress {
-                step,
-                vertices: row.vertices,
-                target,
-                nld_edges: row.nld_edges,
-            });
-        }
+        trace_row(&mut trace, step, &w, progress);
     };
     let mut relax = super::relax::RelaxOutcome::default();
     if opts.relax_angles {
@@ -1474,6 +1596,7 @@ pub(super) fn run(
         stopped_short,
         collapses: w.collapses,
         insertions: w.insertions,
+        flips: w.flips,
         steps: step,
         refused_patch: w.refused_patch,
         refused_hausdorff: w.refused_hausdorff,
