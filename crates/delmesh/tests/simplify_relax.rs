@@ -1,7 +1,8 @@
 //! Tangential relaxation (`SimplifyOptions::relax_angles`, `simplify/relax.rs`): on a generated
 //! mesh and on a shared mesh it raises the smallest angle, keeps the vertex count, the mesh
 //! valid and Delaunay, and the Hausdorff distance within a quarter (generated) or a tenth
-//! (shared) of the run without it; with a shape bound the bound holds.
+//! (shared) of the run without it; with a shape bound the bound holds; and with a bound the
+//! run cannot meet, the relaxation is undone bit for bit (`relax_reverted`).
 
 mod simplify_fixtures;
 use delmesh::generate::{generate, GenerateOptions, Kind};
@@ -105,4 +106,48 @@ fn relaxation_raises_the_smallest_angle_of_bunny_at_20_percent() {
         return;
     }
     compare("bunny", &read_shared(&path), 0.2, 1.1);
+}
+
+/// The undo path (`relax_reverted`): with a bound the run cannot meet, the exact distance at
+/// the end is above it even after the fit is undone, so the relaxation is undone too, and the
+/// output is bit-identical to the run with neither the relaxation nor the fit. On this torus
+/// the bound is already broken before any removal: making the perturbed input Delaunay moves
+/// its surface (Hausdorff about 0.0015 of the diagonal), which no relaxation is asked to repair.
+#[test]
+fn a_broken_bound_undoes_the_relaxation_bit_for_bit() {
+    let input = generate(
+        Kind::PerturbedTorus,
+        &GenerateOptions {
+            faces: 2000,
+            ..Default::default()
+        },
+    );
+    let h = 0.001;
+    let (mesh, r) = run(&input, 0.5, true, Some(h));
+    assert!(r.relax_reverted && r.fit_reverted, "{r:?}");
+    assert_eq!(r.relax_moved, 0, "undone: nothing counts as moved");
+    // (`relax_reverted` is only set when the pass had moved vertices; here they do not raise
+    // the smallest angle, which sits on a triangle the pass cannot reach.)
+    assert!(r.hausdorff_rel > h, "the bound must be out of reach: {r:?}");
+    // Undone: the smallest angle is the removals' one again.
+    assert_eq!(r.min_angle_after_deg, r.relax_min_angle_before_deg);
+    let mut plain = build(&input);
+    let opts = SimplifyOptions {
+        target: Target::Ratio(0.5),
+        relax_angles: false,
+        fit_vertices: false,
+        max_hausdorff_rel: Some(h),
+        trace_every: 0,
+        ..Default::default()
+    };
+    let r0 = simplify(&mut plain, &opts).expect("simplify");
+    let (a, b) = (mesh.to_indexed(), plain.to_indexed());
+    assert_eq!(a.triangles, b.triangles);
+    let bits = |m: &IndexedMesh| -> Vec<[u64; 3]> {
+        m.positions.iter().map(|p| p.map(f64::to_bits)).collect()
+    };
+    assert_eq!(bits(&a), bits(&b), "positions differ after the undo");
+    assert_eq!(r.hausdorff_rel, r0.hausdorff_rel);
+    mesh.validate().expect("valid");
+    assert_eq!(nld(&mesh), 0);
 }
