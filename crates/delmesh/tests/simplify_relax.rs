@@ -111,8 +111,8 @@ fn relaxation_raises_the_smallest_angle_of_bunny_at_20_percent() {
 /// The undo path (`relax_reverted`): with a bound the run cannot meet, the exact distance at
 /// the end is above it even after the fit is undone, so the relaxation is undone too, and the
 /// output is bit-identical to the run with neither the relaxation nor the fit. On this torus
-/// the bound is already broken before any removal: making the perturbed input Delaunay moves
-/// its surface (Hausdorff about 0.0015 of the diagonal), which no relaxation is asked to repair.
+/// the run stops short (the bound refuses every remaining removal) and its removals and
+/// insertions alone already end about 0.0015 of the diagonal from the input.
 #[test]
 fn a_broken_bound_undoes_the_relaxation_bit_for_bit() {
     let input = generate(
