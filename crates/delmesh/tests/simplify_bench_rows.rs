@@ -3,7 +3,8 @@
 //! Prints one `ROW {json}` line per (mesh, ratio) with the simplification report; set
 //! `DELMESH_BENCH_MESHES=a.off,b.obj` to choose the meshes, `DELMESH_BENCH_OUT=dir` to write
 //! the outputs as OFF for the external comparison, `DELMESH_BENCH_NO_FIT=1` to run without the
-//! vertex fitting (`fit_vertices = false`), `DELMESH_BENCH_MIN_ANGLE=deg` to set the triangle
+//! vertex fitting (`fit_vertices = false`), `DELMESH_BENCH_NO_EXCHANGE=1` to run without the vertex
+//! exchange (`exchange_vertices = false`), `DELMESH_BENCH_MIN_ANGLE=deg` to set the triangle
 //! quality floor (`min_angle_deg`; 0 turns it off).
 
 mod simplify_fixtures;
@@ -28,6 +29,7 @@ fn bench_rows() {
         .and_then(|s| s.parse::<f64>().ok());
     let out_dir = std::env::var("DELMESH_BENCH_OUT").ok();
     let fit_vertices = std::env::var("DELMESH_BENCH_NO_FIT").is_err();
+    let exchange_vertices = std::env::var("DELMESH_BENCH_NO_EXCHANGE").is_err();
     let min_angle_deg = std::env::var("DELMESH_BENCH_MIN_ANGLE")
         .ok()
         .and_then(|s| s.parse::<f64>().ok())
@@ -46,6 +48,7 @@ fn bench_rows() {
                 feature_angle_deg: feature,
                 trace_every: 0,
                 fit_vertices,
+                exchange_vertices,
                 min_angle_deg,
                 ..Default::default()
             };

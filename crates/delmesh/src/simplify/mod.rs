@@ -119,6 +119,7 @@
 
 pub mod bound;
 pub mod cost;
+mod exchange;
 pub mod fit;
 pub mod layout;
 mod moved;
@@ -207,6 +208,13 @@ pub struct SimplifyOptions {
     /// input surface, the mesh Delaunay and proper, and raises its star's smallest angle;
     /// boundary vertices and vertices on feature edges never move.
     pub relax_angles: bool,
+    /// After the removals, before the relaxation, move vertices to where the output is
+    /// farthest from the input (default `true`; see the module docs, "Vertex exchange"): each
+    /// exchange inserts a vertex on the input at such a place and removes the cheapest
+    /// removable vertex elsewhere, so the count stays the target and the mesh stays Delaunay;
+    /// a round of exchanges is kept only when it lowers the measured largest distance. Not in
+    /// the paper.
+    pub exchange_vertices: bool,
 }
 
 impl Default for SimplifyOptions {
@@ -222,6 +230,7 @@ impl Default for SimplifyOptions {
             fit_vertices: true,
             min_angle_deg: 10.0,
             relax_angles: true,
+            exchange_vertices: true,
         }
     }
 }

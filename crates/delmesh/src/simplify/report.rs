@@ -71,6 +71,12 @@ pub struct SimplifyReport {
     /// Wall time of the simplification itself, in milliseconds, relaxation and vertex fitting
     /// included.
     pub time_ms: f64,
+    /// Vertex exchanges kept ([`super::SimplifyOptions::exchange_vertices`]): each inserted a
+    /// vertex where the output was farthest from the input and removed the cheapest removable
+    /// vertex elsewhere; 0 without it or when no round lowered the distance.
+    pub exchanges: usize,
+    /// Wall time of the exchange step, in milliseconds (part of `time_ms`).
+    pub exchange_ms: f64,
     /// Vertices moved off their input position by the vertex fitting
     /// ([`super::SimplifyOptions::fit_vertices`]); 0 without it or when it was undone.
     pub fit_moved: usize,

@@ -34,13 +34,13 @@ const MAX_PATCH_VALENCE: usize = 48;
 
 /// Sorted vertex pair: an edge's name that survives edits that renumber edge ids.
 #[inline]
-fn pair(a: VertexId, b: VertexId) -> (u32, u32) {
+pub(super) fn pair(a: VertexId, b: VertexId) -> (u32, u32) {
     (a.0.min(b.0), a.0.max(b.0))
 }
 
 /// Whether interior edge `e` is NLD (boundary edges are Delaunay by definition).
 #[inline]
-fn edge_is_nld(mesh: &Mesh, e: EdgeId) -> bool {
+pub(super) fn edge_is_nld(mesh: &Mesh, e: EdgeId) -> bool {
     let [k, g] = mesh.opposite_vertices(e);
     let (Some(k), Some(g)) = (k, g) else {
         return false;
@@ -72,8 +72,8 @@ fn nld_pairs(mesh: &Mesh) -> Vec<(u32, u32)> {
 /// The counts let [`NldSet::contains`] answer "no" without hashing when either end has no
 /// tracked pair: on a 1M-face mesh with 80k NLD edges, the hash probes of the star's NLD count
 /// (two per ring vertex and evaluation, at random addresses) were a fifth of `evaluate`.
-#[derive(Default)]
-struct NldSet {
+#[derive(Clone, Default)]
+pub(super) struct NldSet {
     set: HashSet<(u32, u32)>,
     at: Vec<u32>,
 }
@@ -751,14 +751,14 @@ fn check_flipped_patch_3d(
 }
 
 /// The state of one run.
-struct Worker<'m> {
-    mesh: &'m mut Mesh,
-    features: Option<HashSet<(u32, u32)>>,
-    face_err: Vec<f64>,
-    h_abs: f64,
+pub(super) struct Worker<'m> {
+    pub(super) mesh: &'m mut Mesh,
+    pub(super) features: Option<HashSet<(u32, u32)>>,
+    pub(super) face_err: Vec<f64>,
+    pub(super) h_abs: f64,
     lock_boundary: bool,
-    crease_cos: f64,
-    angle_floor: f64,
+    pub(super) crease_cos: f64,
+    pub(super) angle_floor: f64,
     tan_angle_floor: f64,
     check_invariants: bool,
     lazy_rekey: bool,
@@ -766,17 +766,17 @@ struct Worker<'m> {
     delta: f64,
     /// The largest surface move of one narrow-triangle collapse.
     max_deviation: f64,
-    queue: VertexQueue,
+    pub(super) queue: VertexQueue,
     /// Vertices refused or deferred: re-evaluated when their neighbourhood changes.
     parked: Vec<bool>,
     /// How many entries of `parked` are set: [`Worker::touch`] skips its walk beyond the
     /// changed region when none is (most of a run on a smooth mesh).
     n_parked: usize,
     /// Queued vertices whose star changed since their key (`SimplifyOptions::lazy_rekey`).
-    dirty: Vec<bool>,
+    pub(super) dirty: Vec<bool>,
     /// Type-II vertices popped while the count was at the target but NLD edges remained.
     deferred: Vec<VertexId>,
-    nld: NldSet,
+    pub(super) nld: NldSet,
     /// The last cost evaluation of each vertex, reused at pop ([`CachedPatch`]).
     cache: Vec<CachedPatch>,
     scratch: Scratch,
@@ -785,10 +785,10 @@ struct Worker<'m> {
     ring_buf: Vec<VertexId>,
     /// Reused buffer of [`Worker::touch`].
     beyond_buf: Vec<VertexId>,
-    collapses: usize,
+    pub(super) collapses: usize,
     insertions: usize,
-    refused_patch: usize,
-    refused_hausdorff: usize,
+    pub(super) refused_patch: usize,
+    pub(super) refused_hausdorff: usize,
     locked: usize,
     failed_insertions: usize,
 }
@@ -815,7 +815,7 @@ impl Worker<'_> {
         }
     }
 
-    fn park(&mut self, v: VertexId) {
+    pub(super) fn park(&mut self, v: VertexId) {
         let i = v.index();
         if i >= self.parked.len() {
             self.parked.resize(i + 1, false);
@@ -840,7 +840,7 @@ impl Worker<'_> {
     }
 
     /// Evaluates `v` and queues it (type I, or collapsible), or parks it (refused).
-    fn requeue(&mut self, v: VertexId) {
+    pub(super) fn requeue(&mut self, v: VertexId) {
         if let Some(d) = self.dirty.get_mut(v.index()) {
             *d = false;
         }
@@ -872,7 +872,7 @@ impl Worker<'_> {
 
     /// Re-evaluates the ring of a changed region, and un-parks the vertices one face beyond it
     /// (their patch checks look across the region's boundary).
-    fn touch(&mut self, changed: &[VertexId]) {
+    pub(super) fn touch(&mut self, changed: &[VertexId]) {
         for &u in changed {
             if self.lazy_rekey && self.mesh.is_live_vertex(u) && self.queue.contains(u.0) {
                 // Keep the old key; re-keyed at the top (`SimplifyOptions::lazy_rekey`).
@@ -945,7 +945,7 @@ impl Worker<'_> {
             .count()
     }
 
-    fn validate(&self, step: usize) -> Result<(), SimplifyError> {
+    pub(super) fn validate(&self, step: usize) -> Result<(), SimplifyError> {
         if self.check_invariants {
             self.mesh
                 .validate()
@@ -954,8 +954,24 @@ impl Worker<'_> {
         Ok(())
     }
 
+    /// The patch [`Worker::try_collapse`] would fill `v`'s hole with, in `out`, if `v` is
+    /// removable now; the mesh is not changed. Whether it is.
+    pub(super) fn removal_patch(&mut self, v: VertexId, out: &mut Vec<[VertexId; 3]>) -> bool {
+        let mut s = std::mem::take(&mut self.scratch);
+        let cached = self.cache.get(v.index()).copied().unwrap_or(NO_CACHE);
+        let eval = evaluate_cached(&self.ctx(), self.mesh, v, &mut s, &cached)
+            .unwrap_or_else(|| evaluate(&self.ctx(), self.mesh, v, &mut s, true));
+        out.clear();
+        let ok = matches!(eval, Eval::Collapsible { .. });
+        if ok {
+            out.extend(s.tris.iter().map(|t| t.map(|i| s.ring[i as usize])));
+        }
+        self.scratch = s;
+        ok
+    }
+
     /// Removes `v` if it is (still) collapsible. Returns whether it was removed.
-    fn try_collapse(&mut self, v: VertexId, step: usize) -> Result<bool, SimplifyError> {
+    pub(super) fn try_collapse(&mut self, v: VertexId, step: usize) -> Result<bool, SimplifyError> {
         let mut s = std::mem::take(&mut self.scratch);
         let cached = self.cache.get(v.index()).copied().unwrap_or(NO_CACHE);
         let eval = evaluate_cached(&self.ctx(), self.mesh, v, &mut s, &cached)
@@ -1413,6 +1429,11 @@ pub(super) fn run(
         };
         fit = super::fit::fit(w.mesh, &input, &params);
     }
+    let mut exchange = super::exchange::ExchangeOutcome::default();
+    if opts.exchange_vertices && stopped_short.is_none() {
+        exchange =
+            super::exchange::exchange(&mut w, &input, opts.max_hausdorff_rel.is_some(), step)?;
+    }
     let time_ms = t0.elapsed().as_secs_f64() * 1e3;
     let t1 = Instant::now();
     let nld_after = nld_pairs(w.mesh).len();
@@ -1440,6 +1461,19 @@ pub(super) fn run(
     let output = w.mesh.to_indexed();
     let mut cmp =
         crate::metrics::compare(&output, &input, &crate::metrics::CompareOptions::default());
+    if let (Some(start), Some(h)) = (exchange.start.take(), opts.max_hausdorff_rel) {
+        if cmp.hausdorff_rel > h {
+            // Above the bound with the exchanges: undo them first (super::exchange).
+            *w.mesh = start;
+            exchange.exchanges = 0;
+            let output = w.mesh.to_indexed();
+            cmp = crate::metrics::compare(
+                &output,
+                &input,
+                &crate::metrics::CompareOptions::default(),
+            );
+        }
+    }
     if fit.moved > 0
         && opts
             .max_hausdorff_rel
@@ -1486,6 +1520,8 @@ pub(super) fn run(
         hausdorff_rel,
         time_ms,
         measure_ms: t1.elapsed().as_secs_f64() * 1e3,
+        exchanges: exchange.exchanges,
+        exchange_ms: exchange.ms,
         fit_moved: fit.moved,
         fit_ms: fit.ms,
         fit_reverted: fit.reverted,

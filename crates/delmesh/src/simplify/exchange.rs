@@ -1,0 +1,742 @@
+//! Vertex exchange (not in the paper; issue 4): after the removals, move vertices from where the
+//! output is closest to the input to where it is farthest, keeping the vertex count.
+//!
+//! Algorithm 2 stops at the target count; its greedy order decides where the last removals cut
+//! across the input. On `bumpy.off` at 50% the symmetric Hausdorff distance sits at the tip of
+//! a bump whose nearest output vertex is 1.8% of the diagonal away: both directions of the
+//! distance are equal there (0.278% input to output, 0.263% output to input, measured on dense
+//! samples of both surfaces), i.e. a removal cut the tip off and the vertex fit split the error
+//! on both sides. No move of the existing vertices brings the tip back; a vertex there does.
+//!
+//! ```text
+//! M, spots <- the largest distances between input and output (input vertices to the output,
+//!             output face centroids to the input), spots within SPOT_FRACTION of the largest
+//! repeat at most MAX_ROUNDS times:
+//!     snapshot the mesh
+//!     for each spot (at most MAX_SPOTS, one per neighbourhood):
+//!         split the output edge nearest the spot, put the new vertex on the spot (an input
+//!         point), restore the Delaunay property by Lawson flips around it
+//!         remove the cheapest removable vertex of the queue away from every spot
+//!         (an ordinary removal: Delaunay patch, 3D checks, quality floor, shape bound)
+//!         any check failing: the insertion is undone (flips back, the vertex removed)
+//!     M' <- measure again; if M' >= M (1 - MIN_GAIN): restore the snapshot and stop
+//! ```
+//!
+//! Each exchange keeps the vertex count (one insertion, one removal), the Delaunay property
+//! (every edge of every changed face is tested at `pi + 1e-9`), the boundary and the feature
+//! lines (no boundary or feature edge is split or flipped), and the topology (a split, flips
+//! and a checked removal). The insertion keeps the triangle quality floor: every new face's
+//! smallest angle is at least [`super::SimplifyOptions::min_angle_deg`]. Work is bounded by
+//! `MAX_ROUNDS` measurements and `MAX_ROUNDS * MAX_SPOTS` exchanges of bounded flips and
+//! queue pops each.
+//!
+//! # Performance
+//! A measurement builds a [`SurfaceDistance`] of the output (`O(m log m)`) and runs one exact
+//! closest-point query per input vertex and per output face, in parallel; a round also clones
+//! the mesh once (the snapshot). The edits are `O(1)` each.
+
+use super::bound::point_triangle_distance;
+use super::worker::{edge_is_nld, pair, Worker};
+use super::SimplifyError;
+use crate::geom::{doubled_area_vector, triangle_angles, v3, DVec3};
+use crate::mesh::{EdgeId, FaceId, Mesh, VertexId};
+use crate::metrics::SurfaceDistance;
+use crate::IndexedMesh;
+use rayon::prelude::*;
+use rustc_hash::FxHashSet as HashSet;
+use std::time::Instant;
+
+/// The most measure-and-exchange rounds.
+pub const MAX_ROUNDS: usize = 8;
+/// The most exchanges in one round.
+pub const MAX_SPOTS: usize = 16;
+/// Spots within this fraction of the largest distance are exchanged in the same round (a round
+/// must lower every spot at the largest distance to lower the maximum: on `bumpy.off` three
+/// symmetric bump tips share it).
+pub const SPOT_FRACTION: f64 = 0.9;
+/// New faces (of an insertion or of a removal) must stay within this fraction of the largest
+/// distance measured at the start of the round.
+pub const LEVEL_FRACTION: f64 = 0.97;
+/// A round is kept only when it lowers the measured maximum by at least this fraction.
+pub const MIN_GAIN: f64 = 1e-3;
+/// Lawson flips allowed per insertion.
+const MAX_FLIPS: usize = 64;
+/// Queue pops allowed per removal.
+const MAX_POPS: usize = 64;
+
+/// What the exchange step did.
+#[derive(Clone, Debug, Default)]
+pub(super) struct ExchangeOutcome {
+    /// Exchanges kept (each one insertion and one removal).
+    pub exchanges: usize,
+    /// Rounds measured.
+    pub rounds: usize,
+    /// The measured largest distance before and after, in mesh units.
+    pub before: f64,
+    pub after: f64,
+    /// Time of the step.
+    pub ms: f64,
+    /// The mesh before the step, when asked for and changed: the caller's fall-back when the
+    /// exact measurement breaks the shape bound.
+    pub start: Option<Mesh>,
+}
+
+/// A place where the output is far from the input.
+#[derive(Clone, Copy, Debug)]
+struct Spot {
+    /// The distance measured there.
+    d: f64,
+    /// The point of the input surface to put a vertex on.
+    target: DVec3,
+    /// The output face nearest to it, by its vertices (face ids do not survive edits).
+    face: [VertexId; 3],
+}
+
+/// One measurement of the output against the input.
+struct Measured {
+    /// The largest distance found.
+    max: f64,
+    /// Every distance measured (input vertices, then output faces' largest sample).
+    all: Vec<f64>,
+    /// The spots above that level, farthest first, one per output face.
+    spots: Vec<Spot>,
+    /// The input vertices nearest to each output face (by face index), as ranges of `near`.
+    near_start: Vec<u32>,
+    near: Vec<u32>,
+}
+
+impl Measured {
+    /// The sum of the distances' excess over `SPOT_FRACTION` times `reference`.
+    fn excess(&self, reference: f64) -> f64 {
+        let floor = SPOT_FRACTION * reference;
+        self.all.iter().map(|d| (d - floor).max(0.0)).sum()
+    }
+
+    /// The input vertices that were nearest to face `f` when measured (none for a newer face).
+    fn near(&self, f: FaceId) -> &[u32] {
+        let i = f.index();
+        if i + 1 >= self.near_start.len() {
+            return &[];
+        }
+        &self.near[self.near_start[i] as usize..self.near_start[i + 1] as usize]
+    }
+}
+
+/// Measures the output against the input: input vertices to the output, output face centroids
+/// to the input; spots within `SPOT_FRACTION` of the largest distance.
+fn measure(mesh: &Mesh, input: &IndexedMesh, input_dist: &SurfaceDistance) -> Measured {
+    let out = mesh.to_indexed();
+    let face_ids: Vec<FaceId> = mesh.faces().collect();
+    let faces: Vec<[VertexId; 3]> = face_ids.iter().map(|&f| mesh.face_vertices(f)).collect();
+    let dist = SurfaceDistance::new(&out);
+    let to_out: Vec<(f64, usize, u32)> = input
+        .positions
+        .par_iter()
+        .enumerate()
+        .filter_map(|(i, &p)| dist.closest_point(v3(p)).map(|(_, d, t)| (d, i, t)))
+        .collect();
+    let to_in: Vec<(f64, DVec3, usize)> = out
+        .triangles
+        .par_iter()
+        .enumerate()
+        .filter_map(|(t, tri)| {
+            // The centroid, the edge midpoints and the corners: a corner is where the fit's
+            // offsets are largest, a midpoint where a long edge cuts across.
+            let p = tri.map(|i| v3(out.positions[i as usize]));
+            let c = (p[0] + p[1] + p[2]) / 3.0;
+            let samples = [
+                c,
+                (p[0] + p[1]) * 0.5,
+                (p[1] + p[2]) * 0.5,
+                (p[2] + p[0]) * 0.5,
+                p[0],
+                p[1],
+                p[2],
+            ];
+            samples
+                .iter()
+                .filter_map(|&x| input_dist.closest_point(x).map(|(q, d, _)| (d, q, t)))
+                .max_by(|a, b| a.0.total_cmp(&b.0))
+        })
+        .collect();
+    let max = to_out
+        .iter()
+        .map(|x| x.0)
+        .chain(to_in.iter().map(|x| x.0))
+        .fold(0.0, f64::max);
+    let mut near_start = vec![0u32; mesh.face_capacity() + 1];
+    for &(_, _, t) in &to_out {
+        near_start[face_ids[t as usize].index() + 1] += 1;
+    }
+    for i in 1..near_start.len() {
+        near_start[i] += near_start[i - 1];
+    }
+    let mut fill = near_start.clone();
+    let mut near = vec![0u32; to_out.len()];
+    for &(_, i, t) in &to_out {
+        let slot = &mut fill[face_ids[t as usize].index()];
+        near[*slot as usize] = i as u32;
+        *slot += 1;
+    }
+    let floor = SPOT_FRACTION * max;
+    let all = to_out
+        .iter()
+        .map(|x| x.0)
+        .chain(to_in.iter().map(|x| x.0))
+        .collect();
+    let mut spots: Vec<Spot> = to_out
+        .iter()
+        .filter(|x| x.0 >= floor && x.0 > 0.0)
+        .map(|&(d, i, t)| Spot {
+            d,
+            target: v3(input.positions[i]),
+            face: faces[t as usize],
+        })
+        .chain(
+            to_in
+                .iter()
+                .filter(|x| x.0 >= floor && x.0 > 0.0)
+                .map(|&(d, q, t)| Spot {
+                    d,
+                    target: q,
+                    face: faces[t],
+                }),
+        )
+        .collect();
+    spots.sort_by(|a, b| b.d.total_cmp(&a.d));
+    // One spot per output face: the farthest; the others are its neighbours on the input,
+    // brought closer by the same vertex.
+    let mut claimed: HashSet<[u32; 3]> = HashSet::default();
+    spots.retain(|s| claimed.insert(s.face.map(|v| v.0)));
+    spots.truncate(MAX_SPOTS);
+    Measured {
+        max,
+        all,
+        spots,
+        near_start,
+        near,
+    }
+}
+
+/// Unit normal of a face (zero when degenerate).
+fn face_normal(mesh: &Mesh, f: FaceId) -> DVec3 {
+    let [a, b, c] = mesh.face_positions(f);
+    doubled_area_vector(a, b, c).normalize_or_zero()
+}
+
+/// The smallest angle of triangle (a, b, c), radians.
+fn min_angle(a: DVec3, b: DVec3, c: DVec3) -> f64 {
+    triangle_angles(a, b, c)
+        .into_iter()
+        .fold(f64::MAX, f64::min)
+}
+
+/// The distance check of the faces an insertion makes.
+struct Probe<'a> {
+    input: &'a SurfaceDistance,
+    input_mesh: &'a IndexedMesh,
+    /// The measurement of the round's start: which input vertices lie near which face.
+    measured: &'a Measured,
+    /// The largest distance a new face may have to the input.
+    level: f64,
+}
+
+impl Probe<'_> {
+    /// Whether a sample of triangle `t` (centroid, edge midpoints, the points halfway between
+    /// them and the corners) is farther than `level` from the input.
+    fn exceeds(&self, t: [DVec3; 3]) -> bool {
+        let c = (t[0] + t[1] + t[2]) / 3.0;
+        let mut samples = [c; 10];
+        for i in 0..3 {
+            samples[1 + i] = (t[i] + t[(i + 1) % 3]) * 0.5;
+            samples[4 + i] = (t[i] + c) * 0.5;
+            samples[7 + i] = (samples[1 + i] + c) * 0.5;
+        }
+        samples
+            .iter()
+            .any(|&p| self.input.closest_point_within(p, self.level).is_none())
+    }
+}
+
+/// A vertex put on a spot: what is needed to check it and to undo it.
+struct Inserted {
+    s: VertexId,
+    /// The split edge's ends and apexes: the two old faces were (a, b, c) and (b, a, d).
+    a: VertexId,
+    b: VertexId,
+    c: VertexId,
+    d: VertexId,
+    /// The new diagonal of each flip, in order.
+    flips: Vec<(VertexId, VertexId)>,
+}
+
+impl Worker<'_> {
+    /// Whether `e` may be split or flipped: interior and not a feature edge.
+    fn is_free_edge(&self, e: EdgeId) -> bool {
+        let [x, y] = self.mesh.edge_vertices(e);
+        !self.mesh.is_boundary_edge(e)
+            && !self
+                .features
+                .as_ref()
+                .is_some_and(|f| f.contains(&pair(x, y)))
+    }
+
+    /// Splits the free edge of the spot's face nearest to the spot, moves the new vertex onto
+    /// the spot and restores the Delaunay property around it by Lawson flips. `None` when the
+    /// face is gone, no edge is free, or a check fails (the mesh is then as before).
+    fn insert_at(&mut self, spot: &Spot, probe: &Probe<'_>) -> Option<Inserted> {
+        // The face nearest the spot among the faces at the measured face's vertices (an
+        // earlier exchange of the round may have replaced the measured face).
+        let f = spot
+            .face
+            .iter()
+            .filter(|&&v| self.mesh.is_live_vertex(v))
+            .flat_map(|&v| self.mesh.vertex_faces(v))
+            .map(|f| {
+                (
+                    point_triangle_distance(spot.target, self.mesh.face_positions(f)),
+                    f,
+                )
+            })
+            .min_by(|p, q| p.0.total_cmp(&q.0))?
+            .1;
+        let hs = self.mesh.face_halfedges(f);
+        let seg_dist = |p: DVec3, a: DVec3, b: DVec3| {
+            let ab = b - a;
+            let t = ((p - a).dot(ab) / ab.length_squared().max(f64::MIN_POSITIVE)).clamp(0.0, 1.0);
+            ((p - (a + ab * t)).length(), t)
+        };
+        let (he, t) = hs
+            .iter()
+            .filter(|&&he| self.is_free_edge(he.edge()))
+            .map(|&he| {
+                let (a, b) = (self.mesh.tail(he), self.mesh.head(he));
+                let (dd, t) = seg_dist(spot.target, self.mesh.position(a), self.mesh.position(b));
+                (dd, he, t)
+            })
+            .min_by(|p, q| p.0.total_cmp(&q.0))
+            .map(|(_, he, t)| (he, t))?;
+        let e = he.edge();
+        let h0 = e.halfedge(0);
+        let t = if h0 == he { t } else { 1.0 - t }.clamp(0.2, 0.8);
+        let (a, b) = (self.mesh.tail(h0), self.mesh.head(h0));
+        let c = self.mesh.opposite_vertex(h0)?;
+        let d = self.mesh.opposite_vertex(h0.twin())?;
+        let (f0, f1) = (self.mesh.face(h0)?, self.mesh.face(h0.twin())?);
+        let n_ref = (face_normal(self.mesh, f0) + face_normal(self.mesh, f1)).normalize_or_zero();
+        let s = self.mesh.split_edge(e, t).ok()?;
+        self.mesh.set_position(s, spot.target);
+        let mut ins = Inserted {
+            s,
+            a,
+            b,
+            c,
+            d,
+            flips: Vec::new(),
+        };
+        // Lawson flips on the link of s and beyond, bounded.
+        let mut stack: Vec<(VertexId, VertexId)> = self
+            .mesh
+            .link(s)
+            .into_iter()
+            .map(|h| (self.mesh.tail(h), self.mesh.head(h)))
+            .collect();
+        let mut flips = 0;
+        while let Some((p, q)) = stack.pop() {
+            let Some(hpq) = self.mesh.find_halfedge(p, q) else {
+                continue;
+            };
+            let e = hpq.edge();
+            if !self.is_free_edge(e) || !edge_is_nld(self.mesh, e) {
+                continue;
+            }
+            if flips >= MAX_FLIPS || !self.flip_is_sound(e, n_ref) {
+                break;
+            }
+            let [k, g] = self.mesh.opposite_vertices(e);
+            let (Some(k), Some(g)) = (k, g) else {
+                continue;
+            };
+            if self.mesh.flip_with(e, true).is_err() {
+                break;
+            }
+            flips += 1;
+            ins.flips.push((k, g));
+            stack.extend([(p, k), (k, q), (q, g), (g, p)]);
+        }
+        if self.region_is_sound(&ins, n_ref, probe) {
+            Some(ins)
+        } else {
+            self.undo_insert(&ins);
+            None
+        }
+    }
+
+    /// Whether flipping `e` keeps its two new faces facing like the old ones and unfolded.
+    fn flip_is_sound(&self, e: EdgeId, n_ref: DVec3) -> bool {
+        let h = e.halfedge(0);
+        let (a, b) = (self.mesh.tail(h), self.mesh.head(h));
+        let [Some(c), Some(d)] = self.mesh.opposite_vertices(e) else {
+            return false;
+        };
+        let [pa, pb, pc, pd] = [a, b, c, d].map(|v| self.mesh.position(v));
+        // New faces (c, a, d) and (d, b, c).
+        let n0 = doubled_area_vector(pc, pa, pd).normalize_or_zero();
+        let n1 = doubled_area_vector(pd, pb, pc).normalize_or_zero();
+        n0.dot(n_ref) > 0.0 && n1.dot(n_ref) > 0.0 && n0.dot(n1) >= self.crease_cos
+    }
+
+    /// The checks of a finished insertion: every face at a changed vertex proper, facing like
+    /// the old faces and above the angle floor where it is new, and every edge of those faces
+    /// locally Delaunay and unfolded.
+    fn region_is_sound(&self, ins: &Inserted, n_ref: DVec3, probe: &Probe<'_>) -> bool {
+        let mesh: &Mesh = self.mesh;
+        let mut verts = vec![ins.s, ins.a, ins.b, ins.c, ins.d];
+        verts.extend(ins.flips.iter().flat_map(|&(k, g)| [k, g]));
+        for &v in &verts {
+            for f in mesh.vertex_faces(v) {
+                let [p, q, r] = mesh.face_positions(f);
+                let n = doubled_area_vector(p, q, r).normalize_or_zero();
+                let is_new = mesh.face_vertices(f).contains(&ins.s)
+                    || mesh.face_vertices(f).iter().all(|x| verts.contains(x));
+                if is_new
+                    && (mesh.is_degenerate_triangle(p, q, r)
+                        || n.dot(n_ref) <= 0.0
+                        || min_angle(p, q, r) < self.angle_floor
+                        || probe.exceeds([p, q, r]))
+                {
+                    return false;
+                }
+                for h in mesh.face_halfedges(f) {
+                    let e = h.edge();
+                    if edge_is_nld(mesh, e) {
+                        if std::env::var("DELMESH_EXCH_DEBUG").is_ok() {
+                            eprintln!("      nld left, flips {}", ins.flips.len());
+                        }
+                        return false;
+                    }
+                    if is_new {
+                        if let Some(g) = mesh.face(h.twin()) {
+                            if n.dot(face_normal(mesh, g)) < self.crease_cos {
+                                return false;
+                            }
+                        }
+                    }
+                }
+            }
+        }
+        true
+    }
+
+    /// Undoes an insertion: the flips back in reverse order, then the new vertex removed with
+    /// the two old faces as its patch.
+    fn undo_insert(&mut self, ins: &Inserted) -> bool {
+        for &(k, g) in ins.flips.iter().rev() {
+            let Some(h) = self.mesh.find_halfedge(k, g) else {
+                return false;
+            };
+            if self.mesh.flip(h.edge()).is_err() {
+                return false;
+            }
+        }
+        let patch = [[ins.a, ins.b, ins.c], [ins.b, ins.a, ins.d]];
+        self.mesh.remove_vertex(ins.s, &patch).is_ok()
+    }
+
+    /// The vertices whose stars an insertion changed, and their one-rings.
+    fn changed_around(&self, ins: &Inserted) -> Vec<VertexId> {
+        let mut changed = vec![ins.s, ins.a, ins.b, ins.c, ins.d];
+        changed.extend(ins.flips.iter().flat_map(|&(k, g)| [k, g]));
+        let core = changed.clone();
+        for v in core {
+            if self.mesh.is_live_vertex(v) {
+                for u in self.mesh.one_ring(v) {
+                    if !changed.contains(&u) {
+                        changed.push(u);
+                    }
+                }
+            }
+        }
+        changed.retain(|&v| self.mesh.is_live_vertex(v));
+        changed
+    }
+
+    /// Gives the faces around an insertion the largest error estimate of the faces they
+    /// replace (the shape bound's estimate; the insertion only brings the surface closer).
+    fn mark_faces(&mut self, ins: &Inserted, err: f64) {
+        if !self.h_abs.is_finite() {
+            return;
+        }
+        let mut verts = vec![ins.s];
+        verts.extend(ins.flips.iter().flat_map(|&(k, g)| [k, g]));
+        for v in verts {
+            let fs: Vec<FaceId> = self.mesh.vertex_faces(v).collect();
+            for f in fs {
+                if f.index() >= self.face_err.len() {
+                    self.face_err.resize(f.index() + 1, 0.0);
+                }
+                self.face_err[f.index()] = self.face_err[f.index()].max(err);
+            }
+        }
+    }
+
+    /// Whether removing `v` with `patch` keeps the surface within the probe's level: the patch
+    /// sampled against the input, and the input vertices that were nearest to `v`'s star (and
+    /// `v`'s own input position) against the patch and the faces around it.
+    fn removal_is_close(&self, v: VertexId, patch: &[[VertexId; 3]], probe: &Probe<'_>) -> bool {
+        let mesh: &Mesh = self.mesh;
+        let tris: Vec<[DVec3; 3]> = patch.iter().map(|t| t.map(|x| mesh.position(x))).collect();
+        if tris.iter().any(|&t| probe.exceeds(t)) {
+            return false;
+        }
+        let mut around: Vec<[DVec3; 3]> = tris.clone();
+        for u in mesh.one_ring(v) {
+            for f in mesh.vertex_faces(u) {
+                let fv = mesh.face_vertices(f);
+                if !fv.contains(&v) {
+                    around.push(mesh.face_positions(f));
+                }
+            }
+        }
+        let far = |p: DVec3| {
+            around
+                .iter()
+                .all(|&t| point_triangle_distance(p, t) > probe.level)
+        };
+        let own = (v.index() < probe.input_mesh.positions.len())
+            .then(|| v3(probe.input_mesh.positions[v.index()]));
+        if own.is_some_and(far) {
+            return false;
+        }
+        !mesh.vertex_faces(v).any(|f| {
+            probe
+                .measured
+                .near(f)
+                .iter()
+                .any(|&i| far(v3(probe.input_mesh.positions[i as usize])))
+        })
+    }
+
+    /// Removes the cheapest removable queued vertex outside `protected`. Whether one was.
+    fn remove_cheapest(
+        &mut self,
+        protected: &HashSet<u32>,
+        probe: &Probe<'_>,
+        step: usize,
+    ) -> Result<bool, SimplifyError> {
+        let mut skipped = Vec::new();
+        let mut patch = Vec::new();
+        let mut removed = false;
+        for _ in 0..MAX_POPS {
+            let Some((vi, _)) = self.queue.pop() else {
+                break;
+            };
+            let v = VertexId(vi);
+            if !self.mesh.is_live_vertex(v) {
+                continue;
+            }
+            if self.dirty.get(v.index()).copied().unwrap_or(false) {
+                self.requeue(v);
+                continue;
+            }
+            if protected.contains(&vi) {
+                skipped.push(v);
+                continue;
+            }
+            if !self.removal_patch(v, &mut patch) {
+                self.park(v);
+                continue;
+            }
+            if !self.removal_is_close(v, &patch, probe) {
+                skipped.push(v);
+                continue;
+            }
+            if self.try_collapse(v, step)? {
+                removed = true;
+                break;
+            }
+        }
+        if std::env::var("DELMESH_EXCH_DEBUG").is_ok() && !removed {
+            eprintln!(
+                "    queue {} skipped {} refused_h {} refused_patch {}",
+                self.queue.len(),
+                skipped.len(),
+                self.refused_hausdorff,
+                self.refused_patch
+            );
+        }
+        for v in skipped {
+            self.requeue(v);
+        }
+        Ok(removed)
+    }
+}
+
+/// Runs the exchange rounds on the worker's mesh (the removal loop must have reached its
+/// target with no NLD edge). `input_dist` measures against the input surface.
+pub(super) fn exchange(
+    w: &mut Worker<'_>,
+    input: &IndexedMesh,
+    keep_start: bool,
+    step: usize,
+) -> Result<ExchangeOutcome, SimplifyError> {
+    let t0 = Instant::now();
+    let input_dist = SurfaceDistance::new(input);
+    let mut now = measure(w.mesh, input, &input_dist);
+    let start_max = now.max;
+    let mut outcome = ExchangeOutcome {
+        before: now.max,
+        after: now.max,
+        ..Default::default()
+    };
+    let start = (
+        w.mesh.clone(),
+        w.nld.clone(),
+        w.features.clone(),
+        w.collapses,
+    );
+    for _ in 0..MAX_ROUNDS {
+        if now.spots.is_empty() {
+            break;
+        }
+        outcome.rounds += 1;
+        let snapshot = (
+            w.mesh.clone(),
+            w.nld.clone(),
+            w.features.clone(),
+            w.collapses,
+        );
+        let probe = Probe {
+            input: &input_dist,
+            input_mesh: input,
+            measured: &now,
+            level: LEVEL_FRACTION * now.max,
+        };
+        let made = exchange_round(w, &now.spots, &probe, step)?;
+        // Kept when the largest distance does not grow and the excess above the round's level
+        // shrinks: several spots may share the largest distance, and each round lowers some.
+        let next = (made > 0 && w.mesh.n_vertices() == snapshot.0.n_vertices())
+            .then(|| measure(w.mesh, input, &input_dist));
+        if std::env::var("DELMESH_EXCH_DEBUG").is_ok() {
+            for sp in now.spots.iter().take(3) {
+                eprintln!("    before {:?}", sp);
+            }
+            if let Some(m) = &next {
+                for sp in m.spots.iter().take(3) {
+                    eprintln!("    after {:?}", sp);
+                }
+            }
+            eprintln!(
+                "  round: spots {} made {made} max {} -> {:?} excess {} -> {:?}",
+                now.spots.len(),
+                now.max,
+                next.as_ref().map(|m| m.max),
+                now.excess(now.max),
+                next.as_ref().map(|m| m.excess(now.max))
+            );
+        }
+        match next {
+            Some(m)
+                if m.max <= now.max
+                    && m.excess(now.max) < now.excess(now.max) * (1.0 - MIN_GAIN) =>
+            {
+                outcome.exchanges += made;
+                now = m;
+            }
+            _ => {
+                restore(w, snapshot);
+                break;
+            }
+        }
+    }
+    if outcome.exchanges > 0 && now.max >= start_max * (1.0 - MIN_GAIN) {
+        // The rounds lowered the excess but not the largest distance: give the vertices back.
+        restore(w, start);
+        outcome.exchanges = 0;
+        now.max = start_max;
+    } else if keep_start && outcome.exchanges > 0 {
+        outcome.start = Some(start.0);
+    }
+    outcome.after = now.max;
+    if std::env::var("DELMESH_EXCH_DEBUG").is_ok() {
+        eprintln!(
+            "EXCH {} {} {} {}",
+            outcome.exchanges, outcome.rounds, outcome.before, outcome.after
+        );
+    }
+    outcome.ms = t0.elapsed().as_secs_f64() * 1e3;
+    Ok(outcome)
+}
+
+/// A copy of the worker's state that the later steps read.
+type Snapshot = (
+    Mesh,
+    super::worker::NldSet,
+    Option<HashSet<(u32, u32)>>,
+    usize,
+);
+
+fn restore(w: &mut Worker<'_>, snapshot: Snapshot) {
+    let (mesh, nld, features, collapses) = snapshot;
+    *w.mesh = mesh;
+    w.nld = nld;
+    w.features = features;
+    w.collapses = collapses;
+}
+
+/// One exchange per spot where it passes every check. Returns how many were made.
+fn exchange_round(
+    w: &mut Worker<'_>,
+    spots: &[Spot],
+    probe: &Probe<'_>,
+    step: usize,
+) -> Result<usize, SimplifyError> {
+    // Every spot's face and its ring: removals there would undo the round's work.
+    let mut protected: HashSet<u32> = HashSet::default();
+    for s in spots {
+        for &v in &s.face {
+            protected.insert(v.0);
+            if w.mesh.is_live_vertex(v) {
+                protected.extend(w.mesh.one_ring(v).map(|u| u.0));
+            }
+        }
+    }
+    let mut made = 0;
+    for spot in spots {
+        let err = if w.h_abs.is_finite() {
+            spot.face
+                .iter()
+                .filter(|v| w.mesh.is_live_vertex(**v))
+                .flat_map(|&v| w.mesh.vertex_faces(v))
+                .map(|f| w.face_err.get(f.index()).copied().unwrap_or(0.0))
+                .fold(0.0, f64::max)
+        } else {
+            0.0
+        };
+        let Some(ins) = w.insert_at(spot, probe) else {
+            continue;
+        };
+        w.validate(step)?;
+        w.mark_faces(&ins, err);
+        let changed = w.changed_around(&ins);
+        protected.extend(changed.iter().map(|v| v.0));
+        w.touch(&changed);
+        if w.remove_cheapest(&protected, probe, step)? {
+            w.validate(step)?;
+            made += 1;
+        } else {
+            if std::env::var("DELMESH_EXCH_DEBUG").is_ok() {
+                eprintln!("    removal failed");
+            }
+            let changed = w.changed_around(&ins);
+            if !w.undo_insert(&ins) {
+                // Not expected (the flips and the split are undone exactly): report nothing
+                // made, and the caller restores its snapshot.
+                return Ok(0);
+            }
+            w.validate(step)?;
+            w.touch(&changed);
+        }
+    }
+    Ok(made)
+}
