@@ -248,7 +248,7 @@ fn construct<'py>(
 }
 
 #[pyfunction]
-#[pyo3(signature = (v, f, target_vertices=None, ratio=None, max_hausdorff=None, feature_angle=None, fit=true, min_angle=10.0, relax=true, lock_boundary=true))]
+#[pyo3(signature = (v, f, target_vertices=None, ratio=None, max_hausdorff=None, feature_angle=None, fit=true, min_angle=10.0, relax=true, lock_boundary=true, exchange=true))]
 #[allow(clippy::too_many_arguments)]
 fn simplify<'py>(
     py: Python<'py>,
@@ -262,6 +262,7 @@ fn simplify<'py>(
     min_angle: f64,
     relax: bool,
     lock_boundary: bool,
+    exchange: bool,
 ) -> PyResult<(Arrays<'py>, String)> {
     let indexed = mesh_from_arrays(&v, &f)?;
     let target = match (target_vertices, ratio) {
@@ -281,6 +282,7 @@ fn simplify<'py>(
         min_angle_deg: min_angle,
         relax_angles: relax,
         lock_boundary,
+        exchange_vertices: exchange,
         ..SimplifyOptions::default()
     };
     let (out, report) = py

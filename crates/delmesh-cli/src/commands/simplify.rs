@@ -41,6 +41,11 @@ pub struct SimplifyArgs {
     /// degrees along the input surface to raise their smallest angle (not in the paper).
     #[arg(long)]
     no_relax: bool,
+    /// Skip the vertex exchange that inserts vertices where the output is farthest from the
+    /// input and removes as many elsewhere, while that lowers the measured distance (not in
+    /// the paper).
+    #[arg(long)]
+    no_exchange: bool,
     /// Refuse removals that create a triangle sharper than this many degrees (unless the star
     /// already had a sharper one); 0 turns the check off.
     #[arg(long, value_name = "DEG", default_value_t = 10.0)]
@@ -76,6 +81,7 @@ pub fn run(args: SimplifyArgs) -> Result<ExitCode, Error> {
         feature_angle_deg: args.feature_angle,
         fit_vertices: !args.no_fit,
         relax_angles: !args.no_relax,
+        exchange_vertices: !args.no_exchange,
         min_angle_deg: args.min_angle,
         lock_boundary: !args.unlock_boundary,
         ..SimplifyOptions::default()

@@ -215,6 +215,7 @@ def simplify(
     min_angle: float = 10.0,
     relax: bool = True,
     lock_boundary: bool = True,
+    exchange: bool = True,
 ) -> Tuple[np.ndarray, np.ndarray, dict]:
     """Simplifies ``(V, F)`` to ``target_vertices`` (or ``ratio`` of its vertices) keeping it a
     Delaunay mesh (the paper's Algorithm 2); returns ``(V, F, info)``.
@@ -229,7 +230,9 @@ def simplify(
     every output vertex is at an input position. ``min_angle`` (degrees, 0 to 30; 0 turns it
     off) refuses removals that create a triangle sharper than it, unless the star already had
     a sharper one. ``lock_boundary=False`` lets boundary vertices be removed too, along the
-    boundary (the loops keep their number).
+    boundary (the loops keep their number). ``exchange=False`` skips the vertex exchange that
+    inserts vertices where the output is farthest from the input and removes as many
+    elsewhere (``info["exchanges"]`` counts them).
     """
     V, F = _mesh(V, F)
     (V2, F2), report = _delmesh.simplify(
@@ -243,5 +246,6 @@ def simplify(
         float(min_angle),
         bool(relax),
         bool(lock_boundary),
+        bool(exchange),
     )
     return V2, F2, json.loads(report)

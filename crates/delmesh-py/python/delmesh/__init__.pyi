@@ -69,4 +69,5 @@ def simplify(
     min_angle: float = 10.0,
     relax: bool = True,
     lock_boundary: bool = True,
+    exchange: bool = True,
 ) -> Tuple[Vertices, Faces, dict[str, Any]]: ...

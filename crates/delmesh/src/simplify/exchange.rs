@@ -59,6 +59,10 @@ pub const SPOT_FRACTION: f64 = 0.9;
 pub const LEVEL_FRACTION: f64 = 0.97;
 /// A round is kept only when it lowers the measured maximum by at least this fraction.
 pub const MIN_GAIN: f64 = 1e-3;
+/// About the most closest-point queries of one measurement in each direction (input vertices
+/// to the output; samples of the output faces to the input): larger meshes are measured at a
+/// stride, so that a measurement costs about as much as 1/8 of the removal loop at 1M faces.
+pub const MEASURE_CAP: usize = 1 << 17;
 /// Lawson flips allowed per insertion.
 const MAX_FLIPS: usize = 64;
 /// Queue pops allowed per removal.
@@ -71,9 +75,6 @@ pub(super) struct ExchangeOutcome {
     pub exchanges: usize,
     /// Rounds measured.
     pub rounds: usize,
-    /// The measured largest distance before and after, in mesh units.
-    pub before: f64,
-    pub after: f64,
     /// Time of the step.
     pub ms: f64,
     /// The mesh before the step, when asked for and changed: the caller's fall-back when the
@@ -90,6 +91,21 @@ struct Spot {
     target: DVec3,
     /// The output face nearest to it, by its vertices (face ids do not survive edits).
     face: [VertexId; 3],
+}
+
+/// The corner of input triangle `t` nearest to `q`: exchanges put vertices only at input
+/// positions, so that without the fit and the relaxation every output vertex is an input
+/// vertex.
+fn nearest_corner(input: &IndexedMesh, t: u32, q: DVec3) -> DVec3 {
+    input.triangles[t as usize]
+        .iter()
+        .map(|&i| v3(input.positions[i as usize]))
+        .min_by(|a, b| {
+            (*a - q)
+                .length_squared()
+                .total_cmp(&(*b - q).length_squared())
+        })
+        .unwrap_or(q)
 }
 
 /// One measurement of the output against the input.
@@ -129,16 +145,22 @@ fn measure(mesh: &Mesh, input: &IndexedMesh, input_dist: &SurfaceDistance) -> Me
     let face_ids: Vec<FaceId> = mesh.faces().collect();
     let faces: Vec<[VertexId; 3]> = face_ids.iter().map(|&f| mesh.face_vertices(f)).collect();
     let dist = SurfaceDistance::new(&out);
-    let to_out: Vec<(f64, usize, u32)> = input
-        .positions
-        .par_iter()
-        .enumerate()
-        .filter_map(|(i, &p)| dist.closest_point(v3(p)).map(|(_, d, t)| (d, i, t)))
+    // Work cap: at most about MEASURE_CAP queries each way (a stride over the input vertices
+    // and over the output faces; 1 on the shared meshes).
+    let in_stride = input.positions.len().div_ceil(MEASURE_CAP).max(1);
+    let out_stride = (7 * out.triangles.len()).div_ceil(MEASURE_CAP).max(1);
+    let to_out: Vec<(f64, usize, u32)> = (0..input.positions.len())
+        .into_par_iter()
+        .step_by(in_stride)
+        .filter_map(|i| {
+            dist.closest_point(v3(input.positions[i]))
+                .map(|(_, d, t)| (d, i, t))
+        })
         .collect();
-    let to_in: Vec<(f64, DVec3, usize)> = out
-        .triangles
-        .par_iter()
-        .enumerate()
+    let to_in: Vec<(f64, DVec3, usize)> = (0..out.triangles.len())
+        .into_par_iter()
+        .step_by(out_stride)
+        .map(|t| (t, &out.triangles[t]))
         .filter_map(|(t, tri)| {
             // The centroid, the edge midpoints and the corners: a corner is where the fit's
             // offsets are largest, a midpoint where a long edge cuts across.
@@ -155,7 +177,11 @@ fn measure(mesh: &Mesh, input: &IndexedMesh, input_dist: &SurfaceDistance) -> Me
             ];
             samples
                 .iter()
-                .filter_map(|&x| input_dist.closest_point(x).map(|(q, d, _)| (d, q, t)))
+                .filter_map(|&x| {
+                    input_dist
+                        .closest_point(x)
+                        .map(|(q, d, it)| (d, nearest_corner(input, it, q), t))
+                })
                 .max_by(|a, b| a.0.total_cmp(&b.0))
         })
         .collect();
@@ -410,9 +436,6 @@ impl Worker<'_> {
                 for h in mesh.face_halfedges(f) {
                     let e = h.edge();
                     if edge_is_nld(mesh, e) {
-                        if std::env::var("DELMESH_EXCH_DEBUG").is_ok() {
-                            eprintln!("      nld left, flips {}", ins.flips.len());
-                        }
                         return false;
                     }
                     if is_new {
@@ -556,15 +579,6 @@ impl Worker<'_> {
                 break;
             }
         }
-        if std::env::var("DELMESH_EXCH_DEBUG").is_ok() && !removed {
-            eprintln!(
-                "    queue {} skipped {} refused_h {} refused_patch {}",
-                self.queue.len(),
-                skipped.len(),
-                self.refused_hausdorff,
-                self.refused_patch
-            );
-        }
         for v in skipped {
             self.requeue(v);
         }
@@ -584,28 +598,16 @@ pub(super) fn exchange(
     let input_dist = SurfaceDistance::new(input);
     let mut now = measure(w.mesh, input, &input_dist);
     let start_max = now.max;
-    let mut outcome = ExchangeOutcome {
-        before: now.max,
-        after: now.max,
-        ..Default::default()
-    };
-    let start = (
-        w.mesh.clone(),
-        w.nld.clone(),
-        w.features.clone(),
-        w.collapses,
-    );
-    for _ in 0..MAX_ROUNDS {
+    let mut outcome = ExchangeOutcome::default();
+    let n0 = w.mesh.n_vertices();
+    let mut start = Some(snapshot(w));
+    for round in 0..MAX_ROUNDS {
         if now.spots.is_empty() {
             break;
         }
         outcome.rounds += 1;
-        let snapshot = (
-            w.mesh.clone(),
-            w.nld.clone(),
-            w.features.clone(),
-            w.collapses,
-        );
+        // The first round's snapshot is the start's.
+        let before_round = (round > 0).then(|| snapshot(w));
         let probe = Probe {
             input: &input_dist,
             input_mesh: input,
@@ -615,26 +617,8 @@ pub(super) fn exchange(
         let made = exchange_round(w, &now.spots, &probe, step)?;
         // Kept when the largest distance does not grow and the excess above the round's level
         // shrinks: several spots may share the largest distance, and each round lowers some.
-        let next = (made > 0 && w.mesh.n_vertices() == snapshot.0.n_vertices())
-            .then(|| measure(w.mesh, input, &input_dist));
-        if std::env::var("DELMESH_EXCH_DEBUG").is_ok() {
-            for sp in now.spots.iter().take(3) {
-                eprintln!("    before {:?}", sp);
-            }
-            if let Some(m) = &next {
-                for sp in m.spots.iter().take(3) {
-                    eprintln!("    after {:?}", sp);
-                }
-            }
-            eprintln!(
-                "  round: spots {} made {made} max {} -> {:?} excess {} -> {:?}",
-                now.spots.len(),
-                now.max,
-                next.as_ref().map(|m| m.max),
-                now.excess(now.max),
-                next.as_ref().map(|m| m.excess(now.max))
-            );
-        }
+        let next =
+            (made > 0 && w.mesh.n_vertices() == n0).then(|| measure(w.mesh, input, &input_dist));
         match next {
             Some(m)
                 if m.max <= now.max
@@ -644,25 +628,21 @@ pub(super) fn exchange(
                 now = m;
             }
             _ => {
-                restore(w, snapshot);
+                if let Some(s) = before_round.or_else(|| start.take()) {
+                    restore(w, s);
+                }
                 break;
             }
         }
     }
     if outcome.exchanges > 0 && now.max >= start_max * (1.0 - MIN_GAIN) {
         // The rounds lowered the excess but not the largest distance: give the vertices back.
-        restore(w, start);
+        if let Some(s) = start.take() {
+            restore(w, s);
+        }
         outcome.exchanges = 0;
-        now.max = start_max;
     } else if keep_start && outcome.exchanges > 0 {
-        outcome.start = Some(start.0);
-    }
-    outcome.after = now.max;
-    if std::env::var("DELMESH_EXCH_DEBUG").is_ok() {
-        eprintln!(
-            "EXCH {} {} {} {}",
-            outcome.exchanges, outcome.rounds, outcome.before, outcome.after
-        );
+        outcome.start = start.map(|s| s.0);
     }
     outcome.ms = t0.elapsed().as_secs_f64() * 1e3;
     Ok(outcome)
@@ -675,6 +655,15 @@ type Snapshot = (
     Option<HashSet<(u32, u32)>>,
     usize,
 );
+
+fn snapshot(w: &Worker<'_>) -> Snapshot {
+    (
+        w.mesh.clone(),
+        w.nld.clone(),
+        w.features.clone(),
+        w.collapses,
+    )
+}
 
 fn restore(w: &mut Worker<'_>, snapshot: Snapshot) {
     let (mesh, nld, features, collapses) = snapshot;
@@ -725,9 +714,6 @@ fn exchange_round(
             w.validate(step)?;
             made += 1;
         } else {
-            if std::env::var("DELMESH_EXCH_DEBUG").is_ok() {
-                eprintln!("    removal failed");
-            }
             let changed = w.changed_around(&ins);
             if !w.undo_insert(&ins) {
                 // Not expected (the flips and the split are undone exactly): report nothing
@@ -739,4 +725,53 @@ fn exchange_round(
         }
     }
     Ok(made)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::generate::icosphere;
+
+    #[test]
+    fn measure_finds_the_cut_bump() {
+        // The input has a bump (one vertex pushed out); the output is the sphere without it, as
+        // if a removal had cut across the bump: the largest distance is at the bump's tip, from
+        // the input to the output, and the first spot puts a vertex there.
+        let sphere = icosphere(2);
+        let mut input = sphere.clone();
+        let tip = 7;
+        input.positions[tip] = input.positions[tip].map(|c| c * 1.3);
+        let output = Mesh::from_indexed(&sphere).expect("sphere builds");
+        let input_dist = SurfaceDistance::new(&input);
+        let m = measure(&output, &input, &input_dist);
+        let tip_p = v3(input.positions[tip]);
+        let d_tip = output_distance(&sphere, tip_p);
+        assert!((m.max - d_tip).abs() < 1e-12, "max {} tip {}", m.max, d_tip);
+        let first = m.spots.first().expect("a spot");
+        assert_eq!(first.target, tip_p);
+        assert!(first.face.iter().all(|v| output.is_live_vertex(*v)));
+        // The excess over 90% of the largest distance is positive and only near the tip.
+        assert!(m.excess(m.max) > 0.0);
+        assert!(m.spots.iter().all(|s| (s.target - tip_p).length() < 0.5));
+        // Measured against itself, nothing is far.
+        let same = measure(&output, &sphere, &SurfaceDistance::new(&sphere));
+        assert!(same.max < 1e-12);
+    }
+
+    fn output_distance(mesh: &IndexedMesh, p: DVec3) -> f64 {
+        SurfaceDistance::new(mesh).distance(p)
+    }
+
+    #[test]
+    fn nearest_corner_is_an_input_vertex() {
+        let sphere = icosphere(1);
+        let q = v3(sphere.positions[3]) * 0.9 + v3(sphere.positions[0]) * 0.1;
+        let t = sphere
+            .triangles
+            .iter()
+            .position(|t| t.contains(&3))
+            .expect("vertex 3 is used") as u32;
+        let c = nearest_corner(&sphere, t, q);
+        assert!(sphere.positions.iter().any(|&p| v3(p) == c));
+    }
 }
