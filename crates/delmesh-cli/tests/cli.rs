@@ -341,6 +341,22 @@ fn simplify_meets_the_target_and_writes_trace_and_report() {
         unrelaxed["relax_min_angle_after_deg"]
     );
     assert!(json["relax_ms"].as_f64().is_some(), "{json}");
+    // --no-exchange: no exchange is made and the report says so.
+    delmesh()
+        .arg("simplify")
+        .arg(&input)
+        .args(["--ratio", "0.5", "--no-exchange", "-o"])
+        .arg(dir.path().join("unexchanged.off"))
+        .arg("--json")
+        .arg(dir.path().join("unexchanged.json"))
+        .assert()
+        .success();
+    let unexchanged: serde_json::Value =
+        serde_json::from_slice(&fs::read(dir.path().join("unexchanged.json")).expect("report"))
+            .expect("JSON");
+    assert_eq!(unexchanged["exchanges"], 0);
+    assert_eq!(unexchanged["reached"], true);
+    assert!(json["exchanges"].as_u64().is_some(), "{json}");
     // Neither or both of --vertices and --ratio is a usage error.
     delmesh()
         .arg("simplify")

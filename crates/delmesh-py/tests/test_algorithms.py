@@ -100,6 +100,23 @@ def test_simplify_fit_and_relax_false_keep_input_positions():
     assert info3["fit_moved"] > 0 and delmesh.metrics(V3, F3)["nld_edges"] == 0
 
 
+def test_simplify_exchange_keyword():
+    x, y = np.meshgrid(np.linspace(0, 1, 41), np.linspace(0, 1, 41))
+    z = 0.05 * np.sin(3 * x) * np.cos(2 * y)
+    V = np.stack([x.ravel(), y.ravel(), z.ravel()], axis=1)
+    at = lambda i, j: j * 41 + i
+    F = np.array(
+        [t for j in range(40) for i in range(40)
+         for t in ([at(i, j), at(i + 1, j), at(i + 1, j + 1)],
+                   [at(i, j), at(i + 1, j + 1), at(i, j + 1)])]
+    )
+    V1, F1, off = delmesh.simplify(V, F, ratio=0.3, exchange=False)
+    V2, F2, on = delmesh.simplify(V, F, ratio=0.3)
+    assert off["exchanges"] == 0 and on["exchanges"] > 0
+    assert len(V2) == len(V1) and delmesh.metrics(V2, F2)["nld_edges"] == 0
+    assert on["hausdorff_rel"] < off["hausdorff_rel"]
+
+
 def test_simplify_min_angle_floor():
     V, F = delmesh.generate("torus", faces=3000)
     V, F, _ = delmesh.construct(V, F)

@@ -43,7 +43,7 @@ fn check(name: &str, input: &IndexedMesh, mesh: &Mesh, r: &SimplifyReport) {
 #[test]
 fn exchanges_lower_the_distance_on_a_sphere() {
     // A UV sphere at 20%: the removals leave spots far from the input (measured: 0.49% of the
-    // diagonal without the exchange, 0.41% with it).
+    // diagonal without the exchange, 0.46% with it).
     let input = uv_sphere(24, 48);
     let (plain, r0) = run(&input, 0.2, off());
     let (mesh, r1) = run(&input, 0.2, SimplifyOptions::default());
@@ -99,13 +99,13 @@ fn exchanges_keep_the_boundary() {
 
 #[test]
 fn without_fit_and_relaxation_every_vertex_is_an_input_vertex() {
-    let input = uv_sphere(24, 48);
+    let input = bumpy_grid(40, 40);
     let opts = SimplifyOptions {
         fit_vertices: false,
         relax_angles: false,
         ..Default::default()
     };
-    let (mesh, r) = run(&input, 0.2, opts);
+    let (mesh, r) = run(&input, 0.3, opts);
     check("paper positions", &input, &mesh, &r);
     assert!(r.exchanges > 0, "{}", r.summary());
     let inputs: Vec<[f64; 3]> = input.positions.clone();

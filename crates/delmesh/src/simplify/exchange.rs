@@ -1,39 +1,60 @@
-//! Vertex exchange (not in the paper; issue 4): after the removals, move vertices from where the
-//! output is closest to the input to where it is farthest, keeping the vertex count.
+//! Vertex exchange (not in the paper; issue 4): after the removals, the relaxation and the fit,
+//! move vertices from where the output is close to the input to where it is farthest, keeping
+//! the vertex count.
 //!
 //! Algorithm 2 stops at the target count; its greedy order decides where the last removals cut
 //! across the input. On `bumpy.off` at 50% the symmetric Hausdorff distance sits at the tip of
-//! a bump whose nearest output vertex is 1.8% of the diagonal away: both directions of the
-//! distance are equal there (0.278% input to output, 0.263% output to input, measured on dense
-//! samples of both surfaces), i.e. a removal cut the tip off and the vertex fit split the error
-//! on both sides. No move of the existing vertices brings the tip back; a vertex there does.
+//! a bump whose nearest output vertex is 1.8% of the diagonal away, and both directions of the
+//! distance are equal there (0.278% input to output, 0.263% output to input, on dense samples
+//! of both surfaces): a removal cut the tip off and the fit split the error on both sides. No
+//! move of the existing vertices brings the tip back; a vertex there does.
 //!
 //! ```text
-//! M, spots <- the largest distances between input and output (input vertices to the output,
-//!             output face centroids to the input), spots within SPOT_FRACTION of the largest
+//! M, spots <- measure: input vertices to the output, and the centroid, edge midpoints and
+//!             corners of each output face to the input; spots = the samples within
+//!             SPOT_FRACTION of the largest distance M, the farthest per output face
 //! repeat at most MAX_ROUNDS times:
-//!     snapshot the mesh
-//!     for each spot (at most MAX_SPOTS, one per neighbourhood):
-//!         split the output edge nearest the spot, put the new vertex on the spot (an input
-//!         point), restore the Delaunay property by Lawson flips around it
-//!         remove the cheapest removable vertex of the queue away from every spot
-//!         (an ordinary removal: Delaunay patch, 3D checks, quality floor, shape bound)
+//!     for each spot (at most MAX_SPOTS):
+//!         split the free edge of the spot's face nearest the spot, put the new vertex on the
+//!         spot (an input vertex), restore the Delaunay property around it by Lawson flips
+//!         remove the cheapest queued vertex (the removal loop's own queue, patch and checks)
+//!         away from every spot whose patch stays within LEVEL_FRACTION * M of the input
 //!         any check failing: the insertion is undone (flips back, the vertex removed)
-//!     M' <- measure again; if M' >= M (1 - MIN_GAIN): restore the snapshot and stop
+//!     measure again: keep the round if M did not grow and the excess of the distances over
+//!     SPOT_FRACTION * M shrank; otherwise restore the mesh as it was before the round, stop
+//! if M did not drop over the kept rounds: restore the mesh as it was before the step
 //! ```
 //!
-//! Each exchange keeps the vertex count (one insertion, one removal), the Delaunay property
-//! (every edge of every changed face is tested at `pi + 1e-9`), the boundary and the feature
-//! lines (no boundary or feature edge is split or flipped), and the topology (a split, flips
-//! and a checked removal). The insertion keeps the triangle quality floor: every new face's
-//! smallest angle is at least [`super::SimplifyOptions::min_angle_deg`]. Work is bounded by
-//! `MAX_ROUNDS` measurements and `MAX_ROUNDS * MAX_SPOTS` exchanges of bounded flips and
-//! queue pops each.
+//! The excess criterion lets a round count when several spots share the largest distance
+//! (three symmetric bump tips on `bumpy.off`), each round lowering some of them; the final test
+//! keeps only steps that lower the measured maximum.
+//!
+//! # What every exchange keeps
+//! The vertex count (one insertion, one removal); the Delaunay property (every edge of every
+//! face at a changed vertex is tested at `pi + 1e-9`; the removal is the loop's checked
+//! removal); the boundary and the feature lines (no boundary or feature edge is split or
+//! flipped, and the removal's locks hold); the topology (a split, flips, a checked removal);
+//! the mesh's smallest angle (no new face is sharper than the sharpest face when the step
+//! starts); input positions (a new vertex is put on an input vertex, so without the fit and the
+//! relaxation every output vertex is still an input vertex). New faces face like the faces they
+//! replace and fold no sharper than the removals allow. The shape bound: removals keep the
+//! loop's estimate, and the caller undoes the whole step when the exact distance at the end
+//! breaks `max_hausdorff_rel` ([`ExchangeOutcome::start`]).
+//!
+//! # Why after the fit
+//! Run between the removals and the relaxation (the first version), the step lowered its own
+//! measure on every row where it made exchanges, but the fit after it did not keep the gain:
+//! bumpy at 20% went 0.550% -> 0.722%, fertility at 20% 0.417% -> 0.482%, and delta_r on
+//! elephant at 20% 0.0003 -> 0.0095. Measured after the fit, it judges the surface that is
+//! output. The fit's own undo (when the bound breaks) restores vertex positions by id, so the
+//! exchange is undone first.
 //!
 //! # Performance
 //! A measurement builds a [`SurfaceDistance`] of the output (`O(m log m)`) and runs one exact
-//! closest-point query per input vertex and per output face, in parallel; a round also clones
-//! the mesh once (the snapshot). The edits are `O(1)` each.
+//! closest-point query per input vertex and seven per output face, in parallel, capped at
+//! about [`MEASURE_CAP`] each way by a stride; the step builds one over the input, and clones
+//! the mesh once per round (the snapshot). Each exchange is a bounded number of flips
+//! ([`MAX_FLIPS`]) and queue pops ([`MAX_POPS`]). Measured in docs/simplification.md.
 
 use super::bound::point_triangle_distance;
 use super::worker::{edge_is_nld, pair, Worker};
@@ -47,7 +68,7 @@ use rustc_hash::FxHashSet as HashSet;
 use std::time::Instant;
 
 /// The most measure-and-exchange rounds.
-pub const MAX_ROUNDS: usize = 8;
+pub const MAX_ROUNDS: usize = 4;
 /// The most exchanges in one round.
 pub const MAX_SPOTS: usize = 16;
 /// Spots within this fraction of the largest distance are exchanged in the same round (a round
@@ -64,9 +85,9 @@ pub const MIN_GAIN: f64 = 1e-3;
 /// stride, so that a measurement costs about as much as 1/8 of the removal loop at 1M faces.
 pub const MEASURE_CAP: usize = 1 << 17;
 /// Lawson flips allowed per insertion.
-const MAX_FLIPS: usize = 64;
+pub const MAX_FLIPS: usize = 64;
 /// Queue pops allowed per removal.
-const MAX_POPS: usize = 64;
+pub const MAX_POPS: usize = 64;
 
 /// What the exchange step did.
 #[derive(Clone, Debug, Default)]
@@ -265,6 +286,9 @@ struct Probe<'a> {
     measured: &'a Measured,
     /// The largest distance a new face may have to the input.
     level: f64,
+    /// The smallest angle a new face may have (radians): the mesh's smallest angle when the
+    /// step starts, so that the step never lowers it.
+    min_angle: f64,
 }
 
 impl Probe<'_> {
@@ -428,7 +452,7 @@ impl Worker<'_> {
                 if is_new
                     && (mesh.is_degenerate_triangle(p, q, r)
                         || n.dot(n_ref) <= 0.0
-                        || min_angle(p, q, r) < self.angle_floor
+                        || min_angle(p, q, r) < probe.min_angle
                         || probe.exceeds([p, q, r]))
                 {
                     return false;
@@ -509,7 +533,10 @@ impl Worker<'_> {
     fn removal_is_close(&self, v: VertexId, patch: &[[VertexId; 3]], probe: &Probe<'_>) -> bool {
         let mesh: &Mesh = self.mesh;
         let tris: Vec<[DVec3; 3]> = patch.iter().map(|t| t.map(|x| mesh.position(x))).collect();
-        if tris.iter().any(|&t| probe.exceeds(t)) {
+        if tris
+            .iter()
+            .any(|&t| min_angle(t[0], t[1], t[2]) < probe.min_angle || probe.exceeds(t))
+        {
             return false;
         }
         let mut around: Vec<[DVec3; 3]> = tris.clone();
@@ -587,7 +614,8 @@ impl Worker<'_> {
 }
 
 /// Runs the exchange rounds on the worker's mesh (the removal loop must have reached its
-/// target with no NLD edge). `input_dist` measures against the input surface.
+/// target with no NLD edge). With `keep_start`, the outcome keeps the mesh before the step when
+/// exchanges were kept.
 pub(super) fn exchange(
     w: &mut Worker<'_>,
     input: &IndexedMesh,
@@ -600,6 +628,17 @@ pub(super) fn exchange(
     let start_max = now.max;
     let mut outcome = ExchangeOutcome::default();
     let n0 = w.mesh.n_vertices();
+    let start_angle = {
+        let mesh: &Mesh = w.mesh;
+        let faces: Vec<FaceId> = mesh.faces().collect();
+        faces
+            .par_iter()
+            .map(|&f| {
+                let [a, b, c] = mesh.face_positions(f);
+                min_angle(a, b, c)
+            })
+            .reduce(|| f64::MAX, f64::min)
+    };
     let mut start = Some(snapshot(w));
     for round in 0..MAX_ROUNDS {
         if now.spots.is_empty() {
@@ -613,6 +652,7 @@ pub(super) fn exchange(
             input_mesh: input,
             measured: &now,
             level: LEVEL_FRACTION * now.max,
+            min_angle: start_angle,
         };
         let made = exchange_round(w, &now.spots, &probe, step)?;
         // Kept when the largest distance does not grow and the excess above the round's level

@@ -106,6 +106,15 @@
 //!   their star's smallest angle, keeps the mesh Delaunay and proper, and does not take the
 //!   star further from the input; it is undone when the shape bound breaks. Measured in
 //!   docs/simplification.md (Tangential relaxation).
+//! - **Vertex exchange (not in the paper; issue 4).** After the fit, the exchange step
+//!   (`simplify/exchange.rs`) inserts vertices where the output is farthest from the input
+//!   (measured: on bumpy and fertility at 50% the largest distance sits where a removal cut
+//!   across a bump, both directions equal, no output vertex near) and removes as many of the
+//!   cheapest removable vertices elsewhere, in rounds kept only while the measured largest
+//!   distance drops; every exchange keeps the count, the Delaunay property, locks, topology and
+//!   the smallest angle. It lowered the mean Hausdorff ratio to the best QEM tool from 1.096 to
+//!   1.050 on the ten shared rows but meets neither missed row (docs/simplification.md, Vertex
+//!   exchange). [`SimplifyOptions::exchange_vertices`]` = false` turns it off.
 //!
 //! # Performance
 //!
@@ -208,12 +217,12 @@ pub struct SimplifyOptions {
     /// input surface, the mesh Delaunay and proper, and raises its star's smallest angle;
     /// boundary vertices and vertices on feature edges never move.
     pub relax_angles: bool,
-    /// After the removals, before the relaxation, move vertices to where the output is
-    /// farthest from the input (default `true`; see the module docs, "Vertex exchange"): each
-    /// exchange inserts a vertex on the input at such a place and removes the cheapest
-    /// removable vertex elsewhere, so the count stays the target and the mesh stays Delaunay;
-    /// a round of exchanges is kept only when it lowers the measured largest distance. Not in
-    /// the paper.
+    /// After the fit, move vertices to where the output is farthest from the input (default
+    /// `true`; see the module docs, "Vertex exchange"): each exchange puts a vertex on an input
+    /// vertex at such a place and removes the cheapest removable vertex elsewhere, so the count
+    /// stays the target, the mesh stays Delaunay and its smallest angle does not drop; the step
+    /// is kept only when it lowers the measured largest distance, and undone when the exact
+    /// distance breaks `max_hausdorff_rel`. Not in the paper.
     pub exchange_vertices: bool,
 }
 
