@@ -125,7 +125,7 @@ fn a_raw_cad_mesh_is_converted_by_flips_not_a_cascade_of_splits() {
         check_invariants: true,
         ..Default::default()
     };
-    let r = simplify(&mut mesh, &opts).unwrap();
+    let r = simplify(&mut mesh, &opts).unwrap_or_else(|e| panic!("cad box: {e}"));
     eprintln!("cad box: {} (flips {})", r.summary(), r.flips);
     assert!(r.nld_before > 0, "the raw box should start non-Delaunay");
     assert!(r.reached, "{}", r.summary());
@@ -144,7 +144,7 @@ fn a_raw_cad_mesh_is_converted_by_flips_not_a_cascade_of_splits() {
         r.steps,
         r.collapses
     );
-    mesh.validate().unwrap();
+    mesh.validate().unwrap_or_else(|e| panic!("cad box: {e}"));
     assert_eq!(mesh.n_boundary_loops(), loops);
     assert_eq!(mesh.euler_characteristic(), chi);
 }

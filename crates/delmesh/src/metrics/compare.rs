@@ -106,10 +106,25 @@ pub fn compare_with_metrics(
         || SurfaceDistance::new(mesh),
         || SurfaceDistance::new(reference),
     );
+    compare_with_parts(mesh, m, &dm, reference, r, &dr, opts)
+}
+
+/// [`compare_with_metrics`] for callers that also hold both meshes' [`SurfaceDistance`]s
+/// (built on these same arrays): a caller comparing several versions of one mesh with one
+/// reference builds the reference's hierarchy once.
+pub fn compare_with_parts(
+    mesh: &IndexedMesh,
+    m: &Metrics,
+    dm: &SurfaceDistance,
+    reference: &IndexedMesh,
+    r: &Metrics,
+    dr: &SurfaceDistance,
+    opts: &CompareOptions,
+) -> Comparison {
     let samples = opts.samples_for(mesh.triangles.len(), reference.triangles.len());
     let (to_ref, to_mesh) = rayon::join(
-        || one_way(mesh, &dr, samples, opts.seed, 0),
-        || one_way(reference, &dm, samples, opts.seed, 1),
+        || one_way(mesh, dr, samples, opts.seed, 0),
+        || one_way(reference, dm, samples, opts.seed, 1),
     );
     let hausdorff = to_ref.max.max(to_mesh.max);
     let count = to_ref.count + to_mesh.count;

@@ -619,12 +619,12 @@ impl Worker<'_> {
 pub(super) fn exchange(
     w: &mut Worker<'_>,
     input: &IndexedMesh,
+    input_dist: &SurfaceDistance,
     keep_start: bool,
     step: usize,
 ) -> Result<ExchangeOutcome, SimplifyError> {
     let t0 = Instant::now();
-    let input_dist = SurfaceDistance::new(input);
-    let mut now = measure(w.mesh, input, &input_dist);
+    let mut now = measure(w.mesh, input, input_dist);
     let start_max = now.max;
     let mut outcome = ExchangeOutcome::default();
     let n0 = w.mesh.n_vertices();
@@ -648,7 +648,7 @@ pub(super) fn exchange(
         // The first round's snapshot is the start's.
         let before_round = (round > 0).then(|| snapshot(w));
         let probe = Probe {
-            input: &input_dist,
+            input: input_dist,
             input_mesh: input,
             measured: &now,
             level: LEVEL_FRACTION * now.max,
@@ -658,7 +658,7 @@ pub(super) fn exchange(
         // Kept when the largest distance does not grow and the excess above the round's level
         // shrinks: several spots may share the largest distance, and each round lowers some.
         let next =
-            (made > 0 && w.mesh.n_vertices() == n0).then(|| measure(w.mesh, input, &input_dist));
+            (made > 0 && w.mesh.n_vertices() == n0).then(|| measure(w.mesh, input, input_dist));
         match next {
             Some(m)
                 if m.max <= now.max

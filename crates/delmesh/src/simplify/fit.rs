@@ -687,7 +687,14 @@ pub(super) struct FitParams<'a> {
 }
 
 /// Fits the vertices of the simplified `mesh` to `input` (see the [module docs](self)).
-pub(super) fn fit(mesh: &mut Mesh, input: &IndexedMesh, params: &FitParams<'_>) -> FitOutcome {
+///
+/// `input_bvh` is the closest-point hierarchy of `input` (shared with the caller's other steps).
+pub(super) fn fit(
+    mesh: &mut Mesh,
+    input: &IndexedMesh,
+    input_bvh: &SurfaceDistance,
+    params: &FitParams<'_>,
+) -> FitOutcome {
     let t0 = Instant::now();
     let cap = mesh.vertex_capacity();
     let mut fixed = vec![true; cap];
@@ -722,7 +729,6 @@ pub(super) fn fit(mesh: &mut Mesh, input: &IndexedMesh, params: &FitParams<'_>) 
     let mut scratch: Vec<f64> = Vec::new();
     let mut incidence = Incidence::default();
     let mut rows: Vec<Row> = Vec::new();
-    let input_bvh = SurfaceDistance::new(input);
     // Each query is bounded by the same sample's hit in the previous pass (see `correspond`).
     let mut seeds: Option<Vec<u32>> = None;
     let mut reverse_seeds: Vec<u32> = Vec::new();
@@ -736,7 +742,7 @@ pub(super) fn fit(mesh: &mut Mesh, input: &IndexedMesh, params: &FitParams<'_>) 
         reverse_hits(
             mesh,
             &faces,
-            (input, &input_bvh),
+            (input, input_bvh),
             &mut hits,
             &mut base_w,
             &mut reverse_seeds,

@@ -48,6 +48,10 @@ pub struct SimplifyReport {
     /// NLD edges between coplanar triangles flipped instead of split (the construction's
     /// coplanar flip; the surface does not move).
     pub flips: usize,
+    /// The quality floor in effect at the end, in degrees: [`super::SimplifyOptions::min_angle_deg`],
+    /// or lower when every vertex was blocked above the target and the floor was lowered
+    /// (halved twice, then turned off) to reach it.
+    pub min_angle_floor_deg: f64,
     /// Queue pops.
     pub steps: usize,
     /// Vertex evaluations that refused removal because no Delaunay patch passed the 3D checks

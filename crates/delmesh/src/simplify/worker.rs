@@ -15,6 +15,8 @@ use crate::delaunay::{
 };
 use crate::geom::{doubled_area_vector, triangle_angles, DVec3};
 use crate::mesh::{EdgeId, HalfedgeId, Mesh, VertexId};
+use crate::metrics::SurfaceDistance;
+use crate::IndexedMesh;
 use glam::DVec2;
 use rayon::prelude::*;
 use rustc_hash::FxHashSet as HashSet;
@@ -157,6 +159,10 @@ fn min_angle_deg(mesh: &Mesh) -> f64 {
         .min(std::f64::consts::PI)
         .to_degrees()
 }
+
+/// How many times the quality floor is halved, when every vertex is blocked above the
+/// target, before it is turned off (10 -> 5 -> 2.5 -> 0 degrees by default).
+const FLOOR_HALVINGS: usize = 2;
 
 /// Why a vertex cannot be removed now.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -1228,6 +1234,9 @@ pub(super) fn run(
 ) -> Result<SimplifyReport, SimplifyError> {
     let t0 = Instant::now();
     let input = mesh.to_indexed();
+    // The input's closest-point hierarchy, built once when first needed (fit, exchange, the
+    // final comparison).
+    let input_dist: std::sync::OnceLock<SurfaceDistance> = std::sync::OnceLock::new();
     let vertices_in = mesh.n_vertices();
     let target = opts.target.count(vertices_in);
     let diag = mesh.bounding_box_diagonal();
@@ -1353,6 +1362,7 @@ pub(super) fn run(
     let mut step = 0usize;
     let mut recounts = 0;
     let mut end_game_tried: HashSet<(u32, u32)> = HashSet::default();
+    let mut floor_lowerings = 0usize;
     let trace_every = opts.trace_every;
     let trace_row = |trace: &mut Vec<TraceRow>,
                      step: usize,
@@ -1485,6 +1495,24 @@ pub(super) fn run(
                     w.failed_insertions
                 ));
             }
+            if w.mesh.n_vertices() > target && w.angle_floor > 0.0 {
+                // Every vertex is blocked above the target and the quality floor may be what
+                // blocks them: the target is the requirement and the floor a preference, so
+                // lower the floor (halved, then off after FLOOR_HALVINGS) and evaluate the
+                // parked vertices again. Bounded: at most FLOOR_HALVINGS + 1 times per run.
+                floor_lowerings += 1;
+                w.angle_floor = if floor_lowerings > FLOOR_HALVINGS {
+                    0.0
+                } else {
+                    0.5 * w.angle_floor
+                };
+                w.tan_angle_floor = w.angle_floor.tan();
+                let parked: Vec<VertexId> = w.mesh.vertices().filter(|&u| w.is_parked(u)).collect();
+                for u in parked {
+                    w.requeue(u);
+                }
+                continue;
+            }
             w.locked = w.count_locked();
             break Some(format!(
                 "every remaining vertex is blocked: {} locked (boundary or feature corner), \
@@ -1549,12 +1577,18 @@ pub(super) fn run(
             features: w.features.as_ref(),
             h_abs,
         };
-        fit = super::fit::fit(w.mesh, &input, &params);
+        let dist = input_dist.get_or_init(|| SurfaceDistance::new(&input));
+        fit = super::fit::fit(w.mesh, &input, dist, &params);
     }
     let mut exchange = super::exchange::ExchangeOutcome::default();
     if opts.exchange_vertices && stopped_short.is_none() {
-        exchange =
-            super::exchange::exchange(&mut w, &input, opts.max_hausdorff_rel.is_some(), step)?;
+        exchange = super::exchange::exchange(
+            &mut w,
+            &input,
+            input_dist.get_or_init(|| SurfaceDistance::new(&input)),
+            opts.max_hausdorff_rel.is_some(),
+            step,
+        )?;
     }
     let time_ms = t0.elapsed().as_secs_f64() * 1e3;
     let t1 = Instant::now();
@@ -1580,20 +1614,34 @@ pub(super) fn run(
         target,
         nld_edges: nld_after,
     });
+    // The input's metrics and hierarchy serve every comparison below (up to four, one per
+    // undo) and were built for the fit and the exchange already.
+    let input_metrics = crate::metrics::compute(&input);
+    let input_dist = input_dist.get_or_init(|| SurfaceDistance::new(&input));
+    let compare = |output: &IndexedMesh| {
+        let (m, dm) = rayon::join(
+            || crate::metrics::compute(output),
+            || SurfaceDistance::new(output),
+        );
+        crate::metrics::compare_with_parts(
+            output,
+            &m,
+            &dm,
+            &input,
+            &input_metrics,
+            input_dist,
+            &crate::metrics::CompareOptions::default(),
+        )
+    };
     let output = w.mesh.to_indexed();
-    let mut cmp =
-        crate::metrics::compare(&output, &input, &crate::metrics::CompareOptions::default());
+    let mut cmp = compare(&output);
     if let (Some(start), Some(h)) = (exchange.start.take(), opts.max_hausdorff_rel) {
         if cmp.hausdorff_rel > h {
             // Above the bound with the exchanges: undo them first (super::exchange).
             *w.mesh = start;
             exchange.exchanges = 0;
             let output = w.mesh.to_indexed();
-            cmp = crate::metrics::compare(
-                &output,
-                &input,
-                &crate::metrics::CompareOptions::default(),
-            );
+            cmp = compare(&output);
         }
     }
     if fit.moved > 0
@@ -1605,7 +1653,7 @@ pub(super) fn run(
         fit.undo(w.mesh);
         fit.reverted = true;
         let output = w.mesh.to_indexed();
-        cmp = crate::metrics::compare(&output, &input, &crate::metrics::CompareOptions::default());
+        cmp = compare(&output);
     }
     if relax.moved > 0
         && opts
@@ -1616,7 +1664,7 @@ pub(super) fn run(
         relax.undo(w.mesh);
         relax.reverted = true;
         let output = w.mesh.to_indexed();
-        cmp = crate::metrics::compare(&output, &input, &crate::metrics::CompareOptions::default());
+        cmp = compare(&output);
     }
     let (delta_r, hausdorff_rel) = (cmp.delta_r, cmp.hausdorff_rel);
     let min_angle_after_deg = min_angle_deg(w.mesh);
@@ -1631,6 +1679,7 @@ pub(super) fn run(
         collapses: w.collapses,
         insertions: w.insertions,
         flips: w.flips,
+        min_angle_floor_deg: w.angle_floor.to_degrees(),
         steps: step,
         refused_patch: w.refused_patch,
         refused_hausdorff: w.refused_hausdorff,
