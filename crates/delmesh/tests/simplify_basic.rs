@@ -148,3 +148,24 @@ fn a_raw_cad_mesh_is_converted_by_flips_not_a_cascade_of_splits() {
     assert_eq!(mesh.n_boundary_loops(), loops);
     assert_eq!(mesh.euler_characteristic(), chi);
 }
+
+/// The quality floor is lowered to reach the target only without a shape bound: a run that a
+/// bound stops short keeps the floor the user asked for (and the bound).
+#[test]
+fn a_shape_bound_stops_short_without_lowering_the_floor() {
+    let m = jitter(&uv_sphere(12, 24), 0.01, 3);
+    let mut mesh = build(&m);
+    let opts = SimplifyOptions {
+        target: Target::Ratio(0.05),
+        max_hausdorff_rel: Some(2e-3),
+        check_invariants: true,
+        ..Default::default()
+    };
+    let r = simplify(&mut mesh, &opts).unwrap_or_else(|e| panic!("bounded sphere: {e}"));
+    eprintln!("bounded sphere: {}", r.summary());
+    assert!(!r.reached, "{}", r.summary());
+    assert!(r.stopped_short.is_some());
+    assert_eq!(r.min_angle_floor_deg, opts.min_angle_deg);
+    assert!(r.hausdorff_rel <= 2e-3, "{}", r.hausdorff_rel);
+    assert_eq!(nld(&mesh), 0);
+}

@@ -100,6 +100,11 @@
 //!   of 0, 10, 12, 13.5 and 15 degrees; 10 raised every row's smallest angle to about 10 (fandisk
 //!   1.66 -> 10.0) and kept the Hausdorff distance on eight rows, lowered it on two and raised it
 //!   on one (bunny 20%); higher floors cost Hausdorff on bumpy and fertility at 20%.
+//!   The floor is a preference, the target a requirement: when every vertex is blocked above
+//!   the target and no shape bound is set, the floor is halved (twice) and then turned off,
+//!   and the parked vertices are evaluated again ([`SimplifyReport::min_angle_floor_deg`]
+//!   reports the floor in effect at the end). cross.stl at 20% needs this since NLD edges
+//!   between coplanar triangles are flipped: it was stuck at 152 of 128 vertices.
 //! - **Vertex fitting (not in the paper; issue 4).** After the loop, [`fit`] moves the free
 //!   vertices along their normals by a least-squares fit of samples of both surfaces, each move
 //!   checked to keep the mesh Delaunay, proper, and its smallest angle; boundary and feature

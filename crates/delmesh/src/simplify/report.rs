@@ -50,7 +50,8 @@ pub struct SimplifyReport {
     pub flips: usize,
     /// The quality floor in effect at the end, in degrees: [`super::SimplifyOptions::min_angle_deg`],
     /// or lower when every vertex was blocked above the target and the floor was lowered
-    /// (halved twice, then turned off) to reach it.
+    /// (halved twice, then turned off) to reach it; never lowered under a shape bound
+    /// (`max_hausdorff_rel`).
     pub min_angle_floor_deg: f64,
     /// Queue pops.
     pub steps: usize,

@@ -1495,11 +1495,13 @@ pub(super) fn run(
                     w.failed_insertions
                 ));
             }
-            if w.mesh.n_vertices() > target && w.angle_floor > 0.0 {
+            if w.mesh.n_vertices() > target && w.angle_floor > 0.0 && !w.h_abs.is_finite() {
                 // Every vertex is blocked above the target and the quality floor may be what
                 // blocks them: the target is the requirement and the floor a preference, so
                 // lower the floor (halved, then off after FLOOR_HALVINGS) and evaluate the
                 // parked vertices again. Bounded: at most FLOOR_HALVINGS + 1 times per run.
+                // Not under a shape bound: there the user chose to stop short rather than
+                // lose shape, and the floor keeps its meaning.
                 floor_lowerings += 1;
                 w.angle_floor = if floor_lowerings > FLOOR_HALVINGS {
                     0.0
