@@ -47,7 +47,8 @@ pub struct SimplifyArgs {
     #[arg(long)]
     no_exchange: bool,
     /// Refuse removals that create a triangle sharper than this many degrees (unless the star
-    /// already had a sharper one); 0 turns the check off.
+    /// already had a sharper one); 0 turns the check off. Without --max-hausdorff it is
+    /// lowered (halved twice, then off) when nothing else is removable above the target.
     #[arg(long, value_name = "DEG", default_value_t = 10.0)]
     min_angle: f64,
     /// Let boundary vertices be removed too, along the boundary (by default every boundary

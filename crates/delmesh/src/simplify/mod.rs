@@ -221,7 +221,9 @@ pub struct SimplifyOptions {
     /// when its patch has a triangle whose smallest angle is below both this floor and the
     /// smallest angle already in the star. So removals never make an angle worse than the
     /// floor, and never make a star sharper than it was (not in the paper; see the module
-    /// docs, "Triangle quality").
+    /// docs, "Triangle quality"). Without a shape bound it is lowered (halved twice, then off)
+    /// when every vertex is blocked above the target; the report's `min_angle_floor_deg`
+    /// says what it ended at.
     pub min_angle_deg: f64,
     /// Slide the vertices of triangles sharper than [`relax::TARGET_DEG`] along the input
     /// surface after the removals, before the fit, to raise their stars' smallest angle
