@@ -16,7 +16,6 @@ use crate::delaunay::{
 use crate::geom::{doubled_area_vector, triangle_angles, DVec3};
 use crate::mesh::{EdgeId, HalfedgeId, Mesh, VertexId};
 use crate::metrics::SurfaceDistance;
-use crate::IndexedMesh;
 use glam::DVec2;
 use rayon::prelude::*;
 use rustc_hash::FxHashSet as HashSet;
@@ -1620,13 +1619,14 @@ pub(super) fn run(
     // undo) and were built for the fit and the exchange already.
     let input_metrics = crate::metrics::compute(&input);
     let input_dist = input_dist.get_or_init(|| SurfaceDistance::new(&input));
-    let compare = |output: &IndexedMesh| {
+    let compare = |mesh: &Mesh| {
+        let output = mesh.to_indexed();
         let (m, dm) = rayon::join(
-            || crate::metrics::compute(output),
-            || SurfaceDistance::new(output),
+            || crate::metrics::compute(&output),
+            || SurfaceDistance::new(&output),
         );
         crate::metrics::compare_with_parts(
-            output,
+            &output,
             &m,
             &dm,
             &input,
@@ -1635,15 +1635,13 @@ pub(super) fn run(
             &crate::metrics::CompareOptions::default(),
         )
     };
-    let output = w.mesh.to_indexed();
-    let mut cmp = compare(&output);
+    let mut cmp = compare(w.mesh);
     if let (Some(start), Some(h)) = (exchange.start.take(), opts.max_hausdorff_rel) {
         if cmp.hausdorff_rel > h {
             // Above the bound with the exchanges: undo them first (super::exchange).
             *w.mesh = start;
             exchange.exchanges = 0;
-            let output = w.mesh.to_indexed();
-            cmp = compare(&output);
+            cmp = compare(w.mesh);
         }
     }
     if fit.moved > 0
@@ -1654,8 +1652,7 @@ pub(super) fn run(
         // The fit broke the bound: undo it (super::fit, "The shape bound and the fall-back").
         fit.undo(w.mesh);
         fit.reverted = true;
-        let output = w.mesh.to_indexed();
-        cmp = compare(&output);
+        cmp = compare(w.mesh);
     }
     if relax.moved > 0
         && opts
@@ -1665,8 +1662,7 @@ pub(super) fn run(
         // Still above the bound: undo the relaxation too (super::relax, "What a move must keep").
         relax.undo(w.mesh);
         relax.reverted = true;
-        let output = w.mesh.to_indexed();
-        cmp = compare(&output);
+        cmp = compare(w.mesh);
     }
     let (delta_r, hausdorff_rel) = (cmp.delta_r, cmp.hausdorff_rel);
     let min_angle_after_deg = min_angle_deg(w.mesh);
