@@ -111,7 +111,7 @@
 //! work is the correspondence, and that structure is already here. Measured in docs/simplification.md (1M-face sphere to 10%).
 
 use super::moved::MovedFrom;
-use super::predicates::{has_angle_below, is_nld_quad};
+use super::predicates::{has_angle_below, star_move_ok};
 use crate::geom::{
     barycentric_in_triangle, closest_point_on_triangle, doubled_area_vector, triangle_angles, v3,
     DVec3,
@@ -266,41 +266,10 @@ fn face_start(mesh: &Mesh) -> FaceStart {
 
 /// Whether `v` may move to `p`: the checks of the [module docs](self).
 fn move_ok(mesh: &Mesh, start: &FaceStart, cos_turn: f64, v: VertexId, p: DVec3) -> bool {
-    for h in mesh.outgoing_halfedges(v) {
-        let u = mesh.head(h);
-        let pu = mesh.position(u);
-        // The star triangle (v, u, w) left of spoke v -> u.
-        if let Some(f) = mesh.face(h) {
-            let w = mesh.head(mesh.next(h));
-            let pw = mesh.position(w);
-            if mesh.is_degenerate_triangle(p, pu, pw) {
-                return false;
-            }
-            let n = doubled_area_vector(p, pu, pw).normalize_or_zero();
-            if n.dot(start.normal[f.index()]) < cos_turn {
-                return false;
-            }
-            let fi = f.index();
-            if has_angle_below(p, pu, pw, start.floor[fi], start.tan_floor[fi]) {
-                return false;
-            }
-            // Link edge (u, w): apexes v (moved) and the vertex beyond it.
-            let beyond = mesh.next(h).twin();
-            if let Some(g) = mesh.opposite_vertex(beyond) {
-                if is_nld_quad(pu, pw, p, mesh.position(g)) {
-                    return false;
-                }
-            }
-        }
-        // Spoke (v, u): both apexes are in the star.
-        let [k, g] = mesh.opposite_vertices(h.edge());
-        if let (Some(k), Some(g)) = (k, g) {
-            if is_nld_quad(p, pu, mesh.position(k), mesh.position(g)) {
-                return false;
-            }
-        }
-    }
-    true
+    star_move_ok(mesh, &start.normal, cos_turn, v, p, |f, pu, pw| {
+        let fi = f.index();
+        !has_angle_below(p, pu, pw, start.floor[fi], start.tan_floor[fi])
+    })
 }
 
 /// The exact closest point of `surface` to `p`, searched below the distance to the triangle

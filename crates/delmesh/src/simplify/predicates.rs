@@ -16,7 +16,52 @@
 //! input (a zero side), the exact angle test is run. The result is therefore the same as
 //! `is_nld(opposite_angle_sum(..))`, which a test checks on random and cocircular quads.
 
-use crate::geom::{is_nld, opposite_angle_sum, DVec3};
+use crate::geom::{doubled_area_vector, is_nld, opposite_angle_sum, DVec3};
+use crate::mesh::{FaceId, Mesh, VertexId};
+
+/// Whether moving `v` to `p` keeps its star proper and Delaunay: no star triangle degenerate
+/// or turned further than `acos(cos_turn)` from `normal[f]` (its normal before the pass),
+/// `face_ok(f, p_u, p_w)` for each star triangle `(v, u, w)`, and every spoke and link edge
+/// locally Delaunay. The move test of the vertex fit and of the tangential relaxation, which
+/// differ only in `face_ok` (an angle floor; collecting the star's smallest angle).
+pub fn star_move_ok(
+    mesh: &Mesh,
+    normal: &[DVec3],
+    cos_turn: f64,
+    v: VertexId,
+    p: DVec3,
+    mut face_ok: impl FnMut(FaceId, DVec3, DVec3) -> bool,
+) -> bool {
+    for h in mesh.outgoing_halfedges(v) {
+        let u = mesh.head(h);
+        let pu = mesh.position(u);
+        // The star triangle (v, u, w) left of spoke v -> u.
+        if let Some(f) = mesh.face(h) {
+            let w = mesh.head(mesh.next(h));
+            let pw = mesh.position(w);
+            if mesh.is_degenerate_triangle(p, pu, pw) {
+                return false;
+            }
+            let n = doubled_area_vector(p, pu, pw).normalize_or_zero();
+            if n.dot(normal[f.index()]) < cos_turn || !face_ok(f, pu, pw) {
+                return false;
+            }
+            // Link edge (u, w): apexes v (moved) and the vertex beyond it.
+            if let Some(g) = mesh.opposite_vertex(mesh.next(h).twin()) {
+                if is_nld_quad(pu, pw, p, mesh.position(g)) {
+                    return false;
+                }
+            }
+        }
+        // Spoke (v, u): both apexes are in the star.
+        if let [Some(k), Some(g)] = mesh.opposite_vertices(h.edge()) {
+            if is_nld_quad(p, pu, mesh.position(k), mesh.position(g)) {
+                return false;
+            }
+        }
+    }
+    true
+}
 
 /// Below this `|sin(alpha + beta)|` the angle test decides.
 const GUARD: f64 = 1e-7;

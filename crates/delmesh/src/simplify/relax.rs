@@ -76,9 +76,9 @@
 
 use super::fit::MAX_TURN_DEG;
 use super::moved::MovedFrom;
+use super::predicates::star_move_ok;
 use crate::geom::{
-    circumcenter, closest_point_on_triangle, doubled_area_vector, is_nld, opposite_angle_sum,
-    triangle_angles, DVec3,
+    circumcenter, closest_point_on_triangle, doubled_area_vector, triangle_angles, DVec3,
 };
 use crate::mesh::{FaceId, Mesh, VertexId};
 use crate::metrics::{QueryHint, SurfaceDistance};
@@ -179,41 +179,11 @@ fn star_min_angle(
     p: DVec3,
 ) -> Option<f64> {
     let mut m = f64::INFINITY;
-    for h in mesh.outgoing_halfedges(v) {
-        let u = mesh.head(h);
-        let pu = mesh.position(u);
-        // The star triangle (v, u, w) left of spoke v -> u.
-        if let Some(f) = mesh.face(h) {
-            let w = mesh.head(mesh.next(h));
-            let pw = mesh.position(w);
-            if mesh.is_degenerate_triangle(p, pu, pw) {
-                return None;
-            }
-            let n = doubled_area_vector(p, pu, pw).normalize_or_zero();
-            if n.dot(normal0[f.index()]) < cos_turn {
-                return None;
-            }
-            m = m.min(min_angle(p, pu, pw));
-            // Link edge (u, w): apexes v (moved) and the vertex beyond it.
-            if let Some(g) = mesh.opposite_vertex(mesh.next(h).twin()) {
-                if is_nld(opposite_angle_sum(pu, pw, p, mesh.position(g))) {
-                    return None;
-                }
-            }
-        }
-        // Spoke (v, u): both apexes are in the star.
-        if let [Some(k), Some(g)] = mesh.opposite_vertices(h.edge()) {
-            if is_nld(opposite_angle_sum(
-                p,
-                pu,
-                mesh.position(k),
-                mesh.position(g),
-            )) {
-                return None;
-            }
-        }
-    }
-    m.is_finite().then_some(m)
+    let ok = star_move_ok(mesh, normal0, cos_turn, v, p, |_, pu, pw| {
+        m = m.min(min_angle(p, pu, pw));
+        true
+    });
+    (ok && m.is_finite()).then_some(m)
 }
 
 /// Barycentrics (at `v`, `u`, `w`) of the samples of a star triangle (`v`, `u`, `w`): its
@@ -588,6 +558,7 @@ pub(super) fn relax(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::geom::{is_nld, opposite_angle_sum};
 
     /// A flat hexagon fan whose centre (vertex 0) sits off-centre at `(x, 0, 0)`.
     fn fan(x: f64) -> IndexedMesh {
