@@ -1101,16 +1101,21 @@ impl Worker<'_> {
                 }
             }
         }
-        let mut changed: Vec<VertexId> = vec![a, b, k, g];
-        for u in [a, b, k, g] {
-            for w in self.mesh.one_ring(u).collect::<Vec<_>>() {
+        self.touch_around(vec![a, b, k, g]);
+        Ok(true)
+    }
+
+    /// [`Self::touch`] on `changed` and the one-rings of its vertices, each once: after an
+    /// edit whose faces all lie around `changed` (a split, a flip).
+    fn touch_around(&mut self, mut changed: Vec<VertexId>) {
+        for i in 0..changed.len() {
+            for w in self.mesh.one_ring(changed[i]).collect::<Vec<_>>() {
                 if !changed.contains(&w) {
                     changed.push(w);
                 }
             }
         }
         self.touch(&changed);
-        Ok(true)
     }
 
     /// Improved vertex inserting on every NLD edge of `D(v)` (an edge between coplanar
@@ -1211,15 +1216,7 @@ impl Worker<'_> {
                     }
                 }
             }
-            let ring: Vec<VertexId> = changed.clone();
-            for u in ring {
-                for w in self.mesh.one_ring(u).collect::<Vec<_>>() {
-                    if !changed.contains(&w) {
-                        changed.push(w);
-                    }
-                }
-            }
-            self.touch(&changed);
+            self.touch_around(changed);
         }
         Ok(made)
     }
