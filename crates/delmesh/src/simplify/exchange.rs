@@ -60,7 +60,7 @@ use super::bound::point_triangle_distance;
 use super::worker::{edge_is_nld, pair, Worker};
 use super::SimplifyError;
 use crate::geom::{doubled_area_vector, triangle_angles, v3, DVec3};
-use crate::mesh::{EdgeId, FaceId, Mesh, VertexId};
+use crate::mesh::{EdgeId, FaceId, HalfedgeId, Mesh, VertexId};
 use crate::metrics::SurfaceDistance;
 use crate::IndexedMesh;
 use rayon::prelude::*;
@@ -112,15 +112,20 @@ struct Spot {
     target: DVec3,
     /// The output face nearest to it, by its vertices (face ids do not survive edits).
     face: [VertexId; 3],
+    /// The output edge whose midpoint was the farthest sample (output to input), by its ends:
+    /// the chord to split, which need not be the face's edge nearest to `target`.
+    edge: Option<[VertexId; 2]>,
 }
 
-/// The corner of input triangle `t` nearest to `q`: exchanges put vertices only at input
-/// positions, so that without the fit and the relaxation every output vertex is an input
-/// vertex.
-fn nearest_corner(input: &IndexedMesh, t: u32, q: DVec3) -> DVec3 {
+/// The corner of input triangle `t` nearest to `q` other than the points `taken` (the output
+/// face's corners: a vertex put there would make a degenerate face): exchanges put vertices
+/// only at input positions, so that without the fit and the relaxation every output vertex is
+/// an input vertex.
+fn nearest_corner(input: &IndexedMesh, t: u32, q: DVec3, taken: &[DVec3]) -> DVec3 {
     input.triangles[t as usize]
         .iter()
         .map(|&i| v3(input.positions[i as usize]))
+        .filter(|c| !taken.contains(c))
         .min_by(|a, b| {
             (*a - q)
                 .length_squared()
@@ -178,7 +183,7 @@ fn measure(mesh: &Mesh, input: &IndexedMesh, input_dist: &SurfaceDistance) -> Me
                 .map(|(_, d, t)| (d, i, t))
         })
         .collect();
-    let to_in: Vec<(f64, DVec3, usize)> = (0..out.triangles.len())
+    let to_in: Vec<(f64, DVec3, usize, usize)> = (0..out.triangles.len())
         .into_par_iter()
         .step_by(out_stride)
         .map(|t| (t, &out.triangles[t]))
@@ -198,10 +203,11 @@ fn measure(mesh: &Mesh, input: &IndexedMesh, input_dist: &SurfaceDistance) -> Me
             ];
             samples
                 .iter()
-                .filter_map(|&x| {
+                .enumerate()
+                .filter_map(|(k, &x)| {
                     input_dist
                         .closest_point(x)
-                        .map(|(q, d, it)| (d, nearest_corner(input, it, q), t))
+                        .map(|(q, d, it)| (d, nearest_corner(input, it, q, &p), t, k))
                 })
                 .max_by(|a, b| a.0.total_cmp(&b.0))
         })
@@ -238,15 +244,20 @@ fn measure(mesh: &Mesh, input: &IndexedMesh, input_dist: &SurfaceDistance) -> Me
             d,
             target: v3(input.positions[i]),
             face: faces[t as usize],
+            edge: None,
         })
         .chain(
             to_in
                 .iter()
                 .filter(|x| x.0 >= floor && x.0 > 0.0)
-                .map(|&(d, q, t)| Spot {
+                .map(|&(d, q, t, k)| Spot {
                     d,
                     target: q,
                     face: faces[t],
+                    // Samples 1..=3 are the midpoints of edges (0, 1), (1, 2), (2, 0).
+                    edge: (1..=3)
+                        .contains(&k)
+                        .then(|| [faces[t][k - 1], faces[t][k % 3]]),
                 }),
         )
         .collect();
@@ -356,7 +367,22 @@ impl Worker<'_> {
             let t = ((p - a).dot(ab) / ab.length_squared().max(f64::MIN_POSITIVE)).clamp(0.0, 1.0);
             ((p - (a + ab * t)).length(), t)
         };
-        let (he, t) = hs
+        // A far edge midpoint: split that chord, when it is still there and free. The face's
+        // edge nearest to the target may be another one, and splitting it leaves the chord (a
+        // long edge across a groove of fertility.off) as far as it was.
+        let chord = spot
+            .edge
+            .and_then(|[x, y]| self.mesh.find_halfedge(x, y))
+            .filter(|h| self.is_free_edge(h.edge()));
+        let one;
+        let candidates: &[HalfedgeId] = match chord {
+            Some(h) => {
+                one = [h];
+                &one
+            }
+            None => &hs,
+        };
+        let (he, t) = candidates
             .iter()
             .filter(|&&he| self.is_free_edge(he.edge()))
             .map(|&he| {
@@ -798,6 +824,45 @@ mod tests {
         assert!(same.max < 1e-12);
     }
 
+    #[test]
+    fn a_far_chord_is_the_spot_edge() {
+        // The input is a valley z = |x|; the output triangle spans it: its corners lie on the
+        // input, its edge (A, B) crosses above the valley's bottom. The farthest sample (output
+        // to input) is that edge's midpoint, 1/sqrt(2) from the input, and the spot names the
+        // edge to split (not the edge nearest to the target, which is another one).
+        let input = IndexedMesh {
+            positions: vec![
+                [-1.0, 0.0, 1.0],
+                [0.0, 0.0, 0.0],
+                [1.0, 0.0, 1.0],
+                [-1.0, 0.1, 1.0],
+                [0.0, 0.1, 0.0],
+                [1.0, 0.1, 1.0],
+            ],
+            triangles: vec![[0, 1, 4], [0, 4, 3], [1, 2, 5], [1, 5, 4]],
+        };
+        let output = IndexedMesh {
+            positions: vec![[-1.0, 0.0, 1.0], [1.0, 0.0, 1.0], [0.0, 0.1, 0.0]],
+            triangles: vec![[0, 1, 2]],
+        };
+        let mesh = Mesh::from_indexed(&output).expect("one triangle builds");
+        let m = measure(&mesh, &input, &SurfaceDistance::new(&input));
+        let first = m.spots.first().expect("a spot");
+        assert!((m.max - 0.5f64.sqrt()).abs() < 1e-12, "max {}", m.max);
+        let [x, y] = first.edge.expect("the farthest sample is an edge midpoint");
+        let mut ends = [x.0, y.0];
+        ends.sort_unstable();
+        assert_eq!(ends, [0, 1], "the chord (A, B)");
+        let mid = (mesh.position(x) + mesh.position(y)) * 0.5;
+        let d = SurfaceDistance::new(&input).distance(mid);
+        assert!((d - first.d).abs() < 1e-12, "midpoint {d} spot {}", first.d);
+        // The target is an input vertex other than the chord's ends (a vertex put on an end
+        // would make a degenerate face): the valley's bottom under the chord. (The input
+        // triangle nearest the midpoint has an end of the chord and the bottom as corners, at
+        // the same distance from the midpoint's foot.)
+        assert_eq!(first.target, v3([0.0, 0.0, 0.0]));
+    }
+
     fn output_distance(mesh: &IndexedMesh, p: DVec3) -> f64 {
         SurfaceDistance::new(mesh).distance(p)
     }
@@ -811,7 +876,11 @@ mod tests {
             .iter()
             .position(|t| t.contains(&3))
             .expect("vertex 3 is used") as u32;
-        let c = nearest_corner(&sphere, t, q);
+        let c = nearest_corner(&sphere, t, q, &[]);
         assert!(sphere.positions.iter().any(|&p| v3(p) == c));
+        // A taken corner (an output vertex already there) is passed over.
+        let other = nearest_corner(&sphere, t, q, &[c]);
+        assert_ne!(other, c);
+        assert!(sphere.positions.iter().any(|&p| v3(p) == other));
     }
 }
