@@ -15,8 +15,9 @@
 //!             SPOT_FRACTION of the largest distance M, the farthest per output face
 //! repeat at most MAX_ROUNDS times:
 //!     for each spot (at most MAX_SPOTS):
-//!         split the free edge of the spot's face nearest the spot, put the new vertex on the
-//!         spot (an input vertex), restore the Delaunay property around it by Lawson flips
+//!         split the free edge of the spot's face nearest the spot (the far edge itself when
+//!         the farthest sample was an edge midpoint), put the new vertex on the spot (an
+//!         input vertex), restore the Delaunay property around it by Lawson flips
 //!         remove the cheapest queued vertex (the removal loop's own queue, patch and checks)
 //!         away from every spot whose patch stays within LEVEL_FRACTION * M of the input
 //!         any check failing: the insertion is undone (flips back, the vertex removed)
