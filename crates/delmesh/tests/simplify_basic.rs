@@ -63,7 +63,7 @@ fn lazy_rekeying_keeps_every_invariant() {
 fn a_grid_whose_boundary_outnumbers_the_target_stops_short_and_says_why() {
     let mut mesh = build(&bumpy_grid(14, 12)); // 195 vertices, 52 on the boundary
                                                // No angle floor: the last interior vertices can only go by leaving slivers between the
-                                               // boundary vertices, which the default floor refuses (tested below).
+                                               // boundary vertices, below the default floor (tested below).
     let opts = SimplifyOptions {
         target: Target::Vertices(39),
         check_invariants: true,
@@ -86,7 +86,8 @@ fn a_grid_whose_boundary_outnumbers_the_target_stops_short_and_says_why() {
     assert_eq!(nld(&mesh), 0);
     mesh.validate().expect("valid");
 
-    // With the default floor it stops earlier, still Delaunay and valid, and says why.
+    // With the default (soft) floor it gets as far, taking the last removals below the floor
+    // (and saying so), still Delaunay and valid, and says why it stopped.
     let mut mesh = build(&bumpy_grid(14, 12));
     let r = simplify(
         &mut mesh,
@@ -97,7 +98,8 @@ fn a_grid_whose_boundary_outnumbers_the_target_stops_short_and_says_why() {
     )
     .expect("runs");
     assert!(!r.reached);
-    assert!(mesh.n_vertices() >= 52);
+    assert_eq!(mesh.n_vertices(), 52);
+    assert!(r.min_angle_floor_deg < SimplifyOptions::default().min_angle_deg);
     let why = r.stopped_short.as_deref().expect("a reason");
     assert!(why.contains("blocked"), "{why}");
     assert_eq!(nld(&mesh), 0);
@@ -149,8 +151,101 @@ fn a_raw_cad_mesh_is_converted_by_flips_not_a_cascade_of_splits() {
     assert_eq!(mesh.euler_characteristic(), chi);
 }
 
-/// The quality floor is lowered to reach the target only without a shape bound: a run that a
-/// bound stops short keeps the floor the user asked for (and the bound).
+/// The default run and the run without a quality floor, to `ratio`: their reports.
+fn with_and_without_floor(
+    m: &delmesh::IndexedMesh,
+    ratio: f64,
+) -> (
+    delmesh::simplify::SimplifyReport,
+    delmesh::simplify::SimplifyReport,
+) {
+    let run = |min_angle_deg: f64| {
+        let mut mesh = build(m);
+        let opts = SimplifyOptions {
+            target: Target::Ratio(ratio),
+            min_angle_deg,
+            ..Default::default()
+        };
+        let r = simplify(&mut mesh, &opts).unwrap_or_else(|e| panic!("{e}"));
+        assert!(r.reached, "{}", r.summary());
+        assert_eq!(nld(&mesh), 0);
+        mesh.validate().unwrap_or_else(|e| panic!("{e}"));
+        r
+    };
+    (run(SimplifyOptions::default().min_angle_deg), run(0.0))
+}
+
+/// The quality floor is soft: a removal only the floor refuses waits at a penalised key
+/// instead of being refused until the floor is lowered, so the greedy order does not cut the
+/// shape first. On a raw CAD box with a hole at 20% the hard floor (refuse, then halve when
+/// stuck) came out at 0.416% Hausdorff against 0.295% without a floor (1.41x); the soft floor
+/// at 0.259%.
+#[test]
+fn the_soft_floor_keeps_a_cad_box_as_close_as_no_floor_at_a_fifth() {
+    use delmesh::generate::{generate, GenerateOptions, Kind};
+    let m = generate(
+        Kind::CadBoxWithHole,
+        &GenerateOptions {
+            faces: 600,
+            ..Default::default()
+        },
+    );
+    let (soft, free) = with_and_without_floor(&m, 0.2);
+    eprintln!(
+        "cad box 20%: default {:.4}% (floor kept {:.2} deg, {} breaks), no floor {:.4}%",
+        100.0 * soft.hausdorff_rel,
+        soft.min_angle_floor_deg,
+        soft.floor_breaks,
+        100.0 * free.hausdorff_rel
+    );
+    assert!(
+        soft.hausdorff_rel <= 1.2 * free.hausdorff_rel,
+        "default {} vs no floor {}",
+        soft.hausdorff_rel,
+        free.hausdorff_rel
+    );
+    // The report says what the floor became: each removal taken below it lowers the floor
+    // kept to its patch's sharpest angle.
+    assert!(soft.floor_deferrals >= soft.floor_breaks);
+    if soft.floor_breaks > 0 {
+        assert!(soft.min_angle_floor_deg < SimplifyOptions::default().min_angle_deg);
+    } else {
+        assert_eq!(
+            soft.min_angle_floor_deg,
+            SimplifyOptions::default().min_angle_deg
+        );
+    }
+}
+
+/// The user-visible case: cross.stl (a CAD part) at 20% came out at 10.9% Hausdorff with the
+/// hard floor (its arms cut while the floor blocked the cheap removals) against 1.76% without a
+/// floor; the soft floor gives 1.51%.
+#[test]
+fn cross_stl_at_a_fifth_keeps_its_arms() {
+    let Some(dir) = shared_meshes() else {
+        return;
+    };
+    let m = read_shared(&dir.join("cross.stl"));
+    let (soft, free) = with_and_without_floor(&m, 0.2);
+    eprintln!(
+        "cross 20%: default {:.3}% (floor kept {:.2} deg, {} breaks), no floor {:.3}%",
+        100.0 * soft.hausdorff_rel,
+        soft.min_angle_floor_deg,
+        soft.floor_breaks,
+        100.0 * free.hausdorff_rel
+    );
+    assert!(
+        soft.hausdorff_rel <= 1.2 * free.hausdorff_rel,
+        "default {} vs no floor {}",
+        soft.hausdorff_rel,
+        free.hausdorff_rel
+    );
+}
+
+/// Under a shape bound the quality floor stays hard: never deferred below the floor, never
+/// lowered. A run that the bound stops short keeps the floor the user asked for (and the
+/// bound). (Before the soft floor this tested that the floor was not halved under a bound;
+/// now it also tests that nothing was deferred or taken below it.)
 #[test]
 fn a_shape_bound_stops_short_without_lowering_the_floor() {
     let m = jitter(&uv_sphere(12, 24), 0.01, 3);
@@ -166,6 +261,7 @@ fn a_shape_bound_stops_short_without_lowering_the_floor() {
     assert!(!r.reached, "{}", r.summary());
     assert!(r.stopped_short.is_some());
     assert_eq!(r.min_angle_floor_deg, opts.min_angle_deg);
+    assert_eq!((r.floor_deferrals, r.floor_breaks), (0, 0));
     assert!(r.hausdorff_rel <= 2e-3, "{}", r.hausdorff_rel);
     assert_eq!(nld(&mesh), 0);
 }

@@ -46,9 +46,10 @@ pub struct SimplifyArgs {
     /// the paper).
     #[arg(long)]
     no_exchange: bool,
-    /// Refuse removals that create a triangle sharper than this many degrees (unless the star
-    /// already had a sharper one); 0 turns the check off. Without --max-hausdorff it is
-    /// lowered (halved twice, then off) when nothing else is removable above the target.
+    /// Avoid removals that create a triangle sharper than this many degrees (unless the star
+    /// already had a sharper one); 0 turns the check off. Without --max-hausdorff it is soft:
+    /// such a removal is deferred and taken only when every other costs far more (the
+    /// report's min_angle_floor_deg and floor_breaks say so); with it, such removals are refused.
     #[arg(long, value_name = "DEG", default_value_t = 10.0)]
     min_angle: f64,
     /// Let boundary vertices be removed too, along the boundary (by default every boundary

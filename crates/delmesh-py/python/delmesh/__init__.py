@@ -228,8 +228,10 @@ def simplify(
     ``relax=False`` skips the tangential relaxation that slides the vertices of triangles
     sharper than 20 degrees along the input surface (``info["relax_moved"]``); with both off
     every output vertex is at an input position. ``min_angle`` (degrees, 0 to 30; 0 turns it
-    off) refuses removals that create a triangle sharper than it, unless the star already had
-    a sharper one. ``lock_boundary=False`` lets boundary vertices be removed too, along the
+    off) avoids removals that create a triangle sharper than it, unless the star already had
+    a sharper one: without ``max_hausdorff`` such a removal is deferred and taken only when
+    every other costs far more (``info["min_angle_floor_deg"]`` is the floor the removals
+    kept, ``info["floor_breaks"]`` how many went below); with it, such removals are refused. ``lock_boundary=False`` lets boundary vertices be removed too, along the
     boundary (the loops keep their number). ``exchange=False`` skips the vertex exchange that
     inserts vertices where the output is farthest from the input and removes as many
     elsewhere (``info["exchanges"]`` counts them).

@@ -100,11 +100,18 @@
 //!   of 0, 10, 12, 13.5 and 15 degrees; 10 raised every row's smallest angle to about 10 (fandisk
 //!   1.66 -> 10.0) and kept the Hausdorff distance on eight rows, lowered it on two and raised it
 //!   on one (bunny 20%); higher floors cost Hausdorff on bumpy and fertility at 20%.
-//!   The floor is a preference, the target a requirement: when every vertex is blocked above
-//!   the target and no shape bound is set, the floor is halved (twice) and then turned off,
-//!   and the parked vertices are evaluated again ([`SimplifyReport::min_angle_floor_deg`]
-//!   reports the floor in effect at the end). cross.stl at 20% needs this since NLD edges
-//!   between coplanar triangles are flipped: it was stuck at 152 of 128 vertices.
+//!   The floor is a preference, the target a requirement. Without a shape bound the floor is
+//!   *soft*: a type-II removal that only the floor refuses is deferred, queued at `128` times
+//!   its key and at least at the key of the same patch area moving the surface by `1e-3` of
+//!   the diagonal (`worker::SOFT_FLOOR_PENALTY`, `SOFT_FLOOR_MOVE_REL`), and taken without
+//!   the floor when it comes back up: only once every floor-respecting removal costs more.
+//!   The first version refused such removals until every vertex was blocked and then halved
+//!   the floor: while it refused, the greedy order took removals that cut cross.stl's arms
+//!   (20%: 10.9% Hausdorff against 1.76% without a floor; soft: 1.51%). The halving is kept
+//!   as the last resort, reached only when floor-blocked type-I vertices are all that is left.
+//!   [`SimplifyReport::min_angle_floor_deg`] reports the floor the removals kept (the option,
+//!   or the sharpest patch angle of a removal taken below it), `floor_breaks` how many were.
+//!   Under a shape bound the floor stays hard: never deferred, never lowered.
 //! - **Vertex fitting (not in the paper; issue 4).** After the loop, [`fit`] moves the free
 //!   vertices along their normals by a least-squares fit of samples of both surfaces, each move
 //!   checked to keep the mesh Delaunay, proper, and its smallest angle; boundary and feature
@@ -221,9 +228,10 @@ pub struct SimplifyOptions {
     /// when its patch has a triangle whose smallest angle is below both this floor and the
     /// smallest angle already in the star. So removals never make an angle worse than the
     /// floor, and never make a star sharper than it was (not in the paper; see the module
-    /// docs, "Triangle quality"). Without a shape bound it is lowered (halved twice, then off)
-    /// when every vertex is blocked above the target; the report's `min_angle_floor_deg`
-    /// says what it ended at.
+    /// docs, "Triangle quality"). Without a shape bound the floor is soft: a removal only the
+    /// floor refuses is deferred to a penalised key and taken below the floor once every
+    /// removal that keeps it costs more; the report's `min_angle_floor_deg` says what the
+    /// removals kept and `floor_breaks` how many went below. Under a shape bound it is hard.
     pub min_angle_deg: f64,
     /// Slide the vertices of triangles sharper than [`relax::TARGET_DEG`] along the input
     /// surface after the removals, before the fit, to raise their stars' smallest angle

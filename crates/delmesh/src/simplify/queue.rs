@@ -14,18 +14,23 @@ const ABSENT: u32 = u32::MAX;
 const ARITY: usize = 4;
 
 /// A heap entry: the whole order packed into one `u128`, compared as an integer. From the high
-/// bits: the key's `f64::total_cmp` order as an unsigned integer, the NLD count inverted (more
-/// NLD edges first), the vertex id (ties to the smaller id: deterministic runs). This is the
-/// order of [`Priority::cmp_key`] then the vertex, exactly.
+/// bits: the key's `f64::total_cmp` order as an unsigned integer, a deferral bit (a deferred
+/// entry after every plain entry of the same key, [`VertexQueue::push_deferred`]), the NLD
+/// count inverted in 31 bits (more NLD edges first; a star has far fewer than `2^31` edges),
+/// the vertex id (ties to the smaller id: deterministic runs). Between plain entries this is
+/// the order of [`Priority::cmp_key`] then the vertex, exactly.
 type Entry = u128;
 
 #[inline]
-fn entry(priority: &Priority, vertex: u32) -> Entry {
-    let bits = priority.key().to_bits();
+fn entry(key: f64, nld: u32, deferred: bool, vertex: u32) -> Entry {
+    let bits = key.to_bits();
     // total_cmp's map to a signed integer, then shifted to unsigned order.
     let signed = (bits as i64) ^ ((((bits as i64) >> 63) as u64) >> 1) as i64;
     let ordered = (signed as u64) ^ (1 << 63);
-    (u128::from(ordered) << 64) | (u128::from(!priority.nld) << 32) | u128::from(vertex)
+    let tier = u32::from(deferred) << 31;
+    (u128::from(ordered) << 64)
+        | (u128::from(tier | (!nld & 0x7FFF_FFFF)) << 32)
+        | u128::from(vertex)
 }
 
 #[inline]
@@ -100,13 +105,25 @@ impl VertexQueue {
 
     /// Inserts `v` with `priority`, or re-keys it when it is queued already.
     pub fn push(&mut self, v: u32, priority: Priority) {
+        self.push_entry(v, priority, entry(priority.key(), priority.nld, false, v));
+    }
+
+    /// Inserts (or re-keys) `v` *deferred*: ordered as if its key were `key` (the caller's
+    /// penalised key, instead of [`Priority::key`]), and after every plain entry of that same
+    /// key (so a deferred key of 0 still comes after the plain zeros). [`VertexQueue::pop`]
+    /// returns `priority` itself. The simplifier defers a removal that breaks the soft quality
+    /// floor this way.
+    pub fn push_deferred(&mut self, v: u32, priority: Priority, key: f64) {
+        self.push_entry(v, priority, entry(key, priority.nld, true, v));
+    }
+
+    fn push_entry(&mut self, v: u32, priority: Priority, e: Entry) {
         let vi = v as usize;
         if vi >= self.pos.len() {
             self.pos.resize(vi + 1, ABSENT);
             self.priority.resize(vi + 1, NO_PRIORITY);
         }
         self.priority[vi] = priority;
-        let e = entry(&priority, v);
         match self.pos[vi] {
             ABSENT => {
                 self.heap.push(e);
@@ -318,8 +335,36 @@ mod heap_property {
         for (pa, va) in &all {
             for (pb, vb) in &all {
                 let want = pa.cmp_key(pb).then_with(|| va.cmp(vb));
-                assert_eq!(entry(pa, *va).cmp(&entry(pb, *vb)), want, "{pa:?} {pb:?}");
+                let (ea, eb) = (
+                    entry(pa.key(), pa.nld, false, *va),
+                    entry(pb.key(), pb.nld, false, *vb),
+                );
+                assert_eq!(ea.cmp(&eb), want, "{pa:?} {pb:?}");
             }
         }
+    }
+
+    #[test]
+    fn a_deferred_entry_orders_at_its_penalised_key_after_plain_ties() {
+        let mut q = VertexQueue::with_capacity(8);
+        let p = |volume: f64| Priority {
+            nld: 0,
+            volume,
+            height: 1.0,
+        };
+        q.push_deferred(0, p(0.0), 0.0); // key 0 deferred: after the plain zeros
+        q.push(1, p(0.0));
+        q.push_deferred(2, Priority { nld: 5, ..p(1.0) }, 100.0); // ordered at 100
+        q.push(3, p(50.0));
+        q.push(4, p(150.0));
+        q.push(5, p(0.0));
+        let order: Vec<u32> = std::iter::from_fn(|| q.pop().map(|(v, _)| v)).collect();
+        assert_eq!(order, vec![1, 5, 0, 3, 2, 4]);
+        // Re-keying plainly takes the deferral back, and pop returns the plain priority.
+        q.push_deferred(6, p(1.0), 100.0);
+        q.push(7, p(50.0));
+        q.push(6, p(1.0));
+        assert_eq!(q.pop().map(|(v, x)| (v, x.volume)), Some((6, 1.0)));
+        assert_eq!(q.pop().map(|(v, _)| v), Some(7));
     }
 }

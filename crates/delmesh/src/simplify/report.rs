@@ -48,11 +48,18 @@ pub struct SimplifyReport {
     /// NLD edges between coplanar triangles flipped instead of split (the construction's
     /// coplanar flip; the surface does not move).
     pub flips: usize,
-    /// The quality floor in effect at the end, in degrees: [`super::SimplifyOptions::min_angle_deg`],
-    /// or lower when every vertex was blocked above the target and the floor was lowered
-    /// (halved twice, then turned off) to reach it; never lowered under a shape bound
-    /// (`max_hausdorff_rel`).
+    /// The quality floor the removals kept, in degrees: no removal made a triangle sharper
+    /// than both this and its star's own sharpest. [`super::SimplifyOptions::min_angle_deg`],
+    /// or lower when the soft floor took removals below it (then the sharpest angle of their
+    /// patches; see `floor_breaks`) or, as a last resort when every vertex was blocked above
+    /// the target, the floor was halved (twice, then turned off). Never lower than the option
+    /// under a shape bound (`max_hausdorff_rel`), where the floor is hard. The output's own
+    /// smallest angle is `min_angle_after_deg` (the relaxation usually raises it again).
     pub min_angle_floor_deg: f64,
+    /// Removals the soft quality floor deferred (queued at a penalised key instead of refused).
+    pub floor_deferrals: usize,
+    /// Removals taken below the quality floor (deferred ones that came back up).
+    pub floor_breaks: usize,
     /// Queue pops.
     pub steps: usize,
     /// Vertex evaluations that refused removal because no Delaunay patch passed the 3D checks

@@ -160,8 +160,29 @@ fn min_angle_deg(mesh: &Mesh) -> f64 {
 }
 
 /// How many times the quality floor is halved, when every vertex is blocked above the
-/// target, before it is turned off (10 -> 5 -> 2.5 -> 0 degrees by default).
+/// target, before it is turned off (10 -> 5 -> 2.5 -> 0 degrees by default). With the soft
+/// floor ([`SOFT_FLOOR_PENALTY`]) a type-II vertex blocked by the floor is deferred, not
+/// parked, so this last resort is reached only when type-I vertices blocked by the floor are
+/// all that is left.
 const FLOOR_HALVINGS: usize = 2;
+
+/// The soft quality floor's penalty: a removal that only the floor refuses is deferred, queued
+/// at this many times its key ([`VertexQueue::push_deferred`]), so it is taken once every
+/// removal that keeps the floor costs more than this factor times it. Keys are
+/// `volume * height^3`, about `area * height^4` for one star: 128 is the key of the same star
+/// moving the surface about 3.4 times as far. Measured in docs/simplification.md ("A soft quality floor"): 64 lowered
+/// fertility's smallest angle at 50% (11.6 -> 8.7 degrees), 256 gave cross.stl at 20% 1.68%
+/// instead of 1.51%.
+const SOFT_FLOOR_PENALTY: f64 = 128.0;
+
+/// The soft floor's least price, as a fraction of the bounding-box diagonal: a deferred
+/// removal is queued at least at the key of a removal of the same patch area that moved the
+/// surface by this much, so a floor break that destroys no volume (a sliver on a flat face,
+/// key 0) still waits for every floor-respecting removal that moves the surface less. Without
+/// it fandisk's flat faces took 94 slivers at 50% (smallest angle 10.3 -> 1.7 degrees); 1e-4
+/// let rounded_cube.stl's flat faces break the floor 15 times (2.0 degrees kept); 1e-2 raised
+/// rounded_cube.stl at 20% from 0.58% to 0.67% Hausdorff.
+const SOFT_FLOOR_MOVE_REL: f64 = 1e-3;
 
 /// Why a vertex cannot be removed now.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -799,6 +820,19 @@ pub(super) struct Worker<'m> {
     refused_hausdorff: usize,
     locked: usize,
     failed_insertions: usize,
+    /// Whether the quality floor is soft (a floor, and no shape bound): a removal only the
+    /// floor refuses is deferred ([`SOFT_FLOOR_PENALTY`]) instead of parked.
+    soft_floor: bool,
+    /// Vertices queued deferred by the soft floor (cleared by any plain re-key).
+    floor_deferred: Vec<bool>,
+    /// The smallest patch angle (radians) of a removal taken below the floor (infinite: none).
+    floor_kept: f64,
+    /// Evaluations deferred by the soft floor.
+    floor_deferrals: usize,
+    /// Removals taken below the floor.
+    floor_breaks: usize,
+    /// [`SOFT_FLOOR_MOVE_REL`] times the input's bounding-box diagonal.
+    floor_move: f64,
 }
 
 impl Worker<'_> {
@@ -852,6 +886,7 @@ impl Worker<'_> {
         if let Some(d) = self.dirty.get_mut(v.index()) {
             *d = false;
         }
+        self.set_floor_deferred(v, false);
         if !self.mesh.is_live_vertex(v) {
             self.queue.remove(v.0);
             self.unpark(v);
@@ -960,6 +995,90 @@ impl Worker<'_> {
                 .map_err(|error| SimplifyError::Invariant { step, error })?;
         }
         Ok(())
+    }
+
+    fn set_floor_deferred(&mut self, v: VertexId, on: bool) {
+        let i = v.index();
+        if i >= self.floor_deferred.len() {
+            if !on {
+                return;
+            }
+            self.floor_deferred.resize(i + 1, false);
+        }
+        self.floor_deferred[i] = on;
+    }
+
+    /// `f` with the quality floor set to `floor` radians, then restored.
+    fn with_floor<T>(&mut self, floor: f64, f: impl FnOnce(&mut Self) -> T) -> T {
+        let saved = (self.angle_floor, self.tan_angle_floor);
+        self.angle_floor = floor;
+        self.tan_angle_floor = floor.tan();
+        let out = f(self);
+        (self.angle_floor, self.tan_angle_floor) = saved;
+        out
+    }
+
+    /// The main loop's removal of a popped vertex (`popped`: its queue priority), with the
+    /// soft quality floor: [`Worker::try_collapse`], except that a type-II vertex refused only
+    /// by the floor is deferred ([`SOFT_FLOOR_PENALTY`]) instead of parked, and a deferred
+    /// vertex coming back up is removed without the floor (every plain entry left costs more
+    /// than the penalty times it). Returns whether `v` was removed.
+    fn try_collapse_soft(
+        &mut self,
+        v: VertexId,
+        popped: Priority,
+        step: usize,
+    ) -> Result<bool, SimplifyError> {
+        if self.floor_deferred.get(v.index()).copied().unwrap_or(false) {
+            self.set_floor_deferred(v, false);
+            let floor = self.angle_floor;
+            if !self.with_floor(0.0, |w| w.try_collapse(v, step))? {
+                return Ok(false);
+            }
+            // The patch left in the buffer, now faces of the mesh: its sharpest angle.
+            let sharpest = self
+                .patch_buf
+                .iter()
+                .map(|t| {
+                    let [a, b, c] = t.map(|u| self.mesh.position(u));
+                    triangle_angles(a, b, c)
+                        .into_iter()
+                        .fold(f64::INFINITY, f64::min)
+                })
+                .fold(f64::INFINITY, f64::min);
+            if sharpest < floor {
+                self.floor_breaks += 1;
+                self.floor_kept = self.floor_kept.min(sharpest);
+            }
+            return Ok(true);
+        }
+        if self.try_collapse(v, step)? {
+            return Ok(true);
+        }
+        if self.soft_floor && self.angle_floor > 0.0 && self.is_parked(v) {
+            let mut patch = std::mem::take(&mut self.patch_buf);
+            let below = self.with_floor(0.0, |w| w.removal_patch(v, &mut patch));
+            if below {
+                // Queued at the penalty times its key, and at least at the key of a removal
+                // of the same patch area moving the surface by `floor_move` (a pyramid of that
+                // height: volume area * move / 3).
+                let area: f64 = patch
+                    .iter()
+                    .map(|t| {
+                        let [a, b, c] = t.map(|u| self.mesh.position(u));
+                        0.5 * doubled_area_vector(a, b, c).length()
+                    })
+                    .sum();
+                let least = area * self.floor_move.powi(4) / 3.0;
+                let key = (SOFT_FLOOR_PENALTY * popped.key()).max(least);
+                self.unpark(v);
+                self.floor_deferrals += 1;
+                self.set_floor_deferred(v, true);
+                self.queue.push_deferred(v.0, popped, key);
+            }
+            self.patch_buf = patch;
+        }
+        Ok(false)
     }
 
     /// The patch [`Worker::try_collapse`] would fill `v`'s hole with, in `out`, if `v` is
@@ -1308,6 +1427,12 @@ pub(super) fn run(
         refused_hausdorff: 0,
         locked: 0,
         failed_insertions: 0,
+        soft_floor: !h_abs.is_finite(),
+        floor_deferred: Vec::new(),
+        floor_kept: f64::INFINITY,
+        floor_deferrals: 0,
+        floor_breaks: 0,
+        floor_move: SOFT_FLOOR_MOVE_REL * diag,
         mesh,
     };
 
@@ -1477,7 +1602,7 @@ pub(super) fn run(
                 continue;
             }
         }
-        let Some((vi, _)) = w.queue.pop() else {
+        let Some((vi, popped)) = w.queue.pop() else {
             if !w.nld.is_empty() && recounts < 3 {
                 // The tracked set may hold edges fixed as a side effect: trust a recount.
                 recounts += 1;
@@ -1531,7 +1656,7 @@ pub(super) fn run(
         step += 1;
         // Removal first, while above the target: the 3D check makes it safe for type I too.
         // (A refused removal changes nothing, so the type is tested after it, only when needed.)
-        let collapsed = w.mesh.n_vertices() > target && w.try_collapse(v, step)?;
+        let collapsed = w.mesh.n_vertices() > target && w.try_collapse_soft(v, popped, step)?;
         if collapsed {
         } else if w
             .mesh
@@ -1674,7 +1799,9 @@ pub(super) fn run(
         collapses: w.collapses,
         insertions: w.insertions,
         flips: w.flips,
-        min_angle_floor_deg: w.angle_floor.to_degrees(),
+        min_angle_floor_deg: w.angle_floor.min(w.floor_kept).to_degrees(),
+        floor_deferrals: w.floor_deferrals,
+        floor_breaks: w.floor_breaks,
         steps: step,
         refused_patch: w.refused_patch,
         refused_hausdorff: w.refused_hausdorff,
