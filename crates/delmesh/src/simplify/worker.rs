@@ -815,6 +815,23 @@ impl Worker<'_> {
         }
     }
 
+    /// The context, the mesh and the scratch of an evaluation, borrowed field by field: the
+    /// scratch is used in place (moving it out and back with `mem::take` copied its 200 bytes
+    /// twice per evaluation, a visible `memmove` in the profile).
+    fn eval_parts(&mut self) -> (Ctx<'_>, &Mesh, &mut Scratch) {
+        let ctx = Ctx {
+            features: self.features.as_ref(),
+            nld: &self.nld,
+            face_err: &self.face_err,
+            h_abs: self.h_abs,
+            lock_boundary: self.lock_boundary,
+            crease_cos: self.crease_cos,
+            angle_floor: self.angle_floor,
+            tan_angle_floor: self.tan_angle_floor,
+        };
+        (ctx, &*self.mesh, &mut self.scratch)
+    }
+
     fn count_refusal(&mut self, r: Refusal) {
         match r {
             Refusal::Locked => {}
@@ -857,14 +874,13 @@ impl Worker<'_> {
             self.unpark(v);
             return;
         }
-        let mut s = std::mem::take(&mut self.scratch);
-        let eval = evaluate(&self.ctx(), self.mesh, v, &mut s, false);
+        let (ctx, mesh, s) = self.eval_parts();
+        let eval = evaluate(&ctx, mesh, v, s, false);
         let entry = match eval {
-            Eval::Collapsible { priority, .. } => cache_entry(self.mesh.position(v), &s, priority),
+            Eval::Collapsible { priority, .. } => cache_entry(mesh.position(v), s, priority),
             _ => NO_CACHE,
         };
         self.store_cache(v, entry);
-        self.scratch = s;
         self.unpark(v);
         match eval {
             Eval::TypeI { priority } | Eval::Collapsible { priority, .. } => {
@@ -965,27 +981,29 @@ impl Worker<'_> {
     /// The patch [`Worker::try_collapse`] would fill `v`'s hole with, in `out`, if `v` is
     /// removable now; the mesh is not changed. Whether it is.
     pub(super) fn removal_patch(&mut self, v: VertexId, out: &mut Vec<[VertexId; 3]>) -> bool {
-        let mut s = std::mem::take(&mut self.scratch);
         let cached = self.cache.get(v.index()).copied().unwrap_or(NO_CACHE);
-        let eval = evaluate_cached(&self.ctx(), self.mesh, v, &mut s, &cached)
-            .unwrap_or_else(|| evaluate(&self.ctx(), self.mesh, v, &mut s, true));
+        let (ctx, mesh, s) = self.eval_parts();
+        let eval = evaluate_cached(&ctx, mesh, v, s, &cached)
+            .unwrap_or_else(|| evaluate(&ctx, mesh, v, s, true));
         out.clear();
         let ok = matches!(eval, Eval::Collapsible { .. });
         if ok {
             out.extend(s.tris.iter().map(|t| t.map(|i| s.ring[i as usize])));
         }
-        self.scratch = s;
         ok
     }
 
     /// Removes `v` if it is (still) collapsible. Returns whether it was removed.
     pub(super) fn try_collapse(&mut self, v: VertexId, step: usize) -> Result<bool, SimplifyError> {
-        let mut s = std::mem::take(&mut self.scratch);
         let cached = self.cache.get(v.index()).copied().unwrap_or(NO_CACHE);
-        let eval = evaluate_cached(&self.ctx(), self.mesh, v, &mut s, &cached)
-            .unwrap_or_else(|| evaluate(&self.ctx(), self.mesh, v, &mut s, true));
+        let mut patch = std::mem::take(&mut self.patch_buf);
+        let mut ring = std::mem::take(&mut self.ring_buf);
+        let (ctx, mesh, s) = self.eval_parts();
+        let eval = evaluate_cached(&ctx, mesh, v, s, &cached)
+            .unwrap_or_else(|| evaluate(&ctx, mesh, v, s, true));
         let Eval::Collapsible { new_err, .. } = eval else {
-            self.scratch = s;
+            self.patch_buf = patch;
+            self.ring_buf = ring;
             // A type-I vertex that is not removable is left to the caller, which inserts.
             if let Eval::Refused(r) = eval {
                 self.count_refusal(r);
@@ -993,7 +1011,6 @@ impl Worker<'_> {
             }
             return Ok(false);
         };
-        let mut patch = std::mem::take(&mut self.patch_buf);
         patch.clear();
         patch.extend(s.tris.iter().map(|t| {
             [
@@ -1002,13 +1019,11 @@ impl Worker<'_> {
                 s.ring[t[2] as usize],
             ]
         }));
-        let mut ring = std::mem::take(&mut self.ring_buf);
         ring.clear();
         ring.extend_from_slice(&s.ring);
         let forced = s
             .forced
             .map(|(a, b)| (s.ring[a as usize], s.ring[b as usize]));
-        self.scratch = s;
         let removed = self.mesh.remove_vertex(v, &patch);
         self.patch_buf = patch;
         let new_faces = match removed {
