@@ -416,19 +416,18 @@ fn cache_entry(center: DVec3, s: &Scratch, priority: Priority) -> CachedPatch {
     c
 }
 
-/// The pop-time evaluation of `v` (`evaluate(.., full = true)`) from its cache entry, when the
-/// entry matches the star as it is now; `None` when it does not (or the vertex is locked), and
-/// the caller evaluates from scratch. Leaves the patch in `s` as [`evaluate`] does.
-///
-/// The outcome equals the plain evaluation's, except the priority of a refused type-I vertex
-/// (the pre-flip key, which no caller at pop time reads).
-fn evaluate_cached(
+/// Whether the cache entry `c` matches `v`'s star as it is now (loaded into `s`, with its
+/// forced diagonal); then the star's NLD spokes and NLD link edges, which the entry does not
+/// keep (they depend on the apexes beyond the star). `None` for an empty entry, a boundary
+/// vertex, a locked feature vertex, or a star changed in any way.
+#[inline]
+fn cache_hit(
     ctx: &Ctx<'_>,
     mesh: &Mesh,
     v: VertexId,
     s: &mut Scratch,
     c: &CachedPatch,
-) -> Option<Eval> {
+) -> Option<(u32, u32)> {
     if c.fp == 0 || mesh.is_boundary_vertex(v) {
         return None;
     }
@@ -444,11 +443,27 @@ fn evaluate_cached(
             _ => return None,
         }
     }
-    let center = mesh.position(v);
-    if star_fingerprint(center, &s.pos, s.forced) != c.fp {
+    if star_fingerprint(mesh.position(v), &s.pos, s.forced) != c.fp {
         return None;
     }
-    let (nld_spokes, nld_link) = star_nld(ctx, mesh, v, s);
+    Some(star_nld(ctx, mesh, v, s))
+}
+
+/// The pop-time evaluation of `v` (`evaluate(.., full = true)`) from its cache entry, when the
+/// entry matches the star as it is now; `None` when it does not (or the vertex is locked), and
+/// the caller evaluates from scratch. Leaves the patch in `s` as [`evaluate`] does.
+///
+/// The outcome equals the plain evaluation's, except the priority of a refused type-I vertex
+/// (the pre-flip key, which no caller at pop time reads).
+fn evaluate_cached(
+    ctx: &Ctx<'_>,
+    mesh: &Mesh,
+    v: VertexId,
+    s: &mut Scratch,
+    c: &CachedPatch,
+) -> Option<Eval> {
+    let (nld_spokes, nld_link) = cache_hit(ctx, mesh, v, s, c)?;
+    let center = mesh.position(v);
     s.tris.clear();
     s.tris.extend(
         c.tris[..usize::from(c.n_tris)]
@@ -874,7 +889,20 @@ impl Worker<'_> {
             self.unpark(v);
             return;
         }
+        let cached = self.cache.get(v.index()).copied().unwrap_or(NO_CACHE);
         let (ctx, mesh, s) = self.eval_parts();
+        // A star unchanged since its last evaluation (a parked vertex beyond an edit, the
+        // one-ring around a flip or split) has the same patch and cost: only the NLD counts,
+        // which look beyond the star, are taken afresh.
+        if let Some((nld_spokes, nld_link)) = cache_hit(&ctx, mesh, v, s, &cached) {
+            self.unpark(v);
+            let priority = Priority {
+                nld: nld_spokes + nld_link,
+                ..cached.priority
+            };
+            self.queue.push(v.0, priority);
+            return;
+        }
         let eval = evaluate(&ctx, mesh, v, s, false);
         let entry = match eval {
             Eval::Collapsible { priority, .. } => cache_entry(mesh.position(v), s, priority),
@@ -1040,6 +1068,11 @@ impl Worker<'_> {
         self.collapses += 1;
         self.queue.remove(v.0);
         self.store_cache(v, NO_CACHE);
+        // Every ring vertex's star changed: its entry cannot match, so [`Worker::requeue`]
+        // need not compute its fingerprint to find that out.
+        for &u in &ring {
+            self.store_cache(u, NO_CACHE);
+        }
         // The spokes are gone; the hole boundary and the patch were checked locally Delaunay.
         for (i, &u) in ring.iter().enumerate() {
             self.nld.remove(&pair(v, u));
@@ -1753,7 +1786,7 @@ mod tests {
                 .map(|i| 0.004 * ((i * 7919) % 13) as f64 / 13.0)
                 .collect();
             let verts: Vec<VertexId> = mesh.vertices().collect();
-            let (mut hits, mut collapsible, mut refused) = (0, 0, 0);
+            let (mut hits, mut collapsible, mut refused, mut rekey_hits) = (0, 0, 0, 0);
             for h_abs in [f64::INFINITY, 0.004] {
                 let ctx = Ctx {
                     features: None,
@@ -1773,6 +1806,21 @@ mod tests {
                         }
                         _ => continue,
                     };
+                    // The re-keying hit ([`Worker::requeue`]): the cached cost with fresh NLD
+                    // counts is the plain re-keying evaluation's priority.
+                    if let Some((spokes, link)) = cache_hit(&ctx, &mesh, v, &mut t, &entry) {
+                        let Eval::Collapsible { priority, .. } =
+                            evaluate(&ctx, &mesh, v, &mut s, false)
+                        else {
+                            panic!("vertex {v:?}: collapsible, then not");
+                        };
+                        let rekeyed = Priority {
+                            nld: spokes + link,
+                            ..entry.priority
+                        };
+                        assert_eq!(rekeyed, priority, "vertex {v:?}");
+                        rekey_hits += 1;
+                    }
                     let plain = evaluate(&ctx, &mesh, v, &mut s, true);
                     let Some(cached) = evaluate_cached(&ctx, &mesh, v, &mut t, &entry) else {
                         assert_eq!(entry.fp, 0, "an unchanged star must hit");
@@ -1787,6 +1835,10 @@ mod tests {
                 }
             }
             assert!(hits > verts.len(), "{kind:?}: {hits} hits");
+            assert!(
+                rekey_hits > verts.len(),
+                "{kind:?}: {rekey_hits} re-keying hits"
+            );
             assert!(collapsible > 0 && refused > 0, "{collapsible} {refused}");
             // Move one vertex: its star and every neighbour's star miss.
             let v = verts[verts.len() / 2];
@@ -1816,6 +1868,7 @@ mod tests {
             mesh.set_position(v, p + DVec3::splat(1e-9));
             for (&u, c) in around.iter().zip(&entries) {
                 assert!(evaluate_cached(&ctx, &mesh, u, &mut s, c).is_none());
+                assert!(cache_hit(&ctx, &mesh, u, &mut s, c).is_none());
             }
         }
     }
