@@ -89,6 +89,9 @@ pub fn local_move(center: DVec3, ring: &[DVec3], patch: &[[u32; 3]]) -> f64 {
     // the triangle where the previous sample's ended: consecutive samples (a patch triangle's
     // centroid, then its diagonals' midpoints) lie over neighbouring star triangles.
     let mut hint = 0usize;
+    // The bounds of the first pass, reused by the second (every one is computed in the first
+    // pass when it does not return).
+    let mut lbs = [0.0f64; MAX_PRUNED_RING];
     let mut to_star2 = |p: DVec3, worst2: f64| {
         let q = p - center;
         // Index wraps by compare, not `%`: an integer division per use was a visible cost.
@@ -112,7 +115,12 @@ pub fn local_move(center: DVec3, ring: &[DVec3], patch: &[[u32; 3]]) -> f64 {
         for pass in 0..2 {
             for k in 0..n {
                 let i = wrap(hint + k);
-                let lb = bound(i);
+                let lb = if pass == 0 {
+                    lbs[i] = bound(i);
+                    lbs[i]
+                } else {
+                    lbs[i]
+                };
                 if (pass == 0) != (lb == 0.0) {
                     continue;
                 }

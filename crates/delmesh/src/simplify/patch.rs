@@ -196,7 +196,10 @@ fn patch_impl(
         let (p, q, r) = (ring[pred(t, n)], ring[t], ring[succ(t, n)]);
         orient(p, q, r) > CONVEX_SIN * (q - p).length() * (r - q).length()
     });
-    let at = |t: u32| ring[(t % n32) as usize];
+    // Run indices are below 2n (a forced diagonal's second half runs past n): wrapped by a
+    // compare, not `%` (an integer division per candidate in the hot loop).
+    let wrap = |t: u32| if t >= n32 { t - n32 } else { t };
+    let at = |t: u32| ring[wrap(t) as usize];
     // Each pop emits one triangle and pushes at most two strictly smaller runs, so this runs
     // exactly n - 2 times on success.
     while let Some((i, j)) = scratch.stack.pop() {
@@ -250,7 +253,7 @@ fn patch_impl(
             out.clear();
             return Err(PatchError::NoCandidate(j % n32, i % n32));
         };
-        out.push([j % n32, i % n32, k % n32]);
+        out.push([wrap(j), wrap(i), wrap(k)]);
         scratch.stack.push((i, k));
         scratch.stack.push((k, j));
     }
@@ -262,7 +265,7 @@ fn patch_impl(
 /// vertex lies inside or on it.
 fn is_visible(ring: &[DVec2], i: u32, j: u32, k: u32) -> bool {
     let n = ring.len() as u32;
-    let at = |t: u32| ring[(t % n) as usize];
+    let at = |t: u32| ring[if t >= n { t - n } else { t } as usize];
     let (a, b, c) = (at(j), at(i), at(k));
     for t in i..=j {
         if t == i || t == j || t == k {
