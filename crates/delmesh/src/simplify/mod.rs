@@ -136,7 +136,12 @@
 //! is popped) and re-keys them in an indexed heap, so the run is `O(n log n)`. The local
 //! Delaunay test avoids trigonometry ([`predicates`]); NLD counts come from the tracked set.
 //! [`SimplifyOptions::lazy_rekey`] defers the re-evaluations to pop time (faster, slightly
-//! worse shape). Measured: bench/simplify/results.md (1M-face sphere to 10%).
+//! worse shape). A re-keying whose star is unchanged since its last evaluation (its cached
+//! fingerprint matches) reuses the cached cost; evaluations work in the worker's scratch in
+//! place (no copies). On a smooth mesh a removal re-evaluates exactly its ring (5.5 vertices
+//! per removal on a 100k-face sphere), at about 13k instructions each, of which the local
+//! move is 40%, the patch and the layout a fifth each (docs/simplification.md, speed round 6).
+//! Measured: bench/simplify/results.md (1M-face sphere to 10%).
 
 pub mod bound;
 pub mod cost;
