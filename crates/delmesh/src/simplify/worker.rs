@@ -437,19 +437,18 @@ fn cache_entry(center: DVec3, s: &Scratch, priority: Priority) -> CachedPatch {
     c
 }
 
-/// The pop-time evaluation of `v` (`evaluate(.., full = true)`) from its cache entry, when the
-/// entry matches the star as it is now; `None` when it does not (or the vertex is locked), and
-/// the caller evaluates from scratch. Leaves the patch in `s` as [`evaluate`] does.
-///
-/// The outcome equals the plain evaluation's, except the priority of a refused type-I vertex
-/// (the pre-flip key, which no caller at pop time reads).
-fn evaluate_cached(
+/// Whether the cache entry `c` matches `v`'s star as it is now (loaded into `s`, with its
+/// forced diagonal); then the star's NLD spokes and NLD link edges, which the entry does not
+/// keep (they depend on the apexes beyond the star). `None` for an empty entry, a boundary
+/// vertex, a locked feature vertex, or a star changed in any way.
+#[inline]
+fn cache_hit(
     ctx: &Ctx<'_>,
     mesh: &Mesh,
     v: VertexId,
     s: &mut Scratch,
     c: &CachedPatch,
-) -> Option<Eval> {
+) -> Option<(u32, u32)> {
     if c.fp == 0 || mesh.is_boundary_vertex(v) {
         return None;
     }
@@ -465,11 +464,27 @@ fn evaluate_cached(
             _ => return None,
         }
     }
-    let center = mesh.position(v);
-    if star_fingerprint(center, &s.pos, s.forced) != c.fp {
+    if star_fingerprint(mesh.position(v), &s.pos, s.forced) != c.fp {
         return None;
     }
-    let (nld_spokes, nld_link) = star_nld(ctx, mesh, v, s);
+    Some(star_nld(ctx, mesh, v, s))
+}
+
+/// The pop-time evaluation of `v` (`evaluate(.., full = true)`) from its cache entry, when the
+/// entry matches the star as it is now; `None` when it does not (or the vertex is locked), and
+/// the caller evaluates from scratch. Leaves the patch in `s` as [`evaluate`] does.
+///
+/// The outcome equals the plain evaluation's, except the priority of a refused type-I vertex
+/// (the pre-flip key, which no caller at pop time reads).
+fn evaluate_cached(
+    ctx: &Ctx<'_>,
+    mesh: &Mesh,
+    v: VertexId,
+    s: &mut Scratch,
+    c: &CachedPatch,
+) -> Option<Eval> {
+    let (nld_spokes, nld_link) = cache_hit(ctx, mesh, v, s, c)?;
+    let center = mesh.position(v);
     s.tris.clear();
     s.tris.extend(
         c.tris[..usize::from(c.n_tris)]
@@ -849,6 +864,23 @@ impl Worker<'_> {
         }
     }
 
+    /// The context, the mesh and the scratch of an evaluation, borrowed field by field: the
+    /// scratch is used in place (moving it out and back with `mem::take` copied its 200 bytes
+    /// twice per evaluation, a visible `memmove` in the profile).
+    fn eval_parts(&mut self) -> (Ctx<'_>, &Mesh, &mut Scratch) {
+        let ctx = Ctx {
+            features: self.features.as_ref(),
+            nld: &self.nld,
+            face_err: &self.face_err,
+            h_abs: self.h_abs,
+            lock_boundary: self.lock_boundary,
+            crease_cos: self.crease_cos,
+            angle_floor: self.angle_floor,
+            tan_angle_floor: self.tan_angle_floor,
+        };
+        (ctx, &*self.mesh, &mut self.scratch)
+    }
+
     fn count_refusal(&mut self, r: Refusal) {
         match r {
             Refusal::Locked => {}
@@ -892,14 +924,26 @@ impl Worker<'_> {
             self.unpark(v);
             return;
         }
-        let mut s = std::mem::take(&mut self.scratch);
-        let eval = evaluate(&self.ctx(), self.mesh, v, &mut s, false);
+        let cached = self.cache.get(v.index()).copied().unwrap_or(NO_CACHE);
+        let (ctx, mesh, s) = self.eval_parts();
+        // A star unchanged since its last evaluation (a parked vertex beyond an edit, the
+        // one-ring around a flip or split) has the same patch and cost: only the NLD counts,
+        // which look beyond the star, are taken afresh.
+        if let Some((nld_spokes, nld_link)) = cache_hit(&ctx, mesh, v, s, &cached) {
+            self.unpark(v);
+            let priority = Priority {
+                nld: nld_spokes + nld_link,
+                ..cached.priority
+            };
+            self.queue.push(v.0, priority);
+            return;
+        }
+        let eval = evaluate(&ctx, mesh, v, s, false);
         let entry = match eval {
-            Eval::Collapsible { priority, .. } => cache_entry(self.mesh.position(v), &s, priority),
+            Eval::Collapsible { priority, .. } => cache_entry(mesh.position(v), s, priority),
             _ => NO_CACHE,
         };
         self.store_cache(v, entry);
-        self.scratch = s;
         self.unpark(v);
         match eval {
             Eval::TypeI { priority } | Eval::Collapsible { priority, .. } => {
@@ -1084,27 +1128,29 @@ impl Worker<'_> {
     /// The patch [`Worker::try_collapse`] would fill `v`'s hole with, in `out`, if `v` is
     /// removable now; the mesh is not changed. Whether it is.
     pub(super) fn removal_patch(&mut self, v: VertexId, out: &mut Vec<[VertexId; 3]>) -> bool {
-        let mut s = std::mem::take(&mut self.scratch);
         let cached = self.cache.get(v.index()).copied().unwrap_or(NO_CACHE);
-        let eval = evaluate_cached(&self.ctx(), self.mesh, v, &mut s, &cached)
-            .unwrap_or_else(|| evaluate(&self.ctx(), self.mesh, v, &mut s, true));
+        let (ctx, mesh, s) = self.eval_parts();
+        let eval = evaluate_cached(&ctx, mesh, v, s, &cached)
+            .unwrap_or_else(|| evaluate(&ctx, mesh, v, s, true));
         out.clear();
         let ok = matches!(eval, Eval::Collapsible { .. });
         if ok {
             out.extend(s.tris.iter().map(|t| t.map(|i| s.ring[i as usize])));
         }
-        self.scratch = s;
         ok
     }
 
     /// Removes `v` if it is (still) collapsible. Returns whether it was removed.
     pub(super) fn try_collapse(&mut self, v: VertexId, step: usize) -> Result<bool, SimplifyError> {
-        let mut s = std::mem::take(&mut self.scratch);
         let cached = self.cache.get(v.index()).copied().unwrap_or(NO_CACHE);
-        let eval = evaluate_cached(&self.ctx(), self.mesh, v, &mut s, &cached)
-            .unwrap_or_else(|| evaluate(&self.ctx(), self.mesh, v, &mut s, true));
+        let mut patch = std::mem::take(&mut self.patch_buf);
+        let mut ring = std::mem::take(&mut self.ring_buf);
+        let (ctx, mesh, s) = self.eval_parts();
+        let eval = evaluate_cached(&ctx, mesh, v, s, &cached)
+            .unwrap_or_else(|| evaluate(&ctx, mesh, v, s, true));
         let Eval::Collapsible { new_err, .. } = eval else {
-            self.scratch = s;
+            self.patch_buf = patch;
+            self.ring_buf = ring;
             // A type-I vertex that is not removable is left to the caller, which inserts.
             if let Eval::Refused(r) = eval {
                 self.count_refusal(r);
@@ -1112,7 +1158,6 @@ impl Worker<'_> {
             }
             return Ok(false);
         };
-        let mut patch = std::mem::take(&mut self.patch_buf);
         patch.clear();
         patch.extend(s.tris.iter().map(|t| {
             [
@@ -1121,13 +1166,11 @@ impl Worker<'_> {
                 s.ring[t[2] as usize],
             ]
         }));
-        let mut ring = std::mem::take(&mut self.ring_buf);
         ring.clear();
         ring.extend_from_slice(&s.ring);
         let forced = s
             .forced
             .map(|(a, b)| (s.ring[a as usize], s.ring[b as usize]));
-        self.scratch = s;
         let removed = self.mesh.remove_vertex(v, &patch);
         self.patch_buf = patch;
         let new_faces = match removed {
@@ -1144,6 +1187,11 @@ impl Worker<'_> {
         self.collapses += 1;
         self.queue.remove(v.0);
         self.store_cache(v, NO_CACHE);
+        // Every ring vertex's star changed: its entry cannot match, so [`Worker::requeue`]
+        // need not compute its fingerprint to find that out.
+        for &u in &ring {
+            self.store_cache(u, NO_CACHE);
+        }
         // The spokes are gone; the hole boundary and the patch were checked locally Delaunay.
         for (i, &u) in ring.iter().enumerate() {
             self.nld.remove(&pair(v, u));
@@ -1865,7 +1913,7 @@ mod tests {
                 .map(|i| 0.004 * ((i * 7919) % 13) as f64 / 13.0)
                 .collect();
             let verts: Vec<VertexId> = mesh.vertices().collect();
-            let (mut hits, mut collapsible, mut refused) = (0, 0, 0);
+            let (mut hits, mut collapsible, mut refused, mut rekey_hits) = (0, 0, 0, 0);
             for h_abs in [f64::INFINITY, 0.004] {
                 let ctx = Ctx {
                     features: None,
@@ -1885,6 +1933,21 @@ mod tests {
                         }
                         _ => continue,
                     };
+                    // The re-keying hit ([`Worker::requeue`]): the cached cost with fresh NLD
+                    // counts is the plain re-keying evaluation's priority.
+                    if let Some((spokes, link)) = cache_hit(&ctx, &mesh, v, &mut t, &entry) {
+                        let Eval::Collapsible { priority, .. } =
+                            evaluate(&ctx, &mesh, v, &mut s, false)
+                        else {
+                            panic!("vertex {v:?}: collapsible, then not");
+                        };
+                        let rekeyed = Priority {
+                            nld: spokes + link,
+                            ..entry.priority
+                        };
+                        assert_eq!(rekeyed, priority, "vertex {v:?}");
+                        rekey_hits += 1;
+                    }
                     let plain = evaluate(&ctx, &mesh, v, &mut s, true);
                     let Some(cached) = evaluate_cached(&ctx, &mesh, v, &mut t, &entry) else {
                         assert_eq!(entry.fp, 0, "an unchanged star must hit");
@@ -1899,6 +1962,10 @@ mod tests {
                 }
             }
             assert!(hits > verts.len(), "{kind:?}: {hits} hits");
+            assert!(
+                rekey_hits > verts.len(),
+                "{kind:?}: {rekey_hits} re-keying hits"
+            );
             assert!(collapsible > 0 && refused > 0, "{collapsible} {refused}");
             // Move one vertex: its star and every neighbour's star miss.
             let v = verts[verts.len() / 2];
@@ -1928,6 +1995,7 @@ mod tests {
             mesh.set_position(v, p + DVec3::splat(1e-9));
             for (&u, c) in around.iter().zip(&entries) {
                 assert!(evaluate_cached(&ctx, &mesh, u, &mut s, c).is_none());
+                assert!(cache_hit(&ctx, &mesh, u, &mut s, c).is_none());
             }
         }
     }
