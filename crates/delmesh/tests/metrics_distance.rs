@@ -103,6 +103,64 @@ fn bvh_query_matches_brute_force() {
     assert_eq!(surface.distance(DVec3::new(3.5, 0.0, 0.0)), 0.0);
 }
 
+/// The smallest squared distance over every triangle, each computed as the hierarchy does.
+fn brute_d2(m: &IndexedMesh, p: DVec3) -> f64 {
+    m.triangles
+        .iter()
+        .map(|t| {
+            let [a, b, c] = t.map(|i| p3(m.positions[i as usize]));
+            (closest_point_on_triangle(p, a, b, c) - p).length_squared()
+        })
+        .fold(f64::INFINITY, f64::min)
+}
+
+#[test]
+fn culled_triangles_never_hold_the_nearest_point() {
+    // The query skips a triangle whose own box is farther than the best so far (with a
+    // rounding margin; slivers are never skipped). The answer must be the brute-force minimum
+    // to the bit, near the surface (where most triangles of a leaf are skipped), far from it,
+    // for a mesh far from the origin, and with slivers around the threshold of the skip.
+    let base = jitter(&uv_sphere(16, 24, 1.0, [0.3, 0.0, -0.2]), 0.02);
+    let far = map_positions(&base, |p| p.map(|c| c + 1.0e4));
+    let mut slivers = base.clone();
+    for k in 0..40u32 {
+        // Thinner and thinner triangles: apex offsets from 1e-1 to 1e-9 of the edge.
+        let h = 10f64.powf(-1.0 - 8.0 * f64::from(k) / 39.0);
+        let x = 1.5 + 0.05 * f64::from(k);
+        let n = slivers.positions.len() as u32;
+        slivers.positions.push([x, 0.0, 0.0]);
+        slivers.positions.push([x + 0.04, 0.0, 0.01]);
+        slivers.positions.push([x + 0.02, h, 0.005]);
+        slivers.triangles.push([n, n + 1, n + 2]);
+    }
+    for m in [base, far, slivers] {
+        let surface = SurfaceDistance::new(&m);
+        let centre = p3(m.positions[0]);
+        for k in 0..3000u64 {
+            let p = if k % 2 == 0 {
+                // Near a vertex, at distances from 1e-7 to 1e-1.
+                let v = p3(m.positions[(k as usize * 7) % m.positions.len()]);
+                let dir = DVec3::new(hash01(3 * k), hash01(3 * k + 1), hash01(3 * k + 2))
+                    - DVec3::splat(0.5);
+                v + dir * 10f64.powf(-7.0 + 6.0 * hash01(5 * k + 11))
+            } else {
+                centre
+                    + 3.0
+                        * DVec3::new(
+                            2.0 * hash01(3 * k) - 1.0,
+                            2.0 * hash01(3 * k + 1) - 1.0,
+                            2.0 * hash01(3 * k + 2) - 1.0,
+                        )
+            };
+            let (q, d, f) = surface.closest_point(p).expect("not empty");
+            let expected = brute_d2(&m, p);
+            assert_eq!(d, expected.sqrt(), "at {p}");
+            let [a, b, c] = m.triangles[f as usize].map(|i| p3(m.positions[i as usize]));
+            assert_eq!(closest_point_on_triangle(p, a, b, c), q);
+        }
+    }
+}
+
 #[test]
 fn bounded_query_gives_the_fresh_answer_ties_included() {
     // A flat grid has many exact ties (a point on a vertex or an edge touches several

@@ -18,7 +18,10 @@
 //! layout is known in advance and both halves build in parallel, in place), leaves of at most
 //! [`LEAF_SIZE`] triangles, and a pruned depth-first nearest query that visits the nearer child
 //! first. The per-triangle test is [`geom::closest_point_on_triangle`] (Ericson's region
-//! method; slivers and degenerate triangles go through the plane projection or their edges).
+//! method; slivers and degenerate triangles go through the plane projection or their edges),
+//! skipped for a well-shaped triangle whose own box is beyond the best distance by more than
+//! the rounding of that test could make up ([`LEAF_SIZE`] triangles share a leaf box, and near
+//! the surface most of them are farther than the nearest one).
 //!
 //! [`geom::closest_point_on_triangle`]: crate::geom::closest_point_on_triangle
 
@@ -68,7 +71,10 @@ impl Node {
 /// # Performance
 /// Building is O(n log n) and parallel (rayon): about half a second for one million triangles
 /// on two busy cores. A query costs O(log n) for points near the surface, under a microsecond
-/// at one million triangles; it stays exact, but slows down, for points far from it.
+/// at one million triangles; it stays exact, but slows down, for points far from it. In a leaf,
+/// a triangle whose own bounding box is farther than the best distance so far (by more than a
+/// rounding margin) is skipped without the closest-point test: it could not be taken, so the
+/// answer is unchanged, but near the surface the tests per query fall from 6-9 to 2-4.
 ///
 /// # Example
 /// ```
@@ -89,6 +95,8 @@ pub struct SurfaceDistance {
     corners: Vec<[DVec3; 3]>,
     /// The mesh's index of the triangle in each slot.
     ids: Vec<u32>,
+    /// Per slot, the margin of the box cull (see [`cull_margin`]); infinite: never culled.
+    margin: Vec<f64>,
 }
 
 /// The number of nodes of the tree over `n >= 1` triangles.
@@ -121,18 +129,21 @@ impl SurfaceDistance {
                 nodes: Vec::new(),
                 corners,
                 ids,
+                margin: Vec::new(),
             };
         }
         let centroids: Vec<DVec3> = corners.iter().map(|c| (c[0] + c[1] + c[2]) / 3.0).collect();
         let mut order: Vec<u32> = (0..corners.len() as u32).collect();
         let mut nodes = vec![Node::EMPTY; node_count(order.len())];
         build(&mut nodes, 0, &mut order, 0, &centroids, &corners);
-        let corners = order.iter().map(|&i| corners[i as usize]).collect();
+        let corners: Vec<[DVec3; 3]> = order.iter().map(|&i| corners[i as usize]).collect();
         let ids = order.iter().map(|&i| ids[i as usize]).collect();
+        let margin = corners.iter().map(|&c| cull_margin(c)).collect();
         Self {
             nodes,
             corners,
             ids,
+            margin,
         }
     }
 
@@ -222,6 +233,8 @@ impl SurfaceDistance {
             best_d2 = (q - p).length_squared();
             best = (q, s);
         }
+        let p_scale = CULL_ABS * p.abs().max_element();
+        let mut best_root = root_margin(best_d2, p_scale);
         // The median split keeps the depth at most log2(n) + 1, and the stack holds at most
         // one sibling per level, so it cannot overflow.
         let mut stack: [(u32, f64); 72] = [(0, 0.0); 72];
@@ -233,10 +246,22 @@ impl SurfaceDistance {
                 let first = nd.first as usize;
                 for s in first..first + nd.count as usize {
                     let [a, b, c] = self.corners[s];
+                    // The triangle's box is farther than the best by more than the rounding
+                    // of its closest point could make up: it cannot be taken (see
+                    // `cull_margin`), so the test below is skipped, the answer unchanged.
+                    let box_d2 = (a.min(b).min(c) - p)
+                        .max(p - a.max(b).max(c))
+                        .max(DVec3::ZERO)
+                        .length_squared();
+                    let reach = best_root + self.margin[s];
+                    if box_d2 > reach * reach {
+                        continue;
+                    }
                     let q = closest_point_on_triangle(p, a, b, c);
                     let d2 = (q - p).length_squared();
                     if d2 < best_d2 {
                         best_d2 = d2;
+                        best_root = root_margin(d2, p_scale);
                         best = (q, s);
                     }
                 }
@@ -274,6 +299,37 @@ impl SurfaceDistance {
                 }
             }
         }
+    }
+}
+
+/// The relative rounding allowance of the box cull, far above the error of
+/// [`closest_point_on_triangle`] on a triangle that [`cull_margin`] lets be culled.
+const CULL_REL: f64 = 1e-9;
+/// The allowance for the rounding of coordinates, relative to their magnitude.
+const CULL_ABS: f64 = 1e-12;
+
+/// The distance that a triangle's box must exceed, beyond the best squared distance `d2`,
+/// before the triangle is culled: `sqrt(d2)` raised by [`CULL_REL`] and by `p_scale`
+/// ([`CULL_ABS`] times the query point's largest coordinate); infinite for an infinite `d2`.
+#[inline]
+fn root_margin(d2: f64, p_scale: f64) -> f64 {
+    d2.sqrt() * (1.0 + CULL_REL) + p_scale
+}
+
+/// The per-triangle part of the cull's allowance: [`CULL_REL`] times its box's largest extent
+/// plus [`CULL_ABS`] times its largest coordinate, for a triangle whose smallest angle's sine
+/// is above 1e-2 (`|ab x ac|^2 > 1e-4 |ab|^2 |ac|^2`, so the region method's barycentrics are
+/// well conditioned and its closest point is within about 1e-11 of the extent of the exact
+/// one, which lies in the box); infinite (never culled) for slivers and degenerate triangles,
+/// whose closest point comes from a projection that may be far off.
+fn cull_margin([a, b, c]: [DVec3; 3]) -> f64 {
+    let (ab, ac) = (b - a, c - a);
+    let n2 = ab.cross(ac).length_squared();
+    if n2 > 1e-4 * ab.length_squared() * ac.length_squared() {
+        let (lo, hi) = (a.min(b).min(c), a.max(b).max(c));
+        CULL_REL * (hi - lo).max_element() + CULL_ABS * lo.abs().max(hi.abs()).max_element()
+    } else {
+        f64::INFINITY
     }
 }
 

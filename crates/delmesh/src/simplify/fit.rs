@@ -96,19 +96,26 @@
 //!
 //! # Performance
 //!
-//! One [`SurfaceDistance`] over the input (`O(n log n)`); each round builds one over the output
-//! (`O(m log m)`) and runs one exact closest-point query per sample (`O(n log m + m log n)`,
-//! rayon). Each query is bounded by the distance to the triangle the same sample found in the
-//! previous pass (in the first, the previous sample's), so it skips most of the tree; the
-//! answer is the unbounded query's, ties included
-//! ([`SurfaceDistance::closest_point_within`]). The solve runs in parallel over the rows
-//! (residuals) and over the vertices (each gathers its rows in row order, so the sums are
-//! those of a sequential pass, to the bit); the smoothing, the `r` correction (gradients, one
-//! pass of checked moves, one more sampled estimate) and the checks are `O(n)` and `O(m)`;
-//! the checked moves are sequential (their order decides which neighbour a check sees).
-//! Hand-written
-//! on top of [`SurfaceDistance`] (the metrics' own exact query) rather than a crate: the
-//! work is the correspondence, and that structure is already here. Measured in docs/simplification.md (1M-face sphere to 10%).
+//! One [`SurfaceDistance`] over the input (`O(n log n)`, built once by the caller and shared);
+//! each round builds one over the output (`O(m log m)`: its vertices moved) and runs one exact
+//! closest-point query per sample (`O(n log m + m log n)`, rayon). Each query is bounded by the
+//! distance to the triangle the same sample found in the previous pass (in the first, the
+//! previous sample's, or the previous reverse point's across the faces of a chunk), so it skips
+//! most of the tree; the answer is the unbounded query's, ties included
+//! ([`SurfaceDistance::closest_point_within`]), and inside the leaves the hierarchy skips the
+//! triangles whose own box is already farther than the best (exact, see its docs). The queries
+//! are most of the fit's time (about 60% of its CPU time on the 1M-face sphere to 10%): about
+//! 21-25 nodes and, since the skip, 2-4 triangle tests per query. The solve runs in parallel
+//! over the rows (residuals) and over the vertices (each gathers its rows in row order, so the
+//! sums are those of a sequential pass, to the bit; the gather and the update are one pass);
+//! the per-face start state, the weights and the smoothing (Jacobi: each vertex reads the
+//! previous pass only) run in parallel too. Sequential, `O(n)` and `O(m)`: the normals and the
+//! `r` gradients (sums in face order), the grouping of the rows by vertex, and the checked moves
+//! (their order decides which neighbour a check sees). A spatial (Morton) order of the queries
+//! was measured and did not pay (the mesh orders are coherent enough). Hand-written on top of
+//! [`SurfaceDistance`] (the metrics' own exact query) rather than a crate: the work is the
+//! correspondence, and that structure is already here. Measured in docs/simplification.md
+//! (Vertex fitting, and Speed round 6: the fit).
 
 use super::moved::MovedFrom;
 use super::predicates::{has_angle_below, star_move_ok};
@@ -242,23 +249,38 @@ struct FaceStart {
 }
 
 fn face_start(mesh: &Mesh) -> FaceStart {
-    let mut normal = vec![DVec3::ZERO; mesh.face_capacity()];
-    let mut angle = vec![f64::INFINITY; mesh.face_capacity()];
-    let mut m0 = f64::INFINITY;
-    for f in mesh.faces() {
-        let [a, b, c] = mesh.face_positions(f);
-        normal[f.index()] = doubled_area_vector(a, b, c).normalize_or_zero();
-        let m = min_angle(a, b, c);
-        angle[f.index()] = m;
-        m0 = m0.min(m);
-    }
-    let floor: Vec<f64> = angle
-        .into_iter()
-        .map(|a0| a0.min((0.9 * a0).max(m0)))
+    // Per face slot, in parallel: the unit normal and the smallest angle of a live face; a dead
+    // slot (most of them: the capacity is the input's) gets no trigonometry and is never read.
+    let per_face: Vec<(DVec3, f64)> = (0..mesh.face_capacity() as u32)
+        .into_par_iter()
+        .with_min_len(CHUNK)
+        .map(|i| {
+            let f = FaceId(i);
+            if !mesh.is_live_face(f) {
+                return (DVec3::ZERO, f64::INFINITY);
+            }
+            let [a, b, c] = mesh.face_positions(f);
+            (
+                doubled_area_vector(a, b, c).normalize_or_zero(),
+                min_angle(a, b, c),
+            )
+        })
         .collect();
-    let tan_floor = floor.iter().map(|a| a.tan()).collect();
+    // `min` ignores NaN either way round, so the order of the fold does not matter.
+    let m0 = per_face.iter().fold(f64::INFINITY, |m, &(_, a)| m.min(a));
+    let (floor, tan_floor): (Vec<f64>, Vec<f64>) = per_face
+        .par_iter()
+        .with_min_len(CHUNK)
+        .map(|&(_, a0)| {
+            if a0 == f64::INFINITY {
+                return (f64::INFINITY, f64::NAN);
+            }
+            let floor = a0.min((0.9 * a0).max(m0));
+            (floor, floor.tan())
+        })
+        .unzip();
     FaceStart {
-        normal,
+        normal: per_face.into_iter().map(|(n, _)| n).collect(),
         floor,
         tan_floor,
     }
@@ -367,7 +389,7 @@ fn hit_faces(hits: &[Hit]) -> Vec<u32> {
 /// face normal and a quarter of the face's area as weight; appended to `hits` and `w`.
 /// `seeds` holds the input triangle found for each point (four per face, `u32::MAX` for none):
 /// when filled (by the previous round) it bounds each query, and it is refilled; when empty,
-/// each point after a face's first is bounded by the previous point's triangle.
+/// each point is bounded by the previous point's triangle (of the same face or the one before).
 fn reverse_hits(
     mesh: &Mesh,
     faces: &[[VertexId; 3]],
@@ -391,35 +413,39 @@ fn reverse_hits(
     };
     let old: &[u32] = seeds;
     let found: Vec<[ReverseHit; 4]> = faces
-        .par_iter()
+        .par_chunks(CHUNK / 4)
         .enumerate()
-        .with_min_len(CHUNK / 4)
-        .map(|(fi, tri)| {
-            let [a, b, c] = tri.map(|v| mesh.position(v));
-            let n2 = doubled_area_vector(a, b, c);
-            let area = 0.5 * n2.length();
-            let n = n2.normalize_or_zero();
+        .flat_map_iter(|(ci, chunk)| {
+            // Without seeds, each point is bounded by the triangle of the point before it,
+            // across the faces of the chunk (neighbouring faces are usually close).
             let mut prev = u32::MAX;
-            let mut one = |k: usize| {
-                let bary = B[k];
-                let p = a * bary[0] + b * bary[1] + c * bary[2];
-                let seed = old.get(4 * fi + k).copied().unwrap_or(prev);
-                let Some((q, d, t)) = closest_seeded(bvh, p, corners(seed)) else {
-                    return (None, u32::MAX);
+            chunk.iter().enumerate().map(move |(k, tri)| {
+                let fi = ci * (CHUNK / 4) + k;
+                let [a, b, c] = tri.map(|v| mesh.position(v));
+                let n2 = doubled_area_vector(a, b, c);
+                let area = 0.5 * n2.length();
+                let n = n2.normalize_or_zero();
+                let mut one = |k: usize| {
+                    let bary = B[k];
+                    let p = a * bary[0] + b * bary[1] + c * bary[2];
+                    let seed = old.get(4 * fi + k).copied().unwrap_or(prev);
+                    let Some((q, d, t)) = closest_seeded(bvh, p, corners(seed)) else {
+                        return (None, u32::MAX);
+                    };
+                    prev = t;
+                    let hit = (n != DVec3::ZERO).then_some((
+                        Hit {
+                            face: fi as u32,
+                            b: bary,
+                            r: n.dot(q - p),
+                            d,
+                        },
+                        0.25 * area,
+                    ));
+                    (hit, t)
                 };
-                prev = t;
-                let hit = (n != DVec3::ZERO).then_some((
-                    Hit {
-                        face: fi as u32,
-                        b: bary,
-                        r: n.dot(q - p),
-                        d,
-                    },
-                    0.25 * area,
-                ));
-                (hit, t)
-            };
-            [one(0), one(1), one(2), one(3)]
+                [one(0), one(1), one(2), one(3)]
+            })
         })
         .collect();
     seeds.clear();
@@ -498,15 +524,19 @@ impl Incidence {
         }
     }
 
-    /// `out[v] = sum of wb * value(row)` over the rows of `v`, added in row order from 0.
+    /// `out[v] = sum of wb * value(row)` over the rows of `v` (see [`Self::sum_at`]).
     fn sums(&self, value: impl Fn(usize) -> f64 + Sync, out: &mut [f64]) {
         out.par_iter_mut()
             .with_min_len(CHUNK)
             .enumerate()
-            .for_each(|(v, o)| {
-                let (a, b) = (self.start[v] as usize, self.start[v + 1] as usize);
-                *o = (a..b).fold(0.0, |acc, e| acc + self.wb[e] * value(self.row[e] as usize));
-            });
+            .for_each(|(v, o)| *o = self.sum_at(v, &value));
+    }
+
+    /// The sum of `wb * value(row)` over the rows of `v`, added in row order from 0.
+    #[inline]
+    fn sum_at(&self, v: usize, value: impl Fn(usize) -> f64) -> f64 {
+        let (a, b) = (self.start[v] as usize, self.start[v + 1] as usize);
+        (a..b).fold(0.0, |acc, e| acc + self.wb[e] * value(self.row[e] as usize))
     }
 }
 
@@ -543,17 +573,23 @@ fn smooth_offsets(mesh: &Mesh, fixed: &[bool], t: &mut [f64], prev: &mut Vec<f64
     for _ in 0..SMOOTH_ITERS {
         prev.clear();
         prev.extend_from_slice(t);
-        for v in mesh.vertices() {
-            if fixed[v.index()] {
-                continue;
-            }
-            let (sum, k) = mesh
-                .one_ring(v)
-                .fold((0.0, 0.0), |(s, k), u| (s + prev[u.index()], k + 1.0));
-            if k > 0.0 {
-                t[v.index()] = (1.0 - SMOOTH_ALPHA) * prev[v.index()] + SMOOTH_ALPHA * sum / k;
-            }
-        }
+        let prev: &[f64] = prev;
+        // A Jacobi pass: each vertex reads only `prev`, so the vertices run in parallel.
+        t.par_iter_mut()
+            .with_min_len(CHUNK)
+            .enumerate()
+            .for_each(|(i, tv)| {
+                let v = VertexId(i as u32);
+                if fixed[i] || !mesh.is_live_vertex(v) {
+                    return;
+                }
+                let (sum, k) = mesh
+                    .one_ring(v)
+                    .fold((0.0, 0.0), |(s, k), u| (s + prev[u.index()], k + 1.0));
+                if k > 0.0 {
+                    *tv = (1.0 - SMOOTH_ALPHA) * prev[i] + SMOOTH_ALPHA * sum / k;
+                }
+            });
     }
 }
 
@@ -692,7 +728,6 @@ pub(super) fn fit(
     let mut t = vec![0.0f64; cap];
     let mut normal = vec![DVec3::ZERO; cap];
     let mut den = vec![0.0f64; cap];
-    let mut num = vec![0.0f64; cap];
     let mut weight: Vec<f64> = Vec::with_capacity(samples.len());
     let mut resid: Vec<f64> = Vec::new();
     let mut scratch: Vec<f64> = Vec::new();
@@ -740,14 +775,18 @@ pub(super) fn fit(
             .filter(|(_, h)| h.face != u32::MAX)
             .fold((0.0, 0.0), |(a, b), (w, h)| (a + w, b + w * h.r * h.r));
         let rms = if sw > 0.0 { (swr2 / sw).sqrt() } else { 0.0 };
-        weight.clear();
-        weight.extend(base_w.iter().zip(&hits).map(|(&w, h)| {
-            if rms > 0.0 {
-                w * (1.0 + (h.r / rms).powi(2))
-            } else {
-                w
-            }
-        }));
+        base_w
+            .par_iter()
+            .zip(hits.par_iter())
+            .with_min_len(CHUNK)
+            .map(|(&w, h)| {
+                if rms > 0.0 {
+                    w * (1.0 + (h.r / rms).powi(2))
+                } else {
+                    w
+                }
+            })
+            .collect_into_vec(&mut weight);
         t.iter_mut().for_each(|x| *x = 0.0);
         // One row per hit: corners and each corner's normal component along the face normal
         // (the derivative of the residual in t); a hit without a usable face gets an unused
@@ -788,13 +827,14 @@ pub(super) fn fit(
                             .map(|i| row.c[i] * tt[row.v[i] as usize])
                             .sum::<f64>();
                 });
-            incidence.sums(|row| resid[row], &mut num);
+            // The gather and the update in one pass (a vertex reads only its own sum).
+            let resid = &resid;
             t.par_iter_mut()
                 .with_min_len(CHUNK)
                 .enumerate()
                 .for_each(|(v, tv)| {
                     if !fixed[v] && den[v] > 0.0 {
-                        *tv += num[v] / den[v];
+                        *tv += incidence.sum_at(v, |row| resid[row]) / den[v];
                     }
                 });
         }
