@@ -196,22 +196,12 @@ fn measure(mesh: &Mesh, input: &IndexedMesh, input_dist: &SurfaceDistance) -> Me
                 p[1],
                 p[2],
             ];
-            // Each sample after the first is bounded by the distance to the triangle the one
-            // before found (the same answer as a fresh query, ties included, with less work).
-            let mut prev: Option<u32> = None;
             samples
                 .iter()
                 .filter_map(|&x| {
-                    let bounded = prev.and_then(|it| {
-                        let corners =
-                            input.triangles[it as usize].map(|i| v3(input.positions[i as usize]));
-                        input_dist.closest_point_within(x, point_triangle_distance(x, corners))
-                    });
-                    let found = bounded.or_else(|| input_dist.closest_point(x));
-                    if let Some((_, _, it)) = found {
-                        prev = Some(it);
-                    }
-                    found.map(|(q, d, it)| (d, nearest_corner(input, it, q), t))
+                    input_dist
+                        .closest_point(x)
+                        .map(|(q, d, it)| (d, nearest_corner(input, it, q), t))
                 })
                 .max_by(|a, b| a.0.total_cmp(&b.0))
         })
