@@ -242,6 +242,42 @@ fn cross_stl_at_a_fifth_keeps_its_arms() {
     );
 }
 
+/// A high floor breaks in tiers: a patch far below what the floor asks of it pays the penalty
+/// once more per factor 4, so `--min-angle 25` does not let the sharpest patches through as
+/// cheaply as mild breaks. fertility.off at 20% with a 25-degree floor kept 5.95 degrees with
+/// one penalty for every break; with the tiers 8.89 (every break above a quarter of the floor).
+#[test]
+fn a_high_floor_breaks_mildly_first() {
+    let Some(dir) = shared_meshes() else {
+        return;
+    };
+    let mut mesh = build(&read_shared(&dir.join("fertility.off")));
+    let opts = SimplifyOptions {
+        target: Target::Ratio(0.2),
+        min_angle_deg: 25.0,
+        check_invariants: true,
+        ..Default::default()
+    };
+    let r = simplify(&mut mesh, &opts).unwrap_or_else(|e| panic!("fertility: {e}"));
+    eprintln!(
+        "fertility 20%, floor 25: {} (floor kept {:.2} deg, {} breaks)",
+        r.summary(),
+        r.min_angle_floor_deg,
+        r.floor_breaks
+    );
+    assert!(r.reached, "{}", r.summary());
+    assert!(
+        r.floor_breaks > 0,
+        "the floor is broken at all: {}",
+        r.summary()
+    );
+    assert!(
+        r.min_angle_floor_deg >= 25.0 / 4.0,
+        "floor kept {} deg",
+        r.min_angle_floor_deg
+    );
+}
+
 /// Under a shape bound the quality floor stays hard: never deferred below the floor, never
 /// lowered. A run that the bound stops short keeps the floor the user asked for (and the
 /// bound). (Before the soft floor this tested that the floor was not halved under a bound;

@@ -175,6 +175,19 @@ const FLOOR_HALVINGS: usize = 2;
 /// instead of 1.51%.
 const SOFT_FLOOR_PENALTY: f64 = 128.0;
 
+/// The soft floor's tiers: a deferred removal whose patch falls below what the floor asks of
+/// it (the floor, or the star's own sharpest angle if smaller) by more than this factor pays
+/// the penalty once more per factor (at most [`SOFT_FLOOR_TIERS`] times), so a high floor does
+/// not let the sharpest patches through as cheaply as mild breaks: with one penalty for every
+/// break, `--min-angle 25` on fertility.off at 20% kept 5.95 degrees, with the tiers 8.89. The
+/// default floor's breaks on the 13 shared meshes all stay within the first tier, so the
+/// tiers leave those runs unchanged. (Measured against the floor alone, the tiers took back
+/// the soft floor's gain on a raw CAD box, whose stars start with slivers.)
+const SOFT_FLOOR_TIER: f64 = 4.0;
+
+/// The most penalties a deferred removal pays ([`SOFT_FLOOR_TIER`]).
+const SOFT_FLOOR_TIERS: i32 = 3;
+
 /// The soft floor's least price, as a fraction of the bounding-box diagonal: a deferred
 /// removal is queued at least at the key of a removal of the same patch area that moved the
 /// surface by this much, so a floor break that destroys no volume (a sliver on a flat face,
@@ -1064,7 +1077,8 @@ impl Worker<'_> {
 
     /// The main loop's removal of a popped vertex (`popped`: its queue priority), with the
     /// soft quality floor: [`Worker::try_collapse`], except that a type-II vertex refused only
-    /// by the floor is deferred ([`SOFT_FLOOR_PENALTY`]) instead of parked, and a deferred
+    /// by the floor is deferred ([`SOFT_FLOOR_PENALTY`], per tier [`SOFT_FLOOR_TIER`] below
+    /// the floor) instead of parked, and a deferred
     /// vertex coming back up is removed without the floor (every plain entry left costs more
     /// than the penalty times it). Returns whether `v` was removed.
     fn try_collapse_soft(
@@ -1080,16 +1094,7 @@ impl Worker<'_> {
                 return Ok(false);
             }
             // The patch left in the buffer, now faces of the mesh: its sharpest angle.
-            let sharpest = self
-                .patch_buf
-                .iter()
-                .map(|t| {
-                    let [a, b, c] = t.map(|u| self.mesh.position(u));
-                    triangle_angles(a, b, c)
-                        .into_iter()
-                        .fold(f64::INFINITY, f64::min)
-                })
-                .fold(f64::INFINITY, f64::min);
+            let sharpest = self.sharpest_angle(&self.patch_buf);
             if sharpest < floor {
                 self.floor_breaks += 1;
                 self.floor_kept = self.floor_kept.min(sharpest);
@@ -1114,7 +1119,19 @@ impl Worker<'_> {
                     })
                     .sum();
                 let least = area * self.floor_move.powi(4) / 3.0;
-                let key = (SOFT_FLOOR_PENALTY * popped.key()).max(least);
+                // One penalty, and one more per SOFT_FLOOR_TIER the patch falls below what the
+                // floor asks of it: the floor, or the star's own sharpest angle if smaller.
+                let star: Vec<[VertexId; 3]> = self
+                    .mesh
+                    .outgoing_halfedges(v)
+                    .filter_map(|h| self.mesh.face(h))
+                    .map(|f| self.mesh.face_vertices(f))
+                    .collect();
+                let asked = self.angle_floor.min(self.sharpest_angle(&star));
+                let below_by = asked / self.sharpest_angle(&patch).max(f64::MIN_POSITIVE);
+                let tiers = (below_by.ln() / SOFT_FLOOR_TIER.ln()).ceil() as i32;
+                let penalty = SOFT_FLOOR_PENALTY.powi(tiers.clamp(1, SOFT_FLOOR_TIERS));
+                let key = (penalty * popped.key()).max(least);
                 self.unpark(v);
                 self.floor_deferrals += 1;
                 self.set_floor_deferred(v, true);
@@ -1123,6 +1140,18 @@ impl Worker<'_> {
             self.patch_buf = patch;
         }
         Ok(false)
+    }
+
+    /// The smallest angle (radians) of the triangles `tris` of the mesh's vertices.
+    fn sharpest_angle<'t>(&self, tris: impl IntoIterator<Item = &'t [VertexId; 3]>) -> f64 {
+        tris.into_iter()
+            .map(|t| {
+                let [a, b, c] = t.map(|u| self.mesh.position(u));
+                triangle_angles(a, b, c)
+                    .into_iter()
+                    .fold(f64::INFINITY, f64::min)
+            })
+            .fold(f64::INFINITY, f64::min)
     }
 
     /// The patch [`Worker::try_collapse`] would fill `v`'s hole with, in `out`, if `v` is
