@@ -178,3 +178,27 @@ fn fitting_keeps_the_area_to_volume_ratio_of_a_closed_mesh() {
     assert!(d1 < 0.1 * d0, "delta_r {d0} -> {d1}");
     assert!(r1.hausdorff_rel < r0.hausdorff_rel);
 }
+
+#[test]
+fn a_fit_that_undoes_itself_still_keeps_the_area_to_volume_ratio() {
+    // cross.stl at 50%: the fit raises its distance estimate, so it undoes itself; the ratio
+    // step alone, from the unfitted output, is kept (it raised the estimate by 0.03%): delta_r
+    // 3.4e-3 without it, 6.5e-4 with it, the same Hausdorff distance.
+    let Some(dir) = shared_meshes() else {
+        return;
+    };
+    let input = read_shared(&dir.join("cross.stl"));
+    let (plain, r0) = run(&input, 0.5, false);
+    let (fitted, r1) = run(&input, 0.5, true);
+    assert_delaunay_valid(&plain, &r0, "cross without fit");
+    assert_delaunay_valid(&fitted, &r1, "cross with fit");
+    let (d0, d1) = (r0.delta_r.expect("closed"), r1.delta_r.expect("closed"));
+    eprintln!(
+        "cross 50%: delta_r {d0:.2e} -> {d1:.2e}, Hausdorff {:.3e} -> {:.3e}, reverted {}, moved {}",
+        r0.hausdorff_rel, r1.hausdorff_rel, r1.fit_reverted, r1.fit_moved
+    );
+    assert!(r1.fit_reverted, "the case needs a fit that undoes itself");
+    assert!(r1.fit_moved > 0, "the ratio step alone is kept");
+    assert!(d1 < 0.5 * d0, "delta_r {d0} -> {d1}");
+    assert!(r1.hausdorff_rel <= 1.1 * r0.hausdorff_rel);
+}

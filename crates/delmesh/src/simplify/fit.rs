@@ -33,6 +33,8 @@
 //!     f <- ln(A / A_in) - ln(V / V_in); g_v <- df / dt_v     (exact gradients, see ratio_step)
 //!     t <- -f g / |g|^2, moved as above
 //!     undone when it raised the distance estimate by more than RATIO_TOLERANCE
+//! if the estimate ended above the unfitted output's: everything undone, then (closed meshes)
+//!     the ratio step alone from the unfitted output, under the same rule
 //! ```
 //!
 //! This minimises `sum_p w_p (signed distance)^2` over offsets along the normals, linearised at
@@ -161,7 +163,8 @@ pub struct FitOutcome {
     pub moved: usize,
     /// Wall time, in milliseconds.
     pub ms: f64,
-    /// Whether the fit undid itself (its estimate of the distance got worse).
+    /// Whether the fit undid itself (its estimate of the distance got worse); `moved` then
+    /// counts the vertices of the ratio step kept alone, if any.
     pub reverted: bool,
     /// The positions before fitting of every vertex it moved.
     original: MovedFrom,
@@ -897,6 +900,33 @@ pub(super) fn fit(
     if est_after > est_before && outcome.moved > 0 {
         outcome.undo(mesh);
         outcome.reverted = true;
+        // The fit made the distance worse; keeping `r` alone may not (its offsets are a
+        // fraction of the fit's): one ratio step from the unfitted output, under the ratio
+        // step's own rule (undone if it raised the estimate by more than RATIO_TOLERANCE).
+        // cross.stl at 50% lost its r without it (delta_r 1.3e-6 -> 3.4e-3) when a soft-floor
+        // break tipped its fit over; the step alone raised its estimate by 0.03%.
+        mover.original.iter_mut().for_each(|o| *o = None);
+        if closed
+            && ratio_step(
+                mesh,
+                &faces,
+                &fixed,
+                input_area_volume(input),
+                &mut t,
+                &mut normal,
+            )
+        {
+            mover.apply(mesh, &t, &normal);
+            if estimate(mesh, &mover.original) > (1.0 + RATIO_TOLERANCE) * est_before {
+                for v in mesh.vertices().collect::<Vec<_>>() {
+                    if let Some(p) = mover.original[v.index()].take() {
+                        mesh.set_position(v, p);
+                    }
+                }
+            }
+            outcome.original = MovedFrom::collect(mesh, &mover.original);
+            outcome.moved = outcome.original.count_moved(mesh);
+        }
     }
     outcome.ms = t0.elapsed().as_secs_f64() * 1e3;
     outcome
