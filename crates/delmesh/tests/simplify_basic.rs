@@ -1,7 +1,7 @@
 //! Simplification on small generated meshes: target met exactly, Delaunay output, topology kept.
 
 mod simplify_fixtures;
-use delmesh::simplify::{simplify, SimplifyOptions, Target};
+use delmesh::simplify::{simplify, SimplifyOptions, SimplifyReport, Target};
 use simplify_fixtures::*;
 
 fn run(name: &str, m: &delmesh::IndexedMesh, ratio: f64) {
@@ -175,6 +175,23 @@ fn with_and_without_floor(
     (run(SimplifyOptions::default().min_angle_deg), run(0.0))
 }
 
+/// The default (soft) floor's run within 1.2 times the no-floor run's Hausdorff distance.
+fn assert_soft_floor_close_to_none(what: &str, soft: &SimplifyReport, free: &SimplifyReport) {
+    eprintln!(
+        "{what}: default {:.4}% (floor kept {:.2} deg, {} breaks), no floor {:.4}%",
+        100.0 * soft.hausdorff_rel,
+        soft.min_angle_floor_deg,
+        soft.floor_breaks,
+        100.0 * free.hausdorff_rel
+    );
+    assert!(
+        soft.hausdorff_rel <= 1.2 * free.hausdorff_rel,
+        "{what}: default {} vs no floor {}",
+        soft.hausdorff_rel,
+        free.hausdorff_rel
+    );
+}
+
 /// The quality floor is soft: a removal only the floor refuses waits at a penalised key
 /// instead of being refused until the floor is lowered, so the greedy order does not cut the
 /// shape first. On a raw CAD box with a hole at 20% the hard floor (refuse, then halve when
@@ -191,19 +208,7 @@ fn the_soft_floor_keeps_a_cad_box_as_close_as_no_floor_at_a_fifth() {
         },
     );
     let (soft, free) = with_and_without_floor(&m, 0.2);
-    eprintln!(
-        "cad box 20%: default {:.4}% (floor kept {:.2} deg, {} breaks), no floor {:.4}%",
-        100.0 * soft.hausdorff_rel,
-        soft.min_angle_floor_deg,
-        soft.floor_breaks,
-        100.0 * free.hausdorff_rel
-    );
-    assert!(
-        soft.hausdorff_rel <= 1.2 * free.hausdorff_rel,
-        "default {} vs no floor {}",
-        soft.hausdorff_rel,
-        free.hausdorff_rel
-    );
+    assert_soft_floor_close_to_none("cad box 20%", &soft, &free);
     // The report says what the floor became: each removal taken below it lowers the floor
     // kept to its patch's sharpest angle.
     assert!(soft.floor_deferrals >= soft.floor_breaks);
@@ -227,19 +232,7 @@ fn cross_stl_at_a_fifth_keeps_its_arms() {
     };
     let m = read_shared(&dir.join("cross.stl"));
     let (soft, free) = with_and_without_floor(&m, 0.2);
-    eprintln!(
-        "cross 20%: default {:.3}% (floor kept {:.2} deg, {} breaks), no floor {:.3}%",
-        100.0 * soft.hausdorff_rel,
-        soft.min_angle_floor_deg,
-        soft.floor_breaks,
-        100.0 * free.hausdorff_rel
-    );
-    assert!(
-        soft.hausdorff_rel <= 1.2 * free.hausdorff_rel,
-        "default {} vs no floor {}",
-        soft.hausdorff_rel,
-        free.hausdorff_rel
-    );
+    assert_soft_floor_close_to_none("cross 20%", &soft, &free);
 }
 
 /// A high floor breaks in tiers: a patch far below what the floor asks of it pays the penalty

@@ -863,34 +863,38 @@ pub(super) fn fit(
         hits.iter().map(|h| h.d).fold(offset, f64::max)
     };
     let mut est_after = estimate(mesh, &mover.original);
-    // Keep the input's area-to-volume ratio (closed meshes; see the module docs), undone when
-    // it raised the estimate by more than RATIO_TOLERANCE.
-    if closed
-        && ratio_step(
-            mesh,
-            &faces,
-            &fixed,
-            input_area_volume(input),
-            &mut t,
-            &mut normal,
-        )
-    {
+    // One ratio step from the mesh as it is (closed meshes; see the module docs), undone when
+    // it raised the estimate by more than RATIO_TOLERANCE over `reference`: the estimate
+    // after it, if kept.
+    let target = input_area_volume(input);
+    let mut keep_ratio = |mesh: &mut Mesh,
+                          mover: &mut Mover<'_>,
+                          t: &mut [f64],
+                          normal: &mut [DVec3],
+                          reference: f64|
+     -> Option<f64> {
+        if !(closed && ratio_step(mesh, &faces, &fixed, target, t, normal)) {
+            return None;
+        }
         let kept: Vec<(VertexId, DVec3)> = mesh
             .vertices()
             .filter(|v| !fixed[v.index()])
             .map(|v| (v, mesh.position(v)))
             .collect();
         let kept_original = mover.original.clone();
-        mover.apply(mesh, &t, &normal);
-        let est_ratio = estimate(mesh, &mover.original);
-        if est_ratio > (1.0 + RATIO_TOLERANCE) * est_after {
+        mover.apply(mesh, t, normal);
+        let est = estimate(mesh, &mover.original);
+        if est > (1.0 + RATIO_TOLERANCE) * reference {
             for &(v, p) in &kept {
                 mesh.set_position(v, p);
             }
             mover.original = kept_original;
-        } else {
-            est_after = est_ratio;
+            return None;
         }
+        Some(est)
+    };
+    if let Some(est) = keep_ratio(mesh, &mut mover, &mut t, &mut normal, est_after) {
+        est_after = est;
     }
     let mut outcome = FitOutcome {
         original: MovedFrom::collect(mesh, &mover.original),
@@ -901,29 +905,11 @@ pub(super) fn fit(
         outcome.undo(mesh);
         outcome.reverted = true;
         // The fit made the distance worse; keeping `r` alone may not (its offsets are a
-        // fraction of the fit's): one ratio step from the unfitted output, under the ratio
-        // step's own rule (undone if it raised the estimate by more than RATIO_TOLERANCE).
-        // cross.stl at 50% lost its r without it (delta_r 1.3e-6 -> 3.4e-3) when a soft-floor
-        // break tipped its fit over; the step alone raised its estimate by 0.03%.
+        // fraction of the fit's): the ratio step alone, from the unfitted output, under its
+        // own rule. cross.stl at 50% lost its r without it (delta_r 1.3e-6 -> 3.4e-3) when a
+        // soft-floor break tipped its fit over; the step alone raised its estimate by 0.03%.
         mover.original.iter_mut().for_each(|o| *o = None);
-        if closed
-            && ratio_step(
-                mesh,
-                &faces,
-                &fixed,
-                input_area_volume(input),
-                &mut t,
-                &mut normal,
-            )
-        {
-            mover.apply(mesh, &t, &normal);
-            if estimate(mesh, &mover.original) > (1.0 + RATIO_TOLERANCE) * est_before {
-                for v in mesh.vertices().collect::<Vec<_>>() {
-                    if let Some(p) = mover.original[v.index()].take() {
-                        mesh.set_position(v, p);
-                    }
-                }
-            }
+        if keep_ratio(mesh, &mut mover, &mut t, &mut normal, est_before).is_some() {
             outcome.original = MovedFrom::collect(mesh, &mover.original);
             outcome.moved = outcome.original.count_moved(mesh);
         }

@@ -863,35 +863,33 @@ pub(super) struct Worker<'m> {
     floor_move: f64,
 }
 
+/// The evaluation context of a worker, from its fields (a macro so that
+/// [`Worker::eval_parts`] can borrow the scratch mutably beside it).
+macro_rules! worker_ctx {
+    ($w:expr) => {
+        Ctx {
+            features: $w.features.as_ref(),
+            nld: &$w.nld,
+            face_err: &$w.face_err,
+            h_abs: $w.h_abs,
+            lock_boundary: $w.lock_boundary,
+            crease_cos: $w.crease_cos,
+            angle_floor: $w.angle_floor,
+            tan_angle_floor: $w.tan_angle_floor,
+        }
+    };
+}
+
 impl Worker<'_> {
     fn ctx(&self) -> Ctx<'_> {
-        Ctx {
-            features: self.features.as_ref(),
-            nld: &self.nld,
-            face_err: &self.face_err,
-            h_abs: self.h_abs,
-            lock_boundary: self.lock_boundary,
-            crease_cos: self.crease_cos,
-            angle_floor: self.angle_floor,
-            tan_angle_floor: self.tan_angle_floor,
-        }
+        worker_ctx!(self)
     }
 
     /// The context, the mesh and the scratch of an evaluation, borrowed field by field: the
     /// scratch is used in place (moving it out and back with `mem::take` copied its 200 bytes
     /// twice per evaluation, a visible `memmove` in the profile).
     fn eval_parts(&mut self) -> (Ctx<'_>, &Mesh, &mut Scratch) {
-        let ctx = Ctx {
-            features: self.features.as_ref(),
-            nld: &self.nld,
-            face_err: &self.face_err,
-            h_abs: self.h_abs,
-            lock_boundary: self.lock_boundary,
-            crease_cos: self.crease_cos,
-            angle_floor: self.angle_floor,
-            tan_angle_floor: self.tan_angle_floor,
-        };
-        (ctx, &*self.mesh, &mut self.scratch)
+        (worker_ctx!(self), &*self.mesh, &mut self.scratch)
     }
 
     fn count_refusal(&mut self, r: Refusal) {
