@@ -28,13 +28,17 @@ pub fn point_triangle_distance(p: DVec3, t: [DVec3; 3]) -> f64 {
 ///
 /// # Performance
 ///
-/// `O(|S| |P|)` point-triangle distances at worst, but most are pruned, with the same result
-/// (tested against the plain double loop): a sample's distance to the star only matters when it
-/// exceeds the largest found so far, so its scan over the star stops as soon as one star
-/// triangle is closer than that; and a star triangle separated from the sample by one of the
-/// planes through a spoke and the star normal, farther than the nearest triangle found, is
-/// skipped. The scan starts with the triangles no spoke plane separates from the sample
-/// (usually the one under it). This was half of the instructions of a run.
+/// `O(|S| |P|)` point-triangle distances at worst, but nearly always one per sample, with the
+/// same result bit for bit (tested against the plain double loop): a sample's distance to the
+/// star only matters when it exceeds the largest found so far (which starts as the centre's
+/// distance to the patch, nearly always the answer), so it suffices to find one star triangle
+/// at most that far. The candidate is the star triangle whose wedge around the centre holds the
+/// sample, found by walking the spokes from one of the sample's corners in a 2-D projection
+/// along the star normal (a few multiplications per spoke). Its distance is the plain loop's
+/// own, so accepting it is exact; when it is too far (a sample that moved more, or a ring that
+/// is not star-shaped in the projection) the sample takes `SpokePlanes::star_distance2`, the full
+/// pruned scan. The walk replaced a scan of spoke-plane bounds that was half of this
+/// function's instructions.
 pub fn local_move(center: DVec3, ring: &[DVec3], patch: &[[u32; 3]]) -> f64 {
     let n = ring.len();
     if n > MAX_PRUNED_RING {
@@ -53,49 +57,144 @@ pub fn local_move(center: DVec3, ring: &[DVec3], patch: &[[u32; 3]]) -> f64 {
         .iter()
         .map(|t| point_triangle_distance2(center, tri(t)))
         .fold(f64::INFINITY, f64::min);
-    // Spoke planes: plane j holds the spoke (center, ring[j]) and the star normal. Star
-    // triangle i lies on one side of plane i and of plane i + 1 (the sides of its third
-    // corner), so a point strictly on the other side of either is at least that plane's
-    // distance away from it.
     let mut n_star = DVec3::ZERO;
     for i in 0..n {
         n_star += (ring[i] - center).cross(ring[succ(i, n)] - center);
     }
-    let mut planes = [DVec3::ZERO; MAX_PRUNED_RING];
-    for (j, pl) in planes.iter_mut().enumerate().take(n) {
-        let w = n_star.cross(ring[j] - center);
-        let len = w.length();
-        *pl = if len > 0.0 { w / len } else { DVec3::ZERO };
+    // The ring projected along the star normal, in the unnormalised frame (u, w) with
+    // u x w along `n_star`: only signs of 2-D cross products are read, and a sample's
+    // projection is the sum of its corners' (a positive multiple of their mean). A degenerate
+    // frame (zero or NaN) makes every walk fail, so those samples take the full scan.
+    let u = n_star.cross(ring[0] - center);
+    let w = n_star.cross(u);
+    let mut flat = [(0.0f64, 0.0f64); MAX_PRUNED_RING];
+    for (f, &r) in flat.iter_mut().zip(ring) {
+        let e = r - center;
+        *f = (u.dot(e), w.dot(e));
     }
-    // The side of triangle i's third corner for plane i (`next`) and plane i + 1 (`prev`).
-    let mut sides = [(0.0f64, 0.0f64); MAX_PRUNED_RING];
-    for (i, sd) in sides.iter_mut().enumerate().take(n) {
-        let j = succ(i, n);
-        *sd = (
-            planes[i].dot(ring[j] - center),
-            planes[j].dot(ring[i] - center),
-        );
-    }
+    let wrap = |i: usize| if i >= n { i - n } else { i };
+    // The wedge (star triangle `i`, between spokes `i` and `i + 1`) holding `q`: where the
+    // side of `q` to the spokes turns from left (>= 0) to right, walked from spoke `start`.
+    let wedge = |q: (f64, f64), start: usize| -> Option<usize> {
+        let left = |j: usize| flat[j].0 * q.1 - flat[j].1 * q.0 >= 0.0;
+        if left(start) {
+            let mut i = start;
+            for _ in 0..n {
+                let j = wrap(i + 1);
+                if !left(j) {
+                    return Some(i);
+                }
+                i = j;
+            }
+        } else {
+            let mut j = start;
+            for _ in 0..n {
+                j = if j == 0 { n - 1 } else { j - 1 };
+                if left(j) {
+                    return Some(j);
+                }
+            }
+        }
+        None
+    };
     let mut worst2: f64 = if to_patch2.is_finite() {
         to_patch2
     } else {
         0.0
     };
-    // The sample's squared distance to the star, only as far as needed to tell whether it
-    // exceeds `worst2` (when it does not, the value returned is some distance <= worst2).
-    //
-    // The answer does not depend on the order of the scan (the nearest triangle is never pruned,
-    // so an early return happens exactly when the minimum is <= worst2), so each scan starts at
-    // the triangle where the previous sample's ended: consecutive samples (a patch triangle's
-    // centroid, then its diagonals' midpoints) lie over neighbouring star triangles.
-    let mut hint = 0usize;
-    // The bounds of the first pass, reused by the second (every one is computed in the first
-    // pass when it does not return).
-    let mut lbs = [0.0f64; MAX_PRUNED_RING];
-    let mut to_star2 = |p: DVec3, worst2: f64| {
+    // Built on the first sample the walk does not settle (rare).
+    let mut spokes: Option<SpokePlanes> = None;
+    let mut to_star2 = |p: DVec3, q: (f64, f64), start: u32, worst2: f64| {
+        if let Some(i) = wedge(q, start as usize) {
+            let d = point_triangle_distance2(p, [center, ring[i], ring[wrap(i + 1)]]);
+            if d <= worst2 {
+                return d;
+            }
+        }
+        spokes
+            .get_or_insert_with(|| SpokePlanes::new(center, ring, n_star))
+            .star_distance2(p, center, ring, worst2)
+    };
+    // Midpoints of hole boundary edges lie on the star (distance 0): only the diagonals'
+    // midpoints are sampled, each once (from the triangle where it runs from low to high).
+    let is_ring_edge = |x: u32, y: u32| {
+        let (lo, hi) = (x.min(y), x.max(y));
+        hi - lo == 1 || (lo == 0 && hi as usize == n - 1)
+    };
+    let add = |a: (f64, f64), b: (f64, f64)| (a.0 + b.0, a.1 + b.1);
+    for t in patch {
+        let [a, b, c] = tri(t);
+        let [fa, fb, fc] = t.map(|k| flat[k as usize]);
+        worst2 = worst2.max(to_star2(
+            (a + b + c) / 3.0,
+            add(add(fa, fb), fc),
+            t[0],
+            worst2,
+        ));
+        for s in 0..3 {
+            let (x, y) = (t[s], t[(s + 1) % 3]);
+            if x < y && !is_ring_edge(x, y) {
+                let mid = 0.5 * (ring[x as usize] + ring[y as usize]);
+                let q = add(flat[x as usize], flat[y as usize]);
+                worst2 = worst2.max(to_star2(mid, q, x, worst2));
+            }
+        }
+    }
+    worst2.sqrt()
+}
+
+/// The spoke planes of a star, for [`local_move`]'s full scan: plane `j` holds the spoke
+/// (center, ring[j]) and the star normal. Star triangle `i` lies on one side of plane `i` and
+/// of plane `i + 1` (the sides of its third corner), so a point strictly on the other side of
+/// either is at least that plane's distance away from it.
+struct SpokePlanes {
+    planes: [DVec3; MAX_PRUNED_RING],
+    /// The side of triangle i's third corner for plane i (`next`) and plane i + 1 (`prev`).
+    sides: [(f64, f64); MAX_PRUNED_RING],
+    /// The bounds of a scan's first pass, reused by its second (every one is computed in the
+    /// first pass when it does not return).
+    lbs: [f64; MAX_PRUNED_RING],
+    /// Where the previous scan ended.
+    hint: usize,
+}
+
+impl SpokePlanes {
+    fn new(center: DVec3, ring: &[DVec3], n_star: DVec3) -> Self {
+        let n = ring.len();
+        let mut planes = [DVec3::ZERO; MAX_PRUNED_RING];
+        for (j, pl) in planes.iter_mut().enumerate().take(n) {
+            let w = n_star.cross(ring[j] - center);
+            let len = w.length();
+            *pl = if len > 0.0 { w / len } else { DVec3::ZERO };
+        }
+        let mut sides = [(0.0f64, 0.0f64); MAX_PRUNED_RING];
+        for (i, sd) in sides.iter_mut().enumerate().take(n) {
+            let j = succ(i, n);
+            *sd = (
+                planes[i].dot(ring[j] - center),
+                planes[j].dot(ring[i] - center),
+            );
+        }
+        SpokePlanes {
+            planes,
+            sides,
+            lbs: [0.0; MAX_PRUNED_RING],
+            hint: 0,
+        }
+    }
+
+    /// The squared distance from `p` to the star, only as far as needed to tell whether it
+    /// exceeds `worst2` (when it does not, the value returned is some distance <= worst2).
+    ///
+    /// The answer does not depend on the order of the scan (the nearest triangle is never
+    /// pruned, so an early return happens exactly when the minimum is <= worst2), so each scan
+    /// starts at the triangle where the previous one ended.
+    fn star_distance2(&mut self, p: DVec3, center: DVec3, ring: &[DVec3], worst2: f64) -> f64 {
+        let n = ring.len();
         let q = p - center;
         // Index wraps by compare, not `%`: an integer division per use was a visible cost.
         let wrap = |i: usize| if i >= n { i - n } else { i };
+        let (planes, sides) = (&self.planes, &self.sides);
         let bound = |i: usize| {
             let j = wrap(i + 1);
             let (next, prev) = sides[i];
@@ -114,12 +213,12 @@ pub fn local_move(center: DVec3, ring: &[DVec3], patch: &[[u32; 3]]) -> f64 {
         // then the others unless their bound shows them farther than the nearest so far.
         for pass in 0..2 {
             for k in 0..n {
-                let i = wrap(hint + k);
+                let i = wrap(self.hint + k);
                 let lb = if pass == 0 {
-                    lbs[i] = bound(i);
-                    lbs[i]
+                    self.lbs[i] = bound(i);
+                    self.lbs[i]
                 } else {
-                    lbs[i]
+                    self.lbs[i]
                 };
                 if (pass == 0) != (lb == 0.0) {
                     continue;
@@ -132,31 +231,13 @@ pub fn local_move(center: DVec3, ring: &[DVec3], patch: &[[u32; 3]]) -> f64 {
                     [center, ring[i], ring[wrap(i + 1)]],
                 ));
                 if best2 <= worst2 {
-                    hint = i;
+                    self.hint = i;
                     return best2;
                 }
             }
         }
         best2
-    };
-    // Midpoints of hole boundary edges lie on the star (distance 0): only the diagonals'
-    // midpoints are sampled, each once (from the triangle where it runs from low to high).
-    let is_ring_edge = |x: u32, y: u32| {
-        let (lo, hi) = (x.min(y), x.max(y));
-        hi - lo == 1 || (lo == 0 && hi as usize == n - 1)
-    };
-    for t in patch {
-        let [a, b, c] = tri(t);
-        worst2 = worst2.max(to_star2((a + b + c) / 3.0, worst2));
-        for s in 0..3 {
-            let (x, y) = (t[s], t[(s + 1) % 3]);
-            if x < y && !is_ring_edge(x, y) {
-                let mid = 0.5 * (ring[x as usize] + ring[y as usize]);
-                worst2 = worst2.max(to_star2(mid, worst2));
-            }
-        }
     }
-    worst2.sqrt()
 }
 
 /// Rings longer than this take the unpruned loop (same result; the worker patches at most 48,
@@ -281,5 +362,95 @@ mod tests {
             }
         }
         assert!(nonzero > 19_000);
+    }
+
+    /// Rings the walk can get wrong: saddles, non-convex and non-star-shaped rings (spokes
+    /// out of angular order), slivers (spokes almost along each other, near-duplicate ring
+    /// points, a centre almost on a spoke), nearly flat stars and patches that move more than
+    /// the centre does; strip as well as fan patches.
+    #[test]
+    fn walked_local_move_equals_the_plain_loop_on_hard_rings() {
+        let mut x = 0x2545_f491_4f6c_dd1du64;
+        let mut r = || {
+            x ^= x << 13;
+            x ^= x >> 7;
+            x ^= x << 17;
+            (x >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let (mut beyond_centre, mut kinds_seen) = (0, [0usize; 6]);
+        for trial in 0..30_000 {
+            let n = 3 + trial % 14;
+            let kind = (trial / 14) % 6;
+            kinds_seen[kind] += 1;
+            let m = n as u32;
+            let ring: Vec<DVec3> = (0..n)
+                .map(|i| {
+                    let mut t = std::f64::consts::TAU * (i as f64 + 0.4 * r()) / n as f64;
+                    let mut len = 0.5 + r();
+                    let mut z = 0.3 * (r() - 0.5);
+                    match kind {
+                        0 => z = 0.4 * (2.0 * t).cos() + 0.01 * r(), // saddle
+                        1 => z = 0.3 * (3.0 * t).cos(),              // monkey saddle
+                        2 => len = if i % 2 == 0 { 1.5 } else { 0.15 + 0.1 * r() }, // non-convex
+                        3 => t += 2.5 * (r() - 0.5) * std::f64::consts::TAU / n as f64, // out of order
+                        4 => {
+                            // Slivers: spokes in near-coincident pairs, some nearly duplicate.
+                            t = std::f64::consts::TAU
+                                * ((i / 2) as f64 + 1e-7 * r() * (i % 2) as f64)
+                                / n.div_ceil(2) as f64;
+                            if i % 3 == 0 {
+                                len = 1.0 + 1e-9 * r();
+                            }
+                        }
+                        _ => z = 1e-12 * (r() - 0.5), // nearly flat
+                    }
+                    DVec3::new(len * t.cos(), len * t.sin(), z)
+                })
+                .collect();
+            let center = match kind {
+                4 if trial % 2 == 0 => ring[0] * (1e-3 * r()), // almost on a spoke
+                5 => DVec3::new(0.05 * (r() - 0.5), 0.05 * (r() - 0.5), 1e-12 * r()),
+                _ => DVec3::new(0.1 * (r() - 0.5), 0.1 * (r() - 0.5), 0.4 * (r() - 0.5)),
+            };
+            let k = (r() * n as f64) as u32 % m;
+            let patch: Vec<[u32; 3]> = if trial % 2 == 0 {
+                (1..m - 1)
+                    .map(|j| [k, (k + j) % m, (k + j + 1) % m])
+                    .collect()
+            } else {
+                // A zigzag strip from corner k: lo, hi walk towards each other.
+                let (mut lo, mut hi) = (k, (k + m - 1) % m);
+                let mut tris = Vec::new();
+                for s in 0..m - 2 {
+                    if s % 2 == 0 {
+                        let nlo = (lo + 1) % m;
+                        tris.push([lo, nlo, hi]);
+                        lo = nlo;
+                    } else {
+                        let nhi = (hi + m - 1) % m;
+                        tris.push([lo, nhi, hi]);
+                        hi = nhi;
+                    }
+                }
+                tris
+            };
+            let pruned = local_move(center, &ring, &patch);
+            let plain = local_move_plain(center, &ring, &patch);
+            assert_eq!(
+                pruned.to_bits(),
+                plain.to_bits(),
+                "trial {trial} kind {kind}"
+            );
+            let to_patch = patch
+                .iter()
+                .map(|t| point_triangle_distance(center, t.map(|v| ring[v as usize])))
+                .fold(f64::INFINITY, f64::min);
+            if plain > to_patch {
+                beyond_centre += 1;
+            }
+        }
+        // The full scan's path (a sample farther than the centre) is exercised too.
+        assert!(beyond_centre > 1_000, "{beyond_centre}");
+        assert!(kinds_seen.iter().all(|&c| c > 4_000));
     }
 }
