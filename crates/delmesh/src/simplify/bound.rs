@@ -122,22 +122,26 @@ pub fn local_move(center: DVec3, ring: &[DVec3], patch: &[[u32; 3]]) -> f64 {
         hi - lo == 1 || (lo == 0 && hi as usize == n - 1)
     };
     let add = |a: (f64, f64), b: (f64, f64)| (a.0 + b.0, a.1 + b.1);
+    // Each patch triangle's samples, gathered first so that `to_star2` has one call site (it
+    // is inlined then). The walk starts at the middle corner of a centroid and halfway between
+    // the ends of a diagonal: near the wedge, in index order.
+    let mut samples = [(DVec3::ZERO, (0.0f64, 0.0f64), 0u32); 4];
     for t in patch {
         let [a, b, c] = tri(t);
         let [fa, fb, fc] = t.map(|k| flat[k as usize]);
-        worst2 = worst2.max(to_star2(
-            (a + b + c) / 3.0,
-            add(add(fa, fb), fc),
-            t[0],
-            worst2,
-        ));
+        samples[0] = ((a + b + c) / 3.0, add(add(fa, fb), fc), t[1]);
+        let mut m = 1;
         for s in 0..3 {
             let (x, y) = (t[s], t[(s + 1) % 3]);
             if x < y && !is_ring_edge(x, y) {
                 let mid = 0.5 * (ring[x as usize] + ring[y as usize]);
                 let q = add(flat[x as usize], flat[y as usize]);
-                worst2 = worst2.max(to_star2(mid, q, x, worst2));
+                samples[m] = (mid, q, (x + y) / 2);
+                m += 1;
             }
+        }
+        for &(p, q, start) in &samples[..m] {
+            worst2 = worst2.max(to_star2(p, q, start, worst2));
         }
     }
     worst2.sqrt()
