@@ -38,7 +38,9 @@ pub fn point_triangle_distance(p: DVec3, t: [DVec3; 3]) -> f64 {
 /// own, so accepting it is exact; when it is too far (a sample that moved more, or a ring that
 /// is not star-shaped in the projection) the sample takes `SpokePlanes::star_distance2`, the full
 /// pruned scan. The walk replaced a scan of spoke-plane bounds that was half of this
-/// function's instructions.
+/// function's instructions. The centre's distance to the patch measures first the patch
+/// triangles whose projection holds the centre and skips most others by a lateral bound (one
+/// point-triangle distance per call instead of `|P|`, nearly always).
 pub fn local_move(center: DVec3, ring: &[DVec3], patch: &[[u32; 3]]) -> f64 {
     let n = ring.len();
     if n > MAX_PRUNED_RING {
@@ -51,27 +53,77 @@ pub fn local_move(center: DVec3, ring: &[DVec3], patch: &[[u32; 3]]) -> f64 {
             ring[t[2] as usize],
         ]
     };
-    // Squared distances throughout: `sqrt` is monotone and correctly rounded, so the max of the
-    // mins of squares, rooted at the end, is the plain loop's value bit for bit.
-    let to_patch2 = patch
-        .iter()
-        .map(|t| point_triangle_distance2(center, tri(t)))
-        .fold(f64::INFINITY, f64::min);
     let mut n_star = DVec3::ZERO;
     for i in 0..n {
         n_star += (ring[i] - center).cross(ring[succ(i, n)] - center);
     }
-    // The ring projected along the star normal, in the unnormalised frame (u, w) with
-    // u x w along `n_star`: only signs of 2-D cross products are read, and a sample's
+    // The ring projected along the star normal, in the orthonormal frame (u, w) with u x w
+    // along `n_star`. The walks read only signs of 2-D cross products, and a sample's
     // projection is the sum of its corners' (a positive multiple of their mean). A degenerate
     // frame (zero or NaN) makes every walk fail, so those samples take the full scan.
+    // The frame is normalised, so that the projection is 1-Lipschitz for the patch bounds.
     let u = n_star.cross(ring[0] - center);
     let w = n_star.cross(u);
+    let (u, w) = (u / u.length(), w / w.length());
     let mut flat = [(0.0f64, 0.0f64); MAX_PRUNED_RING];
+    let mut extent2 = 0.0f64;
     for (f, &r) in flat.iter_mut().zip(ring) {
         let e = r - center;
         *f = (u.dot(e), w.dot(e));
+        extent2 = extent2.max(e.length_squared());
     }
+    let cross2 = |a: (f64, f64), b: (f64, f64)| a.0 * b.1 - a.1 * b.0;
+    // Squared distances throughout: `sqrt` is monotone and correctly rounded, so the max of the
+    // mins of squares, rooted at the end, is the plain loop's value bit for bit.
+    //
+    // The centre's distance to the patch: first the patch triangles whose projection holds
+    // the centre (the origin), then the others unless an edge's line separates them from the
+    // origin by more than the nearest so far. The projection is 1-Lipschitz, so that lateral
+    // distance is a lower bound; the margin (relative 1e-9 and 1e-9 of the ring's extent)
+    // covers the rounding of both it and the kernel, so a skipped triangle is farther in floating
+    // point too and the minimum is the plain loop's.
+    let to_patch2 = if patch.len() > MAX_PRUNED_RING {
+        patch
+            .iter()
+            .map(|t| point_triangle_distance2(center, tri(t)))
+            .fold(f64::INFINITY, f64::min)
+    } else {
+        // Per triangle, the squared length and 2-D cross product of one edge whose line
+        // separates it from the origin (length 0: none, the projection holds the origin or is
+        // degenerate or NaN; never skipped).
+        let mut sep = [(0.0f64, 0.0f64); MAX_PRUNED_RING];
+        let mut best2 = f64::INFINITY;
+        for (sp, t) in sep.iter_mut().zip(patch) {
+            let [a, b, c] = t.map(|k| flat[k as usize]);
+            let o = cross2((b.0 - a.0, b.1 - a.1), (c.0 - a.0, c.1 - a.1));
+            let edge = |p: (f64, f64), q: (f64, f64)| {
+                let s = cross2(p, q);
+                (o * s < 0.0).then(|| ((q.0 - p.0).powi(2) + (q.1 - p.1).powi(2), s * s))
+            };
+            match edge(a, b).or_else(|| edge(b, c)).or_else(|| edge(c, a)) {
+                Some(e) => *sp = e,
+                None => best2 = best2.min(point_triangle_distance2(center, tri(t))),
+            }
+        }
+        let slack = 1e-9 * extent2.sqrt();
+        let threshold = |best2: f64| {
+            let b = (best2.sqrt() + slack) * (1.0 + 1e-9);
+            b * b
+        };
+        let mut thr = threshold(best2);
+        for (&(len2, s2), t) in sep.iter().zip(patch) {
+            // Held (len2 == 0: already measured), or separated by more than the nearest.
+            if len2 == 0.0 || s2 > thr * len2 {
+                continue;
+            }
+            let d = point_triangle_distance2(center, tri(t));
+            if d < best2 {
+                best2 = d;
+                thr = threshold(best2);
+            }
+        }
+        best2
+    };
     let wrap = |i: usize| if i >= n { i - n } else { i };
     // The wedge (star triangle `i`, between spokes `i` and `i + 1`) holding `q`: where the
     // side of `q` to the spokes turns from left (>= 0) to right, walked from spoke `start`.
