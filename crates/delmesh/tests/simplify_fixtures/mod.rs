@@ -70,38 +70,14 @@ mod shared_support;
 // not every test binary that includes the fixtures reads shared meshes
 pub use shared_support::meshes_dir as shared_meshes;
 
-/// Reads a shared mesh into an indexed triangle mesh (triangles only; identical coordinates
-/// welded, which STL needs).
+/// Reads a shared mesh as the CLI does ([`delmesh::read_mesh`] with the default repair: STL
+/// corners welded, polygons triangulated, degenerate and repeated faces dropped), so that the
+/// tests see the inputs users get.
 pub fn read_shared(path: &std::path::Path) -> IndexedMesh {
-    let soup = delmesh::io::read_soup(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
-    let mut index = std::collections::HashMap::new();
-    let mut positions = Vec::new();
-    let mut remap = Vec::with_capacity(soup.positions.len());
-    for p in &soup.positions {
-        let key = p.map(f64::to_bits);
-        let id = *index.entry(key).or_insert_with(|| {
-            positions.push(*p);
-            positions.len() as u32 - 1
-        });
-        remap.push(id);
-    }
-    let mut triangles = Vec::new();
-    for f in soup.faces() {
-        for k in 1..f.len().saturating_sub(1) {
-            let t = [
-                remap[f[0] as usize],
-                remap[f[k] as usize],
-                remap[f[k + 1] as usize],
-            ];
-            if t[0] != t[1] && t[1] != t[2] && t[2] != t[0] {
-                triangles.push(t);
-            }
-        }
-    }
-    IndexedMesh {
-        positions,
-        triangles,
-    }
+    let options = delmesh::soup::RepairOptions::default();
+    let (mesh, _) =
+        delmesh::read_mesh(path, &options).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    mesh
 }
 
 /// The NLD edges of a mesh, recounted by the metrics module.
