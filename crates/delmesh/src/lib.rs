@@ -25,6 +25,8 @@ pub mod metrics;
 pub mod render;
 pub mod simplify;
 pub mod soup;
+#[cfg(test)]
+mod test_rng;
 
 pub use error::Error;
 pub use load::read_mesh;

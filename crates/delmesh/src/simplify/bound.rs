@@ -385,13 +385,7 @@ mod tests {
 
     #[test]
     fn pruned_local_move_equals_the_plain_loop_bit_for_bit() {
-        let mut x = 0x853c_49e6_748f_ea9bu64;
-        let mut r = || {
-            x ^= x << 13;
-            x ^= x >> 7;
-            x ^= x << 17;
-            (x >> 11) as f64 / (1u64 << 53) as f64
-        };
+        let mut r = crate::test_rng::unit(0x853c_49e6_748f_ea9b);
         let mut nonzero = 0;
         for trial in 0..20_000 {
             let n = 3 + trial % 18; // past MAX_PRUNED_RING too
@@ -426,13 +420,7 @@ mod tests {
     /// the centre does; strip as well as fan patches.
     #[test]
     fn walked_local_move_equals_the_plain_loop_on_hard_rings() {
-        let mut x = 0x2545_f491_4f6c_dd1du64;
-        let mut r = || {
-            x ^= x << 13;
-            x ^= x >> 7;
-            x ^= x << 17;
-            (x >> 11) as f64 / (1u64 << 53) as f64
-        };
+        let mut r = crate::test_rng::unit(0x2545_f491_4f6c_dd1d);
         let (mut beyond_centre, mut kinds_seen) = (0, [0usize; 6]);
         for trial in 0..30_000 {
             let n = 3 + trial % 14;

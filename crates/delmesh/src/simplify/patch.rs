@@ -649,13 +649,7 @@ mod tests {
 
     #[test]
     fn lazy_visibility_gives_the_same_patch_on_random_concave_rings() {
-        let mut x = 0x1234_5678_9abc_def1u64;
-        let mut r = || {
-            x ^= x << 13;
-            x ^= x >> 7;
-            x ^= x << 17;
-            (x >> 11) as f64 / (1u64 << 53) as f64
-        };
+        let mut r = crate::test_rng::unit(0x1234_5678_9abc_def1);
         let mut concave = 0;
         let mut patched = 0;
         for trial in 0..20_000 {

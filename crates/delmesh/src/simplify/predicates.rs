@@ -149,13 +149,8 @@ mod tests {
 
     #[test]
     fn angle_below_agrees_with_the_angle_test() {
-        let mut x = 0x9e37_79b9_7f4a_7c15u64;
-        let mut r = || {
-            x ^= x << 13;
-            x ^= x >> 7;
-            x ^= x << 17;
-            (x >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
-        };
+        let mut u = crate::test_rng::unit(0x9e37_79b9_7f4a_7c15);
+        let mut r = || u() * 2.0 - 1.0;
         let (mut below, mut total) = (0, 0);
         for floor_deg in [1.0f64, 10.0, 13.5, 30.0] {
             let floor = floor_deg.to_radians();
@@ -206,13 +201,8 @@ mod tests {
 
     #[test]
     fn agrees_with_the_angle_test_on_random_and_cocircular_quads() {
-        let mut x = 0x2545_f491_4f6c_dd1du64;
-        let mut r = || {
-            x ^= x << 13;
-            x ^= x >> 7;
-            x ^= x << 17;
-            (x >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
-        };
+        let mut u = crate::test_rng::unit(0x2545_f491_4f6c_dd1d);
+        let mut r = || u() * 2.0 - 1.0;
         let mut checked = 0;
         for _ in 0..200_000 {
             let p = |r: &mut dyn FnMut() -> f64| DVec3::new(r(), r(), 0.3 * r());

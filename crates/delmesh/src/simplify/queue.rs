@@ -271,13 +271,7 @@ mod heap_property {
 
     #[test]
     fn random_pushes_rekeys_and_removals_pop_sorted() {
-        let mut x = 0x9e37_79b9_7f4a_7c15u64;
-        let mut r = || {
-            x ^= x << 13;
-            x ^= x >> 7;
-            x ^= x << 17;
-            x
-        };
+        let mut r = crate::test_rng::bits(0x9e37_79b9_7f4a_7c15);
         let mut q = VertexQueue::default();
         let mut model = std::collections::BTreeMap::new();
         for _ in 0..20_000 {
