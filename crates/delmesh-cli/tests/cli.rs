@@ -307,34 +307,26 @@ fn simplify_meets_the_target_and_writes_trace_and_report() {
     let rows = fs::read_to_string(&trace).expect("trace");
     assert!(rows.starts_with("step,vertices,nld_edges\n") && rows.lines().count() >= 3);
     assert!(json["fit_moved"].as_u64().is_some_and(|n| n > 0), "{json}");
+    // The input at 50% with one more flag: the report.
+    let simplify_half_with = |flag: &str, name: &str| -> serde_json::Value {
+        let report = dir.path().join(format!("{name}.json"));
+        delmesh()
+            .arg("simplify")
+            .arg(&input)
+            .args(["--ratio", "0.5", flag, "-o"])
+            .arg(dir.path().join(format!("{name}.off")))
+            .arg("--json")
+            .arg(&report)
+            .assert()
+            .success();
+        serde_json::from_slice(&fs::read(&report).expect("report")).expect("JSON")
+    };
     // --no-fit: no vertex leaves its input position.
-    delmesh()
-        .arg("simplify")
-        .arg(&input)
-        .args(["--ratio", "0.5", "--no-fit", "-o"])
-        .arg(dir.path().join("plain.off"))
-        .arg("--json")
-        .arg(dir.path().join("plain.json"))
-        .assert()
-        .success();
-    let plain: serde_json::Value =
-        serde_json::from_slice(&fs::read(dir.path().join("plain.json")).expect("report"))
-            .expect("JSON");
+    let plain = simplify_half_with("--no-fit", "plain");
     assert_eq!(plain["fit_moved"], 0);
     assert_eq!(plain["reached"], true);
     // --no-relax: the relaxation moves nothing and reports so.
-    delmesh()
-        .arg("simplify")
-        .arg(&input)
-        .args(["--ratio", "0.5", "--no-relax", "-o"])
-        .arg(dir.path().join("unrelaxed.off"))
-        .arg("--json")
-        .arg(dir.path().join("unrelaxed.json"))
-        .assert()
-        .success();
-    let unrelaxed: serde_json::Value =
-        serde_json::from_slice(&fs::read(dir.path().join("unrelaxed.json")).expect("report"))
-            .expect("JSON");
+    let unrelaxed = simplify_half_with("--no-relax", "unrelaxed");
     assert_eq!(unrelaxed["relax_moved"], 0);
     assert_eq!(
         unrelaxed["relax_min_angle_before_deg"],
@@ -342,18 +334,7 @@ fn simplify_meets_the_target_and_writes_trace_and_report() {
     );
     assert!(json["relax_ms"].as_f64().is_some(), "{json}");
     // --no-exchange: no exchange is made and the report says so.
-    delmesh()
-        .arg("simplify")
-        .arg(&input)
-        .args(["--ratio", "0.5", "--no-exchange", "-o"])
-        .arg(dir.path().join("unexchanged.off"))
-        .arg("--json")
-        .arg(dir.path().join("unexchanged.json"))
-        .assert()
-        .success();
-    let unexchanged: serde_json::Value =
-        serde_json::from_slice(&fs::read(dir.path().join("unexchanged.json")).expect("report"))
-            .expect("JSON");
+    let unexchanged = simplify_half_with("--no-exchange", "unexchanged");
     assert_eq!(unexchanged["exchanges"], 0);
     assert_eq!(unexchanged["reached"], true);
     assert!(json["exchanges"].as_u64().is_some(), "{json}");
