@@ -112,14 +112,8 @@ fn a_grid_whose_boundary_outnumbers_the_target_stops_short_and_says_why() {
 /// budget with 128 NLD edges left).
 #[test]
 fn a_raw_cad_mesh_is_converted_by_flips_not_a_cascade_of_splits() {
-    use delmesh::generate::{generate, GenerateOptions, Kind};
-    let m = generate(
-        Kind::CadBoxWithHole,
-        &GenerateOptions {
-            faces: 2000,
-            ..Default::default()
-        },
-    );
+    use delmesh::generate::Kind;
+    let m = generated(Kind::CadBoxWithHole, 2000);
     let mut mesh = build(&m);
     let (_, _, loops, chi) = topology(&mesh);
     let opts = SimplifyOptions {
@@ -199,14 +193,8 @@ fn assert_soft_floor_close_to_none(what: &str, soft: &SimplifyReport, free: &Sim
 /// at 0.259%.
 #[test]
 fn the_soft_floor_keeps_a_cad_box_as_close_as_no_floor_at_a_fifth() {
-    use delmesh::generate::{generate, GenerateOptions, Kind};
-    let m = generate(
-        Kind::CadBoxWithHole,
-        &GenerateOptions {
-            faces: 600,
-            ..Default::default()
-        },
-    );
+    use delmesh::generate::Kind;
+    let m = generated(Kind::CadBoxWithHole, 600);
     let (soft, free) = with_and_without_floor(&m, 0.2);
     assert_soft_floor_close_to_none("cad box 20%", &soft, &free);
     // The report says what the floor became: each removal taken below it lowers the floor

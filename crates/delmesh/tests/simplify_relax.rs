@@ -5,7 +5,7 @@
 //! run cannot meet, the relaxation is undone bit for bit (`relax_reverted`).
 
 mod simplify_fixtures;
-use delmesh::generate::{generate, GenerateOptions, Kind};
+use delmesh::generate::Kind;
 use delmesh::mesh::Mesh;
 use delmesh::simplify::{simplify, SimplifyOptions, SimplifyReport, Target};
 use delmesh::IndexedMesh;
@@ -66,25 +66,13 @@ fn compare(name: &str, input: &IndexedMesh, ratio: f64, factor: f64) {
 
 #[test]
 fn relaxation_raises_the_smallest_angle_of_a_generated_torus() {
-    let input = generate(
-        Kind::PerturbedTorus,
-        &GenerateOptions {
-            faces: 6000,
-            ..Default::default()
-        },
-    );
+    let input = generated(Kind::PerturbedTorus, 6000);
     compare("perturbed torus", &input, 0.2, 1.25);
 }
 
 #[test]
 fn the_shape_bound_holds_with_relaxation() {
-    let input = generate(
-        Kind::PerturbedTorus,
-        &GenerateOptions {
-            faces: 6000,
-            ..Default::default()
-        },
-    );
+    let input = generated(Kind::PerturbedTorus, 6000);
     let h = 0.004;
     let (mesh, r) = run(&input, 0.2, true, Some(h));
     mesh.validate().expect("valid");
@@ -115,13 +103,7 @@ fn relaxation_raises_the_smallest_angle_of_bunny_at_20_percent() {
 /// insertions alone already end about 0.0015 of the diagonal from the input.
 #[test]
 fn a_broken_bound_undoes_the_relaxation_bit_for_bit() {
-    let input = generate(
-        Kind::PerturbedTorus,
-        &GenerateOptions {
-            faces: 2000,
-            ..Default::default()
-        },
-    );
+    let input = generated(Kind::PerturbedTorus, 2000);
     let h = 0.001;
     let (mesh, r) = run(&input, 0.5, true, Some(h));
     assert!(r.relax_reverted && r.fit_reverted, "{r:?}");

@@ -6,6 +6,17 @@ use delmesh::geom::DVec3;
 use delmesh::mesh::Mesh;
 use delmesh::IndexedMesh;
 
+/// The library's generated mesh of `kind` with about `faces` faces (default seed and noise).
+pub fn generated(kind: delmesh::generate::Kind, faces: usize) -> IndexedMesh {
+    delmesh::generate::generate(
+        kind,
+        &delmesh::generate::GenerateOptions {
+            faces,
+            ..Default::default()
+        },
+    )
+}
+
 /// A UV sphere of radius 1 with `rings` latitude bands and `segments` longitudes (closed,
 /// genus 0): the library's generator, argument order of these tests.
 pub fn uv_sphere(rings: u32, segments: u32) -> IndexedMesh {
