@@ -161,7 +161,10 @@ pub mod predicates;
 pub mod queue;
 pub mod relax;
 mod report;
+mod split;
 mod worker;
+
+pub use split::SPLIT_PIECE_VERTICES;
 
 pub use report::{Progress, SimplifyReport, TraceRow};
 
@@ -251,6 +254,12 @@ pub struct SimplifyOptions {
     /// is kept only when it lowers the measured largest distance, and undone when the exact
     /// distance breaks `max_hausdorff_rel`. Not in the paper.
     pub exchange_vertices: bool,
+    /// The removals of a mesh with more vertices than this run first on independent pieces
+    /// of at most this many vertices, in parallel, before the whole mesh's loop finishes
+    /// (default [`SPLIT_PIECE_VERTICES`]; 0: never). The pieces depend on the mesh only, not
+    /// on the thread count. Not used under `max_hausdorff_rel`. A tuning and testing knob.
+    #[doc(hidden)]
+    pub split_piece_vertices: usize,
 }
 
 impl Default for SimplifyOptions {
@@ -267,6 +276,7 @@ impl Default for SimplifyOptions {
             min_angle_deg: 10.0,
             relax_angles: true,
             exchange_vertices: true,
+            split_piece_vertices: SPLIT_PIECE_VERTICES,
         }
     }
 }

@@ -86,6 +86,16 @@ pub struct SimplifyReport {
     /// Wall time of the simplification itself, in milliseconds, relaxation and vertex fitting
     /// included.
     pub time_ms: f64,
+    /// Wall time of the removal loop, in milliseconds (part of `time_ms`): from the input's
+    /// set-up to the end of the loop, the pieces' phase included.
+    pub loop_ms: f64,
+    /// How many independent pieces the removals first ran on, in parallel, before the whole
+    /// mesh's loop (see [`super::SimplifyOptions::split_piece_vertices`]); 0: the whole
+    /// mesh's loop alone.
+    pub pieces: usize,
+    /// Wall time of the pieces' phase (partition, pieces' loops, stitching), in milliseconds
+    /// (part of `loop_ms`; 0 without pieces).
+    pub pieces_ms: f64,
     /// Vertex exchanges kept ([`super::SimplifyOptions::exchange_vertices`]): each inserted a
     /// vertex where the output was farthest from the input and removed the cheapest removable
     /// vertex elsewhere; 0 without it or when no round lowered the distance.

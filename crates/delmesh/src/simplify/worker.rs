@@ -58,7 +58,7 @@ pub(super) fn edge_is_nld(mesh: &Mesh, e: EdgeId) -> bool {
 }
 
 /// The NLD edges of the mesh, as vertex pairs.
-fn nld_pairs(mesh: &Mesh) -> Vec<(u32, u32)> {
+pub(super) fn nld_pairs(mesh: &Mesh) -> Vec<(u32, u32)> {
     let edges: Vec<EdgeId> = mesh.edges().collect();
     edges
         .par_iter()
@@ -236,6 +236,16 @@ struct Ctx<'a> {
     angle_floor: f64,
     /// `tan(angle_floor)`.
     tan_angle_floor: f64,
+    /// Vertices a piece of a split run must not remove or move (empty otherwise; see
+    /// [`Worker::pinned`]).
+    pinned: &'a [bool],
+}
+
+impl Ctx<'_> {
+    #[inline]
+    fn is_pinned(&self, v: VertexId) -> bool {
+        self.pinned.get(v.index()).copied().unwrap_or(false)
+    }
 }
 
 /// Per-thread buffers of an evaluation.
@@ -591,7 +601,7 @@ fn evaluate(ctx: &Ctx<'_>, mesh: &Mesh, v: VertexId, s: &mut Scratch, full: bool
             Eval::Refused(r)
         }
     };
-    if boundary && ctx.lock_boundary {
+    if (boundary && ctx.lock_boundary) || ctx.is_pinned(v) {
         return refuse(Refusal::Locked);
     }
     if let Some(features) = ctx.features {
@@ -861,6 +871,11 @@ pub(super) struct Worker<'m> {
     floor_breaks: usize,
     /// [`SOFT_FLOOR_MOVE_REL`] times the input's bounding-box diagonal.
     floor_move: f64,
+    /// In a piece of a split run (`super::split`), the vertices on or next to the band of
+    /// faces shared with other pieces: never removed or moved, and no edge between two of
+    /// them is split or flipped, so the band stays as it was. Empty for a whole mesh; vertices
+    /// beyond its length (inserted ones) are not pinned.
+    pinned: Vec<bool>,
 }
 
 /// The evaluation context of a worker, from its fields (a macro so that
@@ -876,6 +891,7 @@ macro_rules! worker_ctx {
             crease_cos: $w.crease_cos,
             angle_floor: $w.angle_floor,
             tan_angle_floor: $w.tan_angle_floor,
+            pinned: &$w.pinned,
         }
     };
 }
@@ -918,6 +934,11 @@ impl Worker<'_> {
                 self.n_parked -= 1;
             }
         }
+    }
+
+    #[inline]
+    fn is_pinned(&self, v: VertexId) -> bool {
+        self.pinned.get(v.index()).copied().unwrap_or(false)
     }
 
     fn is_parked(&self, v: VertexId) -> bool {
@@ -1022,7 +1043,8 @@ impl Worker<'_> {
 
     /// Whether moving `x` would break a lock: a locked boundary vertex or any feature vertex.
     fn is_lock_relevant(&self, x: VertexId) -> bool {
-        (self.lock_boundary && self.mesh.is_boundary_vertex(x))
+        self.is_pinned(x)
+            || (self.lock_boundary && self.mesh.is_boundary_vertex(x))
             || self
                 .features
                 .as_ref()
@@ -1034,7 +1056,8 @@ impl Worker<'_> {
         let mesh: &Mesh = self.mesh;
         mesh.vertices()
             .filter(|&v| {
-                (self.lock_boundary && mesh.is_boundary_vertex(v))
+                self.is_pinned(v)
+                    || (self.lock_boundary && mesh.is_boundary_vertex(v))
                     || self.features.as_ref().is_some_and(|f| {
                         let ring: Vec<VertexId> = mesh.one_ring(v).collect();
                         !matches!(feature_degree(f, v, &ring).0, 0 | 2)
@@ -1324,6 +1347,10 @@ impl Worker<'_> {
             .collect();
         let mut made = 0;
         for (a, b) in link {
+            if self.is_pinned(a) && self.is_pinned(b) {
+                // A band edge of a piece (or next to it): left to the whole mesh.
+                continue;
+            }
             let Some(h) = self.mesh.find_halfedge(a, b) else {
                 continue;
             };
@@ -1416,105 +1443,152 @@ impl Worker<'_> {
     }
 }
 
-/// Runs Algorithm 2 on `mesh`; see the module docs of [`super`].
-pub(super) fn run(
-    mesh: &mut Mesh,
-    opts: &SimplifyOptions,
-    progress: &mut dyn FnMut(Progress),
-) -> Result<SimplifyReport, SimplifyError> {
-    let t0 = Instant::now();
-    let input = mesh.to_indexed();
-    // The input's closest-point hierarchy, built once when first needed (fit, exchange, the
-    // final comparison).
-    let input_dist: std::sync::OnceLock<SurfaceDistance> = std::sync::OnceLock::new();
-    let vertices_in = mesh.n_vertices();
-    let target = opts.target.count(vertices_in);
-    let diag = mesh.bounding_box_diagonal();
-    let min_angle_before_deg = min_angle_deg(mesh);
-    let mean_edge = {
-        let (sum, count) = mesh.edges().fold((0.0, 0usize), |(s, c), e| {
+/// The feature edges of `mesh` (angle between face normals above `deg` degrees), as vertex
+/// pairs.
+pub(super) fn feature_pairs(mesh: &Mesh, deg: f64) -> HashSet<(u32, u32)> {
+    let c = deg.to_radians().cos();
+    mesh.edges()
+        .filter(|&e| {
+            let h = e.halfedge(0);
+            let (Some(f0), Some(f1)) = (mesh.face(h), mesh.face(h.twin())) else {
+                return false;
+            };
+            let [a, b, c0] = mesh.face_positions(f0);
+            let [d, e2, g] = mesh.face_positions(f1);
+            unit_normal(a, b, c0).dot(unit_normal(d, e2, g)) < c
+        })
+        .map(|e| {
             let [a, b] = mesh.edge_vertices(e);
-            (s + (mesh.position(a) - mesh.position(b)).length(), c + 1)
-        });
-        if count > 0 {
-            sum / count as f64
-        } else {
-            0.0
-        }
-    };
-    let nld_init = nld_pairs(mesh);
-    let nld_before = nld_init.len();
-    let features = opts.feature_angle_deg.map(|deg| {
-        let c = deg.to_radians().cos();
-        mesh.edges()
-            .filter(|&e| {
-                let h = e.halfedge(0);
-                let (Some(f0), Some(f1)) = (mesh.face(h), mesh.face(h.twin())) else {
-                    return false;
-                };
-                let [a, b, c0] = mesh.face_positions(f0);
-                let [d, e2, g] = mesh.face_positions(f1);
-                unit_normal(a, b, c0).dot(unit_normal(d, e2, g)) < c
-            })
-            .map(|e| {
-                let [a, b] = mesh.edge_vertices(e);
-                pair(a, b)
-            })
-            .collect::<HashSet<_>>()
-    });
-    let h_abs = opts.max_hausdorff_rel.map_or(f64::INFINITY, |h| h * diag);
-    // The fold limit holds with or without features. Limiting new creases to the feature angle
-    // when one is set (the first version) refused 23140 patches on fandisk at 20% and raised its
-    // Hausdorff distance from 0.026% to 0.228%: the removals it forbade, near the curved blends
-    // along the feature lines, were the cheap ones. Features are kept by the lock itself.
-    let crease_cos = FOLD_ANGLE_DEG.to_radians().cos();
-    let mut w = Worker {
-        features,
-        face_err: if h_abs.is_finite() {
-            vec![0.0; mesh.face_capacity()]
-        } else {
-            Vec::new()
-        },
-        h_abs,
-        lock_boundary: opts.lock_boundary,
-        crease_cos,
-        angle_floor: opts.min_angle_deg.to_radians(),
-        tan_angle_floor: opts.min_angle_deg.to_radians().tan(),
-        check_invariants: opts.check_invariants,
-        lazy_rekey: opts.lazy_rekey,
-        delta: 2.0 * mean_edge * 15f64.to_radians().sin(),
-        max_deviation: COLLAPSE_DEVIATION_REL * diag,
-        queue: VertexQueue::with_capacity(mesh.vertex_capacity()),
-        parked: vec![false; mesh.vertex_capacity()],
-        n_parked: 0,
-        deferred: Vec::new(),
-        dirty: vec![false; mesh.vertex_capacity()],
-        nld: NldSet::from_pairs(nld_init),
-        cache: vec![NO_CACHE; mesh.vertex_capacity()],
-        scratch: Scratch::default(),
-        patch_buf: Vec::new(),
-        ring_buf: Vec::new(),
-        beyond_buf: Vec::new(),
-        collapses: 0,
-        insertions: 0,
-        flips: 0,
-        refused_patch: 0,
-        refused_hausdorff: 0,
-        locked: 0,
-        failed_insertions: 0,
-        soft_floor: !h_abs.is_finite(),
-        floor_deferred: Vec::new(),
-        floor_kept: f64::INFINITY,
-        floor_deferrals: 0,
-        floor_breaks: 0,
-        floor_move: SOFT_FLOOR_MOVE_REL * diag,
-        mesh,
-    };
+            pair(a, b)
+        })
+        .collect()
+}
 
-    // Initial costs, in parallel: the mesh is read-only here.
-    {
-        let ctx = w.ctx();
-        let mesh: &Mesh = w.mesh;
+/// The scales of the whole input that a worker's thresholds derive from: the same for a
+/// piece of a split run as for the whole mesh.
+#[derive(Clone, Copy, Debug)]
+pub(super) struct Scales {
+    /// The input's bounding-box diagonal.
+    pub(super) diag: f64,
+    /// The input's mean edge length.
+    pub(super) mean_edge: f64,
+}
+
+/// The report counters of a worker, summed over the pieces of a split run.
+#[derive(Clone, Copy, Debug)]
+pub(super) struct Counters {
+    collapses: usize,
+    insertions: usize,
+    flips: usize,
+    refused_patch: usize,
+    refused_hausdorff: usize,
+    failed_insertions: usize,
+    floor_deferrals: usize,
+    floor_breaks: usize,
+    floor_kept: f64,
+}
+
+impl Default for Counters {
+    fn default() -> Self {
+        Self {
+            collapses: 0,
+            insertions: 0,
+            flips: 0,
+            refused_patch: 0,
+            refused_hausdorff: 0,
+            failed_insertions: 0,
+            floor_deferrals: 0,
+            floor_breaks: 0,
+            floor_kept: f64::INFINITY,
+        }
+    }
+}
+
+impl Counters {
+    pub(super) fn add(&mut self, o: &Counters) {
+        self.collapses += o.collapses;
+        self.insertions += o.insertions;
+        self.flips += o.flips;
+        self.refused_patch += o.refused_patch;
+        self.refused_hausdorff += o.refused_hausdorff;
+        self.failed_insertions += o.failed_insertions;
+        self.floor_deferrals += o.floor_deferrals;
+        self.floor_breaks += o.floor_breaks;
+        self.floor_kept = self.floor_kept.min(o.floor_kept);
+    }
+}
+
+impl<'m> Worker<'m> {
+    /// A worker on `mesh` with nothing queued yet ([`Worker::evaluate_all`] queues).
+    /// `features` and `nld_init` are the mesh's feature edges and NLD edges as vertex pairs,
+    /// `pinned` the vertices a piece must keep (empty for a whole mesh).
+    pub(super) fn new(
+        mesh: &'m mut Mesh,
+        opts: &SimplifyOptions,
+        scales: Scales,
+        features: Option<HashSet<(u32, u32)>>,
+        nld_init: Vec<(u32, u32)>,
+        pinned: Vec<bool>,
+    ) -> Self {
+        let h_abs = opts
+            .max_hausdorff_rel
+            .map_or(f64::INFINITY, |h| h * scales.diag);
+        // The fold limit holds with or without features. Limiting new creases to the feature
+        // angle when one is set (the first version) refused 23140 patches on fandisk at 20%
+        // and raised its Hausdorff distance from 0.026% to 0.228%: the removals it forbade,
+        // near the curved blends along the feature lines, were the cheap ones. Features are
+        // kept by the lock itself.
+        let crease_cos = FOLD_ANGLE_DEG.to_radians().cos();
+        Worker {
+            features,
+            face_err: if h_abs.is_finite() {
+                vec![0.0; mesh.face_capacity()]
+            } else {
+                Vec::new()
+            },
+            h_abs,
+            lock_boundary: opts.lock_boundary,
+            crease_cos,
+            angle_floor: opts.min_angle_deg.to_radians(),
+            tan_angle_floor: opts.min_angle_deg.to_radians().tan(),
+            check_invariants: opts.check_invariants,
+            lazy_rekey: opts.lazy_rekey,
+            delta: 2.0 * scales.mean_edge * 15f64.to_radians().sin(),
+            max_deviation: COLLAPSE_DEVIATION_REL * scales.diag,
+            queue: VertexQueue::with_capacity(mesh.vertex_capacity()),
+            parked: vec![false; mesh.vertex_capacity()],
+            n_parked: 0,
+            deferred: Vec::new(),
+            dirty: vec![false; mesh.vertex_capacity()],
+            nld: NldSet::from_pairs(nld_init),
+            cache: vec![NO_CACHE; mesh.vertex_capacity()],
+            scratch: Scratch::default(),
+            patch_buf: Vec::new(),
+            ring_buf: Vec::new(),
+            beyond_buf: Vec::new(),
+            collapses: 0,
+            insertions: 0,
+            flips: 0,
+            refused_patch: 0,
+            refused_hausdorff: 0,
+            locked: 0,
+            failed_insertions: 0,
+            soft_floor: !h_abs.is_finite(),
+            floor_deferred: Vec::new(),
+            floor_kept: f64::INFINITY,
+            floor_deferrals: 0,
+            floor_breaks: 0,
+            floor_move: SOFT_FLOOR_MOVE_REL * scales.diag,
+            pinned,
+            mesh,
+        }
+    }
+
+    /// Evaluates every vertex, in parallel (the mesh is read-only here), and queues or parks
+    /// each.
+    pub(super) fn evaluate_all(&mut self) {
+        let ctx = self.ctx();
+        let mesh: &Mesh = self.mesh;
         let verts: Vec<VertexId> = mesh.vertices().collect();
         let evals: Vec<(VertexId, Eval, CachedPatch)> = verts
             .par_iter()
@@ -1531,35 +1605,97 @@ pub(super) fn run(
             .collect();
         let mut locked = 0;
         for (v, e, c) in evals {
-            w.store_cache(v, c);
+            self.store_cache(v, c);
             match e {
                 Eval::TypeI { priority } | Eval::Collapsible { priority, .. } => {
-                    w.queue.push(v.0, priority)
+                    self.queue.push(v.0, priority)
                 }
                 Eval::Refused(r) => {
                     if r == Refusal::Locked {
                         locked += 1;
                     }
-                    w.count_refusal(r);
-                    w.park(v);
+                    self.count_refusal(r);
+                    self.park(v);
                 }
             }
         }
-        w.locked = locked;
+        self.locked = locked;
     }
 
-    let max_insertions = 4 * vertices_in + 16 * nld_before + 64;
-    let max_steps = 40 * (vertices_in + 2 * max_insertions) + 1024;
-    let mut trace = vec![TraceRow {
-        step: 0,
-        vertices: w.mesh.n_vertices(),
-        nld_edges: w.nld.len(),
-    }];
-    let mut step = 0usize;
+    /// The report counters so far.
+    pub(super) fn counters(&self) -> Counters {
+        Counters {
+            collapses: self.collapses,
+            insertions: self.insertions,
+            flips: self.flips,
+            refused_patch: self.refused_patch,
+            refused_hausdorff: self.refused_hausdorff,
+            failed_insertions: self.failed_insertions,
+            floor_deferrals: self.floor_deferrals,
+            floor_breaks: self.floor_breaks,
+            floor_kept: self.floor_kept,
+        }
+    }
+
+    /// Adds `c` (the pieces' counters) to this worker's.
+    pub(super) fn add_counters(&mut self, c: &Counters) {
+        let mut sum = self.counters();
+        sum.add(c);
+        self.collapses = sum.collapses;
+        self.insertions = sum.insertions;
+        self.flips = sum.flips;
+        self.refused_patch = sum.refused_patch;
+        self.refused_hausdorff = sum.refused_hausdorff;
+        self.failed_insertions = sum.failed_insertions;
+        self.floor_deferrals = sum.floor_deferrals;
+        self.floor_breaks = sum.floor_breaks;
+        self.floor_kept = sum.floor_kept;
+    }
+
+    /// The feature edges (vertex pairs) as the edits left them.
+    pub(super) fn take_features(&mut self) -> Option<HashSet<(u32, u32)>> {
+        self.features.take()
+    }
+}
+
+/// Where the removal loop stops.
+#[derive(Clone, Copy, Debug)]
+pub(super) struct LoopLimits {
+    /// The vertex count to reach.
+    pub(super) target: usize,
+    /// Queue pops allowed (counted from the run's first pop).
+    pub(super) max_steps: usize,
+    /// Insertions allowed (counted over the whole run).
+    pub(super) max_insertions: usize,
+    /// A piece of a split run: stop as soon as the count is at the target, Delaunay or not,
+    /// and stop when blocked instead of lowering the quality floor (the whole mesh's loop
+    /// afterwards does both).
+    pub(super) piece: bool,
+}
+
+/// The hybrid loop of Algorithm 2 on a worker whose vertices are evaluated
+/// ([`Worker::evaluate_all`]): returns why it stopped short, if it did. `step` counts the queue
+/// pops, `trace` gets a row every `trace_every` of them.
+///
+/// # Errors
+/// The invariant errors of `check_invariants`.
+pub(super) fn removal_loop(
+    w: &mut Worker<'_>,
+    limits: &LoopLimits,
+    step: &mut usize,
+    trace: &mut Vec<TraceRow>,
+    trace_every: usize,
+    progress: &mut dyn FnMut(Progress),
+) -> Result<Option<String>, SimplifyError> {
+    let LoopLimits {
+        target,
+        max_steps,
+        max_insertions,
+        ..
+    } = *limits;
     let mut recounts = 0;
     let mut end_game_tried: HashSet<(u32, u32)> = HashSet::default();
     let mut floor_lowerings = 0usize;
-    let trace_every = opts.trace_every;
     let trace_row = |trace: &mut Vec<TraceRow>,
                      step: usize,
                      w: &Worker<'_>,
@@ -1579,8 +1715,12 @@ pub(super) fn run(
             });
         }
     };
-    let stopped_short: Option<String> = loop {
+    let stopped_short = loop {
         let n = w.mesh.n_vertices();
+        if limits.piece && n <= target {
+            // A piece stops at its share, Delaunay or not: the whole mesh finishes the job.
+            break None;
+        }
         if n <= target && !w.nld.is_empty() {
             // Edits can fix tracked NLD edges as a side effect without untracking them. At the
             // target only NLD edges keep the loop going, so drop the stale ones: the loop then
@@ -1592,11 +1732,11 @@ pub(super) fn run(
             });
         }
         if n <= target && w.nld.is_empty() {
-            if opts.check_invariants || recounts == 0 {
+            if w.check_invariants || recounts == 0 {
                 // Safety net: the tracked set must agree with a recount.
                 let counted = nld_pairs(w.mesh);
                 if !counted.is_empty() && recounts < 3 {
-                    if opts.check_invariants {
+                    if w.check_invariants {
                         return Err(SimplifyError::NldMismatch {
                             tracked: 0,
                             counted: counted.len(),
@@ -1628,7 +1768,7 @@ pub(super) fn run(
                 None
             };
         }
-        if step >= max_steps {
+        if *step >= max_steps {
             break Some(format!("step budget of {max_steps} queue pops exhausted"));
         }
         if w.insertions >= max_insertions {
@@ -1650,7 +1790,7 @@ pub(super) fn run(
                 .min()
                 .copied();
             if let Some((a, b)) = next {
-                step += 1;
+                *step += 1;
                 let before = w.mesh.n_vertices();
                 let mut made = 0;
                 if let Some(h) = w.mesh.find_halfedge(VertexId(a), VertexId(b)) {
@@ -1659,7 +1799,7 @@ pub(super) fn run(
                         .flatten()
                     {
                         if w.nld.contains(&(a, b)) {
-                            made += w.insert_around(apex, step)?;
+                            made += w.insert_around(apex, *step)?;
                         }
                     }
                 }
@@ -1673,11 +1813,15 @@ pub(super) fn run(
                         w.requeue(u);
                     }
                 }
-                trace_row(&mut trace, step, &w, progress);
+                trace_row(trace, *step, w, progress);
                 continue;
             }
         }
         let Some((vi, popped)) = w.queue.pop() else {
+            if limits.piece {
+                // Blocked short of its share: the whole mesh's loop decides what to do.
+                break Some(format!("piece blocked at {} vertices", w.mesh.n_vertices()));
+            }
             if !w.nld.is_empty() && recounts < 3 {
                 // The tracked set may hold edges fixed as a side effect: trust a recount.
                 recounts += 1;
@@ -1728,10 +1872,10 @@ pub(super) fn run(
             w.requeue(v);
             continue;
         }
-        step += 1;
+        *step += 1;
         // Removal first, while above the target: the 3D check makes it safe for type I too.
         // (A refused removal changes nothing, so the type is tested after it, only when needed.)
-        let collapsed = w.mesh.n_vertices() > target && w.try_collapse_soft(v, popped, step)?;
+        let collapsed = w.mesh.n_vertices() > target && w.try_collapse_soft(v, popped, *step)?;
         if collapsed {
         } else if w
             .mesh
@@ -1740,7 +1884,7 @@ pub(super) fn run(
             .any(|h| edge_is_nld(w.mesh, h.edge()))
         {
             let before = w.mesh.n_vertices();
-            let made = w.insert_around(v, step)?;
+            let made = w.insert_around(v, *step)?;
             if made == 0 {
                 w.park(v);
             }
@@ -1755,8 +1899,96 @@ pub(super) fn run(
             // At the target with NLD edges elsewhere: wait for an insertion to make room.
             w.deferred.push(v);
         }
-        trace_row(&mut trace, step, &w, progress);
+        trace_row(trace, *step, w, progress);
     };
+    Ok(stopped_short)
+}
+
+/// Runs Algorithm 2 on `mesh`; see the module docs of [`super`].
+pub(super) fn run(
+    mesh: &mut Mesh,
+    opts: &SimplifyOptions,
+    progress: &mut dyn FnMut(Progress),
+) -> Result<SimplifyReport, SimplifyError> {
+    let t0 = Instant::now();
+    let input = mesh.to_indexed();
+    // The input's closest-point hierarchy, built once when first needed (fit, exchange, the
+    // final comparison).
+    let input_dist: std::sync::OnceLock<SurfaceDistance> = std::sync::OnceLock::new();
+    let vertices_in = mesh.n_vertices();
+    let target = opts.target.count(vertices_in);
+    let diag = mesh.bounding_box_diagonal();
+    let min_angle_before_deg = min_angle_deg(mesh);
+    let mean_edge = {
+        let (sum, count) = mesh.edges().fold((0.0, 0usize), |(s, c), e| {
+            let [a, b] = mesh.edge_vertices(e);
+            (s + (mesh.position(a) - mesh.position(b)).length(), c + 1)
+        });
+        if count > 0 {
+            sum / count as f64
+        } else {
+            0.0
+        }
+    };
+    let scales = Scales { diag, mean_edge };
+    let mut nld_init = nld_pairs(mesh);
+    let nld_before = nld_init.len();
+    let mut features = opts.feature_angle_deg.map(|deg| feature_pairs(mesh, deg));
+    let h_abs = opts.max_hausdorff_rel.map_or(f64::INFINITY, |h| h * diag);
+    let max_insertions = 4 * vertices_in + 16 * nld_before + 64;
+    let max_steps = 40 * (vertices_in + 2 * max_insertions) + 1024;
+    let mut trace = vec![TraceRow {
+        step: 0,
+        vertices: vertices_in,
+        nld_edges: nld_before,
+    }];
+    let mut step = 0usize;
+    // Large meshes: the removals first run on independent pieces in parallel (super::split),
+    // then the loop below finishes on the stitched mesh.
+    let mut piece_counters = Counters::default();
+    let (mut pieces, mut pieces_ms) = (0, 0.0);
+    let t_pieces = Instant::now();
+    if let Some(done) =
+        super::split::remove_in_pieces(mesh, opts, scales, target, features.as_ref())?
+    {
+        *mesh = done.mesh;
+        features = done.features;
+        nld_init = nld_pairs(mesh);
+        step = done.steps;
+        piece_counters = done.counters;
+        pieces = done.pieces;
+        pieces_ms = t_pieces.elapsed().as_secs_f64() * 1e3;
+        let row = TraceRow {
+            step,
+            vertices: mesh.n_vertices(),
+            nld_edges: nld_init.len(),
+        };
+        trace.push(row);
+        progress(Progress {
+            step,
+            vertices: row.vertices,
+            target,
+            nld_edges: row.nld_edges,
+        });
+    }
+    let mut w = Worker::new(mesh, opts, scales, features, nld_init, Vec::new());
+    w.add_counters(&piece_counters);
+    w.evaluate_all();
+    let limits = LoopLimits {
+        target,
+        max_steps,
+        max_insertions,
+        piece: false,
+    };
+    let stopped_short = removal_loop(
+        &mut w,
+        &limits,
+        &mut step,
+        &mut trace,
+        opts.trace_every,
+        progress,
+    )?;
+    let loop_ms = t0.elapsed().as_secs_f64() * 1e3;
     let mut relax = super::relax::RelaxOutcome::default();
     if opts.relax_angles {
         let params = super::relax::RelaxParams {
@@ -1888,6 +2120,9 @@ pub(super) fn run(
         delta_r,
         hausdorff_rel,
         time_ms,
+        loop_ms,
+        pieces,
+        pieces_ms,
         measure_ms: t1.elapsed().as_secs_f64() * 1e3,
         exchanges: exchange.exchanges,
         exchange_ms: exchange.ms,
@@ -1951,6 +2186,7 @@ mod tests {
                     crease_cos: FOLD_ANGLE_DEG.to_radians().cos(),
                     angle_floor: SimplifyOptions::default().min_angle_deg.to_radians(),
                     tan_angle_floor: SimplifyOptions::default().min_angle_deg.to_radians().tan(),
+                    pinned: &[],
                 };
                 let (mut s, mut t) = (Scratch::default(), Scratch::default());
                 for &v in &verts {
@@ -2005,6 +2241,7 @@ mod tests {
                 crease_cos: FOLD_ANGLE_DEG.to_radians().cos(),
                 angle_floor: SimplifyOptions::default().min_angle_deg.to_radians(),
                 tan_angle_floor: SimplifyOptions::default().min_angle_deg.to_radians().tan(),
+                pinned: &[],
             };
             let mut s = Scratch::default();
             let mut around: Vec<VertexId> = mesh.one_ring(v).collect();

@@ -1,0 +1,557 @@
+//! The removals of a large mesh on independent pieces, in parallel (not in the paper; issue 4's
+//! speed goal). The greedy loop of Algorithm 2 (section 3.3) is serial: each removal re-keys
+//! its ring, and the next pop depends on it. Rounds of independent removals on one shared
+//! mesh lost more to hand-off and cache traffic than the second core gave
+//! (docs/simplification.md, speed round 5). Pieces need no synchronisation at all:
+//!
+//! ```text
+//! owner <- recursive median bisection of the vertices along the longest box axis,
+//!          until each part has at most `piece_vertices` (independent of the thread count)
+//! band  <- faces whose vertices have more than one owner (left untouched)
+//! pinned <- vertices of band faces
+//! for each piece p, in parallel:
+//!     mesh_p <- every face with a vertex owned by p (owned vertices keep their whole star;
+//!               a vertex of another piece is copied once per fan of its faces here)
+//!     Algorithm 2's loop on mesh_p, pinned vertices locked, no edge between two pinned
+//!     vertices split or flipped, until p's unpinned vertices are at the target ratio
+//! merged <- the pieces' faces without a foreign vertex + the band faces, global vertex ids
+//! the whole run's loop then continues on `merged` to the exact target (and Delaunay)
+//! ```
+//!
+//! Why it is exact: an unpinned vertex has only owned neighbours, so its star, the faces
+//! across its link and every edge between two owned vertices are in its piece's mesh exactly
+//! as in the whole mesh; every edit a piece makes (a removal of an unpinned vertex, a split or
+//! flip of an edge with an unpinned end, a narrow-triangle collapse of an unpinned apex) reads
+//! and writes only faces whose vertices the piece owns, and no other piece sees those faces.
+//! The band's faces are never written, so the pieces' outputs stitch into a valid mesh. A piece
+//! or stitched mesh that fails to build (not seen; a safety net) makes the run fall back to the
+//! serial loop on the untouched input.
+//!
+//! Each piece stops at its share: its pinned vertices plus its unpinned ones times the target
+//! ratio. The band is thus still at the input's density when the pieces are stitched, and the
+//! whole mesh's loop removes the rest where it is cheapest, which is mostly the band.
+//!
+//! Not used under a shape bound (`max_hausdorff_rel`): the per-face error estimates would have
+//! to travel through the pieces and back. Pieces lock their boundary (a boundary removal would
+//! move the cut); with `lock_boundary = false` the boundary removals are left to the whole
+//! mesh's loop. Hand-written: the bisection is a `select_nth_unstable` per level, and the
+//! stitching needs the halfedge mesh's fans, which no partitioning crate knows.
+
+use super::worker::{nld_pairs, pair, removal_loop, Counters, LoopLimits, Scales, Worker};
+use super::{SimplifyError, SimplifyOptions};
+use crate::mesh::{FaceId, Mesh, VertexId};
+use crate::IndexedMesh;
+use rayon::prelude::*;
+use rustc_hash::{FxHashMap as HashMap, FxHashSet as HashSet};
+
+/// Default most vertices of a piece (`SimplifyOptions::split_piece_vertices`): a mesh with
+/// more vertices is split. About 250k faces per piece; a 1M-face mesh gives 4 pieces, so two
+/// cores stay busy even when the pieces' loops take unequal times.
+pub const SPLIT_PIECE_VERTICES: usize = 150_000;
+
+const NONE: u32 = u32::MAX;
+
+/// The outcome of the pieces' phase.
+pub(super) struct PiecesDone {
+    /// The stitched mesh (vertices renumbered).
+    pub(super) mesh: Mesh,
+    /// The feature edges on the stitched mesh (as the pieces' edits left them), when features
+    /// are on.
+    pub(super) features: Option<HashSet<(u32, u32)>>,
+    /// Queue pops of all pieces.
+    pub(super) steps: usize,
+    /// How many pieces.
+    pub(super) pieces: usize,
+    /// The pieces' counters, summed.
+    pub(super) counters: Counters,
+}
+
+/// Whether `mesh` is split for `opts` (see the module docs).
+pub(super) fn splits(mesh: &Mesh, opts: &SimplifyOptions, target: usize) -> bool {
+    opts.split_piece_vertices > 0
+        && mesh.n_vertices() > opts.split_piece_vertices
+        && opts.max_hausdorff_rel.is_none()
+        && target < mesh.n_vertices()
+}
+
+/// Runs the removals on independent pieces of `mesh` (left unchanged) when [`splits`] says so,
+/// and returns the stitched mesh; `None` for the serial path (too small, not allowed, or a
+/// piece that failed to build).
+///
+/// # Errors
+/// The invariant errors of `check_invariants`, from a piece's loop.
+pub(super) fn remove_in_pieces(
+    mesh: &Mesh,
+    opts: &SimplifyOptions,
+    scales: Scales,
+    target: usize,
+    features: Option<&HashSet<(u32, u32)>>,
+) -> Result<Option<PiecesDone>, SimplifyError> {
+    if !splits(mesh, opts, target) {
+        return Ok(None);
+    }
+    let ratio = target as f64 / mesh.n_vertices() as f64;
+    let Some(plan) = plan(mesh, opts.split_piece_vertices) else {
+        return Ok(None);
+    };
+    let piece_opts = SimplifyOptions {
+        lock_boundary: true,
+        ..opts.clone()
+    };
+    let ctx = plan.ctx(mesh, features, &piece_opts, scales, ratio);
+    let Some(pieces) = run_pieces(&ctx, &plan.owned)? else {
+        return Ok(None);
+    };
+    Ok(stitch(&ctx, &plan.owned, pieces))
+}
+
+/// The partition of a mesh into pieces.
+struct Plan {
+    /// Piece index per vertex id (`NONE` for dead ids).
+    owner: Vec<u32>,
+    /// Vertices with a neighbour in another piece (the vertices of the band's faces).
+    pinned: Vec<bool>,
+    /// Local id of each vertex in its owner's piece.
+    owned_local: Vec<u32>,
+    /// The vertices of each piece, ascending (local id = position).
+    owned: Vec<Vec<u32>>,
+}
+
+impl Plan {
+    fn ctx<'a>(
+        &'a self,
+        mesh: &'a Mesh,
+        features: Option<&'a HashSet<(u32, u32)>>,
+        opts: &'a SimplifyOptions,
+        scales: Scales,
+        ratio: f64,
+    ) -> PieceCtx<'a> {
+        PieceCtx {
+            mesh,
+            owner: &self.owner,
+            pinned: &self.pinned,
+            owned_local: &self.owned_local,
+            features,
+            opts,
+            scales,
+            ratio,
+        }
+    }
+}
+
+/// Partitions `mesh` into pieces of at most `max_piece` vertices; `None` if that is one piece.
+fn plan(mesh: &Mesh, max_piece: usize) -> Option<Plan> {
+    let (owner, ranges, ids) = partition(mesh, max_piece);
+    if ranges.len() < 2 {
+        return None;
+    }
+    let cap = mesh.vertex_capacity();
+    let verts: Vec<VertexId> = mesh.vertices().collect();
+    let mut pinned = vec![false; cap];
+    let pin: Vec<bool> = verts
+        .par_iter()
+        .map(|&v| {
+            let o = owner[v.index()];
+            mesh.one_ring(v).any(|u| owner[u.index()] != o)
+        })
+        .collect();
+    for (&v, &p) in verts.iter().zip(&pin) {
+        pinned[v.index()] = p;
+    }
+    let mut owned_local = vec![NONE; cap];
+    let mut owned: Vec<Vec<u32>> = Vec::with_capacity(ranges.len());
+    for &(a, b) in &ranges {
+        let mut o = ids[a..b].to_vec();
+        o.sort_unstable();
+        for (l, &v) in o.iter().enumerate() {
+            owned_local[v as usize] = l as u32;
+        }
+        owned.push(o);
+    }
+    Some(Plan {
+        owner,
+        pinned,
+        owned_local,
+        owned,
+    })
+}
+
+/// Every piece's loop, in parallel; `None` if a piece did not build.
+fn run_pieces(
+    ctx: &PieceCtx<'_>,
+    owned: &[Vec<u32>],
+) -> Result<Option<Vec<PieceOut>>, SimplifyError> {
+    let outs: Vec<Result<Option<PieceOut>, SimplifyError>> = owned
+        .par_iter()
+        .enumerate()
+        .map(|(p, o)| run_piece(ctx, p as u32, o))
+        .collect();
+    let mut pieces = Vec::with_capacity(outs.len());
+    for out in outs {
+        match out? {
+            Some(piece) => pieces.push(piece),
+            None => return Ok(None),
+        }
+    }
+    Ok(Some(pieces))
+}
+
+/// Vertex owners (piece index per vertex id, `NONE` for dead ids), the pieces as ranges of
+/// `ids`, and `ids` (the live vertex ids grouped by piece).
+fn partition(mesh: &Mesh, max_piece: usize) -> (Vec<u32>, Vec<(usize, usize)>, Vec<u32>) {
+    let mut ids: Vec<u32> = mesh.vertices().map(|v| v.0).collect();
+    let mut ranges = Vec::new();
+    bisect(mesh, &mut ids, 0, max_piece.max(1), &mut ranges);
+    let mut owner = vec![NONE; mesh.vertex_capacity()];
+    for (p, &(a, b)) in ranges.iter().enumerate() {
+        for &v in &ids[a..b] {
+            owner[v as usize] = p as u32;
+        }
+    }
+    (owner, ranges, ids)
+}
+
+/// Median bisection of `ids` along the longest axis of their bounding box, recursively, until
+/// each part has at most `max` vertices. Ties in the coordinate are broken by the vertex id, so
+/// the split depends only on the mesh.
+fn bisect(mesh: &Mesh, ids: &mut [u32], offset: usize, max: usize, out: &mut Vec<(usize, usize)>) {
+    if ids.len() <= max {
+        out.push((offset, offset + ids.len()));
+        return;
+    }
+    let (mut lo, mut hi) = ([f64::INFINITY; 3], [f64::NEG_INFINITY; 3]);
+    for &v in ids.iter() {
+        let p = mesh.position(VertexId(v)).to_array();
+        for k in 0..3 {
+            lo[k] = lo[k].min(p[k]);
+            hi[k] = hi[k].max(p[k]);
+        }
+    }
+    let axis = (0..3)
+        .max_by(|&a, &b| (hi[a] - lo[a]).total_cmp(&(hi[b] - lo[b])))
+        .unwrap_or(0);
+    let key = |v: u32| mesh.position(VertexId(v)).to_array()[axis];
+    let mid = ids.len() / 2;
+    ids.select_nth_unstable_by(mid, |&a, &b| key(a).total_cmp(&key(b)).then(a.cmp(&b)));
+    let (left, right) = ids.split_at_mut(mid);
+    bisect(mesh, left, offset, max, out);
+    bisect(mesh, right, offset + mid, max, out);
+}
+
+/// What every piece reads.
+struct PieceCtx<'a> {
+    mesh: &'a Mesh,
+    owner: &'a [u32],
+    pinned: &'a [bool],
+    owned_local: &'a [u32],
+    features: Option<&'a HashSet<(u32, u32)>>,
+    opts: &'a SimplifyOptions,
+    scales: Scales,
+    ratio: f64,
+}
+
+/// A piece after its loop.
+struct PieceOut {
+    mesh: Mesh,
+    /// Local ids below this are the owned vertices (in the order of the piece's owned list).
+    n_owned: usize,
+    /// Local ids from `n_owned` below this are copies of other pieces' vertices
+    /// (`copy_of[l - n_owned]`); above it, vertices the piece inserted.
+    n_initial: usize,
+    copy_of: Vec<u32>,
+    features: Option<HashSet<(u32, u32)>>,
+    steps: usize,
+    counters: Counters,
+}
+
+/// Builds piece `p` (owned vertices `owned`, ascending) and runs the loop on it; `None` when
+/// its mesh does not build.
+fn run_piece(ctx: &PieceCtx<'_>, p: u32, owned: &[u32]) -> Result<Option<PieceOut>, SimplifyError> {
+    let mesh = ctx.mesh;
+    let mut faces: Vec<FaceId> = Vec::new();
+    for &v in owned {
+        for f in mesh.vertex_faces(VertexId(v)) {
+            // Each face once: from its smallest owned vertex.
+            let first = mesh
+                .face_vertices(f)
+                .into_iter()
+                .filter(|u| ctx.owner[u.index()] == p)
+                .map(|u| u.0)
+                .min();
+            if first == Some(v) {
+                faces.push(f);
+            }
+        }
+    }
+    let n_owned = owned.len();
+    let mut positions: Vec<[f64; 3]> = owned
+        .iter()
+        .map(|&v| mesh.position(VertexId(v)).to_array())
+        .collect();
+    let mut copy_of: Vec<u32> = Vec::new();
+    // (foreign vertex, face) -> local copy id, one copy per fan of the piece's faces.
+    let mut copies: HashMap<(u32, u32), u32> = HashMap::default();
+    let mut fan: Vec<Option<FaceId>> = Vec::new();
+    let mut triangles: Vec<[u32; 3]> = Vec::with_capacity(faces.len());
+    for &f in &faces {
+        let mut t = [0u32; 3];
+        for (k, x) in mesh.face_vertices(f).into_iter().enumerate() {
+            if ctx.owner[x.index()] == p {
+                t[k] = ctx.owned_local[x.index()];
+                continue;
+            }
+            if !copies.contains_key(&(x.0, f.0)) {
+                // The fans of x's faces that touch the piece, each its own copy.
+                let touches = |g: FaceId| {
+                    mesh.face_vertices(g)
+                        .iter()
+                        .any(|u| ctx.owner[u.index()] == p)
+                };
+                fan.clear();
+                fan.extend(
+                    mesh.outgoing_halfedges(x)
+                        .map(|h| mesh.face(h).filter(|&g| touches(g))),
+                );
+                let m = fan.len();
+                let start = fan.iter().position(|g| g.is_none()).unwrap_or(0);
+                let mut current = NONE;
+                for i in 0..m {
+                    match fan[(start + i) % m] {
+                        Some(g) => {
+                            if current == NONE {
+                                current = positions.len() as u32;
+                                positions.push(mesh.position(x).to_array());
+                                copy_of.push(x.0);
+                            }
+                            copies.insert((x.0, g.0), current);
+                        }
+                        None => current = NONE,
+                    }
+                }
+            }
+            match copies.get(&(x.0, f.0)) {
+                Some(&l) => t[k] = l,
+                None => return Ok(None),
+            }
+        }
+        triangles.push(t);
+    }
+    let n_initial = positions.len();
+    let Ok(mut pm) = Mesh::from_indexed(&IndexedMesh {
+        positions,
+        triangles,
+    }) else {
+        return Ok(None);
+    };
+    let mut pinned: Vec<bool> = owned.iter().map(|&v| ctx.pinned[v as usize]).collect();
+    pinned.resize(n_initial, true);
+    let n_unpinned = pinned[..n_owned].iter().filter(|&&b| !b).count();
+    let features = ctx.features.map(|all| {
+        let mut local = HashSet::default();
+        for &v in owned {
+            for u in mesh.one_ring(VertexId(v)) {
+                if v < u.0 && ctx.owner[u.index()] == p && all.contains(&(v, u.0)) {
+                    let (a, b) = (ctx.owned_local[v as usize], ctx.owned_local[u.index()]);
+                    local.insert((a.min(b), a.max(b)));
+                }
+            }
+        }
+        local
+    });
+    let nld = nld_pairs(&pm);
+    let n_nld = nld.len();
+    let target = n_initial - n_unpinned + (ctx.ratio * n_unpinned as f64).round() as usize;
+    let max_insertions = 4 * n_initial + 16 * n_nld + 64;
+    let limits = LoopLimits {
+        target,
+        max_steps: 40 * (n_initial + 2 * max_insertions) + 1024,
+        max_insertions,
+        piece: true,
+    };
+    let mut w = Worker::new(&mut pm, ctx.opts, ctx.scales, features, nld, pinned);
+    w.evaluate_all();
+    let mut steps = 0;
+    removal_loop(&mut w, &limits, &mut steps, &mut Vec::new(), 0, &mut |_| {})?;
+    let counters = w.counters();
+    let features = w.take_features();
+    drop(w);
+    Ok(Some(PieceOut {
+        mesh: pm,
+        n_owned,
+        n_initial,
+        copy_of,
+        features,
+        steps,
+        counters,
+    }))
+}
+
+/// Stitches the pieces' meshes and the band faces into one mesh; `None` if it does not build.
+fn stitch(ctx: &PieceCtx<'_>, owned: &[Vec<u32>], pieces: Vec<PieceOut>) -> Option<PiecesDone> {
+    let mesh = ctx.mesh;
+    if pieces.len() != owned.len()
+        || pieces.iter().zip(owned).any(|(piece, o)| {
+            piece.n_owned != o.len() || piece.mesh.vertex_capacity() < piece.n_initial
+        })
+    {
+        return None;
+    }
+    // Merged ids: the surviving input vertices in id order, then each piece's new vertices.
+    let mut merged = vec![NONE; mesh.vertex_capacity()];
+    let mut positions: Vec<[f64; 3]> = Vec::new();
+    for v in mesh.vertices() {
+        let p = ctx.owner[v.index()] as usize;
+        let l = VertexId(ctx.owned_local[v.index()]);
+        let pm = &pieces.get(p)?.mesh;
+        if pm.is_live_vertex(l) {
+            merged[v.index()] = positions.len() as u32;
+            positions.push(pm.position(l).to_array());
+        }
+    }
+    let mut local_maps: Vec<Vec<u32>> = Vec::with_capacity(pieces.len());
+    for (p, piece) in pieces.iter().enumerate() {
+        let mut map = vec![NONE; piece.mesh.vertex_capacity()];
+        for (l, &v) in owned[p].iter().enumerate() {
+            map[l] = merged[v as usize];
+        }
+        for (i, &x) in piece.copy_of.iter().enumerate() {
+            *map.get_mut(piece.n_owned + i)? = merged[x as usize];
+        }
+        for v in piece
+            .mesh
+            .vertices()
+            .filter(|v| v.index() >= piece.n_initial)
+        {
+            map[v.index()] = positions.len() as u32;
+            positions.push(piece.mesh.position(v).to_array());
+        }
+        local_maps.push(map);
+    }
+    let mut triangles: Vec<[u32; 3]> = Vec::with_capacity(mesh.n_faces());
+    for (piece, map) in pieces.iter().zip(&local_maps) {
+        let is_copy = |v: VertexId| (piece.n_owned..piece.n_initial).contains(&v.index());
+        for f in piece.mesh.faces() {
+            let t = piece.mesh.face_vertices(f);
+            if !t.iter().any(|&v| is_copy(v)) {
+                triangles.push(t.map(|v| map.get(v.index()).copied().unwrap_or(NONE)));
+            }
+        }
+    }
+    for f in mesh.faces() {
+        let t = mesh.face_vertices(f);
+        let o = ctx.owner[t[0].index()];
+        if t.iter().any(|v| ctx.owner[v.index()] != o) {
+            triangles.push(t.map(|v| merged[v.index()]));
+        }
+    }
+    if triangles.iter().flatten().any(|&i| i == NONE) {
+        return None;
+    }
+    let out = Mesh::from_indexed(&IndexedMesh {
+        positions,
+        triangles,
+    })
+    .ok()?;
+    let features = ctx.features.map(|all| {
+        let mut set: HashSet<(u32, u32)> = all
+            .iter()
+            .filter(|&&(a, b)| ctx.owner[a as usize] != ctx.owner[b as usize])
+            .map(|&(a, b)| pair(VertexId(merged[a as usize]), VertexId(merged[b as usize])))
+            .collect();
+        for (piece, map) in pieces.iter().zip(&local_maps) {
+            for &(a, b) in piece.features.iter().flatten() {
+                let (a, b) = (map[a as usize], map[b as usize]);
+                if a != NONE && b != NONE {
+                    set.insert(pair(VertexId(a), VertexId(b)));
+                }
+            }
+        }
+        set
+    });
+    let mut counters = Counters::default();
+    let mut steps = 0;
+    for piece in &pieces {
+        counters.add(&piece.counters);
+        steps += piece.steps;
+    }
+    Some(PiecesDone {
+        mesh: out,
+        features,
+        steps,
+        pieces: pieces.len(),
+        counters,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::generate::{generate, GenerateOptions, Kind};
+
+    fn sphere(faces: usize) -> Mesh {
+        let m = generate(
+            Kind::PerturbedIcosphere,
+            &GenerateOptions {
+                faces,
+                ..Default::default()
+            },
+        );
+        Mesh::from_indexed(&m).expect("a generated sphere builds")
+    }
+
+    fn scales(mesh: &Mesh) -> Scales {
+        let (s, c) = mesh.edges().fold((0.0, 0usize), |(s, c), e| {
+            let [a, b] = mesh.edge_vertices(e);
+            (s + (mesh.position(a) - mesh.position(b)).length(), c + 1)
+        });
+        Scales {
+            diag: mesh.bounding_box_diagonal(),
+            mean_edge: s / c as f64,
+        }
+    }
+
+    #[test]
+    fn the_partition_covers_every_vertex_in_balanced_pieces() {
+        let mesh = sphere(8000);
+        let plan = plan(&mesh, 500).expect("several pieces");
+        assert!(
+            (8..=16).contains(&plan.owned.len()),
+            "{} pieces",
+            plan.owned.len()
+        );
+        let n: usize = plan.owned.iter().map(Vec::len).sum();
+        assert_eq!(n, mesh.n_vertices());
+        for o in &plan.owned {
+            assert!(o.len() <= 500 && o.len() >= 250, "{} vertices", o.len());
+        }
+        assert!(mesh.vertices().all(|v| plan.owner[v.index()] != NONE));
+        assert!(plan.pinned.iter().any(|&p| p) && plan.pinned.iter().any(|&p| !p));
+        assert!(super::plan(&mesh, mesh.n_vertices()).is_none());
+    }
+
+    #[test]
+    fn pieces_that_do_not_fit_together_are_refused_not_stitched() {
+        let mesh = sphere(8000);
+        let sc = scales(&mesh);
+        let plan = plan(&mesh, 1000).expect("several pieces");
+        let opts = SimplifyOptions {
+            check_invariants: true,
+            ..Default::default()
+        };
+        let ctx = plan.ctx(&mesh, None, &opts, sc, 0.2);
+        let pieces = run_pieces(&ctx, &plan.owned)
+            .expect("no invariant broken")
+            .expect("every piece builds");
+        let done = stitch(&ctx, &plan.owned, pieces).expect("the pieces stitch");
+        done.mesh.validate().expect("the stitched mesh is valid");
+        assert!(done.mesh.n_vertices() < mesh.n_vertices());
+        assert_eq!(done.mesh.euler_characteristic(), 2);
+        // Two pieces' outputs exchanged: their faces no longer meet the band, and the stitch
+        // must say so (the run then falls back to the serial loop) instead of panicking.
+        let mut pieces = run_pieces(&ctx, &plan.owned)
+            .expect("no invariant broken")
+            .expect("every piece builds");
+        pieces.swap(0, 1);
+        assert!(stitch(&ctx, &plan.owned, pieces).is_none());
+    }
+}

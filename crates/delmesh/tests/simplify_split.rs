@@ -1,0 +1,168 @@
+//! The removals on independent pieces (`simplify/split.rs`), with a low piece size so that
+//! small meshes split: valid, Delaunay, exact target, topology kept, and the same output with
+//! one or two threads.
+
+mod simplify_fixtures;
+use delmesh::generate::Kind;
+use delmesh::simplify::{simplify, SimplifyOptions, SimplifyReport, Target};
+use simplify_fixtures::*;
+
+/// Piece size of these tests: a 4k-vertex mesh gives 8 pieces.
+const PIECE: usize = 500;
+
+fn opts(ratio: f64) -> SimplifyOptions {
+    SimplifyOptions {
+        target: Target::Ratio(ratio),
+        split_piece_vertices: PIECE,
+        check_invariants: true,
+        ..Default::default()
+    }
+}
+
+/// Simplifies `m` with `o` and checks every invariant; returns the report and the output.
+fn run(name: &str, m: &delmesh::IndexedMesh, o: &SimplifyOptions) -> (SimplifyReport, Mesh) {
+    let mut mesh = build(m);
+    let (_, _, loops, chi) = topology(&mesh);
+    let r = simplify(&mut mesh, o).unwrap_or_else(|e| panic!("{name}: {e}"));
+    eprintln!("{name}: {} pieces, {}", r.pieces, r.summary());
+    assert!(r.reached, "{name}: {}", r.summary());
+    assert_eq!(mesh.n_vertices(), r.target, "{name}");
+    assert_eq!(nld(&mesh), 0, "{name}: NLD edges left");
+    mesh.validate().unwrap_or_else(|e| panic!("{name}: {e}"));
+    assert_eq!(mesh.n_boundary_loops(), loops, "{name}: boundary loops");
+    assert_eq!(
+        mesh.euler_characteristic(),
+        chi,
+        "{name}: Euler characteristic"
+    );
+    (r, mesh)
+}
+
+use delmesh::mesh::Mesh;
+
+#[test]
+fn split_sphere_is_valid_delaunay_and_exact() {
+    let m = generated(Kind::PerturbedIcosphere, 8000);
+    for ratio in [0.5, 0.1] {
+        let (split, _) = run("sphere split", &m, &opts(ratio));
+        assert!(split.pieces >= 4, "{} pieces", split.pieces);
+        assert!(split.collapses > 0 && split.steps > 0);
+        let serial_opts = SimplifyOptions {
+            split_piece_vertices: 0,
+            ..opts(ratio)
+        };
+        let (serial, _) = run("sphere serial", &m, &serial_opts);
+        assert_eq!(serial.pieces, 0);
+        // The report covers the whole run: same input fields, and the pieces' removals are
+        // counted (at least the input minus the target, net of insertions).
+        assert_eq!(split.vertices_in, serial.vertices_in);
+        assert_eq!(split.nld_before, serial.nld_before);
+        assert_eq!(split.min_angle_before_deg, serial.min_angle_before_deg);
+        // The pieces' removals are counted: the whole mesh's loop alone makes only a few.
+        let (a, b) = (split.collapses as f64, serial.collapses as f64);
+        assert!((a - b).abs() <= 0.2 * b, "collapses {a} against {b}");
+        eprintln!(
+            "ratio {ratio}: Hausdorff split {:.4}% serial {:.4}%, min angle {:.2} / {:.2}",
+            100.0 * split.hausdorff_rel,
+            100.0 * serial.hausdorff_rel,
+            split.min_angle_after_deg,
+            serial.min_angle_after_deg
+        );
+        // Eight pieces on a 4k-vertex mesh make a wide band; the shape stays close to serial.
+        assert!(split.hausdorff_rel <= 1.5 * serial.hausdorff_rel + 1e-4);
+        assert!(split.min_angle_after_deg >= 0.8 * serial.min_angle_after_deg);
+    }
+}
+
+#[test]
+fn split_keeps_boundaries_genus_and_features() {
+    let grid = bumpy_grid(60, 50);
+    let (r, _) = run("grid", &grid, &opts(0.2));
+    assert!(r.pieces >= 4);
+    let unlocked = SimplifyOptions {
+        lock_boundary: false,
+        ..opts(0.2)
+    };
+    let (r, _) = run("grid unlocked boundary", &grid, &unlocked);
+    assert!(r.pieces >= 4);
+    let (r, _) = run("torus", &torus(80, 30, 1.0, 0.35), &opts(0.2));
+    assert!(r.pieces >= 4);
+    let featured = SimplifyOptions {
+        feature_angle_deg: Some(30.0),
+        ..opts(0.3)
+    };
+    let (r, _) = run(
+        "cad box with features",
+        &generated(Kind::CadBoxWithHole, 8000),
+        &featured,
+    );
+    assert!(r.pieces >= 2);
+}
+
+#[test]
+fn split_output_is_the_same_with_one_or_two_threads() {
+    let m = generated(Kind::PerturbedIcosphere, 8000);
+    let o = SimplifyOptions {
+        target: Target::Ratio(0.2),
+        split_piece_vertices: PIECE,
+        ..Default::default()
+    };
+    let on = |threads: usize| {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .expect("a thread pool");
+        pool.install(|| {
+            let mut mesh = build(&m);
+            let r = simplify(&mut mesh, &o).expect("simplify");
+            (r, mesh.to_indexed())
+        })
+    };
+    let (r1, m1) = on(1);
+    let (r2, m2) = on(2);
+    assert!(r1.pieces >= 4);
+    assert_eq!(m1.triangles, m2.triangles);
+    assert_eq!(m1.positions, m2.positions);
+    assert_eq!(
+        (
+            r1.collapses,
+            r1.insertions,
+            r1.flips,
+            r1.steps,
+            r1.exchanges
+        ),
+        (
+            r2.collapses,
+            r2.insertions,
+            r2.flips,
+            r2.steps,
+            r2.exchanges
+        )
+    );
+    assert_eq!(r1.hausdorff_rel, r2.hausdorff_rel);
+}
+
+#[test]
+fn below_the_piece_size_the_run_is_the_serial_one() {
+    let m = generated(Kind::PerturbedIcosphere, 2000);
+    let o = |piece: usize| SimplifyOptions {
+        target: Target::Ratio(0.3),
+        split_piece_vertices: piece,
+        ..Default::default()
+    };
+    let mut a = build(&m);
+    let ra = simplify(&mut a, &o(m.positions.len())).expect("simplify");
+    let mut b = build(&m);
+    let rb = simplify(&mut b, &o(0)).expect("simplify");
+    assert_eq!((ra.pieces, rb.pieces), (0, 0));
+    assert_eq!(a.to_indexed().triangles, b.to_indexed().triangles);
+    assert_eq!(a.to_indexed().positions, b.to_indexed().positions);
+    // A shape bound keeps the serial path at any size (per-face error state).
+    let mut c = build(&m);
+    let bounded = SimplifyOptions {
+        max_hausdorff_rel: Some(0.05),
+        split_piece_vertices: 100,
+        ..o(0)
+    };
+    assert_eq!(simplify(&mut c, &bounded).expect("simplify").pieces, 0);
+}
