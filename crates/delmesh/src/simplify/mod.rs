@@ -149,6 +149,11 @@
 //! per removal on a 100k-face sphere), at about 13k instructions each, of which the local
 //! move is 40%, the patch and the layout a fifth each (docs/simplification.md, speed round 6).
 //! Measured: bench/simplify/results.md (1M-face sphere to 10%).
+//! A mesh of more than [`SPLIT_PIECE_VERTICES`] vertices without a shape bound first runs the
+//! loop on independent pieces in parallel (median bisection; the band of faces between pieces
+//! is left untouched), then the loop on the stitched mesh finishes to the exact target
+//! (`simplify/split.rs`; docs/simplification.md, speed round 7). The pieces depend on the
+//! mesh only, so the output does not depend on the thread count.
 
 pub mod bound;
 pub mod cost;

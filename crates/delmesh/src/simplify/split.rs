@@ -13,7 +13,7 @@
 //!     mesh_p <- every face with a vertex owned by p (owned vertices keep their whole star;
 //!               a vertex of another piece is copied once per fan of its faces here)
 //!     Algorithm 2's loop on mesh_p, pinned vertices locked, no edge between two pinned
-//!     vertices split or flipped, until p's unpinned vertices are at the target ratio
+//!     vertices split or flipped, until p's unpinned vertices are at about the target ratio
 //! merged <- the pieces' faces without a foreign vertex + the band faces, global vertex ids
 //! the whole run's loop then continues on `merged` to the exact target (and Delaunay)
 //! ```
@@ -27,9 +27,11 @@
 //! or stitched mesh that fails to build (not seen; a safety net) makes the run fall back to the
 //! serial loop on the untouched input.
 //!
-//! Each piece stops at its share: its pinned vertices plus its unpinned ones times the target
-//! ratio. The band is thus still at the input's density when the pieces are stitched, and the
-//! whole mesh's loop removes the rest where it is cheapest, which is mostly the band.
+//! Each piece stops a little short of its share: its pinned vertices plus its unpinned ones
+//! times the target ratio, plus [`PIECE_SLACK`] of the removals. The band is thus still at the
+//! input's density when the pieces are stitched, and the whole mesh's loop removes the rest
+//! where it is cheapest: mostly the band, and the last removals anywhere, which smooths the
+//! step in density at the band's edges.
 //!
 //! Not used under a shape bound (`max_hausdorff_rel`): the per-face error estimates would have
 //! to travel through the pieces and back. Pieces lock their boundary (a boundary removal would
@@ -48,6 +50,16 @@ use rustc_hash::{FxHashMap as HashMap, FxHashSet as HashSet};
 /// more vertices is split. About 250k faces per piece; a 1M-face mesh gives 4 pieces, so two
 /// cores stay busy even when the pieces' loops take unequal times.
 pub const SPLIT_PIECE_VERTICES: usize = 150_000;
+
+/// The share of a piece's removals left to the whole mesh's loop: a piece keeps its unpinned
+/// vertices at `ratio + PIECE_SLACK (1 - ratio)` instead of `ratio`. Stopping the pieces at
+/// the ratio itself left the coarse interiors against the band's input density, and the
+/// whole mesh's loop, removing the band's excess alone, kept some of that step: on the 1M
+/// sphere to 10% Hausdorff +2.4% and smallest angle -2.4% against the serial loop, on the 2M
+/// one +4.8% / -1.1%. With 0.05: +1.4% / -0.8% (1M) and -1.2% / 0 (2M), for 0.3-0.4 s more
+/// of serial loop; 0.1 matched the serial loop on the 1M sphere but cost 1 s more
+/// (docs/simplification.md, speed round 7).
+const PIECE_SLACK: f64 = 0.05;
 
 const NONE: u32 = u32::MAX;
 
@@ -360,7 +372,8 @@ fn run_piece(ctx: &PieceCtx<'_>, p: u32, owned: &[u32]) -> Result<Option<PieceOu
     });
     let nld = nld_pairs(&pm);
     let n_nld = nld.len();
-    let target = n_initial - n_unpinned + (ctx.ratio * n_unpinned as f64).round() as usize;
+    let keep = ctx.ratio + PIECE_SLACK * (1.0 - ctx.ratio);
+    let target = n_initial - n_unpinned + (keep * n_unpinned as f64).round() as usize;
     let max_insertions = 4 * n_initial + 16 * n_nld + 64;
     let limits = LoopLimits {
         target,
