@@ -162,6 +162,70 @@ fn culled_triangles_never_hold_the_nearest_point() {
 }
 
 #[test]
+fn query_from_a_near_triangle_gives_the_fresh_answer_ties_included() {
+    // The climb from a start leaf must pick, on ties, the triangle a fresh query's depth-first
+    // order reaches first. A flat grid ties often (a point over a vertex or an edge touches up
+    // to six triangles at the same distance, bit for bit); the count below checks that the
+    // cases do exercise ties.
+    let sphere = jitter(&uv_sphere(20, 30, 1.0, [0.3, 0.0, -0.2]), 0.02);
+    let mut ties = 0;
+    for m in [grid(12), sphere, grid(1)] {
+        let surface = SurfaceDistance::new(&m);
+        let n = m.triangles.len();
+        for k in 0..3000u64 {
+            let p = if k % 3 == 0 {
+                // Over a mesh vertex or the midpoint of an edge, on the surface or off it.
+                let t = m.triangles[(k as usize / 3) % n];
+                let [a, b, _] = t.map(|i| p3(m.positions[i as usize]));
+                let lift = DVec3::new(0.0, 0.0, [0.0, 0.25, -1.0][(k as usize / 3) % 3]);
+                if k % 2 == 0 {
+                    a + lift
+                } else {
+                    0.5 * (a + b) + lift
+                }
+            } else {
+                DVec3::new(
+                    1.5 * (2.0 * hash01(3 * k) - 1.0) + 0.5,
+                    1.5 * (2.0 * hash01(3 * k + 1) - 1.0),
+                    1.5 * (2.0 * hash01(3 * k + 2) - 1.0),
+                )
+            };
+            let fresh = surface.closest_point(p).expect("not empty");
+            let d2 = (fresh.0 - p).length_squared();
+            let tied = m
+                .triangles
+                .iter()
+                .filter(|t| {
+                    let [a, b, c] = t.map(|i| p3(m.positions[i as usize]));
+                    (closest_point_on_triangle(p, a, b, c) - p).length_squared() == d2
+                })
+                .count();
+            ties += usize::from(tied > 1);
+            // The answer's own triangle, an arbitrary one, every tied one: the fresh answer.
+            for seed in [
+                fresh.2 as usize,
+                (7 * k as usize) % n,
+                (k as usize * 131) % n,
+            ] {
+                let got = surface.closest_point_near(p, seed as u32);
+                assert_eq!(got, Some(fresh), "seed {seed} at {p}");
+            }
+        }
+        // A triangle that is not in the hierarchy: a fresh query.
+        let p = DVec3::new(0.3, 0.2, 0.7);
+        assert_eq!(
+            surface.closest_point_near(p, n as u32),
+            surface.closest_point(p)
+        );
+    }
+    assert!(ties > 500, "only {ties} tied cases");
+    let empty = SurfaceDistance::new(&IndexedMesh::default());
+    assert_eq!(empty.closest_point_near(DVec3::ZERO, 0), None);
+    let g = SurfaceDistance::new(&grid(2));
+    assert_eq!(g.closest_point_near(DVec3::splat(f64::NAN), 0), None);
+}
+
+#[test]
 fn bounded_query_gives_the_fresh_answer_ties_included() {
     // A flat grid has many exact ties (a point on a vertex or an edge touches several
     // triangles at distance 0); the bounded query must pick the same triangle as a fresh one.

@@ -97,6 +97,15 @@ pub struct SurfaceDistance {
     ids: Vec<u32>,
     /// Per slot, the margin of the box cull (see [`cull_margin`]); infinite: never culled.
     margin: Vec<f64>,
+    /// Per node, its parent (`u32::MAX` for the root), for the searches that start at a leaf
+    /// ([`SurfaceDistance::closest_point_near`]).
+    parent: Vec<u32>,
+    /// Per node, the slots of its subtree (`start..end`): its place in the search order.
+    span: Vec<[u32; 2]>,
+    /// Per slot, its leaf.
+    leaf_of: Vec<u32>,
+    /// Per mesh triangle index, its slot (`u32::MAX`: left out).
+    slot_of: Vec<u32>,
 }
 
 /// The number of nodes of the tree over `n >= 1` triangles.
@@ -130,6 +139,10 @@ impl SurfaceDistance {
                 corners,
                 ids,
                 margin: Vec::new(),
+                parent: Vec::new(),
+                span: Vec::new(),
+                leaf_of: Vec::new(),
+                slot_of: vec![u32::MAX; mesh.triangles.len()],
             };
         }
         let centroids: Vec<DVec3> = corners.iter().map(|c| (c[0] + c[1] + c[2]) / 3.0).collect();
@@ -137,13 +150,40 @@ impl SurfaceDistance {
         let mut nodes = vec![Node::EMPTY; node_count(order.len())];
         build(&mut nodes, 0, &mut order, 0, &centroids, &corners);
         let corners: Vec<[DVec3; 3]> = order.iter().map(|&i| corners[i as usize]).collect();
-        let ids = order.iter().map(|&i| ids[i as usize]).collect();
+        let ids: Vec<u32> = order.iter().map(|&i| ids[i as usize]).collect();
         let margin = corners.iter().map(|&c| cull_margin(c)).collect();
+        // Children come after their parent (the left one right after it), so one backward
+        // pass gives every subtree's slots and one forward pass the parents.
+        let mut span = vec![[0u32; 2]; nodes.len()];
+        let mut parent = vec![u32::MAX; nodes.len()];
+        let mut leaf_of = vec![0u32; corners.len()];
+        for (n, nd) in nodes.iter().enumerate().rev() {
+            span[n] = if nd.count > 0 {
+                leaf_of[nd.first as usize..(nd.first + nd.count) as usize].fill(n as u32);
+                [nd.first, nd.first + nd.count]
+            } else {
+                [span[n + 1][0], span[nd.first as usize][1]]
+            };
+        }
+        for (n, nd) in nodes.iter().enumerate() {
+            if nd.count == 0 {
+                parent[n + 1] = n as u32;
+                parent[nd.first as usize] = n as u32;
+            }
+        }
+        let mut slot_of = vec![u32::MAX; mesh.triangles.len()];
+        for (slot, &id) in ids.iter().enumerate() {
+            slot_of[id as usize] = slot as u32;
+        }
         Self {
             nodes,
             corners,
             ids,
             margin,
+            parent,
+            span,
+            leaf_of,
+            slot_of,
         }
     }
 
@@ -167,7 +207,7 @@ impl SurfaceDistance {
     /// triangle it lies on (on ties, the same one every time); `None` when the surface is
     /// empty or `p` is not finite.
     pub fn closest_point(&self, p: DVec3) -> Option<(DVec3, f64, u32)> {
-        self.nearest(p, None)
+        self.nearest(p)
             .map(|(q, d2, slot)| (q, d2.sqrt(), self.ids[slot]))
     }
 
@@ -186,17 +226,189 @@ impl SurfaceDistance {
         // A relative margin for the rounding of `bound` (a square root of a squared distance):
         // it must only ever be looser than the exact bound, never tighter.
         let b2 = bound * bound * (1.0 + 1e-9) + f64::MIN_POSITIVE;
-        self.nearest_below(p, None, b2)
+        self.nearest_below(p, b2)
             .map(|(q, d2, slot)| (q, d2.sqrt(), self.ids[slot]))
     }
 
+    /// [`closest_point`](Self::closest_point), searched outward from the leaf that holds the
+    /// mesh's triangle `near` (say, the triangle an earlier, nearby query found) instead of
+    /// down from the root: the same answer, the triangle on ties included. When `near` is not
+    /// in the hierarchy (out of range, or left out), this is `closest_point(p)`.
+    ///
+    /// The search climbs from that leaf to the root and enters each sibling subtree whose box
+    /// is not farther than the best so far; on an exact tie it keeps the triangle that
+    /// [`closest_point`](Self::closest_point)'s depth-first order (nearer child first, slots
+    /// in order within a leaf) reaches first, decided at the two triangles' lowest common
+    /// node. So the result does not depend on `near`.
+    ///
+    /// # Performance
+    /// A fresh query tests both children's boxes at every level on the way down; this one
+    /// tests one sibling box per level on the way up, and near the start leaf the answer is
+    /// usually found at once, so far siblings are skipped.
+    pub fn closest_point_near(&self, p: DVec3, near: u32) -> Option<(DVec3, f64, u32)> {
+        match self.slot_of.get(near as usize) {
+            Some(&slot) if slot != u32::MAX => self
+                .nearest_from(p, slot as usize)
+                .map(|(q, d2, slot)| (q, d2.sqrt(), self.ids[slot])),
+            _ => self.closest_point(p),
+        }
+    }
+
+    /// Whether, for the query point `p`, the depth-first order of [`nearest`](Self::nearest)
+    /// reaches slot `a` before slot `b` (`b == usize::MAX`: nothing yet, so `a` is first).
+    fn reached_before(&self, p: DVec3, a: usize, b: usize) -> bool {
+        if b == usize::MAX {
+            return true;
+        }
+        let (la, lb) = (self.leaf_of[a] as usize, self.leaf_of[b] as usize);
+        if la == lb {
+            return a < b;
+        }
+        // The lowest common node: the first ancestor of `a`'s leaf whose slots hold `b`.
+        let mut n = la;
+        while !(self.span[n][0] as usize <= b && b < self.span[n][1] as usize) {
+            n = self.parent[n] as usize;
+        }
+        let (l, r) = (n + 1, self.nodes[n].first as usize);
+        let left_first = self.nodes[l].distance_squared(p) <= self.nodes[r].distance_squared(p);
+        let a_left = a < self.span[l][1] as usize;
+        a_left == left_first
+    }
+
+    /// The nearest point, its squared distance and its triangle slot, by the climb of
+    /// [`closest_point_near`](Self::closest_point_near) from the leaf of `start`.
+    fn nearest_from(&self, p: DVec3, start: usize) -> Option<(DVec3, f64, usize)> {
+        if self.nodes.is_empty() || !p.is_finite() {
+            return None;
+        }
+        let mut best = Best {
+            d2: f64::INFINITY,
+            q: p,
+            slot: usize::MAX,
+            root: f64::INFINITY,
+            p_scale: CULL_ABS * p.abs().max_element(),
+        };
+        // One stack for every subtree searched (filling it per subtree cost more than the
+        // search saved).
+        let mut stack: SearchStack = [0; 72];
+        let mut node = self.leaf_of[start] as usize;
+        self.scan_leaf(p, node, &mut best);
+        // A far start (its leaf's box away from `p`): up to the first box that holds `p`, and
+        // down from there, so that the climb below starts with a near best.
+        let leaf = node;
+        while self.nodes[node].distance_squared(p) > 0.0 && self.parent[node] != u32::MAX {
+            node = self.parent[node] as usize;
+        }
+        if node != leaf {
+            self.search_down(p, node, &mut best, &mut stack);
+        }
+        loop {
+            let up = self.parent[node];
+            if up == u32::MAX {
+                break;
+            }
+            let up = up as usize;
+            let sibling = if node == up + 1 {
+                self.nodes[up].first as usize
+            } else {
+                up + 1
+            };
+            // `<=`: a subtree at exactly the best distance may hold a tie reached earlier.
+            if self.nodes[sibling].distance_squared(p) <= best.d2 {
+                self.search_down(p, sibling, &mut best, &mut stack);
+            }
+            node = up;
+        }
+        (best.slot != usize::MAX).then_some((best.q, best.d2, best.slot))
+    }
+
+    /// Searches the subtree of node `n` for triangles not farther than `best` (nearer child
+    /// first, which only saves work: ties are decided by `reached_before`).
+    fn search_down(&self, p: DVec3, mut n: usize, best: &mut Best, stack: &mut SearchStack) {
+        let mut top = 0usize;
+        loop {
+            let nd = &self.nodes[n];
+            if nd.count > 0 {
+                self.scan_leaf(p, n, best);
+            } else {
+                let (l, r) = (n + 1, nd.first as usize);
+                let (dl, dr) = (
+                    self.nodes[l].distance_squared(p),
+                    self.nodes[r].distance_squared(p),
+                );
+                let ((near, dn), (far, df)) = if dl <= dr {
+                    ((l, dl), (r, dr))
+                } else {
+                    ((r, dr), (l, dl))
+                };
+                if df <= best.d2 {
+                    stack[top] = far as u32;
+                    top += 1;
+                }
+                if dn <= best.d2 {
+                    n = near;
+                    continue;
+                }
+            }
+            // Pop the next subtree that can still hold a triangle not farther than the best.
+            loop {
+                if top == 0 {
+                    return;
+                }
+                top -= 1;
+                // Tested again (storing the distance made the stack, filled per query, cost
+                // more than the test).
+                let c = stack[top] as usize;
+                if self.nodes[c].distance_squared(p) <= best.d2 {
+                    n = c;
+                    break;
+                }
+            }
+        }
+    }
+
+    /// Tests the triangles of leaf `n` against `best` (the cull of [`nearest_below`]; ties by
+    /// [`reached_before`](Self::reached_before)).
+    ///
+    /// [`nearest_below`]: Self::nearest_below
+    #[inline]
+    fn scan_leaf(&self, p: DVec3, n: usize, best: &mut Best) {
+        let nd = &self.nodes[n];
+        let first = nd.first as usize;
+        for s in first..first + nd.count as usize {
+            let [a, b, c] = self.corners[s];
+            let box_d2 = (a.min(b).min(c) - p)
+                .max(p - a.max(b).max(c))
+                .max(DVec3::ZERO)
+                .length_squared();
+            let reach = best.root + self.margin[s];
+            if box_d2 > reach * reach {
+                continue;
+            }
+            let q = closest_point_on_triangle(p, a, b, c);
+            let d2 = (q - p).length_squared();
+            if d2 < best.d2 || (d2 == best.d2 && self.reached_before(p, s, best.slot)) {
+                best.d2 = d2;
+                best.root = root_margin(d2, best.p_scale);
+                best.q = q;
+                best.slot = s;
+            }
+        }
+    }
+
     /// [`distance`](Self::distance) for a stream of nearby points: `hint` remembers where the
-    /// last answer was, and its triangle's distance bounds the search for the next point.
+    /// last answer was, and the search for the next point climbs from its leaf (as
+    /// [`closest_point_near`](Self::closest_point_near)).
     /// The result is exactly the same distance; only the work changes. Sorting queries
     /// spatially (mesh order is usually good enough) makes a hint pay off.
     #[inline]
     pub fn distance_with_hint(&self, p: DVec3, hint: &mut QueryHint) -> f64 {
-        match self.nearest(p, hint.0.map(|s| s as usize)) {
+        // The climb from the hint's leaf (`closest_point_near`); a fresh query without one.
+        let found = match hint.0 {
+            Some(s) if (s as usize) < self.corners.len() => self.nearest_from(p, s as usize),
+            _ => self.nearest(p),
+        };
+        match found {
             Some((_, d2, slot)) => {
                 hint.0 = Some(slot as u32);
                 d2.sqrt()
@@ -206,8 +418,8 @@ impl SurfaceDistance {
     }
 
     /// The nearest point, its squared distance and its triangle slot.
-    fn nearest(&self, p: DVec3, hint: Option<usize>) -> Option<(DVec3, f64, usize)> {
-        self.nearest_below(p, hint, f64::INFINITY)
+    fn nearest(&self, p: DVec3) -> Option<(DVec3, f64, usize)> {
+        self.nearest_below(p, f64::INFINITY)
     }
 
     /// [`nearest`](Self::nearest) among the triangles at squared distance below `below`:
@@ -215,24 +427,11 @@ impl SurfaceDistance {
     /// and a triangle taken only when strictly nearer than the best so far, every triangle
     /// nearer than `below` is reached in the same order as without the bound, so the answer
     /// (ties included) is the unbounded one whenever that one is below `below`.
-    fn nearest_below(
-        &self,
-        p: DVec3,
-        hint: Option<usize>,
-        below: f64,
-    ) -> Option<(DVec3, f64, usize)> {
+    fn nearest_below(&self, p: DVec3, below: f64) -> Option<(DVec3, f64, usize)> {
         if self.nodes.is_empty() || !p.is_finite() {
             return None;
         }
         let (mut best_d2, mut best) = (below, (p, usize::MAX));
-        // A hint comes only without a bound (its triangle is taken as the first best).
-        debug_assert!(hint.is_none() || below == f64::INFINITY);
-        if let Some(s) = hint.filter(|&s| s < self.corners.len()) {
-            let [a, b, c] = self.corners[s];
-            let q = closest_point_on_triangle(p, a, b, c);
-            best_d2 = (q - p).length_squared();
-            best = (q, s);
-        }
         let p_scale = CULL_ABS * p.abs().max_element();
         let mut best_root = root_margin(best_d2, p_scale);
         // The median split keeps the depth at most log2(n) + 1, and the stack holds at most
@@ -300,6 +499,20 @@ impl SurfaceDistance {
             }
         }
     }
+}
+
+/// The subtrees still to search: at most one sibling per level (the median split keeps the
+/// depth at most log2(n) + 1).
+type SearchStack = [u32; 72];
+
+/// The best triangle so far of a [`SurfaceDistance::nearest_from`] search.
+struct Best {
+    d2: f64,
+    q: DVec3,
+    slot: usize,
+    /// [`root_margin`] of `d2`.
+    root: f64,
+    p_scale: f64,
 }
 
 /// The relative rounding allowance of the box cull, far above the error of

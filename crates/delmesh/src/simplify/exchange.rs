@@ -53,7 +53,9 @@
 //! # Performance
 //! A measurement builds a [`SurfaceDistance`] of the output (`O(m log m)`) and runs one exact
 //! closest-point query per input vertex and seven per output face, in parallel, capped at
-//! about [`MEASURE_CAP`] each way by a stride; the step builds one over the input, and clones
+//! about [`MEASURE_CAP`] each way by a stride; a face's samples after the first climb from the
+//! triangle the one before found ([`SurfaceDistance::closest_point_near`], the fresh answer,
+//! ties included); the step builds one over the input, and clones
 //! the mesh once per round (the snapshot). Each exchange is a bounded number of flips
 //! ([`MAX_FLIPS`]) and queue pops ([`MAX_POPS`]). Measured in docs/simplification.md.
 
@@ -187,11 +189,10 @@ fn measure(mesh: &Mesh, input: &IndexedMesh, input_dist: &SurfaceDistance) -> Me
     let to_in: Vec<(f64, DVec3, usize, usize)> = (0..out.triangles.len())
         .into_par_iter()
         .step_by(out_stride)
-        .map(|t| (t, &out.triangles[t]))
-        .filter_map(|(t, tri)| {
+        .filter_map(|t| {
             // The centroid, the edge midpoints and the corners: a corner is where the fit's
             // offsets are largest, a midpoint where a long edge cuts across.
-            let p = tri.map(|i| v3(out.positions[i as usize]));
+            let p = out.triangles[t].map(|i| v3(out.positions[i as usize]));
             let c = (p[0] + p[1] + p[2]) / 3.0;
             let samples = [
                 c,
@@ -202,15 +203,22 @@ fn measure(mesh: &Mesh, input: &IndexedMesh, input_dist: &SurfaceDistance) -> Me
                 p[1],
                 p[2],
             ];
-            samples
-                .iter()
-                .enumerate()
-                .filter_map(|(k, &x)| {
-                    input_dist
-                        .closest_point(x)
-                        .map(|(q, d, it)| (d, nearest_corner(input, it, q, &p), t, k))
-                })
-                .max_by(|a, b| a.0.total_cmp(&b.0))
+            // The farthest sample, the last of equal ones (as `Iterator::max_by`). Each
+            // sample after the first climbs from the triangle the one before found (the fresh
+            // answer, ties included); the faces are strided at 1M faces, so the first sample
+            // of a face starts fresh (a climb from a far start costs more than a fresh query).
+            let mut far: Option<(f64, DVec3, usize, usize)> = None;
+            let mut prev = u32::MAX;
+            for (k, &x) in samples.iter().enumerate() {
+                let Some((q, d, it)) = input_dist.closest_point_near(x, prev) else {
+                    continue;
+                };
+                prev = it;
+                if far.is_none_or(|f| d.total_cmp(&f.0).is_ge()) {
+                    far = Some((d, nearest_corner(input, it, q, &p), t, k));
+                }
+            }
+            far
         })
         .collect();
     let max = to_out

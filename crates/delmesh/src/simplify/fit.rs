@@ -100,11 +100,11 @@
 //!
 //! One [`SurfaceDistance`] over the input (`O(n log n)`, built once by the caller and shared);
 //! each round builds one over the output (`O(m log m)`: its vertices moved) and runs one exact
-//! closest-point query per sample (`O(n log m + m log n)`, rayon). Each query is bounded by the
-//! distance to the triangle the same sample found in the previous pass (in the first, the
-//! previous sample's, or the previous reverse point's across the faces of a chunk), so it skips
-//! most of the tree; the answer is the unbounded query's, ties included
-//! ([`SurfaceDistance::closest_point_within`]), and inside the leaves the hierarchy skips the
+//! closest-point query per sample (`O(n log m + m log n)`, rayon). Each query climbs from the
+//! leaf of the triangle the same sample found in the previous pass (in the first, the
+//! previous sample's, or the previous reverse point's across the faces of a chunk) instead of
+//! descending from the root; the answer is the fresh query's, ties included
+//! ([`SurfaceDistance::closest_point_near`]), and inside the leaves the hierarchy skips the
 //! triangles whose own box is already farther than the best (exact, see its docs). The queries
 //! are most of the fit's time (about 60% of its CPU time on the 1M-face sphere to 10%): about
 //! 21-25 nodes and, since the skip, 2-4 triangle tests per query. The solve runs in parallel
@@ -121,10 +121,7 @@
 
 use super::moved::MovedFrom;
 use super::predicates::{has_angle_below, star_move_ok};
-use crate::geom::{
-    barycentric_in_triangle, closest_point_on_triangle, doubled_area_vector, triangle_angles, v3,
-    DVec3,
-};
+use crate::geom::{barycentric_in_triangle, doubled_area_vector, triangle_angles, v3, DVec3};
 use crate::mesh::{FaceId, Mesh, VertexId};
 use crate::metrics::SurfaceDistance;
 use crate::IndexedMesh;
@@ -297,25 +294,9 @@ fn move_ok(mesh: &Mesh, start: &FaceStart, cos_turn: f64, v: VertexId, p: DVec3)
     })
 }
 
-/// The exact closest point of `surface` to `p`, searched below the distance to the triangle
-/// `seed` (corners as `surface` holds them) when there is one: the same answer as a fresh
-/// [`SurfaceDistance::closest_point`], found with less work when `seed` is near.
-#[inline]
-fn closest_seeded(
-    surface: &SurfaceDistance,
-    p: DVec3,
-    seed: Option<[DVec3; 3]>,
-) -> Option<(DVec3, f64, u32)> {
-    seed.and_then(|[a, b, c]| {
-        let bound = (closest_point_on_triangle(p, a, b, c) - p).length();
-        surface.closest_point_within(p, bound)
-    })
-    .or_else(|| surface.closest_point(p))
-}
-
 /// The correspondence of every sample with the output faces `faces` (a positions array indexed
 /// by vertex id, so no renumbering). `seeds` (a face index per sample, `u32::MAX` for none,
-/// e.g. the previous round's hits) bound each query; without them a sample is bounded by the
+/// e.g. the previous round's hits) start each query; without them a sample starts from the
 /// previous sample's face (samples come in mesh order, so neighbours are usually close).
 fn correspond(
     mesh: &Mesh,
@@ -339,12 +320,7 @@ fn correspond(
         triangles,
     };
     let bvh = SurfaceDistance::new(&out);
-    let corners = |f: u32| {
-        out.triangles
-            .get(f as usize)
-            .map(|t| t.map(|i| v3(out.positions[i as usize])))
-    };
-    let (bvh, corners) = (&bvh, &corners);
+    let bvh = &bvh;
     samples
         .par_chunks(CHUNK)
         .enumerate()
@@ -361,7 +337,7 @@ fn correspond(
                     Some(sd) => sd.get(ci * CHUNK + k).copied().unwrap_or(u32::MAX),
                     None => prev,
                 };
-                let Some((q, d, f)) = closest_seeded(bvh, s.p, corners(seed)) else {
+                let Some((q, d, f)) = bvh.closest_point_near(s.p, seed) else {
                     return none;
                 };
                 prev = f;
@@ -392,7 +368,7 @@ fn hit_faces(hits: &[Hit]) -> Vec<u32> {
 /// face normal and a quarter of the face's area as weight; appended to `hits` and `w`.
 /// `seeds` holds the input triangle found for each point (four per face, `u32::MAX` for none):
 /// when filled (by the previous round) it bounds each query, and it is refilled; when empty,
-/// each point is bounded by the previous point's triangle (of the same face or the one before).
+/// each point starts from the previous point's triangle (of the same face or the one before).
 fn reverse_hits(
     mesh: &Mesh,
     faces: &[[VertexId; 3]],
@@ -407,19 +383,13 @@ fn reverse_hits(
         [1.0 / 6.0, 2.0 / 3.0, 1.0 / 6.0],
         [1.0 / 6.0, 1.0 / 6.0, 2.0 / 3.0],
     ];
-    let (mesh_in, bvh) = input;
-    let corners = |f: u32| {
-        mesh_in
-            .triangles
-            .get(f as usize)
-            .map(|t| t.map(|i| v3(mesh_in.positions[i as usize])))
-    };
+    let (_, bvh) = input;
     let old: &[u32] = seeds;
     let found: Vec<[ReverseHit; 4]> = faces
         .par_chunks(CHUNK / 4)
         .enumerate()
         .flat_map_iter(|(ci, chunk)| {
-            // Without seeds, each point is bounded by the triangle of the point before it,
+            // Without seeds, each point starts from the triangle of the point before it,
             // across the faces of the chunk (neighbouring faces are usually close).
             let mut prev = u32::MAX;
             chunk.iter().enumerate().map(move |(k, tri)| {
@@ -432,7 +402,7 @@ fn reverse_hits(
                     let bary = B[k];
                     let p = a * bary[0] + b * bary[1] + c * bary[2];
                     let seed = old.get(4 * fi + k).copied().unwrap_or(prev);
-                    let Some((q, d, t)) = closest_seeded(bvh, p, corners(seed)) else {
+                    let Some((q, d, t)) = bvh.closest_point_near(p, seed) else {
                         return (None, u32::MAX);
                     };
                     prev = t;
@@ -736,7 +706,7 @@ pub(super) fn fit(
     let mut scratch: Vec<f64> = Vec::new();
     let mut incidence = Incidence::default();
     let mut rows: Vec<Row> = Vec::new();
-    // Each query is bounded by the same sample's hit in the previous pass (see `correspond`).
+    // Each query starts from the same sample's hit in the previous pass (see `correspond`).
     let mut seeds: Option<Vec<u32>> = None;
     let mut reverse_seeds: Vec<u32> = Vec::new();
     for round in 0..ROUNDS {
