@@ -550,6 +550,34 @@ fn evaluate(ctx: &Ctx<'_>, mesh: &Mesh, v: VertexId, s: &mut Scratch, full: bool
     if !ctx.lock_boundary && mesh.is_boundary_vertex(v) {
         return border::evaluate(ctx, mesh, v, s, full);
     }
+    if let Some(e) = fan_refusal(ctx, mesh, v) {
+        return e;
+    }
+    evaluate_star(ctx, mesh, v, s, full)
+}
+
+/// The answer of [`evaluate_star`] for a vertex with too many spokes for a patch, when the
+/// tracked NLD set is empty and no feature is set (so neither needs the star): without walking
+/// the star. The centre of a CAD fan (one vertex for a whole disk: 25k spokes on a 100k-face
+/// `cad-cylinder`) is re-evaluated at every removal of a neighbour, and walking its star each
+/// time made the loop quadratic (docs/simplification.md, "CAD fans"). `None` otherwise.
+fn fan_refusal(ctx: &Ctx<'_>, mesh: &Mesh, v: VertexId) -> Option<Eval> {
+    if !ctx.nld.is_empty()
+        || ctx.features.is_some()
+        || mesh.outgoing_halfedges(v).nth(MAX_PATCH_VALENCE).is_none()
+    {
+        return None;
+    }
+    let locked = (ctx.lock_boundary && mesh.is_boundary_vertex(v)) || ctx.is_pinned(v);
+    Some(Eval::Refused(if locked {
+        Refusal::Locked
+    } else {
+        Refusal::Patch
+    }))
+}
+
+/// [`evaluate`] from the star itself.
+fn evaluate_star(ctx: &Ctx<'_>, mesh: &Mesh, v: VertexId, s: &mut Scratch, full: bool) -> Eval {
     load_star(mesh, v, s);
     let (nld_spokes, nld_link) = star_nld(ctx, mesh, v, s);
     let nld = nld_spokes + nld_link;
@@ -1010,15 +1038,33 @@ impl Worker<'_> {
         }
         let mut beyond = std::mem::take(&mut self.beyond_buf);
         beyond.clear();
+        let mesh: &Mesh = self.mesh;
+        let across = |h: HalfedgeId, beyond: &mut Vec<VertexId>| {
+            if mesh.face(h).is_some() {
+                if let Some(x) = mesh.opposite_vertex(mesh.next(h).twin()) {
+                    beyond.push(x);
+                }
+            }
+        };
         for &u in changed {
-            if !self.mesh.is_live_vertex(u) {
+            if !mesh.is_live_vertex(u) {
                 continue;
             }
-            for h in self.mesh.outgoing_halfedges(u) {
-                if self.mesh.face(h).is_some() {
-                    if let Some(x) = self.mesh.opposite_vertex(self.mesh.next(h).twin()) {
-                        beyond.push(x);
-                    }
+            if mesh.outgoing_halfedges(u).nth(MAX_PATCH_VALENCE).is_none() {
+                for h in mesh.outgoing_halfedges(u) {
+                    across(h, &mut beyond);
+                }
+                continue;
+            }
+            // A fan centre: only its faces with another changed vertex were edited; walking
+            // all of them at every removal around it made the loop quadratic on CAD fans.
+            for &w in changed {
+                if w == u || !mesh.is_live_vertex(w) {
+                    continue;
+                }
+                if let Some(h) = mesh.find_halfedge(w, u) {
+                    across(h.twin(), &mut beyond);
+                    across(mesh.next(h), &mut beyond);
                 }
             }
         }
@@ -2158,6 +2204,50 @@ mod tests {
     /// On every vertex of a few meshes, with and without a shape bound: a cache entry made by
     /// the re-keying evaluation gives the pop-time evaluation's outcome and patch, and an entry
     /// of a changed star misses.
+    #[test]
+    fn a_fan_centre_is_refused_as_its_star_would_refuse_it() {
+        // cad-cylinder caps are fans: one centre vertex with a spoke to every rim vertex.
+        let mesh = Mesh::from_indexed(&generate(
+            Kind::CadCylinder,
+            &GenerateOptions {
+                faces: 4000,
+                ..Default::default()
+            },
+        ))
+        .expect("generated mesh builds");
+        let nld = NldSet::from_pairs(Vec::new());
+        let face_err: Vec<f64> = Vec::new();
+        let mut fans = 0;
+        for lock_boundary in [true, false] {
+            for pinned in [Vec::new(), vec![true; mesh.vertex_capacity()]] {
+                let ctx = Ctx {
+                    features: None,
+                    nld: &nld,
+                    face_err: &face_err,
+                    h_abs: f64::INFINITY,
+                    lock_boundary,
+                    crease_cos: FOLD_ANGLE_DEG.to_radians().cos(),
+                    angle_floor: SimplifyOptions::default().min_angle_deg.to_radians(),
+                    tan_angle_floor: SimplifyOptions::default().min_angle_deg.to_radians().tan(),
+                    pinned: &pinned,
+                };
+                let mut s = Scratch::default();
+                for v in mesh.vertices() {
+                    let Some(short) = fan_refusal(&ctx, &mesh, v) else {
+                        assert!(mesh.valence(v) <= MAX_PATCH_VALENCE, "vertex {v:?}");
+                        continue;
+                    };
+                    fans += 1;
+                    for full in [false, true] {
+                        let plain = evaluate_star(&ctx, &mesh, v, &mut s, full);
+                        assert_eq!(outcome(&short, &s), outcome(&plain, &s), "vertex {v:?}");
+                    }
+                }
+            }
+        }
+        assert!(fans >= 8, "the two cap centres, four settings: {fans}");
+    }
+
     #[test]
     fn cached_pop_evaluation_equals_the_plain_one() {
         for kind in [Kind::PerturbedIcosphere, Kind::Torus, Kind::UvSphere] {
