@@ -11,7 +11,8 @@ v = np.array(toks[4:4 + 3 * nv], float).reshape(nv, 3)
 f = np.array(toks[4 + 3 * nv:4 + 3 * nv + 4 * nf], np.int64).reshape(nf, 4)[:, 1:]
 with open(os.path.join(out, "large.jsonl"), "w") as fh:
     for r in rows:
-        fh.write(json.dumps({"tool": "delmesh" + (" (lazy_rekey)" if r["lazy_rekey"] else ""),
+        label = " (lazy_rekey)" if r["lazy_rekey"] else (" (serial, no pieces)" if not r.get("pieces") else "")
+        fh.write(json.dumps({"tool": "delmesh" + label,
                              "faces_in": r["faces_in"], "faces_out": r["faces_out"],
                              "vertices_out": r["vertices_out"], "time_ms": r["time_ms"],
                              "nld_after": r["nld_after"], "hausdorff_rel": r["hausdorff_rel"]}) + "\n")

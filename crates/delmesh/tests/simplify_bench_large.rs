@@ -48,12 +48,15 @@ fn bench_large() {
     if let Ok(d) = std::env::var("DELMESH_BENCH_OUT") {
         write_off(&input, &format!("{d}/large.off"));
     }
-    let modes: &[bool] = match std::env::var("DELMESH_BENCH_MODES").as_deref() {
-        Ok("eager") => &[false],
-        Ok("lazy") => &[true],
-        _ => &[false, true],
+    // (lazy_rekey, pieces): the default, lazy re-keying, and the serial loop (no pieces) for
+    // the pieces' gain in the same run.
+    let modes: &[(bool, bool)] = match std::env::var("DELMESH_BENCH_MODES").as_deref() {
+        Ok("eager") => &[(false, true)],
+        Ok("lazy") => &[(true, true)],
+        Ok("serial") => &[(false, false)],
+        _ => &[(false, true), (true, true), (false, false)],
     };
-    for &lazy_rekey in modes {
+    for &(lazy_rekey, pieces) in modes {
         let t0 = Instant::now();
         let mut mesh = Mesh::from_indexed(&input).expect("generated mesh builds");
         let build_ms = t0.elapsed().as_secs_f64() * 1e3;
@@ -63,6 +66,11 @@ fn bench_large() {
             lazy_rekey,
             // DELMESH_BENCH_NO_FIT=1: without the vertex fitting.
             fit_vertices: std::env::var("DELMESH_BENCH_NO_FIT").is_err(),
+            split_piece_vertices: if pieces {
+                SimplifyOptions::default().split_piece_vertices
+            } else {
+                0
+            },
             ..Default::default()
         };
         let r = simplify(&mut mesh, &opts).expect("simplify runs");
