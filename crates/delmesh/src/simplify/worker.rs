@@ -1719,6 +1719,22 @@ pub(super) struct LoopLimits {
     pub(super) piece: bool,
 }
 
+/// Records a trace row and reports it as progress.
+fn push_trace_row(
+    trace: &mut Vec<TraceRow>,
+    row: TraceRow,
+    target: usize,
+    progress: &mut dyn FnMut(Progress),
+) {
+    trace.push(row);
+    progress(Progress {
+        step: row.step,
+        vertices: row.vertices,
+        target,
+        nld_edges: row.nld_edges,
+    });
+}
+
 /// The hybrid loop of Algorithm 2 on a worker whose vertices are evaluated
 /// ([`Worker::evaluate_all`]): returns why it stopped short, if it did. `step` counts the queue
 /// pops, `trace` gets a row every `trace_every` of them.
@@ -1752,13 +1768,7 @@ pub(super) fn removal_loop(
                 vertices: w.mesh.n_vertices(),
                 nld_edges: w.nld.len(),
             };
-            trace.push(row);
-            progress(Progress {
-                step,
-                vertices: row.vertices,
-                target,
-                nld_edges: row.nld_edges,
-            });
+            push_trace_row(trace, row, target, progress);
         }
     };
     let stopped_short = loop {
@@ -2009,13 +2019,7 @@ pub(super) fn run(
             vertices: mesh.n_vertices(),
             nld_edges: nld_init.len(),
         };
-        trace.push(row);
-        progress(Progress {
-            step,
-            vertices: row.vertices,
-            target,
-            nld_edges: row.nld_edges,
-        });
+        push_trace_row(&mut trace, row, target, progress);
     }
     let mut w = Worker::new(mesh, opts, scales, features, nld_init, Vec::new());
     w.add_counters(&piece_counters);
