@@ -48,15 +48,7 @@ fn check_mesh(name: &str, ratio: f64) {
         100.0 * r.hausdorff_rel
     );
     assert!(r.reached, "{name} {ratio}: {}", r.summary());
-    assert_eq!(mesh.n_vertices(), r.target, "{name}");
-    assert_eq!(nld(&mesh), 0, "{name}: NLD edges left");
-    mesh.validate().unwrap_or_else(|e| panic!("{name}: {e}"));
-    assert_eq!(mesh.n_boundary_loops(), loops, "{name}: boundary loops");
-    assert_eq!(
-        mesh.euler_characteristic(),
-        chi,
-        "{name}: Euler characteristic"
-    );
+    assert_simplified(name, &mesh, &r, loops, chi);
 }
 
 #[test]

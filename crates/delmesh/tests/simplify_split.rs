@@ -25,16 +25,7 @@ fn run(name: &str, m: &delmesh::IndexedMesh, o: &SimplifyOptions) -> (SimplifyRe
     let (_, _, loops, chi) = topology(&mesh);
     let r = simplify(&mut mesh, o).unwrap_or_else(|e| panic!("{name}: {e}"));
     eprintln!("{name}: {} pieces, {}", r.pieces, r.summary());
-    assert!(r.reached, "{name}: {}", r.summary());
-    assert_eq!(mesh.n_vertices(), r.target, "{name}");
-    assert_eq!(nld(&mesh), 0, "{name}: NLD edges left");
-    mesh.validate().unwrap_or_else(|e| panic!("{name}: {e}"));
-    assert_eq!(mesh.n_boundary_loops(), loops, "{name}: boundary loops");
-    assert_eq!(
-        mesh.euler_characteristic(),
-        chi,
-        "{name}: Euler characteristic"
-    );
+    assert_simplified(name, &mesh, &r, loops, chi);
     (r, mesh)
 }
 

@@ -106,6 +106,27 @@ pub fn topology(m: &Mesh) -> (usize, usize, usize, i64) {
     )
 }
 
+/// Asserts what every simplification promises: the target met exactly, no NLD edge, a valid
+/// mesh, and the boundary loops and Euler characteristic of the input (`loops`, `chi`).
+pub fn assert_simplified(
+    name: &str,
+    mesh: &Mesh,
+    r: &delmesh::simplify::SimplifyReport,
+    loops: usize,
+    chi: i64,
+) {
+    assert!(r.reached, "{name}: {}", r.summary());
+    assert_eq!(mesh.n_vertices(), r.target, "{name}");
+    assert_eq!(nld(mesh), 0, "{name}: NLD edges left");
+    mesh.validate().unwrap_or_else(|e| panic!("{name}: {e}"));
+    assert_eq!(mesh.n_boundary_loops(), loops, "{name}: boundary loops");
+    assert_eq!(
+        mesh.euler_characteristic(),
+        chi,
+        "{name}: Euler characteristic"
+    );
+}
+
 /// Distance between two points.
 pub fn dist(a: [f64; 3], b: [f64; 3]) -> f64 {
     (DVec3::from_array(a) - DVec3::from_array(b)).length()
