@@ -19,17 +19,8 @@ fn run_with(name: &str, m: &delmesh::IndexedMesh, ratio: f64, lazy_rekey: bool) 
     };
     let r = simplify(&mut mesh, &opts).unwrap_or_else(|e| panic!("{name}: {e}"));
     eprintln!("{name} {ratio}: {}", r.summary());
-    assert!(r.reached, "{name}: {}", r.summary());
-    assert_eq!(mesh.n_vertices(), r.target, "{name}");
+    assert_simplified(name, &mesh, &r, loops, chi);
     assert_eq!(r.vertices_out, r.target);
-    assert_eq!(nld(&mesh), 0, "{name}: NLD edges left");
-    mesh.validate().unwrap_or_else(|e| panic!("{name}: {e}"));
-    assert_eq!(mesh.n_boundary_loops(), loops, "{name}: boundary loops");
-    assert_eq!(
-        mesh.euler_characteristic(),
-        chi,
-        "{name}: Euler characteristic"
-    );
 }
 
 #[test]
