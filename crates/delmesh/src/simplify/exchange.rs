@@ -736,7 +736,7 @@ fn snapshot(w: &Worker<'_>) -> Snapshot {
         w.mesh.clone(),
         w.nld.clone(),
         w.features.clone(),
-        w.collapses,
+        w.counts.collapses,
     )
 }
 
@@ -745,7 +745,7 @@ fn restore(w: &mut Worker<'_>, snapshot: Snapshot) {
     *w.mesh = mesh;
     w.nld = nld;
     w.features = features;
-    w.collapses = collapses;
+    w.counts.collapses = collapses;
 }
 
 /// One exchange per spot where it passes every check. Returns how many were made.

@@ -374,18 +374,12 @@ fn run_piece(ctx: &PieceCtx<'_>, p: u32, owned: &[u32]) -> Result<Option<PieceOu
     let n_nld = nld.len();
     let keep = ctx.ratio + PIECE_SLACK * (1.0 - ctx.ratio);
     let target = n_initial - n_unpinned + (keep * n_unpinned as f64).round() as usize;
-    let max_insertions = 4 * n_initial + 16 * n_nld + 64;
-    let limits = LoopLimits {
-        target,
-        max_steps: 40 * (n_initial + 2 * max_insertions) + 1024,
-        max_insertions,
-        piece: true,
-    };
+    let limits = LoopLimits::new(target, n_initial, n_nld, true);
     let mut w = Worker::new(&mut pm, ctx.opts, ctx.scales, features, nld, pinned);
     w.evaluate_all();
     let mut steps = 0;
     removal_loop(&mut w, &limits, &mut steps, &mut Vec::new(), 0, &mut |_| {})?;
-    let counters = w.counters();
+    let counters = w.counts;
     let features = w.take_features();
     drop(w);
     Ok(Some(PieceOut {
@@ -512,17 +506,6 @@ mod tests {
         Mesh::from_indexed(&m).expect("a generated sphere builds")
     }
 
-    fn scales(mesh: &Mesh) -> Scales {
-        let (s, c) = mesh.edges().fold((0.0, 0usize), |(s, c), e| {
-            let [a, b] = mesh.edge_vertices(e);
-            (s + (mesh.position(a) - mesh.position(b)).length(), c + 1)
-        });
-        Scales {
-            diag: mesh.bounding_box_diagonal(),
-            mean_edge: s / c as f64,
-        }
-    }
-
     #[test]
     fn the_partition_covers_every_vertex_in_balanced_pieces() {
         let mesh = sphere(8000);
@@ -545,7 +528,7 @@ mod tests {
     #[test]
     fn pieces_that_do_not_fit_together_are_refused_not_stitched() {
         let mesh = sphere(8000);
-        let sc = scales(&mesh);
+        let sc = Scales::of(&mesh);
         let plan = plan(&mesh, 1000).expect("several pieces");
         let opts = SimplifyOptions {
             check_invariants: true,

@@ -244,8 +244,14 @@ struct Ctx<'a> {
 impl Ctx<'_> {
     #[inline]
     fn is_pinned(&self, v: VertexId) -> bool {
-        self.pinned.get(v.index()).copied().unwrap_or(false)
+        is_pinned_in(self.pinned, v)
     }
+}
+
+/// Whether `v` is pinned by `pinned` (ids beyond it, inserted vertices, are not).
+#[inline]
+fn is_pinned_in(pinned: &[bool], v: VertexId) -> bool {
+    pinned.get(v.index()).copied().unwrap_or(false)
 }
 
 /// Per-thread buffers of an evaluation.
@@ -879,24 +885,14 @@ pub(super) struct Worker<'m> {
     ring_buf: Vec<VertexId>,
     /// Reused buffer of [`Worker::touch`].
     beyond_buf: Vec<VertexId>,
-    pub(super) collapses: usize,
-    insertions: usize,
-    flips: usize,
-    refused_patch: usize,
-    refused_hausdorff: usize,
+    /// The report's counters (also summed over the pieces of a split run).
+    pub(super) counts: Counters,
     locked: usize,
-    failed_insertions: usize,
     /// Whether the quality floor is soft (a floor, and no shape bound): a removal only the
     /// floor refuses is deferred ([`SOFT_FLOOR_PENALTY`]) instead of parked.
     soft_floor: bool,
     /// Vertices queued deferred by the soft floor (cleared by any plain re-key).
     floor_deferred: Vec<bool>,
-    /// The smallest patch angle (radians) of a removal taken below the floor (infinite: none).
-    floor_kept: f64,
-    /// Evaluations deferred by the soft floor.
-    floor_deferrals: usize,
-    /// Removals taken below the floor.
-    floor_breaks: usize,
     /// [`SOFT_FLOOR_MOVE_REL`] times the input's bounding-box diagonal.
     floor_move: f64,
     /// In a piece of a split run (`super::split`), the vertices on or next to the band of
@@ -939,8 +935,8 @@ impl Worker<'_> {
     fn count_refusal(&mut self, r: Refusal) {
         match r {
             Refusal::Locked => {}
-            Refusal::Patch => self.refused_patch += 1,
-            Refusal::Hausdorff => self.refused_hausdorff += 1,
+            Refusal::Patch => self.counts.refused_patch += 1,
+            Refusal::Hausdorff => self.counts.refused_hausdorff += 1,
         }
     }
 
@@ -966,7 +962,7 @@ impl Worker<'_> {
 
     #[inline]
     fn is_pinned(&self, v: VertexId) -> bool {
-        self.pinned.get(v.index()).copied().unwrap_or(false)
+        is_pinned_in(&self.pinned, v)
     }
 
     fn is_parked(&self, v: VertexId) -> bool {
@@ -1163,8 +1159,8 @@ impl Worker<'_> {
             // The patch left in the buffer, now faces of the mesh: its sharpest angle.
             let sharpest = self.sharpest_angle(&self.patch_buf);
             if sharpest < floor {
-                self.floor_breaks += 1;
-                self.floor_kept = self.floor_kept.min(sharpest);
+                self.counts.floor_breaks += 1;
+                self.counts.floor_kept = self.counts.floor_kept.min(sharpest);
             }
             return Ok(true);
         }
@@ -1200,7 +1196,7 @@ impl Worker<'_> {
                 let penalty = SOFT_FLOOR_PENALTY.powi(tiers.clamp(1, SOFT_FLOOR_TIERS));
                 let key = (penalty * popped.key()).max(least);
                 self.unpark(v);
-                self.floor_deferrals += 1;
+                self.counts.floor_deferrals += 1;
                 self.set_floor_deferred(v, true);
                 self.queue.push_deferred(v.0, popped, key);
             }
@@ -1274,13 +1270,13 @@ impl Worker<'_> {
             Err(_) => {
                 // The mesh's own checks refused the patch (e.g. a topology change): refuse v.
                 self.ring_buf = ring;
-                self.refused_patch += 1;
+                self.counts.refused_patch += 1;
                 self.park(v);
                 return Ok(false);
             }
         };
         self.validate(step)?;
-        self.collapses += 1;
+        self.counts.collapses += 1;
         self.queue.remove(v.0);
         self.store_cache(v, NO_CACHE);
         // Every ring vertex's star changed: its entry cannot match, so [`Worker::requeue`]
@@ -1338,7 +1334,7 @@ impl Worker<'_> {
             return Ok(false);
         }
         self.validate(step)?;
-        self.flips += 1;
+        self.counts.flips += 1;
         self.nld.remove(&pair(a, b));
         // The flip keeps the edge and both face ids; the surface is unchanged, so each new
         // face carries the larger of the two old error estimates.
@@ -1431,7 +1427,7 @@ impl Worker<'_> {
             let ins = match insert_on_edge(self.mesh, e, &params) {
                 Ok(ins) => ins,
                 Err(_) => {
-                    self.failed_insertions += 1;
+                    self.counts.failed_insertions += 1;
                     continue;
                 }
             };
@@ -1453,7 +1449,7 @@ impl Worker<'_> {
             }
             self.validate(step)?;
             made += 1;
-            self.insertions += 1;
+            self.counts.insertions += 1;
             self.nld.remove(&pair(a, b));
             if let Some(features) = self.features.as_mut() {
                 if features.remove(&pair(a, b)) {
@@ -1520,17 +1516,34 @@ pub(super) struct Scales {
     pub(super) mean_edge: f64,
 }
 
+impl Scales {
+    /// The scales of `mesh`.
+    pub(super) fn of(mesh: &Mesh) -> Self {
+        let (sum, count) = mesh.edges().fold((0.0, 0usize), |(s, c), e| {
+            let [a, b] = mesh.edge_vertices(e);
+            (s + (mesh.position(a) - mesh.position(b)).length(), c + 1)
+        });
+        Scales {
+            diag: mesh.bounding_box_diagonal(),
+            mean_edge: if count > 0 { sum / count as f64 } else { 0.0 },
+        }
+    }
+}
+
 /// The report counters of a worker, summed over the pieces of a split run.
 #[derive(Clone, Copy, Debug)]
 pub(super) struct Counters {
-    collapses: usize,
+    pub(super) collapses: usize,
     insertions: usize,
     flips: usize,
     refused_patch: usize,
     refused_hausdorff: usize,
     failed_insertions: usize,
+    /// Evaluations deferred by the soft floor.
     floor_deferrals: usize,
+    /// Removals taken below the floor.
     floor_breaks: usize,
+    /// The smallest patch angle (radians) of a removal taken below the floor (infinite: none).
     floor_kept: f64,
 }
 
@@ -1612,18 +1625,10 @@ impl<'m> Worker<'m> {
             patch_buf: Vec::new(),
             ring_buf: Vec::new(),
             beyond_buf: Vec::new(),
-            collapses: 0,
-            insertions: 0,
-            flips: 0,
-            refused_patch: 0,
-            refused_hausdorff: 0,
+            counts: Counters::default(),
             locked: 0,
-            failed_insertions: 0,
             soft_floor: !h_abs.is_finite(),
             floor_deferred: Vec::new(),
-            floor_kept: f64::INFINITY,
-            floor_deferrals: 0,
-            floor_breaks: 0,
             floor_move: SOFT_FLOOR_MOVE_REL * scales.diag,
             pinned,
             mesh,
@@ -1668,36 +1673,6 @@ impl<'m> Worker<'m> {
         self.locked = locked;
     }
 
-    /// The report counters so far.
-    pub(super) fn counters(&self) -> Counters {
-        Counters {
-            collapses: self.collapses,
-            insertions: self.insertions,
-            flips: self.flips,
-            refused_patch: self.refused_patch,
-            refused_hausdorff: self.refused_hausdorff,
-            failed_insertions: self.failed_insertions,
-            floor_deferrals: self.floor_deferrals,
-            floor_breaks: self.floor_breaks,
-            floor_kept: self.floor_kept,
-        }
-    }
-
-    /// Adds `c` (the pieces' counters) to this worker's.
-    pub(super) fn add_counters(&mut self, c: &Counters) {
-        let mut sum = self.counters();
-        sum.add(c);
-        self.collapses = sum.collapses;
-        self.insertions = sum.insertions;
-        self.flips = sum.flips;
-        self.refused_patch = sum.refused_patch;
-        self.refused_hausdorff = sum.refused_hausdorff;
-        self.failed_insertions = sum.failed_insertions;
-        self.floor_deferrals = sum.floor_deferrals;
-        self.floor_breaks = sum.floor_breaks;
-        self.floor_kept = sum.floor_kept;
-    }
-
     /// The feature edges (vertex pairs) as the edits left them.
     pub(super) fn take_features(&mut self) -> Option<HashSet<(u32, u32)>> {
         self.features.take()
@@ -1717,6 +1692,20 @@ pub(super) struct LoopLimits {
     /// and stop when blocked instead of lowering the quality floor (the whole mesh's loop
     /// afterwards does both).
     pub(super) piece: bool,
+}
+
+impl LoopLimits {
+    /// The limits of a loop to `target` on a mesh of `n` vertices and `n_nld` NLD edges: at
+    /// most `4 n + 16 n_nld + 64` insertions and 40 queue pops per operation possible.
+    pub(super) fn new(target: usize, n: usize, n_nld: usize, piece: bool) -> Self {
+        let max_insertions = 4 * n + 16 * n_nld + 64;
+        LoopLimits {
+            target,
+            max_steps: 40 * (n + 2 * max_insertions) + 1024,
+            max_insertions,
+            piece,
+        }
+    }
 }
 
 /// Records a trace row and reports it as progress.
@@ -1827,7 +1816,7 @@ pub(super) fn removal_loop(
         if *step >= max_steps {
             break Some(format!("step budget of {max_steps} queue pops exhausted"));
         }
-        if w.insertions >= max_insertions {
+        if w.counts.insertions >= max_insertions {
             break Some(format!(
                 "insertion budget of {max_insertions} exhausted with {} NLD edges left",
                 w.nld.len()
@@ -1888,7 +1877,7 @@ pub(super) fn removal_loop(
                 break Some(format!(
                     "{} NLD edges left that no insertion could remove ({} insertions failed)",
                     w.nld.len(),
-                    w.failed_insertions
+                    w.counts.failed_insertions
                 ));
             }
             if w.mesh.n_vertices() > target && w.angle_floor > 0.0 && !w.h_abs.is_finite() {
@@ -1915,7 +1904,7 @@ pub(super) fn removal_loop(
             break Some(format!(
                 "every remaining vertex is blocked: {} locked (boundary or feature corner), \
                  {} refusals for want of a Delaunay patch, {} by the shape bound",
-                w.locked, w.refused_patch, w.refused_hausdorff
+                w.locked, w.counts.refused_patch, w.counts.refused_hausdorff
             ));
         };
         let v = VertexId(vi);
@@ -1973,26 +1962,13 @@ pub(super) fn run(
     let input_dist: std::sync::OnceLock<SurfaceDistance> = std::sync::OnceLock::new();
     let vertices_in = mesh.n_vertices();
     let target = opts.target.count(vertices_in);
-    let diag = mesh.bounding_box_diagonal();
+    let scales = Scales::of(mesh);
+    let diag = scales.diag;
     let min_angle_before_deg = min_angle_deg(mesh);
-    let mean_edge = {
-        let (sum, count) = mesh.edges().fold((0.0, 0usize), |(s, c), e| {
-            let [a, b] = mesh.edge_vertices(e);
-            (s + (mesh.position(a) - mesh.position(b)).length(), c + 1)
-        });
-        if count > 0 {
-            sum / count as f64
-        } else {
-            0.0
-        }
-    };
-    let scales = Scales { diag, mean_edge };
     let mut nld_init = nld_pairs(mesh);
     let nld_before = nld_init.len();
     let mut features = opts.feature_angle_deg.map(|deg| feature_pairs(mesh, deg));
     let h_abs = opts.max_hausdorff_rel.map_or(f64::INFINITY, |h| h * diag);
-    let max_insertions = 4 * vertices_in + 16 * nld_before + 64;
-    let max_steps = 40 * (vertices_in + 2 * max_insertions) + 1024;
     let mut trace = vec![TraceRow {
         step: 0,
         vertices: vertices_in,
@@ -2022,14 +1998,9 @@ pub(super) fn run(
         push_trace_row(&mut trace, row, target, progress);
     }
     let mut w = Worker::new(mesh, opts, scales, features, nld_init, Vec::new());
-    w.add_counters(&piece_counters);
+    w.counts.add(&piece_counters);
     w.evaluate_all();
-    let limits = LoopLimits {
-        target,
-        max_steps,
-        max_insertions,
-        piece: false,
-    };
+    let limits = LoopLimits::new(target, vertices_in, nld_before, false);
     let stopped_short = removal_loop(
         &mut w,
         &limits,
@@ -2153,15 +2124,15 @@ pub(super) fn run(
         target,
         reached,
         stopped_short,
-        collapses: w.collapses,
-        insertions: w.insertions,
-        flips: w.flips,
-        min_angle_floor_deg: w.angle_floor.min(w.floor_kept).to_degrees(),
-        floor_deferrals: w.floor_deferrals,
-        floor_breaks: w.floor_breaks,
+        collapses: w.counts.collapses,
+        insertions: w.counts.insertions,
+        flips: w.counts.flips,
+        min_angle_floor_deg: w.angle_floor.min(w.counts.floor_kept).to_degrees(),
+        floor_deferrals: w.counts.floor_deferrals,
+        floor_breaks: w.counts.floor_breaks,
         steps: step,
-        refused_patch: w.refused_patch,
-        refused_hausdorff: w.refused_hausdorff,
+        refused_patch: w.counts.refused_patch,
+        refused_hausdorff: w.counts.refused_hausdorff,
         locked: w.locked,
         nld_before,
         nld_after,
@@ -2205,9 +2176,6 @@ mod tests {
         }
     }
 
-    /// On every vertex of a few meshes, with and without a shape bound: a cache entry made by
-    /// the re-keying evaluation gives the pop-time evaluation's outcome and patch, and an entry
-    /// of a changed star misses.
     #[test]
     fn a_fan_centre_is_refused_as_its_star_would_refuse_it() {
         // cad-cylinder caps are fans: one centre vertex with a spoke to every rim vertex.
@@ -2252,6 +2220,9 @@ mod tests {
         assert!(fans >= 8, "the two cap centres, four settings: {fans}");
     }
 
+    /// On every vertex of a few meshes, with and without a shape bound: a cache entry made by
+    /// the re-keying evaluation gives the pop-time evaluation's outcome and patch, and an entry
+    /// of a changed star misses.
     #[test]
     fn cached_pop_evaluation_equals_the_plain_one() {
         for kind in [Kind::PerturbedIcosphere, Kind::Torus, Kind::UvSphere] {
