@@ -367,12 +367,12 @@ fn hit_faces(hits: &[Hit]) -> Vec<u32> {
 /// barycentrics (2/3, 1/6, 1/6)), each with the residual to its closest input point along the
 /// face normal and a quarter of the face's area as weight; appended to `hits` and `w`.
 /// `seeds` holds the input triangle found for each point (four per face, `u32::MAX` for none):
-/// when filled (by the previous round) it bounds each query, and it is refilled; when empty,
+/// when filled (by the previous round) it starts each query, and it is refilled; when empty,
 /// each point starts from the previous point's triangle (of the same face or the one before).
 fn reverse_hits(
     mesh: &Mesh,
     faces: &[[VertexId; 3]],
-    input: (&IndexedMesh, &SurfaceDistance),
+    bvh: &SurfaceDistance,
     hits: &mut Vec<Hit>,
     w: &mut Vec<f64>,
     seeds: &mut Vec<u32>,
@@ -383,7 +383,6 @@ fn reverse_hits(
         [1.0 / 6.0, 2.0 / 3.0, 1.0 / 6.0],
         [1.0 / 6.0, 1.0 / 6.0, 2.0 / 3.0],
     ];
-    let (_, bvh) = input;
     let old: &[u32] = seeds;
     let found: Vec<[ReverseHit; 4]> = faces
         .par_chunks(CHUNK / 4)
@@ -719,7 +718,7 @@ pub(super) fn fit(
         reverse_hits(
             mesh,
             &faces,
-            (input, input_bvh),
+            input_bvh,
             &mut hits,
             &mut base_w,
             &mut reverse_seeds,
