@@ -133,7 +133,10 @@ fn culled_triangles_never_hold_the_nearest_point() {
         slivers.positions.push([x + 0.02, h, 0.005]);
         slivers.triangles.push([n, n + 1, n + 2]);
     }
-    for m in [base, far, slivers] {
+    // CAD fans: thousands of slivers meeting at one vertex, bounded by oriented boxes.
+    let fan = delmesh::generate::cad_cylinder(400, 1);
+    let holed = delmesh::generate::cad_box_with_hole(300);
+    for m in [base, far, slivers, fan, holed] {
         let surface = SurfaceDistance::new(&m);
         let centre = p3(m.positions[0]);
         for k in 0..3000u64 {
@@ -169,7 +172,9 @@ fn query_from_a_near_triangle_gives_the_fresh_answer_ties_included() {
     // cases do exercise ties.
     let sphere = jitter(&uv_sphere(20, 30, 1.0, [0.3, 0.0, -0.2]), 0.02);
     let mut ties = 0;
-    for m in [grid(12), sphere, grid(1)] {
+    let fan = delmesh::generate::cad_cylinder(300, 2);
+    let holed = delmesh::generate::cad_box_with_hole(200);
+    for m in [grid(12), sphere, grid(1), fan, holed] {
         let surface = SurfaceDistance::new(&m);
         let n = m.triangles.len();
         for k in 0..3000u64 {
@@ -230,7 +235,8 @@ fn bounded_query_gives_the_fresh_answer_ties_included() {
     // A flat grid has many exact ties (a point on a vertex or an edge touches several
     // triangles at distance 0); the bounded query must pick the same triangle as a fresh one.
     let sphere = jitter(&uv_sphere(20, 30, 1.0, [0.3, 0.0, -0.2]), 0.02);
-    for m in [grid(12), sphere] {
+    let fan = delmesh::generate::cad_cylinder(300, 2);
+    for m in [grid(12), sphere, fan] {
         let surface = SurfaceDistance::new(&m);
         let corners = |f: usize| m.triangles[f].map(|i| p3(m.positions[i as usize]));
         for k in 0..3000u64 {
@@ -271,6 +277,36 @@ fn bounded_query_gives_the_fresh_answer_ties_included() {
         SurfaceDistance::new(&grid(2)).closest_point_within(DVec3::ZERO, f64::NAN),
         None
     );
+}
+
+#[test]
+fn only_thin_nodes_get_oriented_boxes() {
+    // A CAD fan's nodes are thin wedges; a mesh of well-spread triangles has none, so its
+    // queries take the same path as before oriented boxes existed (the same answers and ties).
+    // The shared meshes have none either: their simplified outputs are byte-identical to those
+    // of the hierarchy without oriented boxes (docs/simplification.md, "CAD fans").
+    assert!(SurfaceDistance::new(&delmesh::generate::cad_cylinder(2000, 1)).oriented_boxes() > 100);
+    assert!(SurfaceDistance::new(&delmesh::generate::cad_box_with_hole(500)).oriented_boxes() > 10);
+    assert_eq!(SurfaceDistance::new(&grid(40)).oriented_boxes(), 0);
+    let opts = delmesh::generate::GenerateOptions {
+        faces: 20_000,
+        ..Default::default()
+    };
+    for &kind in delmesh::generate::Kind::all() {
+        use delmesh::generate::Kind;
+        let m = delmesh::generate::generate(kind, &opts);
+        let thin = SurfaceDistance::new(&m).oriented_boxes();
+        match kind {
+            Kind::CadCylinder | Kind::CadBoxWithHole => assert!(thin > 100, "{}", kind.name()),
+            // A pole is a fan of as many slivers as there are segments: thin nodes there.
+            Kind::UvSphere | Kind::PerturbedUvSphere => {}
+            // The noise makes a few slivers.
+            Kind::PerturbedIcosphere | Kind::PerturbedTorus => {
+                assert!(100 * thin < m.triangles.len(), "{}: {thin}", kind.name())
+            }
+            Kind::Icosphere | Kind::Torus => assert_eq!(thin, 0, "{}", kind.name()),
+        }
+    }
 }
 
 #[test]

@@ -23,6 +23,19 @@
 //! the rounding of that test could make up ([`LEAF_SIZE`] triangles share a leaf box, and near
 //! the surface most of them are farther than the nearest one).
 //!
+//! Thin nodes also carry an oriented box (its axes: the triangles' normal and their principal
+//! direction in that plane), and a node's distance is the larger of its two boxes'. A CAD
+//! exporter tessellates a disk as one fan of thousands of slivers from one vertex: the
+//! axis-aligned box of a diagonal spoke covers a quarter of the disk, so a query on the disk
+//! entered thousands of leaves (125 us per query on a 100k-face `cad-cylinder`, against under
+//! 1 us on a sphere), while a wedge of spokes has an oriented box as thin as itself (9 us; the
+//! points near the fan's apex, where every spoke passes, stay expensive). A node is thin when
+//! its axis-aligned box is [`THIN_RATIO`] times the area of its triangles and they are nearly
+//! coplanar. Meshes without thin nodes (the organic shared meshes, icospheres and tori) search
+//! exactly as before, ties included; with them the answers are the same exact distances, and
+//! only a tie between triangles may go the other way. Splitting long triangles into pieces was
+//! the other way out, but a fan needs pieces as thin as its spokes are close: thousands each.
+//!
 //! [`geom::closest_point_on_triangle`]: crate::geom::closest_point_on_triangle
 
 use crate::geom::{closest_point_on_triangle, v3, DVec3};
@@ -106,6 +119,10 @@ pub struct SurfaceDistance {
     leaf_of: Vec<u32>,
     /// Per mesh triangle index, its slot (`u32::MAX`: left out).
     slot_of: Vec<u32>,
+    /// Per node, its oriented box in `oriented` (`u32::MAX`: none); empty when no node has one.
+    oriented_of: Vec<u32>,
+    /// The oriented boxes of the thin nodes ([`thin_nodes`]).
+    oriented: Vec<OrientedBox>,
 }
 
 /// The number of nodes of the tree over `n >= 1` triangles.
@@ -143,6 +160,8 @@ impl SurfaceDistance {
                 span: Vec::new(),
                 leaf_of: Vec::new(),
                 slot_of: vec![u32::MAX; mesh.triangles.len()],
+                oriented_of: Vec::new(),
+                oriented: Vec::new(),
             };
         }
         let centroids: Vec<DVec3> = corners.iter().map(|c| (c[0] + c[1] + c[2]) / 3.0).collect();
@@ -175,6 +194,7 @@ impl SurfaceDistance {
         for (slot, &id) in ids.iter().enumerate() {
             slot_of[id as usize] = slot as u32;
         }
+        let (oriented_of, oriented) = thin_nodes(&nodes, &span, &corners);
         Self {
             nodes,
             corners,
@@ -184,6 +204,29 @@ impl SurfaceDistance {
             span,
             leaf_of,
             slot_of,
+            oriented_of,
+            oriented,
+        }
+    }
+
+    /// How many nodes carry an oriented box besides their axis-aligned one (see
+    /// [`thin_nodes`]): none on a mesh of well-spread triangles, many on a CAD fan.
+    pub fn oriented_boxes(&self) -> usize {
+        self.oriented.len()
+    }
+
+    /// A lower bound on the squared distance from `p` to anything in node `n`: its box's
+    /// distance, raised by its oriented box's where it has one. Every search, and
+    /// [`reached_before`](Self::reached_before)'s order, goes through this one function.
+    #[inline]
+    fn bound_d2(&self, n: usize, p: DVec3) -> f64 {
+        let d2 = self.nodes[n].distance_squared(p);
+        if self.oriented_of.is_empty() {
+            return d2;
+        }
+        match self.oriented_of[n] {
+            u32::MAX => d2,
+            k => d2.max(self.oriented[k as usize].distance_squared(p)),
         }
     }
 
@@ -270,7 +313,7 @@ impl SurfaceDistance {
             n = self.parent[n] as usize;
         }
         let (l, r) = (n + 1, self.nodes[n].first as usize);
-        let left_first = self.nodes[l].distance_squared(p) <= self.nodes[r].distance_squared(p);
+        let left_first = self.bound_d2(l, p) <= self.bound_d2(r, p);
         let a_left = a < self.span[l][1] as usize;
         a_left == left_first
     }
@@ -296,7 +339,7 @@ impl SurfaceDistance {
         // A far start (its leaf's box away from `p`): up to the first box that holds `p`, and
         // down from there, so that the climb below starts with a near best.
         let leaf = node;
-        while self.nodes[node].distance_squared(p) > 0.0 && self.parent[node] != u32::MAX {
+        while self.bound_d2(node, p) > 0.0 && self.parent[node] != u32::MAX {
             node = self.parent[node] as usize;
         }
         if node != leaf {
@@ -314,7 +357,7 @@ impl SurfaceDistance {
                 up + 1
             };
             // `<=`: a subtree at exactly the best distance may hold a tie reached earlier.
-            if self.nodes[sibling].distance_squared(p) <= best.d2 {
+            if self.bound_d2(sibling, p) <= best.d2 {
                 self.search_down(p, sibling, &mut best, &mut stack);
             }
             node = up;
@@ -332,10 +375,7 @@ impl SurfaceDistance {
                 self.scan_leaf(p, n, best);
             } else {
                 let (l, r) = (n + 1, nd.first as usize);
-                let (dl, dr) = (
-                    self.nodes[l].distance_squared(p),
-                    self.nodes[r].distance_squared(p),
-                );
+                let (dl, dr) = (self.bound_d2(l, p), self.bound_d2(r, p));
                 let ((near, dn), (far, df)) = if dl <= dr {
                     ((l, dl), (r, dr))
                 } else {
@@ -359,7 +399,7 @@ impl SurfaceDistance {
                 // Tested again (storing the distance made the stack, filled per query, cost
                 // more than the test).
                 let c = stack[top] as usize;
-                if self.nodes[c].distance_squared(p) <= best.d2 {
+                if self.bound_d2(c, p) <= best.d2 {
                     n = c;
                     break;
                 }
@@ -385,6 +425,8 @@ impl SurfaceDistance {
             if box_d2 > reach * reach {
                 continue;
             }
+            #[cfg(test)]
+            tests::TESTED.with(|t| t.set(t.get() + 1));
             let q = closest_point_on_triangle(p, a, b, c);
             let d2 = (q - p).length_squared();
             if d2 < best.d2 || (d2 == best.d2 && self.reached_before(p, s, best.slot)) {
@@ -456,6 +498,8 @@ impl SurfaceDistance {
                     if box_d2 > reach * reach {
                         continue;
                     }
+                    #[cfg(test)]
+                    tests::TESTED.with(|t| t.set(t.get() + 1));
                     let q = closest_point_on_triangle(p, a, b, c);
                     let d2 = (q - p).length_squared();
                     if d2 < best_d2 {
@@ -466,10 +510,7 @@ impl SurfaceDistance {
                 }
             } else {
                 let (l, r) = (node + 1, nd.first as usize);
-                let (dl, dr) = (
-                    self.nodes[l].distance_squared(p),
-                    self.nodes[r].distance_squared(p),
-                );
+                let (dl, dr) = (self.bound_d2(l, p), self.bound_d2(r, p));
                 let ((near, dn), (far, df)) = if dl <= dr {
                     ((l, dl), (r, dr))
                 } else {
@@ -544,6 +585,142 @@ fn cull_margin([a, b, c]: [DVec3; 3]) -> f64 {
     } else {
         f64::INFINITY
     }
+}
+
+/// A node whose axis-aligned box is this many times larger (its largest face against the
+/// area of its triangles) gets an oriented box too ([`thin_nodes`]).
+const THIN_RATIO: f64 = 8.0;
+/// ... and only when its triangles mostly face one way: the length of their summed normals is
+/// at least this share of the sum of their lengths (a flat fan: 1).
+const THIN_FLATNESS: f64 = 0.5;
+/// The relative allowance of the oriented boxes for rounding: of their own extent and
+/// coordinates when built, of the query's offset from their centre when measured.
+const ORIENTED_REL: f64 = 1e-9;
+
+/// A box along a node's own axes: the normal of its triangles and their principal direction in
+/// that plane. Around a CAD fan (thousands of long slivers meeting at one vertex) the
+/// axis-aligned boxes of a diagonal spoke's node cover most of the disk, so a query on the disk
+/// would enter thousands of leaves; the oriented box of a wedge of spokes is as thin as the
+/// wedge.
+#[derive(Clone, Copy, Debug)]
+struct OrientedBox {
+    centre: DVec3,
+    axes: [DVec3; 3],
+    half: DVec3,
+}
+
+impl OrientedBox {
+    /// A lower bound on the squared distance from `p` to anything in the box (0 inside).
+    #[inline]
+    fn distance_squared(&self, p: DVec3) -> f64 {
+        let d = p - self.centre;
+        let local = DVec3::new(
+            d.dot(self.axes[0]),
+            d.dot(self.axes[1]),
+            d.dot(self.axes[2]),
+        );
+        // Looser by the rounding of the projections, so that the bound stays a lower bound.
+        let slack = ORIENTED_REL * d.abs().max_element();
+        (local.abs() - self.half - DVec3::splat(slack))
+            .max(DVec3::ZERO)
+            .length_squared()
+    }
+
+    /// The oriented box of the triangles `corners`, with normal along `normal` (not zero);
+    /// `None` when it is not much tighter than the axis-aligned box `(lo, hi)`.
+    fn of(corners: &[[DVec3; 3]], normal: DVec3, lo: DVec3, hi: DVec3) -> Option<Self> {
+        let w = normal.normalize();
+        let (u, v) = w.any_orthonormal_pair();
+        let count = (3 * corners.len()) as f64;
+        let mean = corners.iter().flatten().fold(DVec3::ZERO, |s, &c| s + c) / count;
+        let (mut uu, mut uv, mut vv) = (0.0, 0.0, 0.0);
+        for &c in corners.iter().flatten() {
+            let (x, y) = ((c - mean).dot(u), (c - mean).dot(v));
+            uu += x * x;
+            uv += x * y;
+            vv += y * y;
+        }
+        // The principal direction of the corners in the plane (of a wedge: its bisector).
+        let angle = 0.5 * (2.0 * uv).atan2(uu - vv);
+        let a = angle.cos() * u + angle.sin() * v;
+        let axes = [a, w.cross(a), w];
+        let (mut min, mut max) = (DVec3::INFINITY, DVec3::NEG_INFINITY);
+        for &c in corners.iter().flatten() {
+            let d = c - mean;
+            let l = DVec3::new(d.dot(axes[0]), d.dot(axes[1]), d.dot(axes[2]));
+            min = min.min(l);
+            max = max.max(l);
+        }
+        let mid = 0.5 * (min + max);
+        let centre = mean + mid.x * axes[0] + mid.y * axes[1] + mid.z * axes[2];
+        // Inflated for the rounding of the corners' projections and of the centre.
+        let margin =
+            ORIENTED_REL * ((max - min).max_element() + lo.abs().max(hi.abs()).max_element());
+        let half = 0.5 * (max - min) + DVec3::splat(margin);
+        let faces = |e: DVec3| (e.x * e.y).max(e.y * e.z).max(e.x * e.z);
+        (faces(2.0 * half) * 4.0 < faces(hi - lo)).then_some(Self { centre, axes, half })
+    }
+}
+
+/// The oriented boxes of the thin nodes: those whose axis-aligned box is [`THIN_RATIO`] times
+/// the area of their triangles and whose triangles are nearly coplanar ([`THIN_FLATNESS`]),
+/// where the oriented box is at least four times smaller ([`OrientedBox::of`]). Returns the
+/// per-node index into the boxes (empty when there are none, so that queries on ordinary
+/// meshes do not look) and the boxes.
+///
+/// # Performance
+/// Area and normal sums go up the tree in one pass; each thin node then reads its subtree's
+/// corners twice, `O(n log n)` at worst and in parallel. No node of the shared meshes or of
+/// the generated spheres and tori is thin.
+fn thin_nodes(
+    nodes: &[Node],
+    span: &[[u32; 2]],
+    corners: &[[DVec3; 3]],
+) -> (Vec<u32>, Vec<OrientedBox>) {
+    use rayon::prelude::*;
+    // Per node: twice the area of its triangles and the sum of their (doubled-area) normals.
+    let mut sums = vec![(0.0f64, DVec3::ZERO); nodes.len()];
+    for (n, nd) in nodes.iter().enumerate().rev() {
+        sums[n] = if nd.count > 0 {
+            let slots = nd.first as usize..(nd.first + nd.count) as usize;
+            corners[slots]
+                .iter()
+                .fold((0.0, DVec3::ZERO), |(a, s), &[p, q, r]| {
+                    let m = (q - p).cross(r - p);
+                    (a + m.length(), s + m)
+                })
+        } else {
+            let (l, r) = (sums[n + 1], sums[nd.first as usize]);
+            (l.0 + r.0, l.1 + r.1)
+        };
+    }
+    let thin: Vec<usize> = (0..nodes.len())
+        .filter(|&n| {
+            let (area2, normal) = sums[n];
+            let e = nodes[n].max - nodes[n].min;
+            let face = (e.x * e.y).max(e.y * e.z).max(e.x * e.z);
+            area2 > 0.0
+                && face > THIN_RATIO * 0.5 * area2
+                && normal.length() >= THIN_FLATNESS * area2
+        })
+        .collect();
+    let boxes: Vec<(usize, OrientedBox)> = thin
+        .par_iter()
+        .filter_map(|&n| {
+            let [a, b] = span[n];
+            let nd = &nodes[n];
+            OrientedBox::of(&corners[a as usize..b as usize], sums[n].1, nd.min, nd.max)
+                .map(|o| (n, o))
+        })
+        .collect();
+    if boxes.is_empty() {
+        return (Vec::new(), Vec::new());
+    }
+    let mut of = vec![u32::MAX; nodes.len()];
+    for (k, &(n, _)) in boxes.iter().enumerate() {
+        of[n] = k as u32;
+    }
+    (of, boxes.into_iter().map(|(_, o)| o).collect())
 }
 
 /// Where the last query of a stream ended, for [`SurfaceDistance::distance_with_hint`].
@@ -637,4 +814,67 @@ fn build(
         count: 0,
     };
     (lo, hi)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::cell::Cell;
+
+    thread_local! {
+        /// Closest-point tests run by this thread's queries.
+        pub(super) static TESTED: Cell<u64> = const { Cell::new(0) };
+    }
+
+    /// The mean number of triangles tested per query, fresh and climbing from the last
+    /// answer (a stream of nearby points).
+    fn mean_tests(s: &SurfaceDistance, points: &[DVec3]) -> (f64, f64) {
+        let per_query = |f: &mut dyn FnMut(DVec3)| {
+            TESTED.with(|t| t.set(0));
+            points.iter().for_each(|&p| f(p));
+            TESTED.with(|t| t.get()) as f64 / points.len() as f64
+        };
+        let fresh = per_query(&mut |p| drop(s.closest_point(p)));
+        let mut hint = QueryHint::default();
+        let hinted = per_query(&mut |p| drop(s.distance_with_hint(p, &mut hint)));
+        (fresh, hinted)
+    }
+
+    #[test]
+    fn a_query_over_a_cad_fan_tests_few_triangles() {
+        // Every cap of the cylinder is one fan of 3998 slivers from a rim vertex; the boxes of
+        // a diagonal spoke's nodes cover most of the cap. Points 1e-3 above the caps, at the
+        // centroids of every fifth cap triangle.
+        let m = crate::generate::cad_cylinder(4000, 1);
+        let s = SurfaceDistance::new(&m);
+        let points: Vec<DVec3> = m
+            .triangles
+            .iter()
+            .skip(8000)
+            .step_by(5)
+            .map(|t| {
+                let [a, b, c] = t.map(|i| v3(m.positions[i as usize]));
+                let mid = (a + b + c) / 3.0;
+                mid + DVec3::Z * 1e-3 * mid.z.signum()
+            })
+            .collect();
+        let (with, with_hint) = mean_tests(&s, &points);
+        let mut plain = s.clone();
+        plain.oriented_of.clear();
+        let (without, _) = mean_tests(&plain, &points);
+        // Most points test a few leaves; those near the fan's apex, where every spoke's box
+        // passes, test hundreds (about 100 per query on average; 920 without).
+        assert!(
+            with < 150.0 && with_hint < 150.0,
+            "{with} / {with_hint} tests per query ({without} without oriented boxes)"
+        );
+        assert!(
+            without > 6.0 * with,
+            "without oriented boxes: {without}, with: {with}"
+        );
+        // The answers are the same with and without.
+        for &p in &points {
+            assert_eq!(s.closest_point(p), plain.closest_point(p));
+        }
+    }
 }

@@ -52,11 +52,11 @@
 //!
 //! # Performance
 //! A measurement builds a [`SurfaceDistance`] of the output (`O(m log m)`) and runs one exact
-//! closest-point query per input vertex and seven per output face, in parallel, capped at
-//! about [`MEASURE_CAP`] each way by a stride; a face's samples after the first climb from the
-//! triangle the one before found ([`SurfaceDistance::closest_point_near`], the fresh answer,
-//! ties included); the step builds one over the input, and clones
-//! the mesh once per round (the snapshot). Each exchange is a bounded number of flips
+//! closest-point query per input vertex, four per output face and one per output vertex (the
+//! faces' corners), in parallel, capped at about [`MEASURE_CAP`] each way by a stride; a
+//! face's samples after the first climb from the triangle the one before found
+//! ([`SurfaceDistance::closest_point_near`], the fresh answer, ties included); the step builds
+//! one over the input, and clones the mesh once per round (the snapshot). Each exchange is a bounded number of flips
 //! ([`MAX_FLIPS`]) and queue pops ([`MAX_POPS`]). Measured in docs/simplification.md.
 
 use super::bound::point_triangle_distance;
@@ -186,6 +186,21 @@ fn measure(mesh: &Mesh, input: &IndexedMesh, input_dist: &SurfaceDistance) -> Me
                 .map(|(_, d, t)| (d, i, t))
         })
         .collect();
+    // The corners' answers, once per output vertex of the measured faces: a corner is shared
+    // by all its faces, a CAD fan's apex by thousands, and a query there tests thousands of
+    // slivers.
+    let mut measured = vec![false; out.positions.len()];
+    for t in (0..out.triangles.len()).step_by(out_stride) {
+        for &i in &out.triangles[t] {
+            measured[i as usize] = true;
+        }
+    }
+    let corner_answers: Vec<Option<(DVec3, f64, u32)>> = out
+        .positions
+        .par_iter()
+        .zip(measured.par_iter())
+        .map(|(&x, &m)| m.then(|| input_dist.closest_point(v3(x))).flatten())
+        .collect();
     let to_in: Vec<(f64, DVec3, usize, usize)> = (0..out.triangles.len())
         .into_par_iter()
         .step_by(out_stride)
@@ -207,10 +222,15 @@ fn measure(mesh: &Mesh, input: &IndexedMesh, input_dist: &SurfaceDistance) -> Me
             // sample after the first climbs from the triangle the one before found (the fresh
             // answer, ties included); the faces are strided at 1M faces, so the first sample
             // of a face starts fresh (a climb from a far start costs more than a fresh query).
+            // The corners' answers are the fresh ones too, computed once above.
             let mut far: Option<(f64, DVec3, usize, usize)> = None;
             let mut prev = u32::MAX;
             for (k, &x) in samples.iter().enumerate() {
-                let Some((q, d, it)) = input_dist.closest_point_near(x, prev) else {
+                let answer = match k {
+                    4..=6 => corner_answers[out.triangles[t][k - 4] as usize],
+                    _ => input_dist.closest_point_near(x, prev),
+                };
+                let Some((q, d, it)) = answer else {
                     continue;
                 };
                 prev = it;
