@@ -15,13 +15,14 @@
 //! results, and a sliver-robust triangle test that our own tests pin down.
 //!
 //! The hierarchy: a median split on the longest axis of the centroids (balanced, so the node
-//! layout is known in advance and both halves build in parallel, in place), leaves of at most
-//! [`LEAF_SIZE`] triangles, and a pruned depth-first nearest query that visits the nearer child
-//! first. The per-triangle test is [`geom::closest_point_on_triangle`] (Ericson's region
+//! layout is known in advance and both halves build in parallel, in place; a large node made
+//! mostly of slivers is split along their principal direction, see [`build`]), leaves of at
+//! most [`LEAF_SIZE`] triangles, and a pruned depth-first nearest query that visits the nearer
+//! child first. The per-triangle test is [`geom::closest_point_on_triangle`] (Ericson's region
 //! method; slivers and degenerate triangles go through the plane projection or their edges),
-//! skipped for a well-shaped triangle whose own box is beyond the best distance by more than
-//! the rounding of that test could make up ([`LEAF_SIZE`] triangles share a leaf box, and near
-//! the surface most of them are farther than the nearest one).
+//! skipped for a triangle whose own box is beyond the best distance by more than the rounding
+//! of that test could make up ([`cull_margin`]; [`LEAF_SIZE`] triangles share a leaf box, and
+//! near the surface most of them are farther than the nearest one).
 //!
 //! Thin nodes also carry an oriented box (its axes: the triangles' normal and their principal
 //! direction in that plane), and a node's distance is the larger of its two boxes'. A CAD
@@ -167,7 +168,13 @@ impl SurfaceDistance {
         let centroids: Vec<DVec3> = corners.iter().map(|c| (c[0] + c[1] + c[2]) / 3.0).collect();
         let mut order: Vec<u32> = (0..corners.len() as u32).collect();
         let mut nodes = vec![Node::EMPTY; node_count(order.len())];
-        build(&mut nodes, 0, &mut order, 0, &centroids, &corners);
+        let sliver: Vec<bool> = corners.iter().map(|&c| is_sliver(c)).collect();
+        let input = BuildInput {
+            centroids: &centroids,
+            corners: &corners,
+            sliver: &sliver,
+        };
+        build(&mut nodes, 0, &mut order, 0, &input);
         let corners: Vec<[DVec3; 3]> = order.iter().map(|&i| corners[i as usize]).collect();
         let ids: Vec<u32> = order.iter().map(|&i| ids[i as usize]).collect();
         let margin = corners.iter().map(|&c| cull_margin(c)).collect();
@@ -557,31 +564,43 @@ struct Best {
 }
 
 /// The relative rounding allowance of the box cull, far above the error of
-/// [`closest_point_on_triangle`] on a triangle that [`cull_margin`] lets be culled.
+/// [`closest_point_on_triangle`] on a well-shaped triangle ([`cull_margin`]).
 const CULL_REL: f64 = 1e-9;
+/// The same for slivers, relative to their extent and to the best distance: the region
+/// method's barycentrics lose about `eps / sin^2` of the smallest corner angle's sine, the
+/// plane projection `eps / sin`, which stays below 1e-7 for `sin^2 > 1e-18`.
+const SLIVER_REL: f64 = 1e-6;
 /// The allowance for the rounding of coordinates, relative to their magnitude.
 const CULL_ABS: f64 = 1e-12;
 
 /// The distance that a triangle's box must exceed, beyond the best squared distance `d2`,
-/// before the triangle is culled: `sqrt(d2)` raised by [`CULL_REL`] and by `p_scale`
+/// before the triangle is culled: `sqrt(d2)` raised by [`SLIVER_REL`] and by `p_scale`
 /// ([`CULL_ABS`] times the query point's largest coordinate); infinite for an infinite `d2`.
+/// (A well-shaped triangle would need only [`CULL_REL`]; the looser one costs a test of a
+/// triangle whose box is less than a millionth beyond the best, which never matters.)
 #[inline]
 fn root_margin(d2: f64, p_scale: f64) -> f64 {
-    d2.sqrt() * (1.0 + CULL_REL) + p_scale
+    d2.sqrt() * (1.0 + SLIVER_REL) + p_scale
 }
 
-/// The per-triangle part of the cull's allowance: [`CULL_REL`] times its box's largest extent
-/// plus [`CULL_ABS`] times its largest coordinate, for a triangle whose smallest angle's sine
-/// is above 1e-2 (`|ab x ac|^2 > 1e-4 |ab|^2 |ac|^2`, so the region method's barycentrics are
-/// well conditioned and its closest point is within about 1e-11 of the extent of the exact
-/// one, which lies in the box); infinite (never culled) for slivers and degenerate triangles,
-/// whose closest point comes from a projection that may be far off.
+/// The per-triangle part of the cull's allowance, for a computed closest point that may lie
+/// outside the triangle's box by rounding: [`CULL_REL`] times its box's largest extent plus
+/// [`CULL_ABS`] times its largest coordinate, for a triangle whose corner at `a` (the basis of
+/// the region method) has a sine above 1e-2 (`|ab x ac|^2 > 1e-4 |ab|^2 |ac|^2`); for slivers
+/// down to `sin^2 = 1e-18`, [`SLIVER_REL`] of the extent instead. Infinite (never culled) for
+/// degenerate triangles, whose computed normal, and so their projected point, may be far off.
+/// A CAD mesh is mostly slivers (its fans' spokes, its walls' strips): without their cull
+/// every leaf a query entered cost a closest-point test per triangle.
 fn cull_margin([a, b, c]: [DVec3; 3]) -> f64 {
     let (ab, ac) = (b - a, c - a);
     let n2 = ab.cross(ac).length_squared();
-    if n2 > 1e-4 * ab.length_squared() * ac.length_squared() {
-        let (lo, hi) = (a.min(b).min(c), a.max(b).max(c));
-        CULL_REL * (hi - lo).max_element() + CULL_ABS * lo.abs().max(hi.abs()).max_element()
+    let scale = ab.length_squared() * ac.length_squared();
+    let (lo, hi) = (a.min(b).min(c), a.max(b).max(c));
+    let coords = CULL_ABS * lo.abs().max(hi.abs()).max_element();
+    if n2 > 1e-4 * scale {
+        CULL_REL * (hi - lo).max_element() + coords
+    } else if n2 > 1e-18 * scale {
+        SLIVER_REL * (hi - lo).max_element() + coords
     } else {
         f64::INFINITY
     }
@@ -729,17 +748,70 @@ fn thin_nodes(
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct QueryHint(Option<u32>);
 
+/// What [`build`] reads about the triangles, by their index before reordering.
+struct BuildInput<'a> {
+    centroids: &'a [DVec3],
+    corners: &'a [[DVec3; 3]],
+    /// Whether each triangle is a sliver ([`is_sliver`]).
+    sliver: &'a [bool],
+}
+
+/// Nodes with at least this many triangles, most of them slivers, are split along the
+/// principal direction of their centroids instead of the longest axis of their box.
+const SLIVER_SPLIT_MIN: usize = 32;
+
+/// A triangle at most a tenth as high as its longest edge (a CAD fan's spoke, a strip of a
+/// CAD cylinder's wall).
+fn is_sliver([a, b, c]: [DVec3; 3]) -> bool {
+    let longest = (b - a)
+        .length_squared()
+        .max((c - b).length_squared())
+        .max((a - c).length_squared());
+    // Twice the area over the longest edge squared: the height over that edge, relative.
+    (b - a).cross(c - a).length() < 0.1 * longest
+}
+
+/// The principal direction of the centroids of `order` (power iteration on their covariance,
+/// from `start`); `None` when they do not spread.
+fn principal_direction(order: &[u32], centroids: &[DVec3], start: DVec3) -> Option<DVec3> {
+    let n = order.len() as f64;
+    let mean = order
+        .iter()
+        .fold(DVec3::ZERO, |s, &t| s + centroids[t as usize])
+        / n;
+    let mut cov = [DVec3::ZERO; 3];
+    for &t in order {
+        let d = centroids[t as usize] - mean;
+        cov[0] += d * d.x;
+        cov[1] += d * d.y;
+        cov[2] += d * d.z;
+    }
+    let mut v = start;
+    for _ in 0..16 {
+        let w = cov[0] * v.x + cov[1] * v.y + cov[2] * v.z;
+        v = w.try_normalize()?;
+    }
+    Some(v)
+}
+
 /// Builds the subtree over `order` into `nodes` (exactly `node_count(order.len())` long, its
 /// root at `nodes[0]`, which has the global index `base`); `slot` is the global position of
 /// `order[0]` in leaf order. Returns the subtree's bounds.
+///
+/// The split is at the median of the centroids along the longest axis of their box; a large
+/// node of slivers is split along their principal direction instead. A CAD fan's centroids lie
+/// on a circle, and a coordinate split of an arc that turns past that axis' extreme puts both
+/// of its ends into one child, so leaves mixed spokes from the two ends, whose oriented box
+/// ([`thin_nodes`]) is as wide as the gap; the principal direction of an arc of up to a half
+/// circle runs along its chord, and splits it into two arcs.
 fn build(
     nodes: &mut [Node],
     base: usize,
     order: &mut [u32],
     slot: usize,
-    centroids: &[DVec3],
-    corners: &[[DVec3; 3]],
+    input: &BuildInput<'_>,
 ) -> (DVec3, DVec3) {
+    let (centroids, corners) = (input.centroids, input.corners);
     let n = order.len();
     if n <= LEAF_SIZE {
         let (mut lo, mut hi) = (DVec3::INFINITY, DVec3::NEG_INFINITY);
@@ -772,38 +844,34 @@ fn build(
         2
     };
     let mid = n / 2;
-    order.select_nth_unstable_by(mid, |&a, &b| {
-        centroids[a as usize][axis].total_cmp(&centroids[b as usize][axis])
-    });
+    let slivers = n >= SLIVER_SPLIT_MIN
+        && 2 * order.iter().filter(|&&t| input.sliver[t as usize]).count() > n;
+    let direction = slivers
+        .then(|| principal_direction(order, centroids, DVec3::AXES[axis]))
+        .flatten();
+    match direction {
+        Some(d) => order.select_nth_unstable_by(mid, |&a, &b| {
+            centroids[a as usize]
+                .dot(d)
+                .total_cmp(&centroids[b as usize].dot(d))
+        }),
+        None => order.select_nth_unstable_by(mid, |&a, &b| {
+            centroids[a as usize][axis].total_cmp(&centroids[b as usize][axis])
+        }),
+    };
     let (left_order, right_order) = order.split_at_mut(mid);
     let (root, rest) = nodes.split_at_mut(1);
     let (left_nodes, right_nodes) = rest.split_at_mut(node_count(mid));
     let right_base = base + 1 + left_nodes.len();
     let (l, r) = if n >= PARALLEL_CUTOFF {
         rayon::join(
-            || build(left_nodes, base + 1, left_order, slot, centroids, corners),
-            || {
-                build(
-                    right_nodes,
-                    right_base,
-                    right_order,
-                    slot + mid,
-                    centroids,
-                    corners,
-                )
-            },
+            || build(left_nodes, base + 1, left_order, slot, input),
+            || build(right_nodes, right_base, right_order, slot + mid, input),
         )
     } else {
         (
-            build(left_nodes, base + 1, left_order, slot, centroids, corners),
-            build(
-                right_nodes,
-                right_base,
-                right_order,
-                slot + mid,
-                centroids,
-                corners,
-            ),
+            build(left_nodes, base + 1, left_order, slot, input),
+            build(right_nodes, right_base, right_order, slot + mid, input),
         )
     };
     let (lo, hi) = (l.0.min(r.0), l.1.max(r.1));
