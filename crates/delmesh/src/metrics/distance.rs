@@ -216,8 +216,9 @@ impl SurfaceDistance {
         }
     }
 
-    /// How many nodes carry an oriented box besides their axis-aligned one (see
-    /// [`thin_nodes`]): none on a mesh of well-spread triangles, many on a CAD fan.
+    /// How many nodes carry an oriented box besides their axis-aligned one (nodes much larger
+    /// than their nearly coplanar triangles): none on a mesh of well-spread triangles, many on
+    /// a CAD fan.
     pub fn oriented_boxes(&self) -> usize {
         self.oriented.len()
     }
