@@ -114,7 +114,7 @@ const ANGLE_GUARD: f64 = 1e-9;
 /// mostly without `atan2`.
 ///
 /// A corner's angle is `atan2(|u x w|, u . w)`; for `u . w > 0` it is below `floor` exactly when
-/// `|u x w| < (u . w) tan(floor)`, which decides outside a relative band of [`ANGLE_GUARD`]
+/// `|u x w| < (u . w) tan(floor)`, which decides outside a relative band of `ANGLE_GUARD` (1e-9)
 /// (far wider than the rounding of `atan2` and of `tan`); a corner with `u . w <= 0` and a
 /// nonzero cross product is at least `pi / 2`. Inside the band, and for degenerate corners,
 /// the `atan2` of [`crate::geom::angle_between`] decides. Three trig calls per triangle were a
