@@ -56,8 +56,9 @@
 //! faces' corners), in parallel, capped at about [`MEASURE_CAP`] each way by a stride; a
 //! face's samples after the first climb from the triangle the one before found
 //! ([`SurfaceDistance::closest_point_near`], the fresh answer, ties included); the step builds
-//! one over the input, and clones the mesh once per round (the snapshot). Each exchange is a bounded number of flips
-//! ([`MAX_FLIPS`]) and queue pops ([`MAX_POPS`]). Measured in docs/simplification.md.
+//! one over the input, and clones the mesh once per round (the snapshot). Each exchange is a
+//! bounded number of flips ([`MAX_FLIPS`]) and queue pops ([`MAX_POPS`]). Measured in
+//! docs/simplification.md.
 
 use super::bound::point_triangle_distance;
 use super::worker::{edge_is_nld, pair, Worker};
