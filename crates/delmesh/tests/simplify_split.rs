@@ -91,6 +91,29 @@ fn split_keeps_boundaries_genus_and_features() {
 }
 
 #[test]
+fn split_uneven_detail_is_valid_and_near_serial() {
+    // Flat on three eighths, bumpy beyond: the pieces' removal shares follow the detail
+    // (split.rs, "Removal shares"), so the split output stays near the serial one.
+    let m = uneven_grid(80, 40);
+    let (split, _) = run("uneven split", &m, &opts(0.2));
+    assert!(split.pieces >= 4, "{} pieces", split.pieces);
+    let serial_opts = SimplifyOptions {
+        split_piece_vertices: 0,
+        ..opts(0.2)
+    };
+    let (serial, _) = run("uneven serial", &m, &serial_opts);
+    eprintln!(
+        "uneven: Hausdorff split {:.4}% serial {:.4}%, min angle {:.2} / {:.2}",
+        100.0 * split.hausdorff_rel,
+        100.0 * serial.hausdorff_rel,
+        split.min_angle_after_deg,
+        serial.min_angle_after_deg
+    );
+    assert!(split.hausdorff_rel <= 1.25 * serial.hausdorff_rel);
+    assert!(split.min_angle_after_deg >= 0.8 * serial.min_angle_after_deg);
+}
+
+#[test]
 fn split_output_is_the_same_with_one_or_two_threads() {
     let m = generated(Kind::PerturbedIcosphere, 8000);
     let o = SimplifyOptions {
@@ -156,4 +179,95 @@ fn below_the_piece_size_the_run_is_the_serial_one() {
         ..o(0)
     };
     assert_eq!(simplify(&mut c, &bounded).expect("simplify").pieces, 0);
+}
+
+/// A height field on `[0, 2] x [0, 1]` of `nx x ny` jittered quads (one boundary loop): flat
+/// for `x < 0.75` and bumpy beyond (`z = 0.03 sin(6 pi (x - 0.75)) sin(4 pi y)`), so that the
+/// detail is uneven across the pieces (the "statue on a flat base" case of split.rs).
+fn uneven_grid(nx: u32, ny: u32) -> delmesh::IndexedMesh {
+    let mut positions = Vec::new();
+    let mut s = 0x2545_f491_4f6c_dd1du64;
+    let mut next = || {
+        s ^= s << 13;
+        s ^= s >> 7;
+        s ^= s << 17;
+        (s >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+    };
+    let (hx, hy) = (2.0 / nx as f64, 1.0 / ny as f64);
+    for j in 0..=ny {
+        for i in 0..=nx {
+            let (mut x, mut y) = (i as f64 * hx, j as f64 * hy);
+            // Interior vertices jittered in the plane by up to 0.3 of the spacing.
+            if i > 0 && i < nx && j > 0 && j < ny {
+                x += 0.6 * hx * next();
+                y += 0.6 * hy * next();
+            }
+            let z = if x < 0.75 {
+                0.0
+            } else {
+                let pi = std::f64::consts::PI;
+                0.03 * (6.0 * pi * (x - 0.75)).sin() * (4.0 * pi * y).sin()
+            };
+            positions.push([x, y, z]);
+        }
+    }
+    let at = |i: u32, j: u32| j * (nx + 1) + i;
+    let mut triangles = Vec::new();
+    for j in 0..ny {
+        for i in 0..nx {
+            triangles.push([at(i, j), at(i + 1, j), at(i + 1, j + 1)]);
+            triangles.push([at(i, j), at(i + 1, j + 1), at(i, j + 1)]);
+        }
+    }
+    delmesh::IndexedMesh {
+        positions,
+        triangles,
+    }
+}
+
+/// Not a test: the pieces' shape and time on a large mesh, for docs/simplification.md
+/// ("pieces' shares"). `DELMESH_SPLIT_MESH` is `sphere` (the generated 1M-face perturbed
+/// icosphere), `uneven` (a 1M-face [`uneven_grid`]) or a mesh file; `DELMESH_SPLIT_MODES` a
+/// comma list of `pieces` and `serial` (default both); ratio 0.1 or `DELMESH_SPLIT_RATIO`.
+/// `cargo test --release -p delmesh --test simplify_split bench_pieces -- --ignored --nocapture`
+#[test]
+#[ignore = "benchmark driver"]
+fn bench_pieces() {
+    let which = std::env::var("DELMESH_SPLIT_MESH").unwrap_or_else(|_| "uneven".into());
+    let input = match which.as_str() {
+        "sphere" => generated(Kind::PerturbedIcosphere, 1_000_000),
+        "uneven" => uneven_grid(1000, 500),
+        path => read_shared(std::path::Path::new(path)),
+    };
+    let ratio: f64 = std::env::var("DELMESH_SPLIT_RATIO")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(0.1);
+    let modes = std::env::var("DELMESH_SPLIT_MODES").unwrap_or_else(|_| "pieces,serial".into());
+    for mode in modes.split(',') {
+        let o = SimplifyOptions {
+            target: Target::Ratio(ratio),
+            trace_every: 0,
+            split_piece_vertices: if mode == "serial" {
+                0
+            } else {
+                SimplifyOptions::default().split_piece_vertices
+            },
+            ..Default::default()
+        };
+        let mut mesh = build(&input);
+        let r = simplify(&mut mesh, &o).expect("simplify runs");
+        println!(
+            "PIECES {which} {mode}: faces {} pieces {} reached {} hausdorff {:.5e} min_angle {:.3} \
+             time_ms {:.0} loop_ms {:.0} pieces_ms {:.0}",
+            input.triangles.len(),
+            r.pieces,
+            r.reached,
+            r.hausdorff_rel,
+            r.min_angle_after_deg,
+            r.time_ms,
+            r.loop_ms,
+            r.pieces_ms
+        );
+    }
 }

@@ -183,6 +183,15 @@ impl VertexQueue {
         Some((v, self.priority[v as usize]))
     }
 
+    /// The priority `v` is queued with, `None` when it is not queued.
+    pub fn priority_of(&self, v: u32) -> Option<Priority> {
+        if self.contains(v) {
+            self.priority.get(v as usize).copied()
+        } else {
+            None
+        }
+    }
+
     /// Whether `v` is queued.
     pub fn contains(&self, v: u32) -> bool {
         self.pos.get(v as usize).is_some_and(|&i| i != ABSENT)

@@ -40,11 +40,14 @@
 //! stitching needs the halfedge mesh's fans, which no partitioning crate knows.
 
 use super::worker::{nld_pairs, pair, removal_loop, Counters, LoopLimits, Scales, Worker};
-use super::{SimplifyError, SimplifyOptions};
+use super::{Progress, SimplifyError, SimplifyOptions};
 use crate::mesh::{FaceId, Mesh, VertexId};
 use crate::IndexedMesh;
 use rayon::prelude::*;
 use rustc_hash::{FxHashMap as HashMap, FxHashSet as HashSet};
+use std::sync::atomic::{AtomicI64, AtomicUsize, Ordering};
+use std::sync::mpsc;
+use std::time::Duration;
 
 /// Default most vertices of a piece (`SimplifyOptions::split_piece_vertices`): a mesh with
 /// more vertices is split. About 250k faces per piece; a 1M-face mesh gives 4 pieces, so two
@@ -60,6 +63,20 @@ pub const SPLIT_PIECE_VERTICES: usize = 150_000;
 /// of serial loop; 0.1 matched the serial loop on the 1M sphere but cost 1 s more
 /// (docs/simplification.md, speed round 7).
 const PIECE_SLACK: f64 = 0.05;
+
+/// The power of a vertex's initial key in its piece's removal weight ([`shares`]). The key is
+/// `volume * move^3`; on a smooth surface of curvature `k` and edge length `e` the move is
+/// about `k e^2` and the volume `e^2` times the move, so the key is about `k^4 e^10`, i.e.
+/// `k^4 / d^5` for the vertex density `d`. The greedy loop stops where every region's next key
+/// is the same threshold `T`, at a density `(k^4 / T)^(1/5)` of its input density's key: a
+/// region keeps vertices in proportion to its initial keys to the 1/5, whatever `T` is.
+const SHARE_EXPONENT: f64 = 0.2;
+
+/// Queue pops of a piece between two publications of its progress.
+const PROGRESS_EVERY: usize = 4096;
+
+/// Milliseconds between two progress reports of the pieces' phase.
+const PROGRESS_MS: u64 = 200;
 
 const NONE: u32 = u32::MAX;
 
@@ -98,11 +115,12 @@ pub(super) fn remove_in_pieces(
     scales: Scales,
     target: usize,
     features: Option<&HashSet<(u32, u32)>>,
+    nld_before: usize,
+    progress: &mut dyn FnMut(Progress),
 ) -> Result<Option<PiecesDone>, SimplifyError> {
     if !splits(mesh, opts, target) {
         return Ok(None);
     }
-    let ratio = target as f64 / mesh.n_vertices() as f64;
     let Some(plan) = plan(mesh, opts.split_piece_vertices) else {
         return Ok(None);
     };
@@ -110,8 +128,8 @@ pub(super) fn remove_in_pieces(
         lock_boundary: true,
         ..opts.clone()
     };
-    let ctx = plan.ctx(mesh, features, &piece_opts, scales, ratio);
-    let Some(pieces) = run_pieces(&ctx, &plan.owned)? else {
+    let ctx = plan.ctx(mesh, features, &piece_opts, scales, target, nld_before);
+    let Some(pieces) = run_pieces(&ctx, &plan.owned, progress)? else {
         return Ok(None);
     };
     Ok(stitch(&ctx, &plan.owned, pieces))
@@ -136,7 +154,8 @@ impl Plan {
         features: Option<&'a HashSet<(u32, u32)>>,
         opts: &'a SimplifyOptions,
         scales: Scales,
-        ratio: f64,
+        target: usize,
+        nld_before: usize,
     ) -> PieceCtx<'a> {
         PieceCtx {
             mesh,
@@ -146,7 +165,9 @@ impl Plan {
             features,
             opts,
             scales,
-            ratio,
+            ratio: target as f64 / mesh.n_vertices().max(1) as f64,
+            target,
+            nld_before,
         }
     }
 }
@@ -188,24 +209,215 @@ fn plan(mesh: &Mesh, max_piece: usize) -> Option<Plan> {
     })
 }
 
-/// Every piece's loop, in parallel; `None` if a piece did not build.
+/// Every piece's loop, in parallel; `None` if a piece did not build. Three phases: the pieces
+/// are built and evaluated in parallel, their removal shares computed from the evaluation
+/// ([`shares`]), then their loops run in parallel while the calling thread reports progress.
 fn run_pieces(
     ctx: &PieceCtx<'_>,
     owned: &[Vec<u32>],
+    progress: &mut dyn FnMut(Progress),
 ) -> Result<Option<Vec<PieceOut>>, SimplifyError> {
-    let outs: Vec<Result<Option<PieceOut>, SimplifyError>> = owned
+    let built: Vec<Option<(Mesh, Built)>> = owned
         .par_iter()
         .enumerate()
-        .map(|(p, o)| run_piece(ctx, p as u32, o))
+        .map(|(p, o)| build_piece(ctx, p as u32, o))
         .collect();
-    let mut pieces = Vec::with_capacity(outs.len());
-    for out in outs {
-        match out? {
-            Some(piece) => pieces.push(piece),
-            None => return Ok(None),
-        }
+    let Some(built) = built.into_iter().collect::<Option<Vec<(Mesh, Built)>>>() else {
+        return Ok(None);
+    };
+    let (mut meshes, mut built): (Vec<Mesh>, Vec<Built>) = built.into_iter().unzip();
+    let mut workers: Vec<(Worker<'_>, f64)> = meshes
+        .par_iter_mut()
+        .zip(built.par_iter_mut())
+        .map(|(mesh, b)| {
+            let nld = nld_pairs(mesh);
+            b.n_nld = nld.len();
+            let pinned = std::mem::take(&mut b.pinned);
+            let features = b.features.take();
+            let mut w = Worker::new(mesh, ctx.opts, ctx.scales, features, nld, pinned);
+            w.evaluate_all();
+            let weight = share_weight(&w, b.n_initial);
+            (w, weight)
+        })
+        .collect();
+    let keep = ctx.ratio + PIECE_SLACK * (1.0 - ctx.ratio);
+    let unpinned: Vec<usize> = built.iter().map(|b| b.n_unpinned).collect();
+    let total: usize = unpinned
+        .iter()
+        .map(|&n| (keep * n as f64).round() as usize)
+        .sum();
+    let weights: Vec<f64> = workers.iter().map(|(_, wt)| *wt).collect();
+    let kept = shares(&weights, &unpinned, total);
+    let limits: Vec<LoopLimits> = built
+        .iter()
+        .zip(&kept)
+        .map(|(b, &k)| {
+            let target = b.n_initial - b.n_unpinned + k;
+            LoopLimits::new(target, b.n_initial, b.n_nld, true)
+        })
+        .collect();
+    let loops = run_loops(
+        ctx,
+        workers.drain(..).map(|(w, _)| w).collect(),
+        &limits,
+        progress,
+    );
+    let mut pieces = Vec::with_capacity(built.len());
+    for ((mesh, b), out) in meshes.into_iter().zip(built).zip(loops) {
+        let Some(out) = out else {
+            return Ok(None);
+        };
+        let (steps, counters, features) = out?;
+        pieces.push(PieceOut {
+            mesh,
+            n_owned: b.n_owned,
+            n_initial: b.n_initial,
+            copy_of: b.copy_of,
+            features,
+            steps,
+            counters,
+        });
     }
     Ok(Some(pieces))
+}
+
+/// What a piece's loop returns: its queue pops, counters and feature edges.
+type LoopOut = Result<(usize, Counters, Option<HashSet<(u32, u32)>>), SimplifyError>;
+
+/// Runs every piece's loop (`workers[p]` to `limits[p]`) as a rayon task, and, when the
+/// calling thread is not one of the pool's (the CLI's main thread), reports the pieces'
+/// summed removals to `progress` every [`PROGRESS_MS`] while they run. A piece publishes its
+/// pops and vertex count into two atomics every [`PROGRESS_EVERY`] pops, through the loop's
+/// own trace hook (no lock per removal). On a pool thread (a caller inside
+/// `ThreadPool::install`) the calling thread helps run the pieces instead and reports nothing
+/// until they are done. `None` for a result that did not come back (a panicked piece).
+fn run_loops(
+    ctx: &PieceCtx<'_>,
+    workers: Vec<Worker<'_>>,
+    limits: &[LoopLimits],
+    progress: &mut dyn FnMut(Progress),
+) -> Vec<Option<LoopOut>> {
+    let n = workers.len();
+    let removed = AtomicI64::new(0);
+    let popped = AtomicUsize::new(0);
+    let (tx, rx) = mpsc::channel::<(usize, LoopOut)>();
+    let mut outs: Vec<Option<LoopOut>> = (0..n).map(|_| None).collect();
+    let report = |progress: &mut dyn FnMut(Progress)| {
+        let gone = removed.load(Ordering::Relaxed).max(0) as usize;
+        progress(Progress {
+            step: popped.load(Ordering::Relaxed),
+            vertices: ctx.mesh.n_vertices().saturating_sub(gone),
+            target: ctx.target,
+            nld_edges: ctx.nld_before,
+        });
+    };
+    rayon::in_place_scope(|s| {
+        for (p, (mut w, lim)) in workers.into_iter().zip(limits).enumerate() {
+            let tx = tx.clone();
+            let (removed, popped) = (&removed, &popped);
+            s.spawn(move |_| {
+                let (mut steps, mut last) = (0usize, (0usize, w.mesh.n_vertices()));
+                let mut publish = |q: Progress| {
+                    removed.fetch_add(last.1 as i64 - q.vertices as i64, Ordering::Relaxed);
+                    popped.fetch_add(q.step - last.0, Ordering::Relaxed);
+                    last = (q.step, q.vertices);
+                };
+                let out = removal_loop(
+                    &mut w,
+                    lim,
+                    &mut steps,
+                    &mut Vec::new(),
+                    PROGRESS_EVERY,
+                    &mut publish,
+                )
+                .map(|_| {
+                    // The last pops since the last publication: the pieces' phase then ends
+                    // on the stitched mesh's count.
+                    publish(Progress {
+                        step: steps,
+                        vertices: w.mesh.n_vertices(),
+                        target: lim.target,
+                        nld_edges: 0,
+                    });
+                    let counters = w.counts;
+                    (steps, counters, w.take_features())
+                });
+                if tx.send((p, out)).is_err() {
+                    // Not reached: the receiver outlives the scope. A lost result leaves the
+                    // piece `None`, and the run falls back to the serial loop.
+                }
+            });
+        }
+        if rayon::current_thread_index().is_none() {
+            let mut got = 0;
+            while got < n {
+                match rx.recv_timeout(Duration::from_millis(PROGRESS_MS)) {
+                    Ok((p, out)) => {
+                        outs[p] = Some(out);
+                        got += 1;
+                        report(progress);
+                    }
+                    Err(mpsc::RecvTimeoutError::Timeout) => report(progress),
+                    Err(mpsc::RecvTimeoutError::Disconnected) => break,
+                }
+            }
+        }
+    });
+    drop(tx);
+    for (p, out) in rx.try_iter() {
+        outs[p] = Some(out);
+    }
+    outs
+}
+
+/// A piece's removal weight ([`shares`]): the sum over its queued vertices of their initial
+/// key to the power [`SHARE_EXPONENT`] (vertices below `n_initial`, i.e. the piece's own;
+/// pinned, locked and refused ones are not queued and count 0).
+fn share_weight(w: &Worker<'_>, n_initial: usize) -> f64 {
+    (0..n_initial as u32)
+        .filter_map(|v| w.queue.priority_of(v))
+        .map(|p| p.key())
+        .filter(|k| k.is_finite() && *k > 0.0)
+        .map(|k| k.powf(SHARE_EXPONENT))
+        .sum()
+}
+
+/// The unpinned vertices each piece keeps: `total` split in proportion to `weights`, each
+/// at most its piece's `unpinned` (the excess goes to the others, in proportion again). All
+/// weights 0: in proportion to `unpinned` (the equal ratio). Deterministic (pieces in order).
+fn shares(weights: &[f64], unpinned: &[usize], total: usize) -> Vec<usize> {
+    let n = weights.len();
+    let sum: f64 = weights.iter().sum();
+    let w: Vec<f64> = if sum > 0.0 && sum.is_finite() {
+        weights.to_vec()
+    } else {
+        unpinned.iter().map(|&u| u as f64).collect()
+    };
+    let mut capped = vec![false; n];
+    let mut kept = vec![0usize; n];
+    // Each round caps at least one more piece or ends: at most n rounds.
+    for _ in 0..=n {
+        let fixed: usize = (0..n).filter(|&p| capped[p]).map(|p| unpinned[p]).sum();
+        let left = total.saturating_sub(fixed) as f64;
+        let free: f64 = (0..n).filter(|&p| !capped[p]).map(|p| w[p]).sum();
+        let mut more = false;
+        for p in 0..n {
+            if capped[p] {
+                kept[p] = unpinned[p];
+                continue;
+            }
+            let k = if free > 0.0 { left * w[p] / free } else { 0.0 };
+            if k > unpinned[p] as f64 {
+                capped[p] = true;
+                more = true;
+            }
+            kept[p] = (k.round() as usize).min(unpinned[p]);
+        }
+        if !more {
+            break;
+        }
+    }
+    kept
 }
 
 /// Vertex owners (piece index per vertex id, `NONE` for dead ids), the pieces as ranges of
@@ -259,7 +471,25 @@ struct PieceCtx<'a> {
     features: Option<&'a HashSet<(u32, u32)>>,
     opts: &'a SimplifyOptions,
     scales: Scales,
+    /// The whole run's target over the input's vertex count.
     ratio: f64,
+    /// The whole run's target and the input's NLD edges (for the progress reports).
+    target: usize,
+    nld_before: usize,
+}
+
+/// A piece built, before its loop.
+struct Built {
+    n_owned: usize,
+    n_initial: usize,
+    /// Owned vertices without a neighbour in another piece.
+    n_unpinned: usize,
+    /// NLD edges of the piece's mesh (set when its worker is made).
+    n_nld: usize,
+    copy_of: Vec<u32>,
+    features: Option<HashSet<(u32, u32)>>,
+    /// Pinned local vertices (moved into the worker).
+    pinned: Vec<bool>,
 }
 
 /// A piece after its loop.
@@ -276,9 +506,8 @@ struct PieceOut {
     counters: Counters,
 }
 
-/// Builds piece `p` (owned vertices `owned`, ascending) and runs the loop on it; `None` when
-/// its mesh does not build.
-fn run_piece(ctx: &PieceCtx<'_>, p: u32, owned: &[u32]) -> Result<Option<PieceOut>, SimplifyError> {
+/// Builds piece `p` (owned vertices `owned`, ascending); `None` when its mesh does not build.
+fn build_piece(ctx: &PieceCtx<'_>, p: u32, owned: &[u32]) -> Option<(Mesh, Built)> {
     let mesh = ctx.mesh;
     let mut faces: Vec<FaceId> = Vec::new();
     for &v in owned {
@@ -343,17 +572,17 @@ fn run_piece(ctx: &PieceCtx<'_>, p: u32, owned: &[u32]) -> Result<Option<PieceOu
             }
             match copies.get(&(x.0, f.0)) {
                 Some(&l) => t[k] = l,
-                None => return Ok(None),
+                None => return None,
             }
         }
         triangles.push(t);
     }
     let n_initial = positions.len();
-    let Ok(mut pm) = Mesh::from_indexed(&IndexedMesh {
+    let Ok(pm) = Mesh::from_indexed(&IndexedMesh {
         positions,
         triangles,
     }) else {
-        return Ok(None);
+        return None;
     };
     let mut pinned: Vec<bool> = owned.iter().map(|&v| ctx.pinned[v as usize]).collect();
     pinned.resize(n_initial, true);
@@ -370,27 +599,18 @@ fn run_piece(ctx: &PieceCtx<'_>, p: u32, owned: &[u32]) -> Result<Option<PieceOu
         }
         local
     });
-    let nld = nld_pairs(&pm);
-    let n_nld = nld.len();
-    let keep = ctx.ratio + PIECE_SLACK * (1.0 - ctx.ratio);
-    let target = n_initial - n_unpinned + (keep * n_unpinned as f64).round() as usize;
-    let limits = LoopLimits::new(target, n_initial, n_nld, true);
-    let mut w = Worker::new(&mut pm, ctx.opts, ctx.scales, features, nld, pinned);
-    w.evaluate_all();
-    let mut steps = 0;
-    removal_loop(&mut w, &limits, &mut steps, &mut Vec::new(), 0, &mut |_| {})?;
-    let counters = w.counts;
-    let features = w.take_features();
-    drop(w);
-    Ok(Some(PieceOut {
-        mesh: pm,
-        n_owned,
-        n_initial,
-        copy_of,
-        features,
-        steps,
-        counters,
-    }))
+    Some((
+        pm,
+        Built {
+            n_owned,
+            n_initial,
+            n_unpinned,
+            n_nld: 0,
+            copy_of,
+            features,
+            pinned,
+        },
+    ))
 }
 
 /// Stitches the pieces' meshes and the band faces into one mesh; `None` if it does not build.
@@ -506,6 +726,117 @@ mod tests {
         Mesh::from_indexed(&m).expect("a generated sphere builds")
     }
 
+    /// A jittered height field on `[0, 2] x [0, 1]`, flat for `x < 0.75`, bumpy beyond.
+    fn uneven(nx: u32, ny: u32) -> Mesh {
+        let mut positions = Vec::new();
+        let mut s = 0x2545_f491_4f6c_dd1du64;
+        let mut next = || {
+            s ^= s << 13;
+            s ^= s >> 7;
+            s ^= s << 17;
+            (s >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+        };
+        let (hx, hy) = (2.0 / nx as f64, 1.0 / ny as f64);
+        let pi = std::f64::consts::PI;
+        for j in 0..=ny {
+            for i in 0..=nx {
+                let (mut x, mut y) = (i as f64 * hx, j as f64 * hy);
+                if i > 0 && i < nx && j > 0 && j < ny {
+                    x += 0.6 * hx * next();
+                    y += 0.6 * hy * next();
+                }
+                let z = if x < 0.75 {
+                    0.0
+                } else {
+                    0.03 * (6.0 * pi * (x - 0.75)).sin() * (4.0 * pi * y).sin()
+                };
+                positions.push([x, y, z]);
+            }
+        }
+        let at = |i: u32, j: u32| j * (nx + 1) + i;
+        let mut triangles = Vec::new();
+        for j in 0..ny {
+            for i in 0..nx {
+                triangles.push([at(i, j), at(i + 1, j), at(i + 1, j + 1)]);
+                triangles.push([at(i, j), at(i + 1, j + 1), at(i, j + 1)]);
+            }
+        }
+        Mesh::from_indexed(&IndexedMesh {
+            positions,
+            triangles,
+        })
+        .expect("the grid builds")
+    }
+
+    #[test]
+    fn shares_follow_the_weights_up_to_each_pieces_count() {
+        // 15 kept of 30: the heaviest piece would get 11.25 > 10, so it keeps all 10 and the
+        // other 5 go to the second; the weightless piece keeps none.
+        assert_eq!(shares(&[0.0, 1.0, 3.0], &[10, 10, 10], 15), vec![0, 5, 10]);
+        assert_eq!(shares(&[1.0, 1.0], &[10, 30], 20), vec![10, 10]);
+        // No weight at all: the equal ratio.
+        assert_eq!(shares(&[0.0, 0.0], &[10, 30], 20), vec![5, 15]);
+        // More to keep than there is: every piece keeps everything.
+        assert_eq!(shares(&[1.0, 2.0], &[10, 10], 50), vec![10, 10]);
+    }
+
+    #[test]
+    fn flat_pieces_remove_a_larger_share_than_bumpy_ones() {
+        let mesh = uneven(80, 40);
+        let plan = plan(&mesh, 400).expect("several pieces");
+        let opts = SimplifyOptions {
+            check_invariants: true,
+            ..Default::default()
+        };
+        let ctx = plan.ctx(
+            &mesh,
+            None,
+            &opts,
+            Scales::of(&mesh),
+            mesh.n_vertices() / 5,
+            0,
+        );
+        let mut reports = Vec::new();
+        let pieces = run_pieces(&ctx, &plan.owned, &mut |p| reports.push(p))
+            .expect("no invariant broken")
+            .expect("every piece builds");
+        // Removed share of the owned vertices, for the pieces wholly on either side.
+        let (mut flat, mut bumpy) = (Vec::new(), Vec::new());
+        for (piece, owned) in pieces.iter().zip(&plan.owned) {
+            let xs = owned.iter().map(|&v| mesh.position(VertexId(v)).x);
+            let (lo, hi) = xs.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), x| {
+                (a.min(x), b.max(x))
+            });
+            let live = (0..piece.n_owned as u32)
+                .filter(|&l| piece.mesh.is_live_vertex(VertexId(l)))
+                .count();
+            let removed = 1.0 - live as f64 / piece.n_owned as f64;
+            if hi < 0.75 {
+                flat.push(removed);
+            } else if lo > 0.75 {
+                bumpy.push(removed);
+            }
+        }
+        assert!(flat.len() >= 2 && bumpy.len() >= 2, "{flat:?} {bumpy:?}");
+        let most_bumpy = bumpy.iter().copied().fold(0.0, f64::max);
+        let least_flat = flat.iter().copied().fold(1.0, f64::min);
+        assert!(
+            least_flat > most_bumpy + 0.05,
+            "removed: flat {flat:?}, bumpy {bumpy:?}"
+        );
+        // The equal ratio would remove about 76% of each (0.2 + 0.05 * 0.8 kept).
+        assert!(most_bumpy < 0.7, "{bumpy:?}");
+        // The pieces' phase reported its progress on this (non-pool) thread, one report per
+        // finished piece at least, ending at the pieces' summed count.
+        assert!(reports.len() >= pieces.len(), "{} reports", reports.len());
+        assert!(reports.windows(2).all(|w| w[1].vertices <= w[0].vertices));
+        let done = stitch(&ctx, &plan.owned, pieces).expect("the pieces stitch");
+        done.mesh.validate().expect("the stitched mesh is valid");
+        let last = reports.last().expect("a report");
+        assert_eq!(last.vertices, done.mesh.n_vertices());
+        assert_eq!(last.step, done.steps);
+    }
+
     #[test]
     fn the_partition_covers_every_vertex_in_balanced_pieces() {
         let mesh = sphere(8000);
@@ -534,8 +865,8 @@ mod tests {
             check_invariants: true,
             ..Default::default()
         };
-        let ctx = plan.ctx(&mesh, None, &opts, sc, 0.2);
-        let pieces = run_pieces(&ctx, &plan.owned)
+        let ctx = plan.ctx(&mesh, None, &opts, sc, mesh.n_vertices() / 5, 0);
+        let pieces = run_pieces(&ctx, &plan.owned, &mut |_| {})
             .expect("no invariant broken")
             .expect("every piece builds");
         let done = stitch(&ctx, &plan.owned, pieces).expect("the pieces stitch");
@@ -544,7 +875,7 @@ mod tests {
         assert_eq!(done.mesh.euler_characteristic(), 2);
         // Two pieces' outputs exchanged: their faces no longer meet the band, and the stitch
         // must say so (the run then falls back to the serial loop) instead of panicking.
-        let mut pieces = run_pieces(&ctx, &plan.owned)
+        let mut pieces = run_pieces(&ctx, &plan.owned, &mut |_| {})
             .expect("no invariant broken")
             .expect("every piece builds");
         pieces.swap(0, 1);

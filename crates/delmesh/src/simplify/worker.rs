@@ -1689,8 +1689,8 @@ pub(super) struct LoopLimits {
     /// Insertions allowed (counted over the whole run).
     pub(super) max_insertions: usize,
     /// A piece of a split run: stop as soon as the count is at the target, Delaunay or not,
-    /// and stop when blocked instead of lowering the quality floor (the whole mesh's loop
-    /// afterwards does both).
+    /// and stop when blocked or when the next removal would break the soft quality floor,
+    /// instead of lowering or breaking the floor (the whole mesh's loop afterwards does all).
     pub(super) piece: bool,
 }
 
@@ -1917,6 +1917,12 @@ pub(super) fn removal_loop(
             w.requeue(v);
             continue;
         }
+        if limits.piece && w.floor_deferred.get(v.index()).copied().unwrap_or(false) {
+            // A removal below the soft quality floor is next: every other one left in the
+            // piece costs more than its penalty. The whole mesh's loop decides whether it is
+            // taken (elsewhere a plain removal may be cheaper).
+            break Some(format!("piece at the quality floor at {n} vertices"));
+        }
         *step += 1;
         // Removal first, while above the target: the 3D check makes it safe for type I too.
         // (A refused removal changes nothing, so the type is tested after it, only when needed.)
@@ -1980,9 +1986,15 @@ pub(super) fn run(
     let mut piece_counters = Counters::default();
     let (mut pieces, mut pieces_ms) = (0, 0.0);
     let t_pieces = Instant::now();
-    if let Some(done) =
-        super::split::remove_in_pieces(mesh, opts, scales, target, features.as_ref())?
-    {
+    if let Some(done) = super::split::remove_in_pieces(
+        mesh,
+        opts,
+        scales,
+        target,
+        features.as_ref(),
+        nld_before,
+        progress,
+    )? {
         *mesh = done.mesh;
         features = done.features;
         nld_init = nld_pairs(mesh);
