@@ -185,6 +185,19 @@ fn below_the_piece_size_the_run_is_the_serial_one() {
 /// for `x < 0.75` and bumpy beyond (`z = 0.03 sin(6 pi (x - 0.75)) sin(4 pi y)`), so that the
 /// detail is uneven across the pieces (the "statue on a flat base" case of split.rs).
 fn uneven_grid(nx: u32, ny: u32) -> delmesh::IndexedMesh {
+    let pi = std::f64::consts::PI;
+    height_field(nx, ny, |x, y| {
+        if x < 0.75 {
+            0.0
+        } else {
+            0.03 * (6.0 * pi * (x - 0.75)).sin() * (4.0 * pi * y).sin()
+        }
+    })
+}
+
+/// `z(x, y)` on `[0, 2] x [0, 1]`, `nx x ny` quads, interior vertices jittered in the plane by
+/// up to 0.3 of the spacing (deterministic).
+fn height_field(nx: u32, ny: u32, z: impl Fn(f64, f64) -> f64) -> delmesh::IndexedMesh {
     let mut positions = Vec::new();
     let mut s = 0x2545_f491_4f6c_dd1du64;
     let mut next = || {
@@ -202,13 +215,7 @@ fn uneven_grid(nx: u32, ny: u32) -> delmesh::IndexedMesh {
                 x += 0.6 * hx * next();
                 y += 0.6 * hy * next();
             }
-            let z = if x < 0.75 {
-                0.0
-            } else {
-                let pi = std::f64::consts::PI;
-                0.03 * (6.0 * pi * (x - 0.75)).sin() * (4.0 * pi * y).sin()
-            };
-            positions.push([x, y, z]);
+            positions.push([x, y, z(x, y)]);
         }
     }
     let at = |i: u32, j: u32| j * (nx + 1) + i;
@@ -227,7 +234,8 @@ fn uneven_grid(nx: u32, ny: u32) -> delmesh::IndexedMesh {
 
 /// Not a test: the pieces' shape and time on a large mesh, for docs/simplification.md
 /// ("pieces' shares"). `DELMESH_SPLIT_MESH` is `sphere` (the generated 1M-face perturbed
-/// icosphere), `uneven` (a 1M-face [`uneven_grid`]) or a mesh file; `DELMESH_SPLIT_MODES` a
+/// icosphere), `uneven` (a 1M-face [`uneven_grid`]), `bumpy` (a 1M-face bumpy
+/// [`height_field`]) or a mesh file; `DELMESH_SPLIT_MODES` a
 /// comma list of `pieces` and `serial` (default both); ratio 0.1 or `DELMESH_SPLIT_RATIO`.
 /// `cargo test --release -p delmesh --test simplify_split bench_pieces -- --ignored --nocapture`
 #[test]
@@ -237,8 +245,19 @@ fn bench_pieces() {
     let input = match which.as_str() {
         "sphere" => generated(Kind::PerturbedIcosphere, 1_000_000),
         "uneven" => uneven_grid(1000, 500),
+        // The bumpy grid of speed round 7 (docs/simplification.md), jittered.
+        "bumpy" => height_field(1000, 500, |x, y| 0.05 * (6.0 * x).sin() * (4.0 * y).cos()),
+        // Bumps three times higher on one half than on the other (no flat part).
+        "twobump" => height_field(1000, 500, |x, y| {
+            let pi = std::f64::consts::PI;
+            let a = if x < 1.0 { 0.01 } else { 0.03 };
+            a * (6.0 * pi * x).sin() * (4.0 * pi * y).sin()
+        }),
         path => read_shared(std::path::Path::new(path)),
     };
+    if let Ok(path) = std::env::var("DELMESH_SPLIT_WRITE") {
+        write_off(&input, &path);
+    }
     let ratio: f64 = std::env::var("DELMESH_SPLIT_RATIO")
         .ok()
         .and_then(|s| s.parse().ok())
@@ -257,9 +276,30 @@ fn bench_pieces() {
         };
         let mut mesh = build(&input);
         let r = simplify(&mut mesh, &o).expect("simplify runs");
+        // Where the output's vertices are: per quarter of the input's x range.
+        let (lo, hi) = input
+            .positions
+            .iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |a, p| {
+                (a.0.min(p[0]), a.1.max(p[0]))
+            });
+        let mut quarters = [0usize; 4];
+        let out = mesh.to_indexed();
+        // The input vertex farthest from the output (where the Hausdorff distance sits).
+        let d = delmesh::metrics::SurfaceDistance::new(&out);
+        let worst = input
+            .positions
+            .iter()
+            .map(|&p| (d.distance(delmesh::geom::DVec3::from_array(p)), p))
+            .fold((0.0, [0.0; 3]), |a, b| if b.0 > a.0 { b } else { a });
+        println!("WORST {which} {mode}: {:.4e} at {:?}", worst.0, worst.1);
+        for p in &out.positions {
+            let q = ((p[0] - lo) / (hi - lo) * 4.0).floor().clamp(0.0, 3.0) as usize;
+            quarters[q] += 1;
+        }
         println!(
             "PIECES {which} {mode}: faces {} pieces {} reached {} hausdorff {:.5e} min_angle {:.3} \
-             time_ms {:.0} loop_ms {:.0} pieces_ms {:.0}",
+             time_ms {:.0} loop_ms {:.0} pieces_ms {:.0} x-quarters {quarters:?}",
             input.triangles.len(),
             r.pieces,
             r.reached,

@@ -151,8 +151,9 @@
 //! Measured: bench/simplify/results.md (1M-face sphere to 10%).
 //! A mesh of more than [`SPLIT_PIECE_VERTICES`] vertices without a shape bound first runs the
 //! loop on independent pieces in parallel (median bisection; the band of faces between pieces
-//! is left untouched), then the loop on the stitched mesh finishes to the exact target
-//! (`simplify/split.rs`; docs/simplification.md, speed round 7). The pieces depend on the
+//! is left untouched; each piece's share of the removals follows its initial keys, as the
+//! greedy loop would share them), then the loop on the stitched mesh finishes to the exact
+//! target (`simplify/split.rs`; docs/simplification.md, speed round 7). The pieces depend on the
 //! mesh only, so the output does not depend on the thread count.
 
 pub mod bound;

@@ -12,8 +12,12 @@
 //! for each piece p, in parallel:
 //!     mesh_p <- every face with a vertex owned by p (owned vertices keep their whole star;
 //!               a vertex of another piece is copied once per fan of its faces here)
+//!     evaluate every vertex of mesh_p; w_p <- sum of its queued keys^(1/5)
+//! keep_p <- the unpinned vertices all pieces keep, split in proportion to w_p (at most p's)
+//! for each piece p, in parallel:
 //!     Algorithm 2's loop on mesh_p, pinned vertices locked, no edge between two pinned
-//!     vertices split or flipped, until p's unpinned vertices are at about the target ratio
+//!     vertices split or flipped, until p keeps keep_p of its unpinned vertices, is blocked,
+//!     or would break the quality floor next
 //! merged <- the pieces' faces without a foreign vertex + the band faces, global vertex ids
 //! the whole run's loop then continues on `merged` to the exact target (and Delaunay)
 //! ```
@@ -27,11 +31,41 @@
 //! or stitched mesh that fails to build (not seen; a safety net) makes the run fall back to the
 //! serial loop on the untouched input.
 //!
-//! Each piece stops a little short of its share: its pinned vertices plus its unpinned ones
+//! The pieces together stop a little short of the target: they keep their unpinned vertices
 //! times the target ratio, plus [`PIECE_SLACK`] of the removals. The band is thus still at the
 //! input's density when the pieces are stitched, and the whole mesh's loop removes the rest
 //! where it is cheapest: mostly the band, and the last removals anywhere, which smooths the
 //! step in density at the band's edges.
+//!
+//! **Removal shares.** Where the pieces' kept vertices go is the serial greedy loop's choice,
+//! estimated before the loops run. A first version gave every piece the same ratio; the
+//! serial loop (cheapest key first) keeps more vertices where the surface bends more, so on a
+//! 1M-face height field flat on three eighths and bumpy beyond the split output's Hausdorff
+//! distance was 41% above the serial one (docs/simplification.md, "Pieces' removal shares").
+//! The greedy loop stops where the next key everywhere is about one threshold `T`. On a
+//! smooth surface the key `volume * move^3` goes as `d^-5` in the vertex density `d`
+//! ([`SHARE_EXPONENT`]), so a region whose initial key is `kappa` keeps about
+//! `(kappa / T)^(1/5)` of its vertices, and the pieces' shares of the kept vertices are their
+//! sums of initial keys to the 1/5, whatever `T` is: no threshold or quantile to estimate
+//! (the initial keys underestimate the final threshold by orders of magnitude, but the
+//! threshold cancels). The initial keys are those of the pieces' own evaluation (an unpinned
+//! vertex's star is the whole mesh's), summed in vertex order per piece and combined in piece
+//! order: the shares depend on the mesh only, not on the thread count. The total kept is the
+//! equal-ratio one, so the whole mesh's loop has the same work left; a piece's share is at
+//! most its unpinned vertices, the excess going to the others ([`shares`]). A piece whose keys
+//! are all 0 (flat) gets no share and removes until it is blocked or its next removal would
+//! break the soft quality floor: the piece then stops and leaves the floor breaks to the whole
+//! mesh's loop, where a plain removal elsewhere may still be cheaper (without that stop the
+//! flat pieces of the height field above broke the floor down to 0.6 degrees).
+//!
+//! **Progress.** The pieces' loops run as rayon tasks of one scope; each publishes its pops and
+//! vertex count into two shared atomics every [`PROGRESS_EVERY`] pops (through the loop's
+//! trace hook: no lock or atomic per removal) and when it ends. The calling thread, when it
+//! is not one of the pool's threads (the CLI's main thread), waits for the pieces on a channel
+//! and reports the summed removals to the run's progress callback every [`PROGRESS_MS`] and
+//! at every finished piece; the callback (`FnMut`, not `Send`) never leaves that thread. A
+//! caller on a pool thread (inside `ThreadPool::install`) helps run the pieces instead and
+//! gets no report until they are done.
 //!
 //! Not used under a shape bound (`max_hausdorff_rel`): the per-face error estimates would have
 //! to travel through the pieces and back. Pieces lock their boundary (a boundary removal would
@@ -54,8 +88,9 @@ use std::time::Duration;
 /// cores stay busy even when the pieces' loops take unequal times.
 pub const SPLIT_PIECE_VERTICES: usize = 150_000;
 
-/// The share of a piece's removals left to the whole mesh's loop: a piece keeps its unpinned
-/// vertices at `ratio + PIECE_SLACK (1 - ratio)` instead of `ratio`. Stopping the pieces at
+/// The share of the pieces' removals left to the whole mesh's loop: the pieces together keep
+/// their unpinned vertices at `ratio + PIECE_SLACK (1 - ratio)` instead of `ratio` (each
+/// piece its [`shares`] of that). Stopping the pieces at
 /// the ratio itself left the coarse interiors against the band's input density, and the
 /// whole mesh's loop, removing the band's excess alone, kept some of that step: on the 1M
 /// sphere to 10% Hausdorff +2.4% and smallest angle -2.4% against the serial loop, on the 2M
@@ -67,9 +102,10 @@ const PIECE_SLACK: f64 = 0.05;
 /// The power of a vertex's initial key in its piece's removal weight ([`shares`]). The key is
 /// `volume * move^3`; on a smooth surface of curvature `k` and edge length `e` the move is
 /// about `k e^2` and the volume `e^2` times the move, so the key is about `k^4 e^10`, i.e.
-/// `k^4 / d^5` for the vertex density `d`. The greedy loop stops where every region's next key
-/// is the same threshold `T`, at a density `(k^4 / T)^(1/5)` of its input density's key: a
-/// region keeps vertices in proportion to its initial keys to the 1/5, whatever `T` is.
+/// `kappa (d0 / d)^5` for the input density `d0`, the density `d` and the input's key `kappa`.
+/// The greedy loop stops where every region's next key is the same threshold `T`, at
+/// `d / d0 = (kappa / T)^(1/5)`: a region keeps vertices in proportion to the sum of its
+/// initial keys to the 1/5, whatever `T` is.
 const SHARE_EXPONENT: f64 = 0.2;
 
 /// Queue pops of a piece between two publications of its progress.
