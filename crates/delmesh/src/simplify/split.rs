@@ -326,7 +326,9 @@ type LoopOut = Result<(usize, Counters, Option<HashSet<(u32, u32)>>), SimplifyEr
 /// pops and vertex count into two atomics every [`PROGRESS_EVERY`] pops, through the loop's
 /// own trace hook (no lock per removal). On a pool thread (a caller inside
 /// `ThreadPool::install`) the calling thread helps run the pieces instead and reports nothing
-/// until they are done. `None` for a result that did not come back (a panicked piece).
+/// until they are done. `None` for a result that did not come back (not seen: a panic in a
+/// piece is re-raised at the end of the scope, as with `par_iter`; the waiting loop ends when
+/// every sender is gone, so it cannot hang on a panicked piece).
 fn run_loops(
     ctx: &PieceCtx<'_>,
     workers: Vec<Worker<'_>>,
@@ -384,6 +386,8 @@ fn run_loops(
                 }
             });
         }
+        // Only the tasks' senders are left: a task that ends without sending disconnects.
+        drop(tx);
         if rayon::current_thread_index().is_none() {
             let mut got = 0;
             while got < n {
@@ -399,7 +403,6 @@ fn run_loops(
             }
         }
     });
-    drop(tx);
     for (p, out) in rx.try_iter() {
         outs[p] = Some(out);
     }
