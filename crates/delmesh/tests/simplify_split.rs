@@ -91,6 +91,29 @@ fn split_keeps_boundaries_genus_and_features() {
 }
 
 #[test]
+fn split_uneven_detail_is_valid_and_near_serial() {
+    // Flat on three eighths, bumpy beyond: the pieces' removal shares follow the detail
+    // (split.rs, "Removal shares"), so the split output stays near the serial one.
+    let m = uneven_grid(80, 40);
+    let (split, _) = run("uneven split", &m, &opts(0.2));
+    assert!(split.pieces >= 4, "{} pieces", split.pieces);
+    let serial_opts = SimplifyOptions {
+        split_piece_vertices: 0,
+        ..opts(0.2)
+    };
+    let (serial, _) = run("uneven serial", &m, &serial_opts);
+    eprintln!(
+        "uneven: Hausdorff split {:.4}% serial {:.4}%, min angle {:.2} / {:.2}",
+        100.0 * split.hausdorff_rel,
+        100.0 * serial.hausdorff_rel,
+        split.min_angle_after_deg,
+        serial.min_angle_after_deg
+    );
+    assert!(split.hausdorff_rel <= 1.25 * serial.hausdorff_rel);
+    assert!(split.min_angle_after_deg >= 0.8 * serial.min_angle_after_deg);
+}
+
+#[test]
 fn split_output_is_the_same_with_one_or_two_threads() {
     let m = generated(Kind::PerturbedIcosphere, 8000);
     let o = SimplifyOptions {
@@ -156,4 +179,135 @@ fn below_the_piece_size_the_run_is_the_serial_one() {
         ..o(0)
     };
     assert_eq!(simplify(&mut c, &bounded).expect("simplify").pieces, 0);
+}
+
+/// A height field on `[0, 2] x [0, 1]` of `nx x ny` jittered quads (one boundary loop): flat
+/// for `x < 0.75` and bumpy beyond (`z = 0.03 sin(6 pi (x - 0.75)) sin(4 pi y)`), so that the
+/// detail is uneven across the pieces (the "statue on a flat base" case of split.rs).
+fn uneven_grid(nx: u32, ny: u32) -> delmesh::IndexedMesh {
+    let pi = std::f64::consts::PI;
+    height_field(nx, ny, |x, y| {
+        if x < 0.75 {
+            0.0
+        } else {
+            0.03 * (6.0 * pi * (x - 0.75)).sin() * (4.0 * pi * y).sin()
+        }
+    })
+}
+
+/// `z(x, y)` on `[0, 2] x [0, 1]`, `nx x ny` quads, interior vertices jittered in the plane by
+/// up to 0.3 of the spacing (deterministic).
+fn height_field(nx: u32, ny: u32, z: impl Fn(f64, f64) -> f64) -> delmesh::IndexedMesh {
+    let mut positions = Vec::new();
+    let mut s = 0x2545_f491_4f6c_dd1du64;
+    let mut next = || {
+        s ^= s << 13;
+        s ^= s >> 7;
+        s ^= s << 17;
+        (s >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+    };
+    let (hx, hy) = (2.0 / nx as f64, 1.0 / ny as f64);
+    for j in 0..=ny {
+        for i in 0..=nx {
+            let (mut x, mut y) = (i as f64 * hx, j as f64 * hy);
+            // Interior vertices jittered in the plane by up to 0.3 of the spacing.
+            if i > 0 && i < nx && j > 0 && j < ny {
+                x += 0.6 * hx * next();
+                y += 0.6 * hy * next();
+            }
+            positions.push([x, y, z(x, y)]);
+        }
+    }
+    let at = |i: u32, j: u32| j * (nx + 1) + i;
+    let mut triangles = Vec::new();
+    for j in 0..ny {
+        for i in 0..nx {
+            triangles.push([at(i, j), at(i + 1, j), at(i + 1, j + 1)]);
+            triangles.push([at(i, j), at(i + 1, j + 1), at(i, j + 1)]);
+        }
+    }
+    delmesh::IndexedMesh {
+        positions,
+        triangles,
+    }
+}
+
+/// Not a test: the pieces' shape and time on a large mesh, for docs/simplification.md
+/// ("pieces' shares"). `DELMESH_SPLIT_MESH` is `sphere` (the generated 1M-face perturbed
+/// icosphere), `uneven` (a 1M-face [`uneven_grid`]), `bumpy` (a 1M-face bumpy
+/// [`height_field`]) or a mesh file; `DELMESH_SPLIT_MODES` a
+/// comma list of `pieces` and `serial` (default both); ratio 0.1 or `DELMESH_SPLIT_RATIO`.
+/// `cargo test --release -p delmesh --test simplify_split bench_pieces -- --ignored --nocapture`
+#[test]
+#[ignore = "benchmark driver"]
+fn bench_pieces() {
+    let which = std::env::var("DELMESH_SPLIT_MESH").unwrap_or_else(|_| "uneven".into());
+    let input = match which.as_str() {
+        "sphere" => generated(Kind::PerturbedIcosphere, 1_000_000),
+        "uneven" => uneven_grid(1000, 500),
+        // The bumpy grid of speed round 7 (docs/simplification.md), jittered.
+        "bumpy" => height_field(1000, 500, |x, y| 0.05 * (6.0 * x).sin() * (4.0 * y).cos()),
+        // Bumps three times higher on one half than on the other (no flat part).
+        "twobump" => height_field(1000, 500, |x, y| {
+            let pi = std::f64::consts::PI;
+            let a = if x < 1.0 { 0.01 } else { 0.03 };
+            a * (6.0 * pi * x).sin() * (4.0 * pi * y).sin()
+        }),
+        path => read_shared(std::path::Path::new(path)),
+    };
+    if let Ok(path) = std::env::var("DELMESH_SPLIT_WRITE") {
+        write_off(&input, &path);
+    }
+    let ratio: f64 = std::env::var("DELMESH_SPLIT_RATIO")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(0.1);
+    let modes = std::env::var("DELMESH_SPLIT_MODES").unwrap_or_else(|_| "pieces,serial".into());
+    for mode in modes.split(',') {
+        let o = SimplifyOptions {
+            target: Target::Ratio(ratio),
+            trace_every: 0,
+            split_piece_vertices: if mode == "serial" {
+                0
+            } else {
+                SimplifyOptions::default().split_piece_vertices
+            },
+            ..Default::default()
+        };
+        let mut mesh = build(&input);
+        let r = simplify(&mut mesh, &o).expect("simplify runs");
+        // Where the output's vertices are: per quarter of the input's x range.
+        let (lo, hi) = input
+            .positions
+            .iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |a, p| {
+                (a.0.min(p[0]), a.1.max(p[0]))
+            });
+        let mut quarters = [0usize; 4];
+        let out = mesh.to_indexed();
+        // The input vertex farthest from the output (where the Hausdorff distance sits).
+        let d = delmesh::metrics::SurfaceDistance::new(&out);
+        let worst = input
+            .positions
+            .iter()
+            .map(|&p| (d.distance(delmesh::geom::DVec3::from_array(p)), p))
+            .fold((0.0, [0.0; 3]), |a, b| if b.0 > a.0 { b } else { a });
+        println!("WORST {which} {mode}: {:.4e} at {:?}", worst.0, worst.1);
+        for p in &out.positions {
+            let q = ((p[0] - lo) / (hi - lo) * 4.0).floor().clamp(0.0, 3.0) as usize;
+            quarters[q] += 1;
+        }
+        println!(
+            "PIECES {which} {mode}: faces {} pieces {} reached {} hausdorff {:.5e} min_angle {:.3} \
+             time_ms {:.0} loop_ms {:.0} pieces_ms {:.0} x-quarters {quarters:?}",
+            input.triangles.len(),
+            r.pieces,
+            r.reached,
+            r.hausdorff_rel,
+            r.min_angle_after_deg,
+            r.time_ms,
+            r.loop_ms,
+            r.pieces_ms
+        );
+    }
 }
