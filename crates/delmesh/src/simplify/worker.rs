@@ -18,7 +18,7 @@ use crate::mesh::{EdgeId, HalfedgeId, Mesh, VertexId};
 use crate::metrics::SurfaceDistance;
 use glam::DVec2;
 use rayon::prelude::*;
-use rustc_hash::FxHashSet as HashSet;
+use rustc_hash::{FxHashMap as HashMap, FxHashSet as HashSet};
 use std::time::Instant;
 
 mod border;
@@ -75,10 +75,77 @@ pub(super) fn nld_pairs(mesh: &Mesh) -> Vec<(u32, u32)> {
 /// The counts let [`NldSet::contains`] answer "no" without hashing when either end has no
 /// tracked pair: on a 1M-face mesh with 80k NLD edges, the hash probes of the star's NLD count
 /// (two per ring vertex and evaluation, at random addresses) were a fifth of `evaluate`.
+///
+/// It also keeps the [`FanFacts`] of the fan centres (the vertices of more than
+/// [`MAX_PATCH_VALENCE`] spokes) evaluated so far: here, because the exchange snapshots and
+/// restores the set together with the mesh, and the facts must stay those of the mesh they
+/// describe. A set made afresh ([`NldSet::from_pairs`], the recounts) has none, and the
+/// centres are enrolled again.
 #[derive(Clone, Default)]
 pub(super) struct NldSet {
     set: HashSet<(u32, u32)>,
     at: Vec<u32>,
+    fans: HashMap<u32, FanFacts>,
+}
+
+/// What [`fan_eval`] needs of a fan centre `v`'s star, kept so that it is not walked: candidates
+/// for its NLD spokes, its NLD link edges and its feature spokes. Each list holds every such
+/// edge the mesh has now (and maybe more, which [`fan_facts`] filters out by looking each one
+/// up from its other, low-valence end): filled from one walk of the star when `v` is enrolled
+/// ([`Worker::refresh_fan`]), then by [`Worker::note_fan_edits`] from every edited region `v`
+/// is in (an edit makes an edge NLD, a feature, a spoke or a link edge of `v` only among the
+/// vertices it hands to [`Worker::touch`]), and pruned to the true ones when `v` is requeued.
+#[derive(Clone, Default, Debug)]
+struct FanFacts {
+    /// The other ends `x` of tracked NLD pairs `(v, x)`.
+    nld_spokes: Vec<u32>,
+    /// Tracked NLD pairs opposite `v` in one of its faces.
+    nld_link: Vec<(u32, u32)>,
+    /// The other ends `x` of feature pairs `(v, x)`.
+    feature_spokes: Vec<u32>,
+}
+
+/// Pushes `x` unless `list` has it (the lists are short: a fan centre's few NLD and feature
+/// edges).
+#[inline]
+fn push_new<T: PartialEq>(list: &mut Vec<T>, x: T) {
+    if !list.contains(&x) {
+        list.push(x);
+    }
+}
+
+/// Whether `v` has more than [`MAX_PATCH_VALENCE`] spokes (so never a patch). O(1): at most
+/// `MAX_PATCH_VALENCE + 1` steps.
+#[inline]
+fn is_fan_centre(mesh: &Mesh, v: VertexId) -> bool {
+    mesh.outgoing_halfedges(v).nth(MAX_PATCH_VALENCE).is_some()
+}
+
+/// The halfedge from `a` to `b`, found by walking both ends' spokes in step: O(the smaller
+/// valence), so a fan centre's spokes are looked up from their rim end.
+fn find_halfedge_either(mesh: &Mesh, a: VertexId, b: VertexId) -> Option<HalfedgeId> {
+    let (mut from_a, mut from_b) = (mesh.outgoing_halfedges(a), mesh.outgoing_halfedges(b));
+    loop {
+        let h = from_a.next()?;
+        if mesh.head(h) == b {
+            return Some(h);
+        }
+        let h = from_b.next()?;
+        if mesh.head(h) == a {
+            return Some(h.twin());
+        }
+    }
+}
+
+/// How many faces of `v` have the edge `p` opposite `v` (0, 1, or 2 on a doubled face).
+fn faces_opposite(mesh: &Mesh, p: (u32, u32), v: VertexId) -> u32 {
+    let Some(h) = find_halfedge_either(mesh, VertexId(p.0), VertexId(p.1)) else {
+        return 0;
+    };
+    [h, h.twin()]
+        .into_iter()
+        .filter(|&x| mesh.opposite_vertex(x) == Some(v))
+        .count() as u32
 }
 
 impl NldSet {
@@ -553,33 +620,113 @@ fn evaluate_cached(
 /// evaluation at pop time, which always runs `full`: a vertex that would be refused is then
 /// refused (and parked) when popped instead of now.
 fn evaluate(ctx: &Ctx<'_>, mesh: &Mesh, v: VertexId, s: &mut Scratch, full: bool) -> Eval {
+    if let Some(e) = fan_eval(ctx, mesh, v) {
+        // The shortcut must give the walk's answer: checked on every use in debug builds (the
+        // tests), where it makes the loop on a fan quadratic again.
+        #[cfg(debug_assertions)]
+        {
+            let walked = evaluate_walk(ctx, mesh, v, &mut Scratch::default(), full);
+            debug_assert_eq!(
+                format!("{e:?}"),
+                format!("{walked:?}"),
+                "fan centre {v:?}: {:?}",
+                ctx.nld.fans.get(&v.0)
+            );
+        }
+        return e;
+    }
+    evaluate_walk(ctx, mesh, v, s, full)
+}
+
+/// [`evaluate`] by walking the star: [`border::evaluate`] for a boundary vertex that is not
+/// locked, [`evaluate_star`] otherwise.
+fn evaluate_walk(ctx: &Ctx<'_>, mesh: &Mesh, v: VertexId, s: &mut Scratch, full: bool) -> Eval {
     if !ctx.lock_boundary && mesh.is_boundary_vertex(v) {
         return border::evaluate(ctx, mesh, v, s, full);
-    }
-    if let Some(e) = fan_refusal(ctx, mesh, v) {
-        return e;
     }
     evaluate_star(ctx, mesh, v, s, full)
 }
 
-/// The answer of [`evaluate_star`] for a vertex with too many spokes for a patch, when the
-/// tracked NLD set is empty and no feature is set (so neither needs the star): without walking
-/// the star. The centre of a CAD fan (one vertex for a whole disk: 25k spokes on a 100k-face
-/// `cad-cylinder`) is re-evaluated at every removal of a neighbour, and walking its star each
-/// time made the loop quadratic (docs/simplification.md, "CAD fans"). `None` otherwise.
-fn fan_refusal(ctx: &Ctx<'_>, mesh: &Mesh, v: VertexId) -> Option<Eval> {
-    if !ctx.nld.is_empty()
-        || ctx.features.is_some()
-        || mesh.outgoing_halfedges(v).nth(MAX_PATCH_VALENCE).is_none()
-    {
+/// The answer of [`evaluate_walk`] for a fan centre (a vertex with too many spokes for a
+/// patch), without walking its star; `None` for other vertices, and for a fan centre not
+/// enrolled yet ([`FanFacts`]) while the tracked NLD set or the features are not empty. The
+/// centre of a CAD fan (one vertex for a whole disk: 25k spokes on a 100k-face `cad-cylinder`)
+/// is re-evaluated at every removal of a neighbour, and walking its star each time made the
+/// loop quadratic (docs/simplification.md, "CAD fans").
+///
+/// Without a patch the walk's answer needs only the star's NLD spoke and link counts, its
+/// feature degree, and whether it is locked: type I (key infinite, counts summed) when an NLD
+/// edge is opposite `v` in one of its faces, else refused, locked or for want of a patch. A
+/// boundary vertex that is not locked ([`border::evaluate`]) is locked by any feature spoke,
+/// and not by a pin.
+fn fan_eval(ctx: &Ctx<'_>, mesh: &Mesh, v: VertexId) -> Option<Eval> {
+    if !is_fan_centre(mesh, v) {
         return None;
     }
-    let locked = (ctx.lock_boundary && mesh.is_boundary_vertex(v)) || ctx.is_pinned(v);
+    let (nld_spokes, nld_link, feature_degree) = if ctx.nld.is_empty() && ctx.features.is_none() {
+        (0, 0, 0)
+    } else {
+        let facts = fan_facts(ctx, mesh, v)?;
+        #[cfg(test)]
+        FAN_SHORTCUTS.with(|c| c.set(c.get() + 1));
+        facts
+    };
+    if nld_link > 0 {
+        return Some(Eval::TypeI {
+            priority: Priority {
+                nld: nld_spokes + nld_link,
+                volume: f64::INFINITY,
+                height: 1.0,
+            },
+        });
+    }
+    let boundary = mesh.is_boundary_vertex(v);
+    let locked = if boundary && !ctx.lock_boundary {
+        feature_degree > 0
+    } else {
+        boundary
+            || ctx.is_pinned(v)
+            || (ctx.features.is_some() && feature_degree != 0 && feature_degree != 2)
+    };
     Some(Eval::Refused(if locked {
         Refusal::Locked
     } else {
         Refusal::Patch
     }))
+}
+
+#[cfg(test)]
+thread_local! {
+    /// How many times [`fan_eval`] answered from [`FanFacts`] on this thread (tests only).
+    static FAN_SHORTCUTS: std::cell::Cell<usize> = const { std::cell::Cell::new(0) };
+}
+
+/// The NLD spokes, NLD link edges and feature spokes of enrolled fan centre `v` (as
+/// [`star_nld`] and [`feature_degree`] count them on its star), from its [`FanFacts`]: each
+/// candidate is checked in the sets and looked up in the mesh from its low-valence end. `None`
+/// when `v` is not enrolled.
+fn fan_facts(ctx: &Ctx<'_>, mesh: &Mesh, v: VertexId) -> Option<(u32, u32, usize)> {
+    let facts = ctx.nld.fans.get(&v.0)?;
+    let spoke = |x: u32| find_halfedge_either(mesh, v, VertexId(x)).is_some();
+    let nld_spokes = facts
+        .nld_spokes
+        .iter()
+        .filter(|&&x| ctx.nld.contains(&pair(v, VertexId(x))) && spoke(x))
+        .count() as u32;
+    let nld_link = facts
+        .nld_link
+        .iter()
+        .filter(|p| ctx.nld.contains(p))
+        .map(|&p| faces_opposite(mesh, p, v))
+        .sum();
+    let feature_degree = ctx.features.map_or(0, |f| {
+        facts
+            .feature_spokes
+            .iter()
+            .filter(|&&x| f.contains(&pair(v, VertexId(x))) && spoke(x))
+            .count()
+    });
+    Some((nld_spokes, nld_link, feature_degree))
 }
 
 /// [`evaluate`] from the star itself.
@@ -969,6 +1116,99 @@ impl Worker<'_> {
         self.parked.get(v.index()).copied().unwrap_or(false)
     }
 
+    /// Enrolls fan centre `v` ([`FanFacts`], from one walk of its star) when the tracked NLD
+    /// set or the features are not empty, or prunes its facts to the true ones when it is
+    /// enrolled already; nothing for other vertices. Called before the evaluations that may
+    /// change the mesh next ([`Worker::requeue`], [`Worker::try_collapse`]).
+    fn refresh_fan(&mut self, v: VertexId) {
+        if (self.nld.is_empty() && self.features.is_none()) || !self.mesh.is_live_vertex(v) {
+            return;
+        }
+        let mesh: &Mesh = self.mesh;
+        let nld = &mut self.nld;
+        let features = self.features.as_ref();
+        if let Some(mut facts) = nld.fans.remove(&v.0) {
+            let spoke = |x: u32| find_halfedge_either(mesh, v, VertexId(x)).is_some();
+            facts
+                .nld_spokes
+                .retain(|&x| nld.contains(&pair(v, VertexId(x))) && spoke(x));
+            facts
+                .nld_link
+                .retain(|p| nld.contains(p) && faces_opposite(mesh, *p, v) > 0);
+            facts.feature_spokes.retain(|&x| {
+                features.is_some_and(|f| f.contains(&pair(v, VertexId(x)))) && spoke(x)
+            });
+            nld.fans.insert(v.0, facts);
+            return;
+        }
+        if !is_fan_centre(mesh, v) {
+            return;
+        }
+        let mut facts = FanFacts::default();
+        for h in mesh.outgoing_halfedges(v) {
+            let u = mesh.head(h);
+            if nld.contains(&pair(v, u)) {
+                facts.nld_spokes.push(u.0);
+            }
+            if features.is_some_and(|f| f.contains(&pair(v, u))) {
+                facts.feature_spokes.push(u.0);
+            }
+            if mesh.face(h).is_some() {
+                let p = pair(u, mesh.head(mesh.next(h)));
+                if nld.contains(&p) {
+                    push_new(&mut facts.nld_link, p);
+                }
+            }
+        }
+        nld.fans.insert(v.0, facts);
+    }
+
+    /// Adds to the [`FanFacts`] of every enrolled fan centre in `changed` the NLD and feature
+    /// spokes and the NLD link edges it has among `changed`: the only ones an edit can have
+    /// made (its new edges and faces join vertices of `changed`, and the edges it made NLD or
+    /// feature edges have their ends and apexes there). Runs before `changed` is evaluated.
+    fn note_fan_edits(&mut self, changed: &[VertexId]) {
+        if self.nld.fans.is_empty() {
+            return;
+        }
+        let mesh: &Mesh = self.mesh;
+        let features = self.features.as_ref();
+        let mut fans = std::mem::take(&mut self.nld.fans);
+        let nld = &self.nld;
+        for &u in changed {
+            let Some(facts) = fans.get_mut(&u.0) else {
+                continue;
+            };
+            for &w in changed {
+                if w == u {
+                    continue;
+                }
+                let Some(h) = find_halfedge_either(mesh, w, u) else {
+                    continue;
+                };
+                let spoke = pair(u, w);
+                if nld.contains(&spoke) {
+                    push_new(&mut facts.nld_spokes, w.0);
+                }
+                if features.is_some_and(|f| f.contains(&spoke)) {
+                    push_new(&mut facts.feature_spokes, w.0);
+                }
+                // The faces on the spoke: (w, u, x) and (u, w, y), whose edges opposite `u`
+                // are (x, w) and (w, y).
+                for x in [mesh.opposite_vertex(h), mesh.opposite_vertex(h.twin())]
+                    .into_iter()
+                    .flatten()
+                {
+                    let p = pair(w, x);
+                    if nld.contains(&p) {
+                        push_new(&mut facts.nld_link, p);
+                    }
+                }
+            }
+        }
+        self.nld.fans = fans;
+    }
+
     /// Evaluates `v` and queues it (type I, or collapsible), or parks it (refused).
     pub(super) fn requeue(&mut self, v: VertexId) {
         if let Some(d) = self.dirty.get_mut(v.index()) {
@@ -980,6 +1220,7 @@ impl Worker<'_> {
             self.unpark(v);
             return;
         }
+        self.refresh_fan(v);
         let cached = self.cache.get(v.index()).copied().unwrap_or(NO_CACHE);
         let (ctx, mesh, s) = self.eval_parts();
         // A star unchanged since its last evaluation (a parked vertex beyond an edit, the
@@ -1016,6 +1257,7 @@ impl Worker<'_> {
     /// Re-evaluates the ring of a changed region, and un-parks the vertices one face beyond it
     /// (their patch checks look across the region's boundary).
     pub(super) fn touch(&mut self, changed: &[VertexId]) {
+        self.note_fan_edits(changed);
         for &u in changed {
             if self.lazy_rekey && self.mesh.is_live_vertex(u) && self.queue.contains(u.0) {
                 // Keep the old key; re-keyed at the top (`SimplifyOptions::lazy_rekey`).
@@ -1234,6 +1476,7 @@ impl Worker<'_> {
 
     /// Removes `v` if it is (still) collapsible. Returns whether it was removed.
     pub(super) fn try_collapse(&mut self, v: VertexId, step: usize) -> Result<bool, SimplifyError> {
+        self.refresh_fan(v);
         let cached = self.cache.get(v.index()).copied().unwrap_or(NO_CACHE);
         let mut patch = std::mem::take(&mut self.patch_buf);
         let mut ring = std::mem::take(&mut self.ring_buf);
@@ -1279,6 +1522,7 @@ impl Worker<'_> {
         self.counts.collapses += 1;
         self.queue.remove(v.0);
         self.store_cache(v, NO_CACHE);
+        self.nld.fans.remove(&v.0);
         // Every ring vertex's star changed: its entry cannot match, so [`Worker::requeue`]
         // need not compute its fingerprint to find that out.
         for &u in &ring {
@@ -2176,48 +2420,134 @@ mod tests {
         }
     }
 
-    #[test]
-    fn a_fan_centre_is_refused_as_its_star_would_refuse_it() {
-        // cad-cylinder caps are fans: one centre vertex with a spoke to every rim vertex.
-        let mesh = Mesh::from_indexed(&generate(
-            Kind::CadCylinder,
-            &GenerateOptions {
-                faces: 4000,
-                ..Default::default()
-            },
-        ))
-        .expect("generated mesh builds");
-        let nld = NldSet::from_pairs(Vec::new());
-        let face_err: Vec<f64> = Vec::new();
-        let mut fans = 0;
+    /// Every fan centre of `mesh`, enrolled in a worker whose tracked NLD set and features are
+    /// the given pairs, gets from [`fan_eval`] the answer of the walk of its star, for each
+    /// setting of the boundary lock and of the pins. Returns the number of comparisons, and how
+    /// many answers were type I.
+    fn fan_eval_matches_walk(
+        mesh: &mut Mesh,
+        nld: Vec<(u32, u32)>,
+        features: Option<HashSet<(u32, u32)>>,
+    ) -> (usize, usize) {
+        let (mut fans, mut type_one) = (0, 0);
         for lock_boundary in [true, false] {
             for pinned in [Vec::new(), vec![true; mesh.vertex_capacity()]] {
-                let ctx = Ctx {
-                    features: None,
-                    nld: &nld,
-                    face_err: &face_err,
-                    h_abs: f64::INFINITY,
+                let opts = SimplifyOptions {
                     lock_boundary,
-                    crease_cos: FOLD_ANGLE_DEG.to_radians().cos(),
-                    angle_floor: SimplifyOptions::default().min_angle_deg.to_radians(),
-                    tan_angle_floor: SimplifyOptions::default().min_angle_deg.to_radians().tan(),
-                    pinned: &pinned,
+                    ..Default::default()
                 };
+                let scales = Scales::of(mesh);
+                let mut w = Worker::new(mesh, &opts, scales, features.clone(), nld.clone(), pinned);
+                let verts: Vec<VertexId> = w.mesh.vertices().collect();
+                for &v in &verts {
+                    w.refresh_fan(v);
+                }
+                let ctx = w.ctx();
                 let mut s = Scratch::default();
-                for v in mesh.vertices() {
-                    let Some(short) = fan_refusal(&ctx, &mesh, v) else {
-                        assert!(mesh.valence(v) <= MAX_PATCH_VALENCE, "vertex {v:?}");
+                for &v in &verts {
+                    let Some(short) = fan_eval(&ctx, &*w.mesh, v) else {
+                        assert!(w.mesh.valence(v) <= MAX_PATCH_VALENCE, "vertex {v:?}");
                         continue;
                     };
                     fans += 1;
+                    type_one += usize::from(matches!(short, Eval::TypeI { .. }));
                     for full in [false, true] {
-                        let plain = evaluate_star(&ctx, &mesh, v, &mut s, full);
-                        assert_eq!(outcome(&short, &s), outcome(&plain, &s), "vertex {v:?}");
+                        let walked = evaluate_walk(&ctx, &*w.mesh, v, &mut s, full);
+                        assert_eq!(format!("{short:?}"), format!("{walked:?}"), "vertex {v:?}");
                     }
                 }
             }
         }
-        assert!(fans >= 8, "the two cap centres, four settings: {fans}");
+        (fans, type_one)
+    }
+
+    #[test]
+    fn a_fan_centre_is_refused_as_its_star_would_refuse_it() {
+        // cad-cylinder caps are fans: one centre vertex with a spoke to every rim vertex.
+        for kind in [Kind::CadCylinder, Kind::CadBoxWithHole] {
+            let mut mesh = Mesh::from_indexed(&generate(
+                kind,
+                &GenerateOptions {
+                    faces: 4000,
+                    ..Default::default()
+                },
+            ))
+            .expect("generated mesh builds");
+            // Nothing tracked (the answer needs no facts), then the mesh's own NLD edges and
+            // features (the cylinder has none of the first).
+            let (fans, _) = fan_eval_matches_walk(&mut mesh, Vec::new(), None);
+            assert!(
+                fans >= 8,
+                "{kind:?}: two or more centres, four settings: {fans}"
+            );
+            let features = Some(feature_pairs(&mesh, 30.0));
+            let nld = nld_pairs(&mesh);
+            let (fans, _) = fan_eval_matches_walk(&mut mesh, nld, features);
+            assert!(fans >= 8, "{kind:?}: {fans}");
+            // Arbitrary tracked and feature sets (the facts must reproduce the walk's counts
+            // for any sets, stale pairs included): every third edge tracked, every fifth a
+            // feature, and pairs that are no edges.
+            let edges: Vec<(u32, u32)> = mesh
+                .edges()
+                .map(|e| {
+                    let [a, b] = mesh.edge_vertices(e);
+                    pair(a, b)
+                })
+                .collect();
+            let mut nld: Vec<(u32, u32)> = edges.iter().copied().step_by(3).collect();
+            nld.extend([(0, 7), (1, 9), (2, 11)]);
+            let features: HashSet<(u32, u32)> = edges.iter().copied().step_by(5).collect();
+            let (fans, type_one) = fan_eval_matches_walk(&mut mesh, nld, Some(features));
+            assert!(fans >= 8 && type_one >= 4, "{kind:?}: {fans} {type_one}");
+        }
+    }
+
+    /// How many evaluations [`fan_eval`] answered from the facts of an enrolled centre, on
+    /// this thread (the removal loop's).
+    fn fan_shortcuts() -> usize {
+        FAN_SHORTCUTS.with(|c| c.get())
+    }
+
+    #[test]
+    fn the_loop_on_a_cad_box_with_nld_edges_and_features_takes_the_fan_shortcut() {
+        // In a debug build every shortcut answer is compared with the walk's
+        // ([`evaluate`]): this run fails if an edit leaves a centre's facts short.
+        if !cfg!(debug_assertions) {
+            eprintln!("SKIP: the cross-check runs in debug builds only");
+            return;
+        }
+        for feature_angle_deg in [None, Some(30.0)] {
+            let mut mesh = Mesh::from_indexed(&generate(
+                Kind::CadBoxWithHole,
+                &GenerateOptions {
+                    faces: 4000,
+                    ..Default::default()
+                },
+            ))
+            .expect("generated mesh builds");
+            let nld = nld_pairs(&mesh);
+            assert!(!nld.is_empty(), "the raw CAD box has NLD edges");
+            let opts = SimplifyOptions {
+                feature_angle_deg,
+                check_invariants: true,
+                ..Default::default()
+            };
+            let features = feature_angle_deg.map(|d| feature_pairs(&mesh, d));
+            let n = mesh.n_vertices();
+            let target = n / 10;
+            let scales = Scales::of(&mesh);
+            let mut w = Worker::new(&mut mesh, &opts, scales, features, nld.clone(), Vec::new());
+            w.evaluate_all();
+            let before = fan_shortcuts();
+            let limits = LoopLimits::new(target, n, nld.len(), false);
+            let (mut step, mut trace) = (0, Vec::new());
+            let stopped = removal_loop(&mut w, &limits, &mut step, &mut trace, 0, &mut |_| {})
+                .expect("invariants hold");
+            assert_eq!(stopped, None, "{feature_angle_deg:?}");
+            assert_eq!(w.mesh.n_vertices(), target);
+            let used = fan_shortcuts() - before;
+            assert!(used > 100, "{feature_angle_deg:?}: {used} shortcut answers");
+        }
     }
 
     /// On every vertex of a few meshes, with and without a shape bound: a cache entry made by
