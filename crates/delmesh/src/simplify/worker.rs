@@ -1306,8 +1306,15 @@ impl Worker<'_> {
                 }
             }
         }
+        // Around a fan centre `changed` has its thousands of neighbours: a set then.
+        let in_changed: Option<HashSet<VertexId>> =
+            (changed.len() > 64).then(|| changed.iter().copied().collect());
         for &x in &beyond {
-            if self.is_parked(x) && !changed.contains(&x) {
+            let changed_x = match &in_changed {
+                Some(set) => set.contains(&x),
+                None => changed.contains(&x),
+            };
+            if self.is_parked(x) && !changed_x {
                 self.requeue(x);
             }
         }
@@ -1611,9 +1618,13 @@ impl Worker<'_> {
     /// [`Self::touch`] on `changed` and the one-rings of its vertices, each once: after an
     /// edit whose faces all lie around `changed` (a split, a flip).
     fn touch_around(&mut self, mut changed: Vec<VertexId>) {
+        // A set, not `changed.contains`: with a fan centre in `changed` its thousands of
+        // neighbours made this quadratic in the valence.
+        let mut seen: HashSet<VertexId> = changed.iter().copied().collect();
         for i in 0..changed.len() {
-            for w in self.mesh.one_ring(changed[i]).collect::<Vec<_>>() {
-                if !changed.contains(&w) {
+            let u = changed[i];
+            for w in self.mesh.one_ring(u) {
+                if seen.insert(w) {
                     changed.push(w);
                 }
             }
