@@ -2511,6 +2511,54 @@ mod tests {
             let (fans, type_one) = fan_eval_matches_walk(&mut mesh, nld, Some(features));
             assert!(fans >= 8 && type_one >= 4, "{kind:?}: {fans} {type_one}");
         }
+        // A fan centre on the boundary (a half disk of 60 slivers around vertex 0): the boundary
+        // answers, locked and not ([`border::evaluate`] when not).
+        let k = 60;
+        let mut positions = vec![[0.0, 0.0, 0.0]];
+        positions.extend((0..=k).map(|i| {
+            let t = std::f64::consts::PI * i as f64 / k as f64;
+            [t.cos(), t.sin(), 0.01 * (i % 3) as f64]
+        }));
+        let triangles: Vec<[u32; 3]> = (1..=k as u32).map(|i| [0, i, i + 1]).collect();
+        let mut mesh = Mesh::from_indexed(&crate::soup::IndexedMesh {
+            positions,
+            triangles,
+        })
+        .expect("half disk builds");
+        let all: Vec<(u32, u32)> = mesh
+            .edges()
+            .map(|e| {
+                let [a, b] = mesh.edge_vertices(e);
+                pair(a, b)
+            })
+            .collect();
+        let spokes: Vec<(u32, u32)> = all.iter().copied().filter(|p| p.0 == 0).collect();
+        let rim: Vec<(u32, u32)> = all.iter().copied().filter(|p| p.0 != 0).collect();
+        let cases: [(Vec<(u32, u32)>, Vec<(u32, u32)>); 6] = [
+            (
+                all.iter().copied().step_by(2).collect(),
+                all.iter().copied().step_by(7).collect(),
+            ),
+            (Vec::new(), Vec::new()),
+            (
+                spokes.iter().copied().step_by(3).collect(),
+                vec![(0, 5), (0, 9)],
+            ),
+            (
+                spokes.iter().copied().step_by(5).collect(),
+                rim[..3].to_vec(),
+            ),
+            (rim.iter().copied().step_by(9).collect(), vec![(0, 5)]),
+            (spokes[..2].to_vec(), vec![(0, 5)]),
+        ];
+        let mut type_one = 0;
+        for (nld, features) in cases {
+            let features: HashSet<(u32, u32)> = features.into_iter().collect();
+            let (fans, t) = fan_eval_matches_walk(&mut mesh, nld, Some(features));
+            assert_eq!(fans, 4, "the centre, four settings");
+            type_one += t;
+        }
+        assert!(type_one >= 8, "{type_one}");
     }
 
     /// How many evaluations [`fan_eval`] answered from the facts of an enrolled centre, on
