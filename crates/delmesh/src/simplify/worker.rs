@@ -2534,7 +2534,7 @@ mod tests {
             .collect();
         let spokes: Vec<(u32, u32)> = all.iter().copied().filter(|p| p.0 == 0).collect();
         let rim: Vec<(u32, u32)> = all.iter().copied().filter(|p| p.0 != 0).collect();
-        let cases: [(Vec<(u32, u32)>, Vec<(u32, u32)>); 6] = [
+        let cases = [
             (
                 all.iter().copied().step_by(2).collect(),
                 all.iter().copied().step_by(7).collect(),
