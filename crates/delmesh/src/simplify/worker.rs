@@ -1164,10 +1164,13 @@ impl Worker<'_> {
     }
 
     /// Adds to the [`FanFacts`] of every enrolled fan centre in `changed` the NLD and feature
-    /// spokes and the NLD link edges it has among `changed`: the only ones an edit can have
-    /// made (its new edges and faces join vertices of `changed`, and the edges it made NLD or
-    /// feature edges have their ends and apexes there). Runs before `changed` is evaluated.
-    fn note_fan_edits(&mut self, changed: &[VertexId]) {
+    /// spokes and the NLD link edges it has towards `core`: the only ones an edit can have
+    /// made. Its new edges and faces join vertices of `core`, and the pairs it made NLD or
+    /// feature edges have both ends there (so an apex of one is joined to a vertex of `core`).
+    /// `core` is `changed` itself, or for [`Worker::touch_around`] the edit's own vertices
+    /// before their one-rings were added: a fan centre in a flip's quad has its thousands of
+    /// neighbours in `changed`. Runs before `changed` is evaluated.
+    fn note_fan_edits(&mut self, changed: &[VertexId], core: &[VertexId]) {
         if self.nld.fans.is_empty() {
             return;
         }
@@ -1179,7 +1182,7 @@ impl Worker<'_> {
             let Some(facts) = fans.get_mut(&u.0) else {
                 continue;
             };
-            for &w in changed {
+            for &w in core {
                 if w == u {
                     continue;
                 }
@@ -1257,7 +1260,13 @@ impl Worker<'_> {
     /// Re-evaluates the ring of a changed region, and un-parks the vertices one face beyond it
     /// (their patch checks look across the region's boundary).
     pub(super) fn touch(&mut self, changed: &[VertexId]) {
-        self.note_fan_edits(changed);
+        self.touch_noting(changed, changed);
+    }
+
+    /// [`Worker::touch`], with the edit's own vertices `core` (a part of `changed`) for
+    /// [`Worker::note_fan_edits`].
+    fn touch_noting(&mut self, changed: &[VertexId], core: &[VertexId]) {
+        self.note_fan_edits(changed, core);
         for &u in changed {
             if self.lazy_rekey && self.mesh.is_live_vertex(u) && self.queue.contains(u.0) {
                 // Keep the old key; re-keyed at the top (`SimplifyOptions::lazy_rekey`).
@@ -1618,6 +1627,7 @@ impl Worker<'_> {
     /// [`Self::touch`] on `changed` and the one-rings of its vertices, each once: after an
     /// edit whose faces all lie around `changed` (a split, a flip).
     fn touch_around(&mut self, mut changed: Vec<VertexId>) {
+        let core = changed.len();
         // A set, not `changed.contains`: with a fan centre in `changed` its thousands of
         // neighbours made this quadratic in the valence.
         let mut seen: HashSet<VertexId> = changed.iter().copied().collect();
@@ -1629,7 +1639,7 @@ impl Worker<'_> {
                 }
             }
         }
-        self.touch(&changed);
+        self.touch_noting(&changed, &changed[..core]);
     }
 
     /// Improved vertex inserting on every NLD edge of `D(v)` (an edge between coplanar
