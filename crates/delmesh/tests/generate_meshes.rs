@@ -276,3 +276,32 @@ fn a_million_faces_is_near_the_target() {
         assert!((n - 1e6).abs() < 0.02e6, "{k:?}: {n}");
     }
 }
+
+#[test]
+fn height_fields_are_jittered_grids_with_one_boundary_loop() {
+    let (nx, ny) = (12, 7);
+    let flat = generate::height_field(nx, ny, [2.0, 1.0], 0.0, |_, _| 0.0);
+    let jittered = generate::height_field(nx, ny, [2.0, 1.0], 0.3, |x, y| x * y);
+    for m in [&flat, &jittered] {
+        assert_eq!(m.positions.len(), ((nx + 1) * (ny + 1)) as usize);
+        assert_eq!(m.triangles.len(), (2 * nx * ny) as usize);
+        let mesh = delmesh::mesh::Mesh::from_indexed(m).expect("a manifold grid");
+        assert_eq!(mesh.euler_characteristic(), 1);
+        // Every triangle faces up (+z) on the plane: the jitter folds nothing over.
+        for t in &m.triangles {
+            let [a, b, c] = t.map(|i| v3(m.positions[i as usize]));
+            assert!((b - a).cross(c - a).z > 0.0);
+        }
+    }
+    let (hx, hy) = (2.0 / nx as f64, 1.0 / ny as f64);
+    let mut moved = 0;
+    for (p, q) in flat.positions.iter().zip(&jittered.positions) {
+        assert!((p[0] - q[0]).abs() <= 0.3 * hx && (p[1] - q[1]).abs() <= 0.3 * hy);
+        assert_eq!(q[2], q[0] * q[1]);
+        moved += usize::from(p[0] != q[0]);
+    }
+    // Interior vertices move, boundary ones do not.
+    assert_eq!(moved, ((nx - 1) * (ny - 1)) as usize);
+    // The same mesh every time.
+    assert_eq!(jittered, generate::height_field(nx, ny, [2.0, 1.0], 0.3, |x, y| x * y));
+}

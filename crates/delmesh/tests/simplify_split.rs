@@ -198,38 +198,7 @@ fn uneven_grid(nx: u32, ny: u32) -> delmesh::IndexedMesh {
 /// `z(x, y)` on `[0, 2] x [0, 1]`, `nx x ny` quads, interior vertices jittered in the plane by
 /// up to 0.3 of the spacing (deterministic).
 fn height_field(nx: u32, ny: u32, z: impl Fn(f64, f64) -> f64) -> delmesh::IndexedMesh {
-    let mut positions = Vec::new();
-    let mut s = 0x2545_f491_4f6c_dd1du64;
-    let mut next = || {
-        s ^= s << 13;
-        s ^= s >> 7;
-        s ^= s << 17;
-        (s >> 11) as f64 / (1u64 << 53) as f64 - 0.5
-    };
-    let (hx, hy) = (2.0 / nx as f64, 1.0 / ny as f64);
-    for j in 0..=ny {
-        for i in 0..=nx {
-            let (mut x, mut y) = (i as f64 * hx, j as f64 * hy);
-            // Interior vertices jittered in the plane by up to 0.3 of the spacing.
-            if i > 0 && i < nx && j > 0 && j < ny {
-                x += 0.6 * hx * next();
-                y += 0.6 * hy * next();
-            }
-            positions.push([x, y, z(x, y)]);
-        }
-    }
-    let at = |i: u32, j: u32| j * (nx + 1) + i;
-    let mut triangles = Vec::new();
-    for j in 0..ny {
-        for i in 0..nx {
-            triangles.push([at(i, j), at(i + 1, j), at(i + 1, j + 1)]);
-            triangles.push([at(i, j), at(i + 1, j + 1), at(i, j + 1)]);
-        }
-    }
-    delmesh::IndexedMesh {
-        positions,
-        triangles,
-    }
+    delmesh::generate::height_field(nx, ny, [2.0, 1.0], 0.3, z)
 }
 
 /// Not a test: the pieces' shape and time on a large mesh, for docs/simplification.md

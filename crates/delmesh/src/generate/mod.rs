@@ -368,6 +368,52 @@ pub fn torus(major: f64, minor: f64, segments: u32, rings: u32) -> IndexedMesh {
     }
 }
 
+/// A height field `z(x, y)` over `[0, size[0]] x [0, size[1]]`: `nx x ny` quads (each at least
+/// 1), each split along the same diagonal, one boundary loop. Interior vertices are moved in
+/// the plane by up to `jitter` times the spacing, by a fixed xorshift sequence, so the mesh is
+/// the same every time (`jitter` 0: a regular grid). For tests and benchmarks of surfaces with
+/// a boundary and uneven detail.
+pub fn height_field(
+    nx: u32,
+    ny: u32,
+    size: [f64; 2],
+    jitter: f64,
+    z: impl Fn(f64, f64) -> f64,
+) -> IndexedMesh {
+    let (nx, ny) = (nx.max(1), ny.max(1));
+    let mut s = 0x2545_f491_4f6c_dd1du64;
+    let mut next = || {
+        s ^= s << 13;
+        s ^= s >> 7;
+        s ^= s << 17;
+        (s >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+    };
+    let (hx, hy) = (size[0] / nx as f64, size[1] / ny as f64);
+    let mut positions = Vec::with_capacity(((nx + 1) * (ny + 1)) as usize);
+    for j in 0..=ny {
+        for i in 0..=nx {
+            let (mut x, mut y) = (i as f64 * hx, j as f64 * hy);
+            if i > 0 && i < nx && j > 0 && j < ny {
+                x += 2.0 * jitter * hx * next();
+                y += 2.0 * jitter * hy * next();
+            }
+            positions.push([x, y, z(x, y)]);
+        }
+    }
+    let at = |i: u32, j: u32| j * (nx + 1) + i;
+    let mut triangles = Vec::with_capacity((2 * nx * ny) as usize);
+    for j in 0..ny {
+        for i in 0..nx {
+            triangles.push([at(i, j), at(i + 1, j), at(i + 1, j + 1)]);
+            triangles.push([at(i, j), at(i + 1, j + 1), at(i, j + 1)]);
+        }
+    }
+    IndexedMesh {
+        positions,
+        triangles,
+    }
+}
+
 /// Slides every vertex in its tangent plane (the plane normal to its area-weighted vertex
 /// normal) by seeded noise: a uniformly random direction, and a length of `amount` times the
 /// vertex's mean incident edge length. The surface barely changes (on 5000 faces with

@@ -903,9 +903,13 @@ mod tests {
             points.iter().for_each(|&p| f(p));
             TESTED.with(|t| t.get()) as f64 / points.len() as f64
         };
-        let fresh = per_query(&mut |p| drop(s.closest_point(p)));
+        let fresh = per_query(&mut |p| {
+            s.closest_point(p);
+        });
         let mut hint = QueryHint::default();
-        let hinted = per_query(&mut |p| drop(s.distance_with_hint(p, &mut hint)));
+        let hinted = per_query(&mut |p| {
+            s.distance_with_hint(p, &mut hint);
+        });
         (fresh, hinted)
     }
 

@@ -767,44 +767,15 @@ mod tests {
 
     /// A jittered height field on `[0, 2] x [0, 1]`, flat for `x < 0.75`, bumpy beyond.
     fn uneven(nx: u32, ny: u32) -> Mesh {
-        let mut positions = Vec::new();
-        let mut s = 0x2545_f491_4f6c_dd1du64;
-        let mut next = || {
-            s ^= s << 13;
-            s ^= s >> 7;
-            s ^= s << 17;
-            (s >> 11) as f64 / (1u64 << 53) as f64 - 0.5
-        };
-        let (hx, hy) = (2.0 / nx as f64, 1.0 / ny as f64);
         let pi = std::f64::consts::PI;
-        for j in 0..=ny {
-            for i in 0..=nx {
-                let (mut x, mut y) = (i as f64 * hx, j as f64 * hy);
-                if i > 0 && i < nx && j > 0 && j < ny {
-                    x += 0.6 * hx * next();
-                    y += 0.6 * hy * next();
-                }
-                let z = if x < 0.75 {
-                    0.0
-                } else {
-                    0.03 * (6.0 * pi * (x - 0.75)).sin() * (4.0 * pi * y).sin()
-                };
-                positions.push([x, y, z]);
+        let m = crate::generate::height_field(nx, ny, [2.0, 1.0], 0.3, |x, y| {
+            if x < 0.75 {
+                0.0
+            } else {
+                0.03 * (6.0 * pi * (x - 0.75)).sin() * (4.0 * pi * y).sin()
             }
-        }
-        let at = |i: u32, j: u32| j * (nx + 1) + i;
-        let mut triangles = Vec::new();
-        for j in 0..ny {
-            for i in 0..nx {
-                triangles.push([at(i, j), at(i + 1, j), at(i + 1, j + 1)]);
-                triangles.push([at(i, j), at(i + 1, j + 1), at(i, j + 1)]);
-            }
-        }
-        Mesh::from_indexed(&IndexedMesh {
-            positions,
-            triangles,
-        })
-        .expect("the grid builds")
+        });
+        Mesh::from_indexed(&m).expect("the grid builds")
     }
 
     #[test]

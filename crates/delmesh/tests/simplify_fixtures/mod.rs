@@ -30,25 +30,9 @@ pub fn torus(n: u32, m: u32, big: f64, small: f64) -> IndexedMesh {
 
 /// A planar grid of `nx x ny` quads split into triangles, slightly bumped (boundary, one loop).
 pub fn bumpy_grid(nx: u32, ny: u32) -> IndexedMesh {
-    let mut positions = Vec::new();
-    for j in 0..=ny {
-        for i in 0..=nx {
-            let (x, y) = (i as f64 / nx as f64, j as f64 / ny as f64);
-            positions.push([x, y, 0.05 * (3.0 * x).sin() * (2.0 * y).cos()]);
-        }
-    }
-    let at = |i: u32, j: u32| j * (nx + 1) + i;
-    let mut triangles = Vec::new();
-    for j in 0..ny {
-        for i in 0..nx {
-            triangles.push([at(i, j), at(i + 1, j), at(i + 1, j + 1)]);
-            triangles.push([at(i, j), at(i + 1, j + 1), at(i, j + 1)]);
-        }
-    }
-    IndexedMesh {
-        positions,
-        triangles,
-    }
+    delmesh::generate::height_field(nx, ny, [1.0, 1.0], 0.0, |x, y| {
+        0.05 * (3.0 * x).sin() * (2.0 * y).cos()
+    })
 }
 
 #[path = "../common/mod.rs"]
