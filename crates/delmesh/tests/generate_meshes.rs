@@ -303,5 +303,8 @@ fn height_fields_are_jittered_grids_with_one_boundary_loop() {
     // Interior vertices move, boundary ones do not.
     assert_eq!(moved, ((nx - 1) * (ny - 1)) as usize);
     // The same mesh every time.
-    assert_eq!(jittered, generate::height_field(nx, ny, [2.0, 1.0], 0.3, |x, y| x * y));
+    assert_eq!(
+        jittered,
+        generate::height_field(nx, ny, [2.0, 1.0], 0.3, |x, y| x * y)
+    );
 }
