@@ -568,8 +568,9 @@ struct Best {
 /// [`closest_point_on_triangle`] on a well-shaped triangle ([`cull_margin`]).
 const CULL_REL: f64 = 1e-9;
 /// The same for slivers, relative to their extent and to the best distance: the region
-/// method's barycentrics lose about `eps / sin^2` of the smallest corner angle's sine, the
-/// plane projection `eps / sin`, which stays below 1e-7 for `sin^2 > 1e-18`.
+/// method (used down to `sin^2 = 1e-8` of the first corner's angle) loses about
+/// `eps / sin^2 <= 2e-8`, the plane projection below it `eps / sin <= 2.2e-7` for
+/// `sin^2 > 1e-18`.
 const SLIVER_REL: f64 = 1e-6;
 /// The allowance for the rounding of coordinates, relative to their magnitude.
 const CULL_ABS: f64 = 1e-12;
