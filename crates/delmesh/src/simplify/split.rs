@@ -201,7 +201,6 @@ impl Plan {
             features,
             opts,
             scales,
-            ratio: target as f64 / mesh.n_vertices().max(1) as f64,
             target,
             nld_before,
         }
@@ -266,8 +265,7 @@ fn run_pieces(
         .par_iter_mut()
         .zip(built.par_iter_mut())
         .map(|(mesh, b)| {
-            let nld = nld_pairs(mesh);
-            b.n_nld = nld.len();
+            let nld = std::mem::take(&mut b.nld);
             let pinned = std::mem::take(&mut b.pinned);
             let features = b.features.take();
             let mut w = Worker::new(mesh, ctx.opts, ctx.scales, features, nld, pinned);
@@ -276,7 +274,7 @@ fn run_pieces(
             (w, weight)
         })
         .collect();
-    let keep = ctx.ratio + PIECE_SLACK * (1.0 - ctx.ratio);
+    let keep = ctx.ratio() + PIECE_SLACK * (1.0 - ctx.ratio());
     let unpinned: Vec<usize> = built.iter().map(|b| b.n_unpinned).collect();
     let total: usize = unpinned
         .iter()
@@ -510,11 +508,16 @@ struct PieceCtx<'a> {
     features: Option<&'a HashSet<(u32, u32)>>,
     opts: &'a SimplifyOptions,
     scales: Scales,
-    /// The whole run's target over the input's vertex count.
-    ratio: f64,
     /// The whole run's target and the input's NLD edges (for the progress reports).
     target: usize,
     nld_before: usize,
+}
+
+impl PieceCtx<'_> {
+    /// The whole run's target over the input's vertex count.
+    fn ratio(&self) -> f64 {
+        self.target as f64 / self.mesh.n_vertices().max(1) as f64
+    }
 }
 
 /// A piece built, before its loop.
@@ -523,7 +526,8 @@ struct Built {
     n_initial: usize,
     /// Owned vertices without a neighbour in another piece.
     n_unpinned: usize,
-    /// NLD edges of the piece's mesh (set when its worker is made).
+    /// NLD edges of the piece's mesh (moved into the worker) and their count.
+    nld: Vec<(u32, u32)>,
     n_nld: usize,
     copy_of: Vec<u32>,
     features: Option<HashSet<(u32, u32)>>,
@@ -638,13 +642,15 @@ fn build_piece(ctx: &PieceCtx<'_>, p: u32, owned: &[u32]) -> Option<(Mesh, Built
         }
         local
     });
+    let nld = nld_pairs(&pm);
     Some((
         pm,
         Built {
             n_owned,
             n_initial,
             n_unpinned,
-            n_nld: 0,
+            n_nld: nld.len(),
+            nld,
             copy_of,
             features,
             pinned,
