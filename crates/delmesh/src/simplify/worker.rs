@@ -1309,7 +1309,7 @@ impl Worker<'_> {
                 if w == u || !mesh.is_live_vertex(w) {
                     continue;
                 }
-                if let Some(h) = mesh.find_halfedge(w, u) {
+                if let Some(h) = find_halfedge_either(mesh, w, u) {
                     across(h.twin(), &mut beyond);
                     across(mesh.next(h), &mut beyond);
                 }
@@ -1620,26 +1620,17 @@ impl Worker<'_> {
                 }
             }
         }
-        self.touch_around(vec![a, b, k, g]);
+        self.touch_around(vec![a, b, k, g], &[(a, b), (k, g)]);
         Ok(true)
     }
 
-    /// [`Self::touch`] on `changed` and the one-rings of its vertices, each once: after an
-    /// edit whose faces all lie around `changed` (a split, a flip).
-    fn touch_around(&mut self, mut changed: Vec<VertexId>) {
-        let core = changed.len();
-        // A set, not `changed.contains`: with a fan centre in `changed` its thousands of
-        // neighbours made this quadratic in the valence.
-        let mut seen: HashSet<VertexId> = changed.iter().copied().collect();
-        for i in 0..changed.len() {
-            let u = changed[i];
-            for w in self.mesh.one_ring(u) {
-                if seen.insert(w) {
-                    changed.push(w);
-                }
-            }
-        }
-        self.touch_noting(&changed, &changed[..core]);
+    /// [`Self::touch`] after an edit (a split, a flip) whose faces, old and new, all have their
+    /// vertices in `core`, and which joined or cut only the vertex pairs `joined` among the
+    /// edges of those faces: on [`touched_around`] of them.
+    fn touch_around(&mut self, core: Vec<VertexId>, joined: &[(VertexId, VertexId)]) {
+        let n_core = core.len();
+        let changed = touched_around(self.mesh, core, joined);
+        self.touch_noting(&changed, &changed[..n_core]);
     }
 
     /// Improved vertex inserting on every NLD edge of `D(v)` (an edge between coplanar
@@ -1744,10 +1735,89 @@ impl Worker<'_> {
                     }
                 }
             }
-            self.touch_around(changed);
+            self.touch_around(changed, &[(a, b)]);
         }
         Ok(made)
     }
+}
+
+/// `core` (first, in order) and every vertex an evaluation of which may have been changed by
+/// an edit (a split, a flip) whose faces, old and new, all have their vertices in `core`, and
+/// which joined or cut only the vertex pairs `joined` among the edges of those faces; each
+/// once.
+///
+/// Beyond its star, an evaluation of `w` reads only faces with two vertices in `w`'s ring:
+/// the face across a link edge, whether two ring vertices are joined, the NLD and feature
+/// state of those edges. So a vertex outside `core` is affected only when it neighbours two
+/// vertices `c`, `d` of one edited face. Every neighbour of an ordinary core vertex is
+/// touched; of a fan centre (more than [`MAX_PATCH_VALENCE`] spokes) only those found
+/// through another core vertex: when `c` and `d` are both centres and their edge was there
+/// before and after, only its two apexes read an edited face (one is the face's third
+/// vertex, and with two centres in `core` that vertex is ordinary), while a joined or cut
+/// pair of centres changes what every common neighbour's patch may use. Touching a
+/// centre's thousands of neighbours at every flip or split beside it re-evaluated each of
+/// them (most refused, so from scratch) and made the loop on CAD fans quadratic again
+/// (docs/simplification.md, "CAD fans: the flip cascade").
+fn touched_around(
+    mesh: &Mesh,
+    mut changed: Vec<VertexId>,
+    joined: &[(VertexId, VertexId)],
+) -> Vec<VertexId> {
+    let core = changed.len();
+    let mut seen: HashSet<VertexId> = changed.iter().copied().collect();
+    let mut centres: Vec<VertexId> = Vec::new();
+    for i in 0..core {
+        let u = changed[i];
+        if is_fan_centre(mesh, u) {
+            centres.push(u);
+            continue;
+        }
+        for w in mesh.one_ring(u) {
+            if seen.insert(w) {
+                changed.push(w);
+            }
+        }
+    }
+    if centres.len() >= 2 {
+        // The far apex of each edge between two centres in a face at an ordinary core
+        // vertex `x` (face (x, c, d): its edge (c, d) is the next halfedge).
+        for i in 0..core {
+            let x = changed[i];
+            if centres.contains(&x) {
+                continue;
+            }
+            for h in mesh.outgoing_halfedges(x) {
+                let cd = mesh.next(h);
+                if mesh.face(h).is_some()
+                    && centres.contains(&mesh.head(h))
+                    && centres.contains(&mesh.head(cd))
+                {
+                    if let Some(w) = mesh.opposite_vertex(cd.twin()) {
+                        if seen.insert(w) {
+                            changed.push(w);
+                        }
+                    }
+                }
+            }
+        }
+        // Every common neighbour of a joined or cut pair of centres, and of any two of
+        // three or more centres (whose face may have no ordinary vertex).
+        for (i, &c) in centres.iter().enumerate() {
+            for &d in &centres[i + 1..] {
+                let cut = joined.iter().any(|&(p, q)| pair(p, q) == pair(c, d));
+                if !cut && centres.len() == 2 {
+                    continue;
+                }
+                for w in mesh.one_ring(c) {
+                    if !seen.contains(&w) && find_halfedge_either(mesh, w, d).is_some() {
+                        seen.insert(w);
+                        changed.push(w);
+                    }
+                }
+            }
+        }
+    }
+    changed
 }
 
 /// The feature edges of `mesh` (angle between face normals above `deg` degrees), as vertex
@@ -1989,6 +2059,43 @@ fn push_trace_row(
     });
 }
 
+#[cfg(test)]
+thread_local! {
+    /// Every how many steps [`removal_loop`] asserts that no vertex was left with a stale
+    /// evaluation ([`stale_evaluations`]); 0 = never (tests only).
+    static CHECK_STALE_EVERY: std::cell::Cell<usize> = const { std::cell::Cell::new(0) };
+}
+
+/// The vertices whose state in the loop disagrees with a fresh evaluation: parked although a
+/// pop would now remove them, or queued (not deferred, not dirty) with another cost than a
+/// re-keying would give. An edit that changes what some vertex's evaluation reads but does not
+/// hand that vertex to [`Worker::touch`] leaves one (tests only).
+#[cfg(test)]
+fn stale_evaluations(w: &mut Worker<'_>) -> Vec<String> {
+    let vertices: Vec<VertexId> = w.mesh.vertices().collect();
+    let mut stale = Vec::new();
+    for v in vertices {
+        let deferred = w.floor_deferred.get(v.index()).copied().unwrap_or(false)
+            || w.dirty.get(v.index()).copied().unwrap_or(false);
+        let parked = w.is_parked(v);
+        let queued = w.queue.priority_of(v.0);
+        let (ctx, mesh, s) = w.eval_parts();
+        if parked {
+            if let e @ Eval::Collapsible { .. } = evaluate(&ctx, mesh, v, s, true) {
+                stale.push(format!("{v:?} parked but {e:?}"));
+            }
+        } else if let (Some(q), false) = (queued, deferred) {
+            if let Eval::Collapsible { priority, .. } = evaluate(&ctx, mesh, v, s, false) {
+                let same = |a: f64, b: f64| a.to_bits() == b.to_bits();
+                if !same(q.volume, priority.volume) || !same(q.height, priority.height) {
+                    stale.push(format!("{v:?} queued at {q:?}, now {priority:?}"));
+                }
+            }
+        }
+    }
+    stale
+}
+
 /// The hybrid loop of Algorithm 2 on a worker whose vertices are evaluated
 /// ([`Worker::evaluate_all`]): returns why it stopped short, if it did. `step` counts the queue
 /// pops, `trace` gets a row every `trace_every` of them.
@@ -2025,7 +2132,18 @@ pub(super) fn removal_loop(
             push_trace_row(trace, row, target, progress);
         }
     };
+    #[cfg(test)]
+    let mut checked_at = usize::MAX;
     let stopped_short = loop {
+        #[cfg(test)]
+        {
+            let every = CHECK_STALE_EVERY.with(|c| c.get());
+            if every > 0 && *step % every == 0 && checked_at != *step {
+                checked_at = *step;
+                let stale = stale_evaluations(w);
+                assert!(stale.is_empty(), "step {step}: {stale:#?}");
+            }
+        }
         let n = w.mesh.n_vertices();
         if limits.piece && n <= target {
             // A piece stops at its share, Delaunay or not: the whole mesh finishes the job.
@@ -2037,7 +2155,7 @@ pub(super) fn removal_loop(
             // stops as soon as the mesh is Delaunay, and the trace reports real counts.
             let mesh: &Mesh = w.mesh;
             w.nld.retain(|&(a, b)| {
-                mesh.find_halfedge(VertexId(a), VertexId(b))
+                find_halfedge_either(mesh, VertexId(a), VertexId(b))
                     .is_some_and(|h| edge_is_nld(mesh, h.edge()))
             });
         }
@@ -2628,6 +2746,128 @@ mod tests {
             assert_eq!(w.mesh.n_vertices(), target);
             let used = fan_shortcuts() - before;
             assert!(used > 100, "{feature_angle_deg:?}: {used} shortcut answers");
+        }
+    }
+
+    /// The vertices of `mesh` an edit with the old and new faces `faces` may affect, by the rule
+    /// [`touched_around`] rests on, checked on every vertex: the faces' own vertices, and every
+    /// vertex with two vertices of one of the faces in its ring.
+    fn affected_by(mesh: &Mesh, faces: &[[VertexId; 3]]) -> HashSet<VertexId> {
+        mesh.vertices()
+            .filter(|&w| {
+                let ring: HashSet<VertexId> = mesh.one_ring(w).collect();
+                faces
+                    .iter()
+                    .any(|f| f.contains(&w) || f.iter().filter(|x| ring.contains(x)).count() >= 2)
+            })
+            .collect()
+    }
+
+    /// Every flip and split of an edge beside a fan centre of a CAD box, on a copy: the set
+    /// [`touched_around`] hands to [`Worker::touch`] holds every vertex the edit may affect,
+    /// and not the centre's whole ring.
+    #[test]
+    fn touched_around_a_fan_centre_holds_every_affected_vertex_and_not_its_ring() {
+        let mesh = Mesh::from_indexed(&generate(
+            Kind::CadBoxWithHole,
+            &GenerateOptions {
+                faces: 4000,
+                ..Default::default()
+            },
+        ))
+        .expect("generated mesh builds");
+        let (mut flips, mut splits) = (0, 0);
+        for e in mesh.edges() {
+            let h = e.halfedge(0);
+            let (a, b) = (mesh.tail(h), mesh.head(h));
+            let (Some(k), Some(g)) = (mesh.opposite_vertex(h), mesh.opposite_vertex(h.twin()))
+            else {
+                continue;
+            };
+            let quad = [a, b, k, g];
+            let Some(&centre) = quad.iter().find(|&&x| is_fan_centre(&mesh, x)) else {
+                continue;
+            };
+            let valence = mesh.one_ring(centre).count();
+            let old = [[a, b, k], [b, a, g]];
+            if flips < 150 {
+                let mut m = mesh.clone();
+                if m.flip(e).is_ok() {
+                    flips += 1;
+                    let mut faces = old.to_vec();
+                    faces.push([k, g, a]);
+                    faces.push([g, k, b]);
+                    let touched = touched_around(&m, quad.to_vec(), &[(a, b), (k, g)]);
+                    let set: HashSet<VertexId> = touched.iter().copied().collect();
+                    assert_eq!(set.len(), touched.len(), "each vertex once");
+                    let missed: Vec<_> =
+                        affected_by(&m, &faces).difference(&set).copied().collect();
+                    assert!(missed.is_empty(), "flip {a:?}-{b:?}: missed {missed:?}");
+                    assert!(touched.len() < valence, "{} of {valence}", touched.len());
+                }
+            }
+            if splits < 150 {
+                let mut m = mesh.clone();
+                if let Ok(ins) = insert_on_edge(&mut m, e, &InsertParams::default()) {
+                    splits += 1;
+                    let sv = ins.vertex;
+                    let mut core = vec![sv];
+                    core.extend(m.one_ring(sv));
+                    let mut faces = old.to_vec();
+                    faces.extend(m.vertex_faces(sv).map(|f| m.face_vertices(f)));
+                    let touched = touched_around(&m, core, &[(a, b)]);
+                    let set: HashSet<VertexId> = touched.iter().copied().collect();
+                    let missed: Vec<_> =
+                        affected_by(&m, &faces).difference(&set).copied().collect();
+                    assert!(missed.is_empty(), "split {a:?}-{b:?}: missed {missed:?}");
+                    assert!(touched.len() < valence, "{} of {valence}", touched.len());
+                }
+            }
+        }
+        assert!(
+            flips >= 100 && splits >= 100,
+            "{flips} flips, {splits} splits"
+        );
+    }
+
+    /// The removal loop on raw CAD boxes (fan centres, NLD edges, flips and splits beside the
+    /// centres) and on a sphere, with and without features: every few steps, no parked or
+    /// queued vertex disagrees with a fresh evaluation ([`stale_evaluations`]).
+    #[test]
+    fn no_vertex_is_left_with_a_stale_evaluation() {
+        for (kind, faces, feature_angle_deg) in [
+            (Kind::CadBoxWithHole, 4000, None),
+            (Kind::CadBoxWithHole, 4000, Some(30.0)),
+            (Kind::PerturbedIcosphere, 2000, None),
+        ] {
+            let mut mesh = Mesh::from_indexed(&generate(
+                kind,
+                &GenerateOptions {
+                    faces,
+                    ..Default::default()
+                },
+            ))
+            .expect("generated mesh builds");
+            let nld = nld_pairs(&mesh);
+            let opts = SimplifyOptions {
+                feature_angle_deg,
+                check_invariants: true,
+                ..Default::default()
+            };
+            let features = feature_angle_deg.map(|d| feature_pairs(&mesh, d));
+            let n = mesh.n_vertices();
+            let target = n / 10;
+            let scales = Scales::of(&mesh);
+            let mut w = Worker::new(&mut mesh, &opts, scales, features, nld.clone(), Vec::new());
+            w.evaluate_all();
+            let limits = LoopLimits::new(target, n, nld.len(), false);
+            let (mut step, mut trace) = (0, Vec::new());
+            CHECK_STALE_EVERY.with(|c| c.set(5));
+            let stopped = removal_loop(&mut w, &limits, &mut step, &mut trace, 0, &mut |_| {});
+            CHECK_STALE_EVERY.with(|c| c.set(0));
+            assert_eq!(stopped.expect("invariants hold"), None, "{kind:?}");
+            assert_eq!(w.mesh.n_vertices(), target);
+            assert!(w.counts.flips + w.counts.insertions > 0 || kind != Kind::CadBoxWithHole);
         }
     }
 
