@@ -14,6 +14,7 @@ fn opts(ratio: f64) -> SimplifyOptions {
     SimplifyOptions {
         target: Target::Ratio(ratio),
         split_piece_vertices: PIECE,
+        split_above_vertices: 0,
         check_invariants: true,
         ..Default::default()
     }
@@ -119,6 +120,7 @@ fn split_output_is_the_same_with_one_or_two_threads() {
     let o = SimplifyOptions {
         target: Target::Ratio(0.2),
         split_piece_vertices: PIECE,
+        split_above_vertices: 0,
         ..Default::default()
     };
     let on = |threads: usize| {
@@ -162,6 +164,7 @@ fn below_the_piece_size_the_run_is_the_serial_one() {
     let o = |piece: usize| SimplifyOptions {
         target: Target::Ratio(0.3),
         split_piece_vertices: piece,
+        split_above_vertices: 0,
         ..Default::default()
     };
     let mut a = build(&m);
@@ -205,7 +208,7 @@ fn height_field(nx: u32, ny: u32, z: impl Fn(f64, f64) -> f64) -> delmesh::Index
 /// ("pieces' shares"). `DELMESH_SPLIT_MESH` is `sphere` (the generated 1M-face perturbed
 /// icosphere), `uneven` (a 1M-face [`uneven_grid`]), `bumpy` (a 1M-face bumpy
 /// [`height_field`]) or a mesh file; `DELMESH_SPLIT_MODES` a
-/// comma list of `pieces` and `serial` (default both); ratio 0.1 or `DELMESH_SPLIT_RATIO`.
+/// comma list of `pieces`, `pieces=<vertices per piece>` and `serial` (default `pieces,serial`); ratio 0.1 or `DELMESH_SPLIT_RATIO`.
 /// `cargo test --release -p delmesh --test simplify_split bench_pieces -- --ignored --nocapture`
 #[test]
 #[ignore = "benchmark driver"]
@@ -236,10 +239,10 @@ fn bench_pieces() {
         let o = SimplifyOptions {
             target: Target::Ratio(ratio),
             trace_every: 0,
-            split_piece_vertices: if mode == "serial" {
-                0
-            } else {
-                SimplifyOptions::default().split_piece_vertices
+            split_piece_vertices: match mode.strip_prefix("pieces=") {
+                Some(n) => n.parse().expect("pieces=<vertices per piece>"),
+                None if mode == "serial" => 0,
+                None => SimplifyOptions::default().split_piece_vertices,
             },
             ..Default::default()
         };

@@ -149,7 +149,7 @@
 //! per removal on a 100k-face sphere), at about 13k instructions each, of which the local
 //! move is 40%, the patch and the layout a fifth each (docs/simplification.md, speed round 6).
 //! Measured: bench/simplify/results.md (1M-face sphere to 10%).
-//! A mesh of more than [`SPLIT_PIECE_VERTICES`] vertices without a shape bound first runs the
+//! A mesh of more than [`SPLIT_ABOVE_VERTICES`] vertices without a shape bound first runs the
 //! loop on independent pieces in parallel (median bisection; the band of faces between pieces
 //! is left untouched; each piece's share of the removals follows its initial keys, as the
 //! greedy loop would share them), then the loop on the stitched mesh finishes to the exact
@@ -170,7 +170,7 @@ mod report;
 mod split;
 mod worker;
 
-pub use split::SPLIT_PIECE_VERTICES;
+pub use split::{SPLIT_ABOVE_VERTICES, SPLIT_PIECE_VERTICES};
 
 pub use report::{Progress, SimplifyReport, TraceRow};
 
@@ -260,12 +260,17 @@ pub struct SimplifyOptions {
     /// is kept only when it lowers the measured largest distance, and undone when the exact
     /// distance breaks `max_hausdorff_rel`. Not in the paper.
     pub exchange_vertices: bool,
-    /// The removals of a mesh with more vertices than this run first on independent pieces
-    /// of at most this many vertices, in parallel, before the whole mesh's loop finishes
-    /// (default [`SPLIT_PIECE_VERTICES`]; 0: never). The pieces depend on the mesh only, not
-    /// on the thread count. Not used under `max_hausdorff_rel`. A tuning and testing knob.
+    /// The removals of a mesh with more vertices than `split_above_vertices` (and than this)
+    /// run first on independent pieces of at most this many vertices, in parallel, before the
+    /// whole mesh's loop finishes (default [`SPLIT_PIECE_VERTICES`]; 0: never). The pieces
+    /// depend on the mesh only, not on the thread count. Not used under `max_hausdorff_rel`.
+    /// A tuning and testing knob.
     #[doc(hidden)]
     pub split_piece_vertices: usize,
+    /// Meshes of at most this many vertices take the serial loop (default
+    /// [`SPLIT_ABOVE_VERTICES`]); see `split_piece_vertices`. A tuning and testing knob.
+    #[doc(hidden)]
+    pub split_above_vertices: usize,
 }
 
 impl Default for SimplifyOptions {
@@ -283,6 +288,7 @@ impl Default for SimplifyOptions {
             relax_angles: true,
             exchange_vertices: true,
             split_piece_vertices: SPLIT_PIECE_VERTICES,
+            split_above_vertices: SPLIT_ABOVE_VERTICES,
         }
     }
 }

@@ -83,10 +83,19 @@ use std::sync::atomic::{AtomicI64, AtomicUsize, Ordering};
 use std::sync::mpsc;
 use std::time::Duration;
 
-/// Default most vertices of a piece (`SimplifyOptions::split_piece_vertices`): a mesh with
-/// more vertices is split. About 250k faces per piece; a 1M-face mesh gives 4 pieces, so two
-/// cores stay busy even when the pieces' loops take unequal times.
-pub const SPLIT_PIECE_VERTICES: usize = 150_000;
+/// Default size above which a mesh is split (`SimplifyOptions::split_above_vertices`):
+/// smaller meshes take the serial loop (every shared test mesh does), whose order the pieces
+/// only approximate.
+pub const SPLIT_ABOVE_VERTICES: usize = 150_000;
+
+/// Default most vertices of a piece (`SimplifyOptions::split_piece_vertices`): a 1M-face mesh
+/// gives 32 pieces of about 60k faces. Smaller pieces are faster because a piece's arrays stay
+/// in cache while its loop pops them in cost order, spatially at random: the 1M sphere's
+/// `time_ms` fell by about 13% from 4 pieces of 150k vertices to 32 of 30k (alternated runs,
+/// docs/simplification.md, "Smaller pieces"), with the Hausdorff distance within 0.2% of
+/// before on the sphere and lower on a torus. Below 30k the band between the pieces grows
+/// and the gain stops.
+pub const SPLIT_PIECE_VERTICES: usize = 30_000;
 
 /// The share of the pieces' removals left to the whole mesh's loop: the pieces together keep
 /// their unpinned vertices at `ratio + PIECE_SLACK (1 - ratio)` instead of `ratio` (each
@@ -134,7 +143,7 @@ pub(super) struct PiecesDone {
 /// Whether `mesh` is split for `opts` (see the module docs).
 pub(super) fn splits(mesh: &Mesh, opts: &SimplifyOptions, target: usize) -> bool {
     opts.split_piece_vertices > 0
-        && mesh.n_vertices() > opts.split_piece_vertices
+        && mesh.n_vertices() > opts.split_above_vertices.max(opts.split_piece_vertices)
         && opts.max_hausdorff_rel.is_none()
         && target < mesh.n_vertices()
 }
