@@ -91,8 +91,8 @@ pub const SPLIT_ABOVE_VERTICES: usize = 150_000;
 /// Default most vertices of a piece (`SimplifyOptions::split_piece_vertices`): a 1M-face mesh
 /// gives 32 pieces of about 60k faces. Smaller pieces are faster because a piece's arrays stay
 /// in cache while its loop pops them in cost order, spatially at random: the 1M sphere's
-/// `time_ms` fell by about 13% from 4 pieces of 150k vertices to 32 of 30k (alternated runs,
-/// docs/simplification.md, "Smaller pieces"), with the Hausdorff distance within 0.2% of
+/// `time_ms` fell by 8-24% (mean 17%) from 4 pieces of 150k vertices to 32 of 30k (five
+/// alternated runs, docs/simplification.md, "Smaller pieces"), with the Hausdorff distance within 0.2% of
 /// before on the sphere and lower on a torus. Below 30k the band between the pieces grows
 /// and the gain stops.
 pub const SPLIT_PIECE_VERTICES: usize = 30_000;
