@@ -43,5 +43,11 @@ DELMESH_BENCH_OUT="$out" \
   | grep '^GROWTH ' > "$out/growth_ours.txt"
 bench/.venv/bin/python bench/simplify/growth.py "$out"
 rm -f "$out"/growth_*.off
+# CAD-like generators (fans of slivers, coplanar faces) at 1M faces to 10%.
+DELMESH_BENCH_OUT="$out" \
+  cargo test --release -p delmesh --test simplify_bench_large bench_cad -- --ignored --nocapture \
+  | grep '^CAD ' > "$out/cad_ours.txt"
+bench/.venv/bin/python bench/simplify/cad.py "$out"
+rm -f "$out"/cad_*.off
 bench/.venv/bin/python bench/simplify/table.py "$out" > bench/simplify/results.md
 cat bench/simplify/results.md

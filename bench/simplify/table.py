@@ -53,6 +53,24 @@ if os.path.exists(gp):
         bcells = f"{b['time_ms']:.0f} | {b['ns_per_nlog2n']:.2f} | {r['time_ms'] / b['time_ms']:.1f}x" if b else " | | "
         print(f"| {r['faces_in']} | {r['time_ms']:.0f} ({r['fit_ms']:.0f}) | {r['ns_per_nlog2n']:.1f} | {r['ns_per_nlog2n_without_fit']:.1f} | {bcells} |")
 
+cp = os.path.join(out, "cad.jsonl")
+if os.path.exists(cp):
+    print("\n## CAD-like meshes at 1M faces (generated, to 10%, default options)\n")
+    print("`simplify_bench_large` `bench_cad`: `cad-box-with-hole` and `cad-cylinder` of `delmesh::generate`")
+    print("(fans of thousands of slivers from one vertex, coplanar faces, sharp edges). delmesh: the")
+    print("report's phases (`loop` includes the pieces), `measure` = the final exact comparison (outside")
+    print("`time_ms`); fast-simplification: its `simplify` call (best of two) on the same mesh, same run.\n")
+    print("| mesh | faces in | faces out | delmesh time ms (loop / relax / fit / exchange) | measure ms | Hausdorff % | NLD before -> after | min angle before -> after (deg) | fast-simplification ms (faces out) |")
+    print("|---|---|---|---|---|---|---|---|---|")
+    c = list(map(json.loads, open(cp)))
+    fsc = {r["kind"]: r for r in c if r["tool"] == "fast-simplification"}
+    for r in c:
+        if r["tool"] != "delmesh":
+            continue
+        b = fsc.get(r["kind"])
+        bt = f"{b['time_ms']:.0f} ({b['faces_out']})" if b else ""
+        print(f"| {r['kind']} | {r['faces_in']} | {r['faces_out']} | {r['time_ms']:.0f} ({r['loop_ms']:.0f} / {r['relax_ms']:.0f} / {r['fit_ms']:.0f} / {r['exchange_ms']:.0f}) | {r['measure_ms']:.0f} | {100*r['hausdorff_rel']:.5f} | {r['nld_before']} -> {r['nld_after']} | {r['min_angle_before_deg']:.4f} -> {r['min_angle_after_deg']:.4f} | {bt} |")
+
 # Against the goals, computed from the table above ("best QEM" = the best QEM tool of
 # this run per column): Hausdorff <= 1.5x best QEM and a larger minimum angle on every row,
 # delta_r no worse than best QEM on the closed meshes with more than 2000 input vertices, 0 NLD.

@@ -13,6 +13,12 @@
 //! with `ns_per_nlog2n` = `time_ms` in ns / (n log2 n), n the input faces (flat when the run
 //! grows like n log n), and the fit's and the loop's share; with `DELMESH_BENCH_OUT=dir` each
 //! input is written as `dir/growth_<faces_in>.off` for the fast-simplification baseline.
+//!
+//! `bench_cad` (`... bench_cad -- --ignored --nocapture`) simplifies the CAD-like generators
+//! (`cad-box-with-hole`, `cad-cylinder`: fans of thousands of slivers, coplanar faces, sharp
+//! edges) of `DELMESH_BENCH_CAD_FACES` faces (default 1,000,000) to 10% with the default options
+//! and prints one `CAD {json}` line each, with the phases' times and the measured result; with
+//! `DELMESH_BENCH_OUT=dir` each input is written as `dir/cad_<kind>.off`.
 
 use delmesh::generate::{generate, GenerateOptions, Kind};
 use delmesh::mesh::Mesh;
@@ -132,5 +138,58 @@ fn bench_growth() {
         });
         println!("GROWTH {json}");
         assert!(r.reached && r.nld_after == 0, "{}", r.summary());
+    }
+}
+
+#[test]
+#[ignore = "benchmark driver"]
+fn bench_cad() {
+    let faces: usize = std::env::var("DELMESH_BENCH_CAD_FACES")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(1_000_000);
+    for (name, kind) in [
+        ("cad-box-with-hole", Kind::CadBoxWithHole),
+        ("cad-cylinder", Kind::CadCylinder),
+    ] {
+        let input = generate(
+            kind,
+            &GenerateOptions {
+                faces,
+                ..Default::default()
+            },
+        );
+        if let Ok(d) = std::env::var("DELMESH_BENCH_OUT") {
+            write_off(&input, &format!("{d}/cad_{name}.off"));
+        }
+        let mut mesh = Mesh::from_indexed(&input).expect("generated mesh builds");
+        let opts = SimplifyOptions {
+            target: Target::Ratio(0.1),
+            trace_every: 0,
+            ..Default::default()
+        };
+        let r = simplify(&mut mesh, &opts).expect("simplify runs");
+        let json = serde_json::json!({
+            "kind": name,
+            "faces_in": input.triangles.len(),
+            "faces_out": mesh.n_faces(),
+            "vertices_out": mesh.n_vertices(),
+            "time_ms": r.time_ms,
+            "loop_ms": r.loop_ms,
+            "pieces_ms": r.pieces_ms,
+            "relax_ms": r.relax_ms,
+            "fit_ms": r.fit_ms,
+            "exchange_ms": r.exchange_ms,
+            "measure_ms": r.measure_ms,
+            "hausdorff_rel": r.hausdorff_rel,
+            "nld_before": r.nld_before,
+            "nld_after": r.nld_after,
+            "min_angle_before_deg": r.min_angle_before_deg,
+            "min_angle_after_deg": r.min_angle_after_deg,
+            "valid": mesh.validate().is_ok(),
+        });
+        println!("CAD {json}");
+        assert!(mesh.validate().is_ok());
+        assert!(r.reached && r.nld_after == 0, "{name}: {}", r.summary());
     }
 }
