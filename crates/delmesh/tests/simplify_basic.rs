@@ -273,3 +273,57 @@ fn a_shape_bound_stops_short_without_lowering_the_floor() {
     assert!(r.hausdorff_rel <= 2e-3, "{}", r.hausdorff_rel);
     assert_eq!(nld(&mesh), 0);
 }
+
+/// The progress callback names each phase as it starts, in order: the removals (many reports),
+/// then one report per later phase that runs, the measurement last with the output's count.
+#[test]
+fn progress_names_each_phase_in_order() {
+    use delmesh::simplify::{simplify_with_progress, Phase};
+    let m = jitter(&uv_sphere(12, 24), 0.01, 3);
+    let all = [
+        Phase::Removing,
+        Phase::Relaxing,
+        Phase::Fitting,
+        Phase::Exchanging,
+        Phase::Measuring,
+    ];
+    for (later, expected) in [
+        (true, &all[..]),
+        (false, &[Phase::Removing, Phase::Measuring][..]),
+    ] {
+        let mut mesh = build(&m);
+        let opts = SimplifyOptions {
+            target: Target::Ratio(0.3),
+            relax_angles: later,
+            fit_vertices: later,
+            exchange_vertices: later,
+            trace_every: 10,
+            ..Default::default()
+        };
+        let mut seen = Vec::new();
+        let r =
+            simplify_with_progress(&mut mesh, &opts, &mut |p| seen.push(p)).expect("simplify runs");
+        let mut phases: Vec<Phase> = seen.iter().map(|p| p.phase).collect();
+        assert!(phases.windows(2).all(|w| w[0] <= w[1]), "{phases:?}");
+        let removing = phases.iter().filter(|&&p| p == Phase::Removing).count();
+        assert!(removing > 1, "{removing} removal reports");
+        phases.dedup();
+        assert_eq!(phases, expected);
+        for p in [
+            Phase::Relaxing,
+            Phase::Fitting,
+            Phase::Exchanging,
+            Phase::Measuring,
+        ] {
+            assert!(
+                seen.iter().filter(|q| q.phase == p).count() <= 1,
+                "{p:?} once"
+            );
+        }
+        let last = seen.last().expect("a report");
+        assert_eq!(
+            (last.phase, last.vertices),
+            (Phase::Measuring, r.vertices_out)
+        );
+    }
+}

@@ -89,10 +89,15 @@ pub fn run(args: SimplifyArgs) -> Result<ExitCode, Error> {
         ..SimplifyOptions::default()
     };
     let bar = progress_bar(args.progress, "simplify");
+    if args.progress {
+        // The phases after the removals report once each and can take seconds on large CAD
+        // meshes: the spinner keeps turning meanwhile.
+        bar.enable_steady_tick(std::time::Duration::from_millis(200));
+    }
     let report = simplify::simplify_with_progress(&mut mesh, &options, &mut |p| {
         bar.set_message(format!(
-            "{} -> {} vertices, {} NLD",
-            p.vertices, p.target, p.nld_edges
+            "{}: {} -> {} vertices, {} NLD",
+            p.phase, p.vertices, p.target, p.nld_edges
         ));
         bar.tick();
     })?;

@@ -172,7 +172,7 @@ mod worker;
 
 pub use split::{SPLIT_ABOVE_VERTICES, SPLIT_PIECE_VERTICES};
 
-pub use report::{Progress, SimplifyReport, TraceRow};
+pub use report::{Phase, Progress, SimplifyReport, TraceRow};
 
 use crate::mesh::{Mesh, ValidationError};
 use serde::Serialize;

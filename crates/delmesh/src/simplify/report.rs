@@ -15,9 +15,41 @@ pub struct TraceRow {
     pub nld_edges: usize,
 }
 
+/// What a run is doing when it reports [`Progress`]: the phases in their order. On large CAD
+/// meshes the phases after the removals take seconds each, with the vertex count unchanged.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Serialize)]
+#[serde(rename_all = "snake_case")]
+#[non_exhaustive]
+pub enum Phase {
+    /// The removal loop (and its insertions), the pieces' loops included.
+    Removing,
+    /// The tangential relaxation (`SimplifyOptions::relax_angles`).
+    Relaxing,
+    /// The vertex fit (`SimplifyOptions::fit_vertices`).
+    Fitting,
+    /// The vertex exchange (`SimplifyOptions::exchange_vertices`).
+    Exchanging,
+    /// The final exact measurement against the input (NLD edges, `delta_r`, Hausdorff).
+    Measuring,
+}
+
+impl std::fmt::Display for Phase {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            Phase::Removing => "removing",
+            Phase::Relaxing => "relaxing angles",
+            Phase::Fitting => "fitting vertices",
+            Phase::Exchanging => "exchanging vertices",
+            Phase::Measuring => "measuring",
+        })
+    }
+}
+
 /// The progress callback's payload.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct Progress {
+    /// The phase the run is in (each later phase is reported once, when it starts).
+    pub phase: Phase,
     /// Queue pops so far.
     pub step: usize,
     /// Live vertices.

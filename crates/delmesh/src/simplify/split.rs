@@ -74,7 +74,7 @@
 //! stitching needs the halfedge mesh's fans, which no partitioning crate knows.
 
 use super::worker::{nld_pairs, pair, removal_loop, Counters, LoopLimits, Scales, Worker};
-use super::{Progress, SimplifyError, SimplifyOptions};
+use super::{Phase, Progress, SimplifyError, SimplifyOptions};
 use crate::mesh::{FaceId, Mesh, VertexId};
 use crate::IndexedMesh;
 use rayon::prelude::*;
@@ -350,6 +350,7 @@ fn run_loops(
     let report = |progress: &mut dyn FnMut(Progress)| {
         let gone = removed.load(Ordering::Relaxed).max(0) as usize;
         progress(Progress {
+            phase: Phase::Removing,
             step: popped.load(Ordering::Relaxed),
             vertices: ctx.mesh.n_vertices().saturating_sub(gone),
             target: ctx.target,
@@ -379,6 +380,7 @@ fn run_loops(
                     // The last pops since the last publication: the pieces' phase then ends
                     // on the stitched mesh's count.
                     publish(Progress {
+                        phase: Phase::Removing,
                         step: steps,
                         vertices: w.mesh.n_vertices(),
                         target: lim.target,

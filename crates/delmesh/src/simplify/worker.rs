@@ -8,7 +8,7 @@ use super::layout::exp_map_layout;
 use super::patch::{delaunay_patch, patch_diagonals, PatchScratch};
 use super::predicates::{has_angle_below, is_nld_quad, succ};
 use super::queue::VertexQueue;
-use super::report::{Progress, SimplifyReport, TraceRow};
+use super::report::{Phase, Progress, SimplifyReport, TraceRow};
 use super::{SimplifyError, SimplifyOptions};
 use crate::delaunay::{
     insert_on_edge, is_coplanar, InsertOutcome, InsertParams, Quad, COPLANAR_TOLERANCE,
@@ -2052,6 +2052,7 @@ fn push_trace_row(
 ) {
     trace.push(row);
     progress(Progress {
+        phase: Phase::Removing,
         step: row.step,
         vertices: row.vertices,
         target,
@@ -2405,8 +2406,18 @@ pub(super) fn run(
         progress,
     )?;
     let loop_ms = t0.elapsed().as_secs_f64() * 1e3;
+    let mut phase = |phase: Phase, w: &Worker<'_>| {
+        progress(Progress {
+            phase,
+            step,
+            vertices: w.mesh.n_vertices(),
+            target,
+            nld_edges: w.nld.len(),
+        })
+    };
     let mut relax = super::relax::RelaxOutcome::default();
     if opts.relax_angles {
+        phase(Phase::Relaxing, &w);
         let params = super::relax::RelaxParams {
             features: w.features.as_ref(),
             h_abs,
@@ -2419,6 +2430,7 @@ pub(super) fn run(
     }
     let mut fit = super::fit::FitOutcome::default();
     if opts.fit_vertices {
+        phase(Phase::Fitting, &w);
         let params = super::fit::FitParams {
             features: w.features.as_ref(),
             h_abs,
@@ -2428,6 +2440,7 @@ pub(super) fn run(
     }
     let mut exchange = super::exchange::ExchangeOutcome::default();
     if opts.exchange_vertices && stopped_short.is_none() {
+        phase(Phase::Exchanging, &w);
         exchange = super::exchange::exchange(
             &mut w,
             &input,
@@ -2455,6 +2468,7 @@ pub(super) fn run(
         trace.push(last);
     }
     progress(Progress {
+        phase: Phase::Measuring,
         step,
         vertices: vertices_out,
         target,
