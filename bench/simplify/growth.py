@@ -1,8 +1,8 @@
 """fast-simplification on the generated spheres written by simplify_bench_large's bench_growth
 (out/growth_<faces>.off), each to the face count delmesh reached; writes out/growth.jsonl with
 both tools' times and ns per (n log2 n)."""
-import json, math, os, sys, time
-import numpy as np
+import json, math, os, sys
+from offmesh import read_off, time_fast_simplification
 
 out = sys.argv[1]
 rows = [json.loads(l[7:]) for l in open(os.path.join(out, "growth_ours.txt")) if l.startswith("GROWTH ")]
@@ -19,16 +19,9 @@ with open(os.path.join(out, "growth.jsonl"), "w") as fh:
         path = os.path.join(out, f"growth_{n}.off")
         if fs is None or not os.path.exists(path):
             continue
-        toks = open(path).read().split()
-        nv, nf = int(toks[1]), int(toks[2])
-        v = np.array(toks[4:4 + 3 * nv], float).reshape(nv, 3)
-        f = np.array(toks[4 + 3 * nv:4 + 3 * nv + 4 * nf], np.int64).reshape(nf, 4)[:, 1:]
-        best = None
-        for _ in range(2):  # best of two: the machine is shared
-            t = time.perf_counter()
-            v2, f2 = fs.simplify(v, f, target_reduction=1.0 - r["faces_out"] / nf)
-            dt = (time.perf_counter() - t) * 1e3
-            best = dt if best is None else min(best, dt)
-        fh.write(json.dumps({"tool": "fast-simplification", "faces_in": nf, "faces_out": len(f2),
+        v, f = read_off(path)
+        nf = len(f)
+        best, _, faces_out = time_fast_simplification(fs, v, f, r["faces_out"], runs=2)
+        fh.write(json.dumps({"tool": "fast-simplification", "faces_in": nf, "faces_out": faces_out,
                              "time_ms": best,
                              "ns_per_nlog2n": best * 1e6 / (nf * math.log2(nf))}) + "\n")

@@ -39,17 +39,31 @@ fn perturbed_icosphere(faces: usize) -> delmesh::IndexedMesh {
     )
 }
 
+/// `input` simplified to 10% of its vertices with the default options (no trace).
+fn to_a_tenth(input: &delmesh::IndexedMesh) -> (Mesh, delmesh::simplify::SimplifyReport) {
+    let mut mesh = Mesh::from_indexed(input).expect("generated mesh builds");
+    let opts = SimplifyOptions {
+        target: Target::Ratio(0.1),
+        trace_every: 0,
+        ..Default::default()
+    };
+    let r = simplify(&mut mesh, &opts).expect("simplify runs");
+    (mesh, r)
+}
+
+/// The environment variable `name` parsed, or `default` when unset or unparsable.
+fn env_or<T: std::str::FromStr>(name: &str, default: T) -> T {
+    std::env::var(name)
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(default)
+}
+
 #[test]
 #[ignore = "benchmark driver"]
 fn bench_large() {
-    let faces: usize = std::env::var("DELMESH_BENCH_FACES")
-        .ok()
-        .and_then(|s| s.parse().ok())
-        .unwrap_or(1_000_000);
-    let ratio: f64 = std::env::var("DELMESH_BENCH_RATIO")
-        .ok()
-        .and_then(|s| s.parse().ok())
-        .unwrap_or(0.1);
+    let faces: usize = env_or("DELMESH_BENCH_FACES", 1_000_000);
+    let ratio: f64 = env_or("DELMESH_BENCH_RATIO", 0.1);
     let input = perturbed_icosphere(faces);
     if let Ok(d) = std::env::var("DELMESH_BENCH_OUT") {
         write_off(&input, &format!("{d}/large.off"));
@@ -115,13 +129,7 @@ fn bench_growth() {
             // Named by the faces the generator made (the JSON's `faces_in`).
             write_off(&input, &format!("{d}/growth_{}.off", input.triangles.len()));
         }
-        let mut mesh = Mesh::from_indexed(&input).expect("generated mesh builds");
-        let opts = SimplifyOptions {
-            target: Target::Ratio(0.1),
-            trace_every: 0,
-            ..Default::default()
-        };
-        let r = simplify(&mut mesh, &opts).expect("simplify runs");
+        let (mesh, r) = to_a_tenth(&input);
         let n = input.triangles.len() as f64;
         let per = |ms: f64| ms * 1e6 / (n * n.log2());
         let json = serde_json::json!({
@@ -144,10 +152,7 @@ fn bench_growth() {
 #[test]
 #[ignore = "benchmark driver"]
 fn bench_cad() {
-    let faces: usize = std::env::var("DELMESH_BENCH_CAD_FACES")
-        .ok()
-        .and_then(|s| s.parse().ok())
-        .unwrap_or(1_000_000);
+    let faces: usize = env_or("DELMESH_BENCH_CAD_FACES", 1_000_000);
     for (name, kind) in [
         ("cad-box-with-hole", Kind::CadBoxWithHole),
         ("cad-cylinder", Kind::CadCylinder),
@@ -162,13 +167,7 @@ fn bench_cad() {
         if let Ok(d) = std::env::var("DELMESH_BENCH_OUT") {
             write_off(&input, &format!("{d}/cad_{name}.off"));
         }
-        let mut mesh = Mesh::from_indexed(&input).expect("generated mesh builds");
-        let opts = SimplifyOptions {
-            target: Target::Ratio(0.1),
-            trace_every: 0,
-            ..Default::default()
-        };
-        let r = simplify(&mut mesh, &opts).expect("simplify runs");
+        let (mesh, r) = to_a_tenth(&input);
         let json = serde_json::json!({
             "kind": name,
             "faces_in": input.triangles.len(),

@@ -2717,6 +2717,64 @@ mod tests {
 
     /// How many evaluations [`fan_eval`] answered from the facts of an enrolled centre, on
     /// this thread (the removal loop's).
+    /// What [`loop_to_a_tenth`] saw.
+    struct LoopRun {
+        nld_before: usize,
+        stopped: Option<String>,
+        vertices: usize,
+        target: usize,
+        /// Flips and insertions.
+        edits: usize,
+        /// [`fan_eval`]'s answers from the facts during the loop.
+        fan_shortcuts: usize,
+    }
+
+    /// The removal loop, with the invariant checks and every `check_stale_every` steps
+    /// [`stale_evaluations`] (0: never), on a generated `kind` of about `faces` faces to a
+    /// tenth of its vertices.
+    fn loop_to_a_tenth(
+        kind: Kind,
+        faces: usize,
+        feature_angle_deg: Option<f64>,
+        check_stale_every: usize,
+    ) -> LoopRun {
+        let mut mesh = Mesh::from_indexed(&generate(
+            kind,
+            &GenerateOptions {
+                faces,
+                ..Default::default()
+            },
+        ))
+        .expect("generated mesh builds");
+        let nld = nld_pairs(&mesh);
+        let opts = SimplifyOptions {
+            feature_angle_deg,
+            check_invariants: true,
+            ..Default::default()
+        };
+        let features = feature_angle_deg.map(|d| feature_pairs(&mesh, d));
+        let n = mesh.n_vertices();
+        let target = n / 10;
+        let scales = Scales::of(&mesh);
+        let nld_before = nld.len();
+        let mut w = Worker::new(&mut mesh, &opts, scales, features, nld, Vec::new());
+        w.evaluate_all();
+        let before = fan_shortcuts();
+        let limits = LoopLimits::new(target, n, nld_before, false);
+        let (mut step, mut trace) = (0, Vec::new());
+        CHECK_STALE_EVERY.with(|c| c.set(check_stale_every));
+        let stopped = removal_loop(&mut w, &limits, &mut step, &mut trace, 0, &mut |_| {});
+        CHECK_STALE_EVERY.with(|c| c.set(0));
+        LoopRun {
+            nld_before,
+            stopped: stopped.expect("invariants hold"),
+            vertices: w.mesh.n_vertices(),
+            target,
+            edits: w.counts.flips + w.counts.insertions,
+            fan_shortcuts: fan_shortcuts() - before,
+        }
+    }
+
     fn fan_shortcuts() -> usize {
         FAN_SHORTCUTS.with(|c| c.get())
     }
@@ -2730,35 +2788,11 @@ mod tests {
             return;
         }
         for feature_angle_deg in [None, Some(30.0)] {
-            let mut mesh = Mesh::from_indexed(&generate(
-                Kind::CadBoxWithHole,
-                &GenerateOptions {
-                    faces: 4000,
-                    ..Default::default()
-                },
-            ))
-            .expect("generated mesh builds");
-            let nld = nld_pairs(&mesh);
-            assert!(!nld.is_empty(), "the raw CAD box has NLD edges");
-            let opts = SimplifyOptions {
-                feature_angle_deg,
-                check_invariants: true,
-                ..Default::default()
-            };
-            let features = feature_angle_deg.map(|d| feature_pairs(&mesh, d));
-            let n = mesh.n_vertices();
-            let target = n / 10;
-            let scales = Scales::of(&mesh);
-            let mut w = Worker::new(&mut mesh, &opts, scales, features, nld.clone(), Vec::new());
-            w.evaluate_all();
-            let before = fan_shortcuts();
-            let limits = LoopLimits::new(target, n, nld.len(), false);
-            let (mut step, mut trace) = (0, Vec::new());
-            let stopped = removal_loop(&mut w, &limits, &mut step, &mut trace, 0, &mut |_| {})
-                .expect("invariants hold");
-            assert_eq!(stopped, None, "{feature_angle_deg:?}");
-            assert_eq!(w.mesh.n_vertices(), target);
-            let used = fan_shortcuts() - before;
+            let run = loop_to_a_tenth(Kind::CadBoxWithHole, 4000, feature_angle_deg, 0);
+            assert!(run.nld_before > 0, "the raw CAD box has NLD edges");
+            assert_eq!(run.stopped, None, "{feature_angle_deg:?}");
+            assert_eq!(run.vertices, run.target);
+            let used = run.fan_shortcuts;
             assert!(used > 100, "{feature_angle_deg:?}: {used} shortcut answers");
         }
     }
@@ -2854,34 +2888,13 @@ mod tests {
             (Kind::CadBoxWithHole, 4000, Some(30.0)),
             (Kind::PerturbedIcosphere, 2000, None),
         ] {
-            let mut mesh = Mesh::from_indexed(&generate(
-                kind,
-                &GenerateOptions {
-                    faces,
-                    ..Default::default()
-                },
-            ))
-            .expect("generated mesh builds");
-            let nld = nld_pairs(&mesh);
-            let opts = SimplifyOptions {
-                feature_angle_deg,
-                check_invariants: true,
-                ..Default::default()
-            };
-            let features = feature_angle_deg.map(|d| feature_pairs(&mesh, d));
-            let n = mesh.n_vertices();
-            let target = n / 10;
-            let scales = Scales::of(&mesh);
-            let mut w = Worker::new(&mut mesh, &opts, scales, features, nld.clone(), Vec::new());
-            w.evaluate_all();
-            let limits = LoopLimits::new(target, n, nld.len(), false);
-            let (mut step, mut trace) = (0, Vec::new());
-            CHECK_STALE_EVERY.with(|c| c.set(5));
-            let stopped = removal_loop(&mut w, &limits, &mut step, &mut trace, 0, &mut |_| {});
-            CHECK_STALE_EVERY.with(|c| c.set(0));
-            assert_eq!(stopped.expect("invariants hold"), None, "{kind:?}");
-            assert_eq!(w.mesh.n_vertices(), target);
-            assert!(w.counts.flips + w.counts.insertions > 0 || kind != Kind::CadBoxWithHole);
+            let run = loop_to_a_tenth(kind, faces, feature_angle_deg, 5);
+            assert_eq!(run.stopped, None, "{kind:?}");
+            assert_eq!(run.vertices, run.target);
+            assert!(
+                run.edits > 0 || kind != Kind::CadBoxWithHole,
+                "flips or splits ran"
+            );
         }
     }
 
