@@ -3,7 +3,7 @@
 mod metrics_fixtures;
 
 use delmesh::geom::{closest_point_on_triangle, DVec3};
-use delmesh::metrics::{compare, CompareOptions, SurfaceDistance};
+use delmesh::metrics::{compare, CompareOptions, QueryHint, SurfaceDistance};
 use delmesh::IndexedMesh;
 use metrics_fixtures::*;
 
@@ -277,6 +277,81 @@ fn bounded_query_gives_the_fresh_answer_ties_included() {
         SurfaceDistance::new(&grid(2)).closest_point_within(DVec3::ZERO, f64::NAN),
         None
     );
+}
+
+#[test]
+fn within_is_exactly_the_distance_compared_with_the_bound() {
+    // `within_with_hint(p, b)` must be `distance(p) <= b` for every bound, the distance itself
+    // and its neighbouring floats included: a search that skipped a node or a triangle it
+    // should enter (a bound that is not a lower bound, a cull too tight) answers `false` at
+    // `b = distance` where the nearest triangle is the only one within `b`. The CAD meshes
+    // (fans of slivers, oriented boxes) and points on, over and near their vertices, edges and
+    // hole, with hints from the stream, an arbitrary triangle and none.
+    let sphere = jitter(&uv_sphere(20, 30, 1.0, [0.3, 0.0, -0.2]), 0.02);
+    let fan = delmesh::generate::cad_cylinder(300, 2);
+    let holed = delmesh::generate::cad_box_with_hole(400);
+    let (mut checked, mut tight) = (0usize, 0usize);
+    for m in [grid(12), sphere, fan, holed] {
+        let surface = SurfaceDistance::new(&m);
+        let n = m.triangles.len();
+        let mut stream = QueryHint::default();
+        for k in 0..3000u64 {
+            let t = m.triangles[(k as usize / 3) % n];
+            let [a, b, c] = t.map(|i| p3(m.positions[i as usize]));
+            let off = 1e-3 * (2.0 * hash01(5 * k) - 1.0);
+            let p = match k % 4 {
+                0 => a + DVec3::new(0.0, 0.0, off),
+                1 => 0.5 * (a + b) + DVec3::new(off, 0.0, 0.0),
+                2 => (a + b + c) / 3.0 + DVec3::new(0.0, off, off),
+                _ => DVec3::new(
+                    1.5 * (2.0 * hash01(3 * k) - 1.0),
+                    1.5 * (2.0 * hash01(3 * k + 1) - 1.0),
+                    1.5 * (2.0 * hash01(3 * k + 2) - 1.0),
+                ),
+            };
+            let d = surface.distance(p);
+            let bounds = [
+                d,
+                d.next_up(),
+                d.next_down(),
+                0.5 * d,
+                2.0 * d + 1e-12,
+                0.0,
+                f64::INFINITY,
+                f64::NAN,
+                -1.0,
+            ];
+            for bound in bounds {
+                let expected = d <= bound;
+                let far = QueryHint::default();
+                let mut arbitrary = far;
+                // A hint at an arbitrary triangle: one query of a stream there first.
+                surface.within_with_hint(m.positions[0].into(), 0.0, &mut arbitrary);
+                for mut hint in [QueryHint::default(), arbitrary, stream] {
+                    assert_eq!(
+                        surface.within_with_hint(p, bound, &mut hint),
+                        expected,
+                        "at {p}, distance {d:e}, bound {bound:e}"
+                    );
+                }
+                assert_eq!(surface.within_with_hint(p, bound, &mut stream), expected);
+                checked += 1;
+            }
+            // A positive distance: at `b = d` the nearest triangle (and its ties) is the only
+            // one within `b`, so a skip of its node shows.
+            tight += usize::from(d > 0.0);
+        }
+    }
+    assert!(
+        checked > 100_000 && tight > 5000,
+        "{checked} checks, {tight} tight"
+    );
+    let empty = SurfaceDistance::new(&IndexedMesh::default());
+    let mut hint = QueryHint::default();
+    assert!(!empty.within_with_hint(DVec3::ZERO, 1e300, &mut hint));
+    assert!(empty.within_with_hint(DVec3::ZERO, f64::INFINITY, &mut hint));
+    let g = SurfaceDistance::new(&grid(2));
+    assert!(!g.within_with_hint(DVec3::splat(f64::NAN), 1.0, &mut hint));
 }
 
 #[test]

@@ -467,6 +467,101 @@ impl SurfaceDistance {
         }
     }
 
+    /// Whether the surface comes within `bound` of `p`: exactly
+    /// `self.distance(p) <= bound` (so `false` for a NaN `bound`, and for an empty surface or a
+    /// non-finite `p` only an infinite `bound` passes), answered without finding the nearest
+    /// triangle: the search stops at the first triangle within `bound`. `hint` is tried first
+    /// (the triangle that answered the last call of a stream) and then remembers the triangle
+    /// that answered this one.
+    ///
+    /// The answer is the same as the comparison because the nearest distance is the least
+    /// distance over the triangles, each computed by the same
+    /// [`closest_point_on_triangle`] and square root as the full query: some triangle is within
+    /// `bound` exactly when the least one is. The search enters every node whose bound (the
+    /// full query's own lower bound) is at most a slightly widened `bound`, and skips a triangle
+    /// only by the full query's box cull, so it finds the nearest triangle whenever that one is
+    /// within `bound`.
+    ///
+    /// # Performance
+    /// A check against a bound above the distance (the relaxation's distance samples, which
+    /// mostly pass) ends at the first leaf that holds a triangle within it; a full query must
+    /// also rule out every other box that holds `p`, which on a CAD mesh (long triangles of
+    /// several faces sharing one box) are many.
+    pub fn within_with_hint(&self, p: DVec3, bound: f64, hint: &mut QueryHint) -> bool {
+        if self.nodes.is_empty() || !p.is_finite() {
+            return f64::INFINITY <= bound;
+        }
+        // NaN or negative: no distance (at least 0, never NaN here) passes.
+        if !(bound >= 0.0) {
+            return false;
+        }
+        let hit = |s: usize| {
+            let [a, b, c] = self.corners[s];
+            let q = closest_point_on_triangle(p, a, b, c);
+            (q - p).length_squared().sqrt() <= bound
+        };
+        if let Some(s) = hint
+            .0
+            .map(|s| s as usize)
+            .filter(|&s| s < self.corners.len())
+        {
+            if hit(s) {
+                return true;
+            }
+        }
+        // Looser than `bound` (as `closest_point_within`'s): a node is skipped only when the
+        // full query could not take anything in it either.
+        let b2 = bound * bound * (1.0 + 1e-9) + f64::MIN_POSITIVE;
+        // The cull's reach as in the full query with its best at `bound`.
+        let root = bound * (1.0 + SLIVER_REL) + CULL_ABS * p.abs().max_element();
+        let mut stack: SearchStack = [0; 72];
+        let (mut top, mut n) = (0usize, 0usize);
+        loop {
+            let nd = &self.nodes[n];
+            if nd.count > 0 {
+                let first = nd.first as usize;
+                for s in first..first + nd.count as usize {
+                    let [a, b, c] = self.corners[s];
+                    let box_d2 = (a.min(b).min(c) - p)
+                        .max(p - a.max(b).max(c))
+                        .max(DVec3::ZERO)
+                        .length_squared();
+                    let reach = root + self.margin[s];
+                    if box_d2 > reach * reach {
+                        continue;
+                    }
+                    #[cfg(test)]
+                    tests::TESTED.with(|t| t.set(t.get() + 1));
+                    if hit(s) {
+                        hint.0 = Some(s as u32);
+                        return true;
+                    }
+                }
+            } else {
+                let (l, r) = (n + 1, nd.first as usize);
+                let (dl, dr) = (self.bound_d2(l, p), self.bound_d2(r, p));
+                let ((near, dn), (far, df)) = if dl <= dr {
+                    ((l, dl), (r, dr))
+                } else {
+                    ((r, dr), (l, dl))
+                };
+                if df <= b2 {
+                    stack[top] = far as u32;
+                    top += 1;
+                }
+                if dn <= b2 {
+                    n = near;
+                    continue;
+                }
+            }
+            if top == 0 {
+                return false;
+            }
+            top -= 1;
+            n = stack[top] as usize;
+        }
+    }
+
     /// The nearest point, its squared distance and its triangle slot.
     fn nearest(&self, p: DVec3) -> Option<(DVec3, f64, usize)> {
         self.nearest_below(p, f64::INFINITY)

@@ -69,9 +69,14 @@
 //! pass over the input, `nearby_input`; the whole input when many vertices are within reach),
 //! `O(n)` plus `O(r log r)` for `r` triangles within reach. Each round is one parallel scan
 //! of the faces (`O(m)`), a sort of the candidates, and for each candidate at most 24
-//! `O(log n)` queries, `O(k)` angle checks, and the distance samples (`5k` queries) of the
-//! star before and of each kept trial until one passes; the moves are sequential, so the result does not depend on the
-//! thread count. Hand-written on top of the metrics' exact closest-point query: the pass is
+//! `O(log n)` queries, `O(k)` angle checks, and the distance samples (`5k` checks) of each kept
+//! trial until one passes; the moves are sequential, so the result does not depend on the
+//! thread count. A sample only needs to be within the limit, not its distance
+//! ([`SurfaceDistance::within_with_hint`], which stops at the first input triangle within it),
+//! a trial's check stops at its first sample beyond it, and the star's deviation before the
+//! move (`5k` full queries) is measured only when a trial is beyond the slack, since the limit
+//! is never below the slack (on the 1M-face CAD box: 10% of the candidates; the pass took
+//! 18.6 s -> 9 s with the same moves, docs/simplification.md, CAD fans: the relaxation at 1M). Hand-written on top of the metrics' exact closest-point query: the pass is
 //! the checks, and the query is already here.
 
 use super::fit::MAX_TURN_DEG;
@@ -225,6 +230,54 @@ fn star_deviation(
     } else {
         0.0
     })
+}
+
+/// Whether [`star_deviation`] of the star of `v`, with `v` at `p`, is at most `limit`: the same
+/// answer (the anchor's distance, then each sample's through
+/// [`SurfaceDistance::within_with_hint`], which is exactly `distance <= limit`), but it stops at
+/// the first sample beyond `limit`, and a sample within it needs only some input triangle
+/// within `limit`, not the nearest one.
+fn star_within(
+    mesh: &Mesh,
+    input: &SurfaceDistance,
+    v: VertexId,
+    p: DVec3,
+    anchor: DVec3,
+    limit: f64,
+) -> bool {
+    // `star_deviation` is the largest of 0, the anchor's distance (0 when the star has no
+    // face) and the samples' distances, none of them NaN.
+    let mut to_anchor = f64::INFINITY;
+    for h in mesh.outgoing_halfedges(v) {
+        if mesh.face(h).is_none() {
+            continue;
+        }
+        let pu = mesh.position(mesh.head(h));
+        let pw = mesh.position(mesh.head(mesh.next(h)));
+        to_anchor = to_anchor.min((closest_point_on_triangle(anchor, p, pu, pw) - anchor).length());
+    }
+    let to_anchor = if to_anchor.is_finite() {
+        to_anchor
+    } else {
+        0.0
+    };
+    if !(0.0 <= limit && to_anchor <= limit) {
+        return false;
+    }
+    let mut hint = QueryHint::default();
+    for h in mesh.outgoing_halfedges(v) {
+        if mesh.face(h).is_none() {
+            continue;
+        }
+        let pu = mesh.position(mesh.head(h));
+        let pw = mesh.position(mesh.head(mesh.next(h)));
+        for b in SAMPLES {
+            if !input.within_with_hint(b[0] * p + b[1] * pu + b[2] * pw, limit, &mut hint) {
+                return false;
+            }
+        }
+    }
+    true
 }
 
 /// How a vertex may move: in its tangent plane (the star's unit normal), and, on a crease,
@@ -522,13 +575,23 @@ pub(super) fn relax(
             }
             best.sort_by(|x, y| y.0.total_cmp(&x.0));
             let anchor = original[v.index()].unwrap_or(p0);
-            let limit = star_deviation(mesh, &surface, v, p0, anchor)
-                .min(params.h_abs)
-                .max(slack);
-            let chosen = best
-                .iter()
-                .map(|&(_, q)| q)
-                .find(|&q| star_deviation(mesh, &surface, v, q, anchor) <= limit);
+            // The first trial whose star deviation is at most `limit`: the star's deviation
+            // before the move (capped by the bound), but never below `slack`. A trial within
+            // `slack` passes whatever the star's deviation now, so that one (a full query per
+            // sample) is measured only for a trial beyond `slack`.
+            let mut limit = None;
+            let chosen = best.iter().map(|&(_, q)| q).find(|&q| {
+                if star_within(mesh, &surface, v, q, anchor, slack) {
+                    return true;
+                }
+                let l = *limit.get_or_insert_with(|| {
+                    star_deviation(mesh, &surface, v, p0, anchor)
+                        .min(params.h_abs)
+                        .max(slack)
+                });
+                // `l == slack`: the same check again.
+                l != slack && star_within(mesh, &surface, v, q, anchor, l)
+            });
             if let Some(q) = chosen {
                 original[v.index()].get_or_insert(p0);
                 mesh.set_position(v, q);
