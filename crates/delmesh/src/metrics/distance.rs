@@ -485,8 +485,13 @@ impl SurfaceDistance {
     /// # Performance
     /// A check against a bound above the distance (the relaxation's distance samples, which
     /// mostly pass) ends at the first leaf that holds a triangle within it; a full query must
-    /// also rule out every other box that holds `p`, which on a CAD mesh (long triangles of
-    /// several faces sharing one box) are many.
+    /// also rule out every other box that holds `p`, and on a CAD mesh (a long triangle's box
+    /// spans a face, up the tree) a point lies in several such boxes at every level. With a
+    /// hint the search starts at the hint's leaf and climbs (as
+    /// [`closest_point_near`](Self::closest_point_near)), so the next sample of a stream is
+    /// usually found a few levels up: on the 1M-face CAD box's relaxation samples 34 node
+    /// bounds and 3.3 triangle tests per check, against 72 and 2.9 from the root and 170 and
+    /// 16 for the full query with a hint.
     pub fn within_with_hint(&self, p: DVec3, bound: f64, hint: &mut QueryHint) -> bool {
         if self.nodes.is_empty() || !p.is_finite() {
             return f64::INFINITY <= bound;
@@ -500,22 +505,63 @@ impl SurfaceDistance {
             let q = closest_point_on_triangle(p, a, b, c);
             (q - p).length_squared().sqrt() <= bound
         };
-        if let Some(s) = hint
-            .0
-            .map(|s| s as usize)
-            .filter(|&s| s < self.corners.len())
-        {
-            if hit(s) {
-                return true;
-            }
-        }
         // Looser than `bound` (as `closest_point_within`'s): a node is skipped only when the
         // full query could not take anything in it either.
         let b2 = bound * bound * (1.0 + 1e-9) + f64::MIN_POSITIVE;
         // The cull's reach as in the full query with its best at `bound`.
         let root = bound * (1.0 + SLIVER_REL) + CULL_ABS * p.abs().max_element();
+        let Some(start) = hint
+            .0
+            .map(|s| s as usize)
+            .filter(|&s| s < self.corners.len())
+        else {
+            let found = self.first_within(p, 0, b2, root, &hit);
+            hint.0 = found.map(|s| s as u32).or(hint.0);
+            return found.is_some();
+        };
+        if hit(start) {
+            return true;
+        }
+        // Outward from the hint's leaf (its subtree, then each sibling on the way up: the
+        // whole tree), so that a stream of nearby points does not descend from the root each
+        // time past every box that holds them.
+        let mut node = self.leaf_of[start] as usize;
+        let mut found = self.first_within(p, node, b2, root, &hit);
+        while found.is_none() {
+            let up = self.parent[node];
+            if up == u32::MAX {
+                break;
+            }
+            let up = up as usize;
+            let sibling = if node == up + 1 {
+                self.nodes[up].first as usize
+            } else {
+                up + 1
+            };
+            if self.bound_d2(sibling, p) <= b2 {
+                found = self.first_within(p, sibling, b2, root, &hit);
+            }
+            node = up;
+        }
+        if let Some(s) = found {
+            hint.0 = Some(s as u32);
+        }
+        found.is_some()
+    }
+
+    /// The first triangle of the subtree of node `n` (its bound not tested here) for which
+    /// `hit` holds, among those not skipped by the box cull of reach `root` or a node bound
+    /// above `b2` ([`within_with_hint`](Self::within_with_hint)).
+    fn first_within(
+        &self,
+        p: DVec3,
+        mut n: usize,
+        b2: f64,
+        root: f64,
+        hit: &impl Fn(usize) -> bool,
+    ) -> Option<usize> {
         let mut stack: SearchStack = [0; 72];
-        let (mut top, mut n) = (0usize, 0usize);
+        let mut top = 0usize;
         loop {
             let nd = &self.nodes[n];
             if nd.count > 0 {
@@ -533,8 +579,7 @@ impl SurfaceDistance {
                     #[cfg(test)]
                     tests::TESTED.with(|t| t.set(t.get() + 1));
                     if hit(s) {
-                        hint.0 = Some(s as u32);
-                        return true;
+                        return Some(s);
                     }
                 }
             } else {
@@ -555,7 +600,7 @@ impl SurfaceDistance {
                 }
             }
             if top == 0 {
-                return false;
+                return None;
             }
             top -= 1;
             n = stack[top] as usize;

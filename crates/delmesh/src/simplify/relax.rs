@@ -539,6 +539,7 @@ pub(super) fn relax(
             // Every trial that passes the local checks, best first. The trial is first checked
             // in the tangent plane (no query), then projected and checked again.
             best.clear();
+            let mut near: Option<u32> = None;
             for g in goal.into_iter().flatten() {
                 let d = g - p0;
                 let n = freedom.normal;
@@ -557,9 +558,16 @@ pub(super) fn relax(
                     {
                         continue;
                     }
-                    let Some((q, dist, _)) = surface.closest_point(p0 + s) else {
+                    // From the last trial's triangle (the same answer as a fresh query, ties
+                    // included; the climb starts near it).
+                    let found = match near {
+                        Some(t) => surface.closest_point_near(p0 + s, t),
+                        None => surface.closest_point(p0 + s),
+                    };
+                    let Some((q, dist, tri)) = found else {
                         continue;
                     };
+                    near = Some(tri);
                     if dist > len || q == p0 {
                         continue;
                     }
