@@ -497,7 +497,7 @@ impl SurfaceDistance {
             return f64::INFINITY <= bound;
         }
         // NaN or negative: no distance (at least 0, never NaN here) passes.
-        if !(bound >= 0.0) {
+        if bound.is_nan() || bound < 0.0 {
             return false;
         }
         let hit = |s: usize| {

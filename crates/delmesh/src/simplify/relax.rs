@@ -191,6 +191,29 @@ fn star_min_angle(
     (ok && m.is_finite()).then_some(m)
 }
 
+/// Whether [`star_min_angle`] of `v` at `p` is `Some(m)` with `m > floor`: the same answer,
+/// but it stops at the first star triangle whose smallest angle is not above `floor` (most
+/// trials of a sharp star), before that triangle's Delaunay checks and the rest of the star.
+fn star_rises_above(
+    mesh: &Mesh,
+    normal0: &[DVec3],
+    cos_turn: f64,
+    v: VertexId,
+    p: DVec3,
+    floor: f64,
+) -> bool {
+    // `star_min_angle`'s `m` is the least of the triangles' angles (an infinite one, of a
+    // triangle without a finite angle, changes nothing), so it is above `floor` exactly when
+    // every triangle's is and one of them is finite.
+    let mut m = f64::INFINITY;
+    let ok = star_move_ok(mesh, normal0, cos_turn, v, p, |_, pu, pw| {
+        let a = min_angle(p, pu, pw);
+        m = m.min(a);
+        a > floor
+    });
+    ok && m.is_finite() && m > floor
+}
+
 /// Barycentrics (at `v`, `u`, `w`) of the samples of a star triangle (`v`, `u`, `w`): its
 /// centroid, three inner points and the midpoint of spoke (`v`, `u`). (Link edges do not move.)
 const SAMPLES: [[f64; 3]; 5] = [
@@ -553,9 +576,7 @@ pub(super) fn relax(
                     if len == 0.0 || !len.is_finite() {
                         continue;
                     }
-                    if star_min_angle(mesh, &normal0, cos_turn, v, p0 + s)
-                        .is_none_or(|m| m <= m0 + MIN_RISE)
-                    {
+                    if !star_rises_above(mesh, &normal0, cos_turn, v, p0 + s, m0 + MIN_RISE) {
                         continue;
                     }
                     // From the last trial's triangle (the same answer as a fresh query, ties
