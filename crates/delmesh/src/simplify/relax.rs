@@ -789,6 +789,71 @@ mod tests {
     }
 
     #[test]
+    fn the_early_exit_checks_answer_as_the_full_measurements() {
+        // `star_within(.., limit)` must be `star_deviation(..) <= limit` and
+        // `star_rises_above(.., floor)` must be `star_min_angle(..) > floor`, at the measured
+        // value itself and the floats either side of it (where a sample or a triangle that the
+        // early exit skipped would show), on a CAD box (fans of slivers) with its vertices
+        // moved off their positions in and out of the surface.
+        let input = crate::generate::cad_box_with_hole(400);
+        let mesh = Mesh::from_indexed(&input).expect("box builds");
+        let surface = SurfaceDistance::new(&input);
+        let mut normal0 = vec![DVec3::ZERO; mesh.face_capacity()];
+        for f in mesh.faces() {
+            let [a, b, c] = mesh.face_positions(f);
+            normal0[f.index()] = doubled_area_vector(a, b, c).normalize_or_zero();
+        }
+        let cos_turn = MAX_TURN_DEG.to_radians().cos();
+        let (mut deviations, mut rises) = (0, 0);
+        for v in mesh.vertices().step_by(3) {
+            let p0 = mesh.position(v);
+            for (k, d) in [
+                DVec3::new(1e-3, 0.0, 0.0),
+                DVec3::new(0.0, -2e-3, 1e-4),
+                DVec3::new(1e-5, 1e-5, 3e-3),
+                DVec3::ZERO,
+            ]
+            .into_iter()
+            .enumerate()
+            {
+                let p = p0 + d;
+                let dev = star_deviation(&mesh, &surface, v, p, p0);
+                for limit in [
+                    dev,
+                    dev.next_up(),
+                    dev.next_down(),
+                    0.0,
+                    0.5 * dev,
+                    f64::NAN,
+                ] {
+                    assert_eq!(
+                        star_within(&mesh, &surface, v, p, p0, limit),
+                        dev <= limit,
+                        "vertex {v:?}, offset {k}, deviation {dev:e}, limit {limit:e}"
+                    );
+                }
+                deviations += usize::from(dev > 0.0);
+                let m = star_min_angle(&mesh, &normal0, cos_turn, v, p);
+                let floors = m.map_or([0.0, 1.0, -1.0, 0.1], |m| {
+                    [m, m.next_up(), m.next_down(), 0.5 * m]
+                });
+                for floor in floors {
+                    assert_eq!(
+                        star_rises_above(&mesh, &normal0, cos_turn, v, p, floor),
+                        m.is_some_and(|m| m > floor),
+                        "vertex {v:?}, offset {k}, angle {m:?}, floor {floor:e}"
+                    );
+                }
+                rises += usize::from(m.is_some());
+            }
+        }
+        assert!(
+            deviations > 500 && rises > 200,
+            "{deviations} / {rises} cases"
+        );
+    }
+
+    #[test]
     fn a_tight_shape_bound_refuses_moves_that_leave_the_input() {
         // A bent fan: the input is the flat hexagon, the mesh's centre is lifted off it, so
         // every star is already `0.2` from the input; with a bound below that, moves that keep
