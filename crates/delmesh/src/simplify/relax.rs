@@ -75,9 +75,12 @@
 //! ([`SurfaceDistance::within_with_hint`], which stops at the first input triangle within it),
 //! a trial's check stops at its first sample beyond it, and the star's deviation before the
 //! move (`5k` full queries) is measured only when a trial is beyond the slack, since the limit
-//! is never below the slack (on the 1M-face CAD box: 10% of the candidates; the pass took
-//! 18.6 s -> 9 s with the same moves, docs/simplification.md, CAD fans: the relaxation at 1M). Hand-written on top of the metrics' exact closest-point query: the pass is
-//! the checks, and the query is already here.
+//! is never below the slack (on the 1M-face CAD box: 10% of the candidates). A trial's
+//! projection climbs from the last trial's triangle, and its tangent-plane check stops at the
+//! first star triangle not above the floor. With the same moves, the pass on the 1M-face CAD
+//! box went from about 18 s to 7 s (docs/simplification.md, CAD fans: the relaxation at 1M).
+//! Hand-written on top of the metrics' exact closest-point query: the pass is the checks, and
+//! the query is already here.
 
 use super::fit::MAX_TURN_DEG;
 use super::moved::MovedFrom;
