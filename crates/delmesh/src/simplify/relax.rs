@@ -69,10 +69,18 @@
 //! pass over the input, `nearby_input`; the whole input when many vertices are within reach),
 //! `O(n)` plus `O(r log r)` for `r` triangles within reach. Each round is one parallel scan
 //! of the faces (`O(m)`), a sort of the candidates, and for each candidate at most 24
-//! `O(log n)` queries, `O(k)` angle checks, and the distance samples (`5k` queries) of the
-//! star before and of each kept trial until one passes; the moves are sequential, so the result does not depend on the
-//! thread count. Hand-written on top of the metrics' exact closest-point query: the pass is
-//! the checks, and the query is already here.
+//! `O(log n)` queries, `O(k)` angle checks, and the distance samples (`5k` checks) of each kept
+//! trial until one passes; the moves are sequential, so the result does not depend on the
+//! thread count. A sample only needs to be within the limit, not its distance
+//! ([`SurfaceDistance::within_with_hint`], which stops at the first input triangle within it),
+//! a trial's check stops at its first sample beyond it, and the star's deviation before the
+//! move (`5k` full queries) is measured only when a trial is beyond the slack, since the limit
+//! is never below the slack (on the 1M-face CAD box: 10% of the candidates). A trial's
+//! projection climbs from the last trial's triangle, and its tangent-plane check stops at the
+//! first star triangle not above the floor. With the same moves, the pass on the 1M-face CAD
+//! box went from about 18 s to 7 s (docs/simplification.md, CAD fans: the relaxation at 1M).
+//! Hand-written on top of the metrics' exact closest-point query: the pass is the checks, and
+//! the query is already here.
 
 use super::fit::MAX_TURN_DEG;
 use super::moved::MovedFrom;
@@ -186,6 +194,29 @@ fn star_min_angle(
     (ok && m.is_finite()).then_some(m)
 }
 
+/// Whether [`star_min_angle`] of `v` at `p` is `Some(m)` with `m > floor`: the same answer,
+/// but it stops at the first star triangle whose smallest angle is not above `floor` (most
+/// trials of a sharp star), before that triangle's Delaunay checks and the rest of the star.
+fn star_rises_above(
+    mesh: &Mesh,
+    normal0: &[DVec3],
+    cos_turn: f64,
+    v: VertexId,
+    p: DVec3,
+    floor: f64,
+) -> bool {
+    // `star_min_angle`'s `m` is the least of the triangles' angles (an infinite one, of a
+    // triangle without a finite angle, changes nothing), so it is above `floor` exactly when
+    // every triangle's is and one of them is finite.
+    let mut m = f64::INFINITY;
+    let ok = star_move_ok(mesh, normal0, cos_turn, v, p, |_, pu, pw| {
+        let a = min_angle(p, pu, pw);
+        m = m.min(a);
+        a > floor
+    });
+    ok && m.is_finite() && m > floor
+}
+
 /// Barycentrics (at `v`, `u`, `w`) of the samples of a star triangle (`v`, `u`, `w`): its
 /// centroid, three inner points and the midpoint of spoke (`v`, `u`). (Link edges do not move.)
 const SAMPLES: [[f64; 3]; 5] = [
@@ -225,6 +256,54 @@ fn star_deviation(
     } else {
         0.0
     })
+}
+
+/// Whether [`star_deviation`] of the star of `v`, with `v` at `p`, is at most `limit`: the same
+/// answer (the anchor's distance, then each sample's through
+/// [`SurfaceDistance::within_with_hint`], which is exactly `distance <= limit`), but it stops at
+/// the first sample beyond `limit`, and a sample within it needs only some input triangle
+/// within `limit`, not the nearest one.
+fn star_within(
+    mesh: &Mesh,
+    input: &SurfaceDistance,
+    v: VertexId,
+    p: DVec3,
+    anchor: DVec3,
+    limit: f64,
+) -> bool {
+    // `star_deviation` is the largest of 0, the anchor's distance (0 when the star has no
+    // face) and the samples' distances, none of them NaN.
+    let mut to_anchor = f64::INFINITY;
+    for h in mesh.outgoing_halfedges(v) {
+        if mesh.face(h).is_none() {
+            continue;
+        }
+        let pu = mesh.position(mesh.head(h));
+        let pw = mesh.position(mesh.head(mesh.next(h)));
+        to_anchor = to_anchor.min((closest_point_on_triangle(anchor, p, pu, pw) - anchor).length());
+    }
+    let to_anchor = if to_anchor.is_finite() {
+        to_anchor
+    } else {
+        0.0
+    };
+    if !(0.0 <= limit && to_anchor <= limit) {
+        return false;
+    }
+    let mut hint = QueryHint::default();
+    for h in mesh.outgoing_halfedges(v) {
+        if mesh.face(h).is_none() {
+            continue;
+        }
+        let pu = mesh.position(mesh.head(h));
+        let pw = mesh.position(mesh.head(mesh.next(h)));
+        for b in SAMPLES {
+            if !input.within_with_hint(b[0] * p + b[1] * pu + b[2] * pw, limit, &mut hint) {
+                return false;
+            }
+        }
+    }
+    true
 }
 
 /// How a vertex may move: in its tangent plane (the star's unit normal), and, on a crease,
@@ -486,6 +565,7 @@ pub(super) fn relax(
             // Every trial that passes the local checks, best first. The trial is first checked
             // in the tangent plane (no query), then projected and checked again.
             best.clear();
+            let mut near: Option<u32> = None;
             for g in goal.into_iter().flatten() {
                 let d = g - p0;
                 let n = freedom.normal;
@@ -499,14 +579,19 @@ pub(super) fn relax(
                     if len == 0.0 || !len.is_finite() {
                         continue;
                     }
-                    if star_min_angle(mesh, &normal0, cos_turn, v, p0 + s)
-                        .is_none_or(|m| m <= m0 + MIN_RISE)
-                    {
+                    if !star_rises_above(mesh, &normal0, cos_turn, v, p0 + s, m0 + MIN_RISE) {
                         continue;
                     }
-                    let Some((q, dist, _)) = surface.closest_point(p0 + s) else {
+                    // From the last trial's triangle (the same answer as a fresh query, ties
+                    // included; the climb starts near it).
+                    let found = match near {
+                        Some(t) => surface.closest_point_near(p0 + s, t),
+                        None => surface.closest_point(p0 + s),
+                    };
+                    let Some((q, dist, tri)) = found else {
                         continue;
                     };
+                    near = Some(tri);
                     if dist > len || q == p0 {
                         continue;
                     }
@@ -522,13 +607,23 @@ pub(super) fn relax(
             }
             best.sort_by(|x, y| y.0.total_cmp(&x.0));
             let anchor = original[v.index()].unwrap_or(p0);
-            let limit = star_deviation(mesh, &surface, v, p0, anchor)
-                .min(params.h_abs)
-                .max(slack);
-            let chosen = best
-                .iter()
-                .map(|&(_, q)| q)
-                .find(|&q| star_deviation(mesh, &surface, v, q, anchor) <= limit);
+            // The first trial whose star deviation is at most `limit`: the star's deviation
+            // before the move (capped by the bound), but never below `slack`. A trial within
+            // `slack` passes whatever the star's deviation now, so that one (a full query per
+            // sample) is measured only for a trial beyond `slack`.
+            let mut limit = None;
+            let chosen = best.iter().map(|&(_, q)| q).find(|&q| {
+                if star_within(mesh, &surface, v, q, anchor, slack) {
+                    return true;
+                }
+                let l = *limit.get_or_insert_with(|| {
+                    star_deviation(mesh, &surface, v, p0, anchor)
+                        .min(params.h_abs)
+                        .max(slack)
+                });
+                // `l == slack`: the same check again.
+                l != slack && star_within(mesh, &surface, v, q, anchor, l)
+            });
             if let Some(q) = chosen {
                 original[v.index()].get_or_insert(p0);
                 mesh.set_position(v, q);
@@ -694,6 +789,71 @@ mod tests {
         assert!(out.min_angle_after_deg > before);
         assert!(c.y.abs() < 1e-12 && c.z.abs() < 1e-12 && c.x < 0.7, "{c:?}");
         mesh.validate().expect("valid");
+    }
+
+    #[test]
+    fn the_early_exit_checks_answer_as_the_full_measurements() {
+        // `star_within(.., limit)` must be `star_deviation(..) <= limit` and
+        // `star_rises_above(.., floor)` must be `star_min_angle(..) > floor`, at the measured
+        // value itself and the floats either side of it (where a sample or a triangle that the
+        // early exit skipped would show), on a CAD box (fans of slivers) with its vertices
+        // moved off their positions in and out of the surface.
+        let input = crate::generate::cad_box_with_hole(400);
+        let mesh = Mesh::from_indexed(&input).expect("box builds");
+        let surface = SurfaceDistance::new(&input);
+        let mut normal0 = vec![DVec3::ZERO; mesh.face_capacity()];
+        for f in mesh.faces() {
+            let [a, b, c] = mesh.face_positions(f);
+            normal0[f.index()] = doubled_area_vector(a, b, c).normalize_or_zero();
+        }
+        let cos_turn = MAX_TURN_DEG.to_radians().cos();
+        let (mut deviations, mut rises) = (0, 0);
+        for v in mesh.vertices().step_by(3) {
+            let p0 = mesh.position(v);
+            for (k, d) in [
+                DVec3::new(1e-3, 0.0, 0.0),
+                DVec3::new(0.0, -2e-3, 1e-4),
+                DVec3::new(1e-5, 1e-5, 3e-3),
+                DVec3::ZERO,
+            ]
+            .into_iter()
+            .enumerate()
+            {
+                let p = p0 + d;
+                let dev = star_deviation(&mesh, &surface, v, p, p0);
+                for limit in [
+                    dev,
+                    dev.next_up(),
+                    dev.next_down(),
+                    0.0,
+                    0.5 * dev,
+                    f64::NAN,
+                ] {
+                    assert_eq!(
+                        star_within(&mesh, &surface, v, p, p0, limit),
+                        dev <= limit,
+                        "vertex {v:?}, offset {k}, deviation {dev:e}, limit {limit:e}"
+                    );
+                }
+                deviations += usize::from(dev > 0.0);
+                let m = star_min_angle(&mesh, &normal0, cos_turn, v, p);
+                let floors = m.map_or([0.0, 1.0, -1.0, 0.1], |m| {
+                    [m, m.next_up(), m.next_down(), 0.5 * m]
+                });
+                for floor in floors {
+                    assert_eq!(
+                        star_rises_above(&mesh, &normal0, cos_turn, v, p, floor),
+                        m.is_some_and(|m| m > floor),
+                        "vertex {v:?}, offset {k}, angle {m:?}, floor {floor:e}"
+                    );
+                }
+                rises += usize::from(m.is_some());
+            }
+        }
+        assert!(
+            deviations > 500 && rises > 200,
+            "{deviations} / {rises} cases"
+        );
     }
 
     #[test]
