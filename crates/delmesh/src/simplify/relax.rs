@@ -93,6 +93,7 @@ use crate::metrics::{QueryHint, SurfaceDistance};
 use crate::IndexedMesh;
 use rayon::prelude::*;
 use rustc_hash::FxHashSet as HashSet;
+use std::sync::OnceLock;
 use std::time::Instant;
 
 /// Faces whose smallest angle is below this, in degrees, have their vertices relaxed.
@@ -148,6 +149,9 @@ pub(super) struct RelaxParams<'a> {
     pub features: Option<&'a HashSet<(u32, u32)>>,
     /// The shape bound in mesh units (infinite when none).
     pub h_abs: f64,
+    /// The caller's hierarchy of the whole input, built here if the pass needs it and it is not
+    /// yet (the fit and the final measurement use the same one); `None`: a hierarchy of its own.
+    pub input_dist: Option<&'a OnceLock<SurfaceDistance>>,
 }
 
 /// The smallest angle of triangle (a, b, c), in radians.
@@ -502,9 +506,17 @@ pub(super) fn relax(
         }
     }
     let reach: Vec<VertexId> = mesh.vertices().filter(|v| covered[v.index()]).collect();
-    let surface = match nearby_input(mesh, input, &reach) {
-        Some(part) => SurfaceDistance::new(&part),
-        None => SurfaceDistance::new(input),
+    let own;
+    let surface: &SurfaceDistance = match (nearby_input(mesh, input, &reach), params.input_dist) {
+        (Some(part), _) => {
+            own = SurfaceDistance::new(&part);
+            &own
+        }
+        (None, Some(shared)) => shared.get_or_init(|| SurfaceDistance::new(input)),
+        (None, None) => {
+            own = SurfaceDistance::new(input);
+            &own
+        }
     };
     star_faces.sort_unstable();
     star_faces.dedup();
@@ -673,6 +685,7 @@ mod tests {
         RelaxParams {
             features: None,
             h_abs: f64::INFINITY,
+            input_dist: None,
         }
     }
 
@@ -753,6 +766,7 @@ mod tests {
             &RelaxParams {
                 features: Some(&features),
                 h_abs: f64::INFINITY,
+                input_dist: None,
             },
         );
         assert!(out.min_angle_before_deg < TARGET_DEG);
@@ -872,6 +886,7 @@ mod tests {
             &RelaxParams {
                 features: None,
                 h_abs: 1e-3,
+                input_dist: None,
             },
         );
         // Projected onto the input the centre drops to z = 0, which brings the star within

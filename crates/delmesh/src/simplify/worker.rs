@@ -2421,6 +2421,7 @@ pub(super) fn run(
         let params = super::relax::RelaxParams {
             features: w.features.as_ref(),
             h_abs,
+            input_dist: Some(&input_dist),
         };
         relax = super::relax::relax(w.mesh, &input, &params);
     } else {
