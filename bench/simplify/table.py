@@ -59,7 +59,9 @@ if os.path.exists(cp):
     print("`simplify_bench_large` `bench_cad`: `cad-box-with-hole` and `cad-cylinder` of `delmesh::generate`")
     print("(fans of thousands of slivers from one vertex, coplanar faces, sharp edges). delmesh: the")
     print("report's phases (`loop` includes the pieces), `measure` = the final exact comparison (outside")
-    print("`time_ms`); fast-simplification: its `simplify` call (best of two) on the same mesh, same run.\n")
+    print("`time_ms`); fast-simplification: one `simplify` call on the same mesh, same run, only up to")
+    print("100k faces: on these meshes it removed no face at 20k and 100k faces (0.56 s and 3.6 s), and on")
+    print("the 1M-face box it had not returned after 9 minutes (bench/simplify/cad.py).\n")
     print("| mesh | faces in | faces out | delmesh time ms (loop / relax / fit / exchange) | measure ms | Hausdorff % | NLD before -> after | min angle before -> after (deg) | fast-simplification ms (faces out) |")
     print("|---|---|---|---|---|---|---|---|---|")
     c = list(map(json.loads, open(cp)))
@@ -68,7 +70,7 @@ if os.path.exists(cp):
         if r["tool"] != "delmesh":
             continue
         b = fsc.get(r["kind"])
-        bt = f"{b['time_ms']:.0f} ({b['faces_out']})" if b else ""
+        bt = ("not run (see above)" if b.get("skipped") else f"{b['time_ms']:.0f} ({b['faces_out']})") if b else ""
         print(f"| {r['kind']} | {r['faces_in']} | {r['faces_out']} | {r['time_ms']:.0f} ({r['loop_ms']:.0f} / {r['relax_ms']:.0f} / {r['fit_ms']:.0f} / {r['exchange_ms']:.0f}) | {r['measure_ms']:.0f} | {100*r['hausdorff_rel']:.5f} | {r['nld_before']} -> {r['nld_after']} | {r['min_angle_before_deg']:.4f} -> {r['min_angle_after_deg']:.4f} | {bt} |")
 
 # Against the goals, computed from the table above ("best QEM" = the best QEM tool of
