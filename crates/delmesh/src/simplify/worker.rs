@@ -2076,7 +2076,7 @@ fn stale_evaluations(w: &mut Worker<'_>) -> Vec<String> {
     let vertices: Vec<VertexId> = w.mesh.vertices().collect();
     let mut stale = Vec::new();
     for v in vertices {
-        let deferred = w.floor_deferred.get(v.index()).copied().unwrap_or(false)
+        let deferred_or_dirty = w.floor_deferred.get(v.index()).copied().unwrap_or(false)
             || w.dirty.get(v.index()).copied().unwrap_or(false);
         let parked = w.is_parked(v);
         let queued = w.queue.priority_of(v.0);
@@ -2085,7 +2085,7 @@ fn stale_evaluations(w: &mut Worker<'_>) -> Vec<String> {
             if let e @ Eval::Collapsible { .. } = evaluate(&ctx, mesh, v, s, true) {
                 stale.push(format!("{v:?} parked but {e:?}"));
             }
-        } else if let (Some(q), false) = (queued, deferred) {
+        } else if let (Some(q), false) = (queued, deferred_or_dirty) {
             if let Eval::Collapsible { priority, .. } = evaluate(&ctx, mesh, v, s, false) {
                 let same = |a: f64, b: f64| a.to_bits() == b.to_bits();
                 if !same(q.volume, priority.volume) || !same(q.height, priority.height) {
@@ -2716,8 +2716,6 @@ mod tests {
         assert!(type_one >= 8, "{type_one}");
     }
 
-    /// How many evaluations [`fan_eval`] answered from the facts of an enrolled centre, on
-    /// this thread (the removal loop's).
     /// What [`loop_to_a_tenth`] saw.
     struct LoopRun {
         nld_before: usize,
@@ -2776,6 +2774,8 @@ mod tests {
         }
     }
 
+    /// How many evaluations [`fan_eval`] answered from the facts of an enrolled centre, on
+    /// this thread (the removal loop's).
     fn fan_shortcuts() -> usize {
         FAN_SHORTCUTS.with(|c| c.get())
     }
