@@ -124,10 +124,6 @@ pub struct SurfaceDistance {
     oriented_of: Vec<u32>,
     /// The oriented boxes of the thin nodes ([`thin_nodes`]).
     oriented: Vec<OrientedBox>,
-    /// Per node, its core in `cores` (`u32::MAX`: none); empty when no node has one.
-    core_of: Vec<u32>,
-    /// The cores of the nodes whose box a few large triangles widen ([`cores`]).
-    cores: Vec<Core>,
 }
 
 /// The number of nodes of the tree over `n >= 1` triangles.
@@ -167,8 +163,6 @@ impl SurfaceDistance {
                 slot_of: vec![u32::MAX; mesh.triangles.len()],
                 oriented_of: Vec::new(),
                 oriented: Vec::new(),
-                core_of: Vec::new(),
-                cores: Vec::new(),
             };
         }
         let centroids: Vec<DVec3> = corners.iter().map(|c| (c[0] + c[1] + c[2]) / 3.0).collect();
@@ -183,7 +177,7 @@ impl SurfaceDistance {
         build(&mut nodes, 0, &mut order, 0, &input);
         let corners: Vec<[DVec3; 3]> = order.iter().map(|&i| corners[i as usize]).collect();
         let ids: Vec<u32> = order.iter().map(|&i| ids[i as usize]).collect();
-        let margin: Vec<f64> = corners.iter().map(|&c| cull_margin(c)).collect();
+        let margin = corners.iter().map(|&c| cull_margin(c)).collect();
         // Children come after their parent (the left one right after it), so one backward
         // pass gives every subtree's slots and one forward pass the parents.
         let mut span = vec![[0u32; 2]; nodes.len()];
@@ -208,7 +202,6 @@ impl SurfaceDistance {
             slot_of[id as usize] = slot as u32;
         }
         let (oriented_of, oriented) = thin_nodes(&nodes, &span, &corners);
-        let (core_of, cores) = cores(&nodes, &span, &corners, &margin, &oriented_of);
         Self {
             nodes,
             corners,
@@ -220,109 +213,7 @@ impl SurfaceDistance {
             slot_of,
             oriented_of,
             oriented,
-            core_of,
-            cores,
         }
-    }
-
-    /// How many nodes carry a core ([`cores`]): the box of their triangles but their
-    /// [`BIG`] largest, much smaller than the node's box. None on a mesh of even triangles,
-    /// many on a CAD mesh, whose long triangles span its faces.
-    pub fn cores(&self) -> usize {
-        self.cores.len()
-    }
-
-    /// Whether nothing in the subtree of node `n` can be taken by a search whose cull reach is
-    /// `root` ([`root_margin`] of the best so far) and that takes a triangle slot `s` only if
-    /// `taken(s)`: every triangle of the node's core is culled (its box is inside the core's
-    /// box, and its margin at most the core's), and each of its large triangles is culled or
-    /// not `taken`. `false` for a node without a core.
-    ///
-    /// This only ever skips subtrees that the search would enter in vain; the order in which
-    /// the search visits the rest, and so which of tied triangles it reaches first
-    /// ([`reached_before`](Self::reached_before)), is decided by [`bound_d2`](Self::bound_d2)
-    /// alone, as before.
-    #[inline]
-    fn beyond(&self, n: usize, p: DVec3, root: f64, taken: impl Fn(usize) -> bool) -> bool {
-        if self.core_of.is_empty() {
-            return false;
-        }
-        let k = self.core_of[n];
-        if k == u32::MAX {
-            return false;
-        }
-        let core = &self.cores[k as usize];
-        #[cfg(test)]
-        tests::CORES.with(|t| t.set(t.get() + 1));
-        let mut d2 = (core.min - p)
-            .max(p - core.max)
-            .max(DVec3::ZERO)
-            .length_squared();
-        if let Some(o) = &core.oriented {
-            d2 = d2.max(o.distance_squared(p));
-        }
-        let reach = root + core.margin;
-        // `!(>)`: a NaN distance is never beyond.
-        if !(d2 > reach * reach) {
-            return false;
-        }
-        core.big.iter().filter(|&&s| s != u32::MAX).all(|&s| {
-            let s = s as usize;
-            let [a, b, c] = self.corners[s];
-            let box_d2 = (a.min(b).min(c) - p)
-                .max(p - a.max(b).max(c))
-                .max(DVec3::ZERO)
-                .length_squared();
-            let reach = root + self.margin[s];
-            box_d2 > reach * reach || {
-                #[cfg(test)]
-                tests::TESTED.with(|t| t.set(t.get() + 1));
-                !taken(s)
-            }
-        })
-    }
-
-    /// [`bound_d2`](Self::bound_d2) of node `n`, and a key to visit the nearer child first by
-    /// in [`search_down`](Self::search_down) (where the order is free): the bound raised, at a
-    /// node with a core, to the nearer of its core's box and its large triangles. So a subtree
-    /// whose box a long triangle stretches over `p` is not entered first for that reason.
-    #[inline]
-    fn order_d2(&self, n: usize, p: DVec3) -> (f64, f64) {
-        let d2 = self.bound_d2(n, p);
-        if self.core_of.is_empty() {
-            return (d2, d2);
-        }
-        let k = self.core_of[n];
-        if k == u32::MAX {
-            return (d2, d2);
-        }
-        let core = &self.cores[k as usize];
-        #[cfg(test)]
-        tests::CORES.with(|t| t.set(t.get() + 1));
-        let mut c2 = (core.min - p)
-            .max(p - core.max)
-            .max(DVec3::ZERO)
-            .length_squared();
-        if let Some(o) = &core.oriented {
-            c2 = c2.max(o.distance_squared(p));
-        }
-        for &s in core.big.iter().filter(|&&s| s != u32::MAX) {
-            let [a, b, c] = self.corners[s as usize];
-            let box_d2 = (a.min(b).min(c) - p)
-                .max(p - a.max(b).max(c))
-                .max(DVec3::ZERO)
-                .length_squared();
-            c2 = c2.min(box_d2);
-        }
-        (d2, d2.max(c2))
-    }
-
-    /// The squared distance from `p` to the closest point of slot `s` that the leaf scans
-    /// compute: the same function on the same corners, so the same bits.
-    #[inline]
-    fn slot_d2(&self, p: DVec3, s: usize) -> f64 {
-        let [a, b, c] = self.corners[s];
-        (closest_point_on_triangle(p, a, b, c) - p).length_squared()
     }
 
     /// How many nodes carry an oriented box besides their axis-aligned one (nodes much larger
@@ -337,8 +228,6 @@ impl SurfaceDistance {
     /// [`reached_before`](Self::reached_before)'s order, goes through this one function.
     #[inline]
     fn bound_d2(&self, n: usize, p: DVec3) -> f64 {
-        #[cfg(test)]
-        tests::BOUNDS.with(|t| t.set(t.get() + 1));
         let d2 = self.nodes[n].distance_squared(p);
         if self.oriented_of.is_empty() {
             return d2;
@@ -457,10 +346,8 @@ impl SurfaceDistance {
         self.scan_leaf(p, node, &mut best);
         // A far start (its leaf's box away from `p`): up to the first box that holds `p`, and
         // down from there, so that the climb below starts with a near best.
-        // The core-raised key: a box that holds `p` only because a long triangle stretches it
-        // over `p` would start the search down in a subtree whose other triangles are far.
         let leaf = node;
-        while self.order_d2(node, p).1 > 0.0 && self.parent[node] != u32::MAX {
+        while self.bound_d2(node, p) > 0.0 && self.parent[node] != u32::MAX {
             node = self.parent[node] as usize;
         }
         if node != leaf {
@@ -478,9 +365,7 @@ impl SurfaceDistance {
                 up + 1
             };
             // `<=`: a subtree at exactly the best distance may hold a tie reached earlier.
-            if self.bound_d2(sibling, p) <= best.d2
-                && !self.beyond(sibling, p, best.root, |s| self.slot_d2(p, s) <= best.d2)
-            {
+            if self.bound_d2(sibling, p) <= best.d2 {
                 self.search_down(p, sibling, &mut best, &mut stack);
             }
             node = up;
@@ -498,19 +383,17 @@ impl SurfaceDistance {
                 self.scan_leaf(p, n, best);
             } else {
                 let (l, r) = (n + 1, nd.first as usize);
-                // Nearer first by the core-raised key: the order is free here.
-                let ((dl, kl), (dr, kr)) = (self.order_d2(l, p), self.order_d2(r, p));
-                let ((near, dn), (far, df)) = if kl <= kr {
+                let (dl, dr) = (self.bound_d2(l, p), self.bound_d2(r, p));
+                let ((near, dn), (far, df)) = if dl <= dr {
                     ((l, dl), (r, dr))
                 } else {
                     ((r, dr), (l, dl))
                 };
-                let taken = |s| self.slot_d2(p, s) <= best.d2;
-                if df <= best.d2 && !self.beyond(far, p, best.root, taken) {
+                if df <= best.d2 {
                     stack[top] = far as u32;
                     top += 1;
                 }
-                if dn <= best.d2 && !self.beyond(near, p, best.root, taken) {
+                if dn <= best.d2 {
                     n = near;
                     continue;
                 }
@@ -524,9 +407,7 @@ impl SurfaceDistance {
                 // Tested again (storing the distance made the stack, filled per query, cost
                 // more than the test).
                 let c = stack[top] as usize;
-                if self.bound_d2(c, p) <= best.d2
-                    && !self.beyond(c, p, best.root, |s| self.slot_d2(p, s) <= best.d2)
-                {
+                if self.bound_d2(c, p) <= best.d2 {
                     n = c;
                     break;
                 }
@@ -657,7 +538,7 @@ impl SurfaceDistance {
             } else {
                 up + 1
             };
-            if self.bound_d2(sibling, p) <= b2 && !self.beyond(sibling, p, root, hit) {
+            if self.bound_d2(sibling, p) <= b2 {
                 found = self.first_within(p, sibling, b2, root, &hit);
             }
             node = up;
@@ -709,11 +590,11 @@ impl SurfaceDistance {
                 } else {
                     ((r, dr), (l, dl))
                 };
-                if df <= b2 && !self.beyond(far, p, root, hit) {
+                if df <= b2 {
                     stack[top] = far as u32;
                     top += 1;
                 }
-                if dn <= b2 && !self.beyond(near, p, root, hit) {
+                if dn <= b2 {
                     n = near;
                     continue;
                 }
@@ -783,12 +664,11 @@ impl SurfaceDistance {
                 } else {
                     ((r, dr), (l, dl))
                 };
-                let taken = |s| self.slot_d2(p, s) < best_d2;
-                if df < best_d2 && !self.beyond(far, p, best_root, taken) {
+                if df < best_d2 {
                     stack[top] = (far as u32, df);
                     top += 1;
                 }
-                if dn < best_d2 && !self.beyond(near, p, best_root, taken) {
+                if dn < best_d2 {
                     node = near;
                     continue;
                 }
@@ -1004,158 +884,6 @@ fn thin_nodes(
     (of, boxes.into_iter().map(|(_, o)| o).collect())
 }
 
-/// The most large triangles a node keeps apart from its core ([`cores`]).
-const BIG: usize = 2;
-
-/// The triangles of a node but its [`BIG`] largest ([`cores`]).
-#[derive(Clone, Copy, Debug)]
-struct Core {
-    /// The box of the core's triangles (empty, `min > max`, when there are none).
-    min: DVec3,
-    max: DVec3,
-    /// The largest cull margin of the core's triangles ([`cull_margin`]).
-    margin: f64,
-    /// The slots of the large triangles (`u32::MAX`: none).
-    big: [u32; BIG],
-    /// The oriented box of the core's triangles, where they are thin (as [`thin_nodes`]) but
-    /// the node is not: say, a wedge of a CAD fan's spokes and a side wall.
-    oriented: Option<OrientedBox>,
-}
-
-/// The cores of the nodes whose box a few large triangles widen: per node, the box of its
-/// triangles but the [`BIG`] largest (by the largest extent of their boxes), kept where that
-/// box is at most half the node's (by its largest face) and its triangles' margins are
-/// finite. Returns the per-node index into the cores (empty when there are none, so that
-/// queries on ordinary meshes do not look) and the cores.
-///
-/// On a CAD mesh, a long triangle (a side wall, a triangle from two corners of a face to a
-/// point of a hole's rim) has a box that spans its face, and so has every node above it: a
-/// point on that face lies in the boxes of several subtrees at every depth, one per such
-/// triangle, and a query walks them all down to their leaves. The core's box is as tight as
-/// the node's other triangles, and the large ones are tested on their own
-/// ([`SurfaceDistance::beyond`]).
-///
-/// # Performance
-/// One bottom-up pass: a node's large triangles are the largest of its children's, and its
-/// core the children's cores and the children's large triangles it does not keep.
-fn cores(
-    nodes: &[Node],
-    span: &[[u32; 2]],
-    corners: &[[DVec3; 3]],
-    margin: &[f64],
-    oriented_of: &[u32],
-) -> (Vec<u32>, Vec<Core>) {
-    use rayon::prelude::*;
-    let extent = |s: u32| {
-        let [a, b, c] = corners[s as usize];
-        (a.max(b).max(c) - a.min(b).min(c)).max_element()
-    };
-    let empty = Core {
-        min: DVec3::INFINITY,
-        max: DVec3::NEG_INFINITY,
-        margin: f64::NEG_INFINITY,
-        big: [u32::MAX; BIG],
-        oriented: None,
-    };
-    // Twice the area and the doubled-area normal of a slot, as in `thin_nodes`.
-    let normal = |s: u32| {
-        let [p, q, r] = corners[s as usize];
-        let m = (q - p).cross(r - p);
-        (m.length(), m)
-    };
-    // Adds slot `s` to the core (`c.big` untouched).
-    let absorb = |c: &mut Core, s: u32| {
-        let [a, b, d] = corners[s as usize];
-        c.min = c.min.min(a.min(b).min(d));
-        c.max = c.max.max(a.max(b).max(d));
-        c.margin = c.margin.max(margin[s as usize]);
-    };
-    // Offers slot `s` to the large triangles; whatever it displaces (or itself) joins the core.
-    let offer = |c: &mut Core, s: u32| {
-        let mut s = s;
-        for k in 0..BIG {
-            if c.big[k] == u32::MAX {
-                c.big[k] = s;
-                return;
-            }
-            if extent(s) > extent(c.big[k]) {
-                std::mem::swap(&mut c.big[k], &mut s);
-            }
-        }
-        absorb(c, s);
-    };
-    let mut all = vec![empty; nodes.len()];
-    for (n, nd) in nodes.iter().enumerate().rev() {
-        let mut c = empty;
-        if nd.count > 0 {
-            for s in nd.first..nd.first + nd.count {
-                offer(&mut c, s);
-            }
-        } else {
-            let (l, r) = (all[n + 1], all[nd.first as usize]);
-            c.min = l.min.min(r.min);
-            c.max = l.max.max(r.max);
-            c.margin = l.margin.max(r.margin);
-            for s in l.big.into_iter().chain(r.big).filter(|&s| s != u32::MAX) {
-                offer(&mut c, s);
-            }
-        }
-        all[n] = c;
-    }
-    // Per node, the area and normal sums of its triangles (as in `thin_nodes`).
-    let mut sums = vec![(0.0f64, DVec3::ZERO); nodes.len()];
-    for (n, nd) in nodes.iter().enumerate().rev() {
-        sums[n] = if nd.count > 0 {
-            (nd.first..nd.first + nd.count)
-                .map(normal)
-                .fold((0.0, DVec3::ZERO), |(a, s), (b, m)| (a + b, s + m))
-        } else {
-            let (l, r) = (sums[n + 1], sums[nd.first as usize]);
-            (l.0 + r.0, l.1 + r.1)
-        };
-    }
-    let faces = |e: DVec3| (e.x * e.y).max(e.y * e.z).max(e.x * e.z);
-    let candidates: Vec<usize> = (0..nodes.len())
-        .filter(|&n| nodes[n].count == 0 && all[n].margin.is_finite())
-        .collect();
-    let kept: Vec<(usize, Core)> = candidates
-        .par_iter()
-        .filter_map(|&n| {
-            let (nd, mut c) = (&nodes[n], all[n]);
-            let node_faces = faces(nd.max - nd.min);
-            let core_faces = faces(c.max - c.min);
-            let has_oriented = oriented_of.get(n).is_some_and(|&k| k != u32::MAX);
-            let (mut area2, mut sum) = sums[n];
-            for &s in c.big.iter().filter(|&&s| s != u32::MAX) {
-                let (a, m) = normal(s);
-                area2 -= a;
-                sum -= m;
-            }
-            if !has_oriented
-                && area2 > 0.0
-                && core_faces > THIN_RATIO * 0.5 * area2
-                && sum.length() >= THIN_FLATNESS * area2
-            {
-                let [a, b] = span[n];
-                let rest: Vec<[DVec3; 3]> = (a..b)
-                    .filter(|s| !c.big.contains(s))
-                    .map(|s| corners[s as usize])
-                    .collect();
-                c.oriented = OrientedBox::of(&rest, sum, c.min, c.max);
-            }
-            (c.oriented.is_some() || 2.0 * core_faces < node_faces).then_some((n, c))
-        })
-        .collect();
-    if kept.is_empty() {
-        return (Vec::new(), Vec::new());
-    }
-    let mut of = vec![u32::MAX; nodes.len()];
-    for (k, &(n, _)) in kept.iter().enumerate() {
-        of[n] = k as u32;
-    }
-    (of, kept.into_iter().map(|(_, c)| c).collect())
-}
-
 /// Where the last query of a stream ended, for [`SurfaceDistance::distance_with_hint`].
 /// Start from `QueryHint::default()`; a hint from another `SurfaceDistance` is harmless (it
 /// only costs a wasted bound).
@@ -1306,10 +1034,6 @@ mod tests {
     thread_local! {
         /// Closest-point tests run by this thread's queries.
         pub(super) static TESTED: Cell<u64> = const { Cell::new(0) };
-        /// Node bounds computed by this thread's queries.
-        pub(super) static BOUNDS: Cell<u64> = const { Cell::new(0) };
-        /// Core boxes measured by this thread's queries ([`SurfaceDistance::beyond`]).
-        pub(super) static CORES: Cell<u64> = const { Cell::new(0) };
     }
 
     /// The mean number of triangles tested per query, fresh and climbing from the last
@@ -1365,158 +1089,6 @@ mod tests {
         // The answers are the same with and without.
         for &p in &points {
             assert_eq!(s.closest_point(p), plain.closest_point(p));
-        }
-    }
-
-    /// A mesh read from a file of the bench's scratch directory (`DELMESH_BIGTRI_DIR`).
-    fn read_mesh(path: &std::path::Path) -> Option<IndexedMesh> {
-        let soup = crate::io::read_soup(path).ok()?;
-        let triangles = soup
-            .offsets
-            .windows(2)
-            .filter(|w| w[1] - w[0] == 3)
-            .map(|w| {
-                let f = &soup.indices[w[0] as usize..w[1] as usize];
-                [f[0], f[1], f[2]]
-            })
-            .collect();
-        Some(IndexedMesh {
-            positions: soup.positions,
-            triangles,
-        })
-    }
-
-    /// Query points: the vertices and the face centroids of `m`, in mesh order.
-    fn vertices_and_centroids(m: &IndexedMesh) -> Vec<DVec3> {
-        let mut pts: Vec<DVec3> = m.positions.iter().map(|&p| v3(p)).collect();
-        pts.extend(m.triangles.iter().map(|t| {
-            let [a, b, c] = t.map(|i| v3(m.positions[i as usize]));
-            (a + b + c) / 3.0
-        }));
-        pts
-    }
-
-    /// Per query: node bounds (core boxes included), closest-point tests (large triangles'
-    /// included), and microseconds, for fresh queries and a
-    /// hinted stream; the sum of the distances as a checksum.
-    fn profile(s: &SurfaceDistance, pts: &[DVec3]) -> [f64; 7] {
-        let n = pts.len() as f64;
-        let run = |f: &mut dyn FnMut(DVec3) -> f64| {
-            TESTED.with(|t| t.set(0));
-            BOUNDS.with(|t| t.set(0));
-            CORES.with(|t| t.set(0));
-            let t0 = std::time::Instant::now();
-            let sum: f64 = pts.iter().map(|&p| f(p)).sum();
-            let us = t0.elapsed().as_secs_f64() * 1e6 / n;
-            let b = (BOUNDS.with(|t| t.get()) + CORES.with(|t| t.get())) as f64 / n;
-            let c = TESTED.with(|t| t.get()) as f64 / n;
-            (b, c, us, sum)
-        };
-        let fresh = run(&mut |p| s.distance(p));
-        let mut hint = QueryHint::default();
-        let hinted = run(&mut |p| s.distance_with_hint(p, &mut hint));
-        assert_eq!(fresh.3, hinted.3);
-        [
-            fresh.0, fresh.1, fresh.2, hinted.0, hinted.1, hinted.2, fresh.3,
-        ]
-    }
-
-    /// The measurement of the large-triangle paths (docs/simplification.md, "CAD fans: large
-    /// triangles in the hierarchy"): for each `NAME.ply` and its tenth `NAME_10.ply` in
-    /// `DELMESH_BIGTRI_DIR`, (a) the tenth's vertices and centroids against the input's
-    /// hierarchy, (b) the input's vertices against the tenth's. Run with `--release --ignored`.
-    #[test]
-    #[ignore = "timing driver; needs DELMESH_BIGTRI_DIR with NAME.ply and NAME_10.ply"]
-    fn profile_large_triangle_paths() {
-        let Ok(dir) = std::env::var("DELMESH_BIGTRI_DIR") else {
-            eprintln!("SKIP: DELMESH_BIGTRI_DIR unset");
-            return;
-        };
-        let dir = std::path::PathBuf::from(dir);
-        for name in ["cyl1m", "box1m", "sph1m"] {
-            let (Some(input), Some(tenth)) = (
-                read_mesh(&dir.join(format!("{name}.ply"))),
-                read_mesh(&dir.join(format!("{name}_10.ply"))),
-            ) else {
-                eprintln!("SKIP: {name}.ply or {name}_10.ply absent");
-                continue;
-            };
-            let t0 = std::time::Instant::now();
-            let big = SurfaceDistance::new(&input);
-            let build_big = t0.elapsed().as_secs_f64() * 1e3;
-            let small = SurfaceDistance::new(&tenth);
-            // The same hierarchies without their cores: the searches as before them.
-            let (mut big_plain, mut small_plain) = (big.clone(), small.clone());
-            big_plain.core_of.clear();
-            small_plain.core_of.clear();
-            let tenth_points = vertices_and_centroids(&tenth);
-            let input_vertices: Vec<DVec3> = input.positions.iter().map(|&p| v3(p)).collect();
-            // Alternated, twice, so that both see the same load.
-            for round in 0..2 {
-                for (label, b, s) in [
-                    ("without cores", &big_plain, &small_plain),
-                    ("with cores", &big, &small),
-                ] {
-                    let ra = profile(b, &tenth_points);
-                    let rb = profile(s, &input_vertices);
-                    for (case, r) in [("a", ra), ("b", rb)] {
-                        eprintln!(
-                            "{name} ({case}) {label} #{round}: fresh {:.1} bounds {:.2} tests {:.3} us | hinted {:.1} bounds {:.2} tests {:.3} us | sum {:.17e}",
-                            r[0], r[1], r[2], r[3], r[4], r[5], r[6]
-                        );
-                    }
-                }
-            }
-            eprintln!(
-                "{name}: build of the input's hierarchy {build_big:.0} ms, {} cores",
-                big.cores()
-            );
-        }
-    }
-
-    /// The tenth's query points by class (vertices; centroids of cap triangles; centroids of
-    /// wall triangles), with and without cores: where the work of the CAD meshes goes.
-    #[test]
-    #[ignore = "diagnostics; needs DELMESH_BIGTRI_DIR with NAME.ply and NAME_10.ply"]
-    fn profile_query_classes() {
-        let Ok(dir) = std::env::var("DELMESH_BIGTRI_DIR") else {
-            eprintln!("SKIP: DELMESH_BIGTRI_DIR unset");
-            return;
-        };
-        let dir = std::path::PathBuf::from(dir);
-        for name in ["cyl1m", "box1m"] {
-            let (Some(input), Some(tenth)) = (
-                read_mesh(&dir.join(format!("{name}.ply"))),
-                read_mesh(&dir.join(format!("{name}_10.ply"))),
-            ) else {
-                eprintln!("SKIP: {name}.ply or {name}_10.ply absent");
-                continue;
-            };
-            let big = SurfaceDistance::new(&input);
-            let verts: Vec<DVec3> = tenth.positions.iter().map(|&p| v3(p)).collect();
-            let (mut caps, mut walls) = (Vec::new(), Vec::new());
-            for t in &tenth.triangles {
-                let [a, b, c] = t.map(|i| v3(tenth.positions[i as usize]));
-                let n = (b - a).cross(c - a);
-                let m = (a + b + c) / 3.0;
-                if n.z.abs() > 0.5 * n.length() {
-                    caps.push(m);
-                } else {
-                    walls.push(m);
-                }
-            }
-            for (class, pts) in [
-                ("vertices", &verts),
-                ("cap centroids", &caps),
-                ("wall centroids", &walls),
-            ] {
-                let r = profile(&big, pts);
-                let zero = pts.iter().filter(|&&p| big.distance(p) == 0.0).count();
-                eprintln!(
-                    "{name} {class} ({}, {zero} at distance 0): fresh {:.1} bounds {:.2} tests | hinted {:.1} bounds {:.2} tests",
-                    pts.len(), r[0], r[1], r[3], r[4]
-                );
-            }
         }
     }
 }
