@@ -228,8 +228,6 @@ impl SurfaceDistance {
     /// [`reached_before`](Self::reached_before)'s order, goes through this one function.
     #[inline]
     fn bound_d2(&self, n: usize, p: DVec3) -> f64 {
-        #[cfg(test)]
-        tests::BOUNDS.with(|t| t.set(t.get() + 1));
         let d2 = self.nodes[n].distance_squared(p);
         if self.oriented_of.is_empty() {
             return d2;
@@ -366,25 +364,8 @@ impl SurfaceDistance {
             } else {
                 up + 1
             };
-            // `<=`: a subtree at exactly the best distance may hold a tie reached earlier. But
-            // everything searched so far, the best included, lies under `node`: when the fresh
-            // query's order visits `node` first at `up` (as `reached_before` decides it there),
-            // a tie in the sibling loses to the best, and only a strictly nearer triangle could
-            // be taken from it. (Decided only on an exact tie of the bound, which is where it
-            // pays: a query at distance 0, in several boxes at every level.)
-            let ds = self.bound_d2(sibling, p);
-            let enter = ds < best.d2
-                || (ds == best.d2 && {
-                    let dn = self.bound_d2(node, p);
-                    // The sibling first: it is the left child and not farther, or the right
-                    // one and nearer (`reached_before`'s `left_first`).
-                    if node == up + 1 {
-                        ds < dn
-                    } else {
-                        ds <= dn
-                    }
-                });
-            if enter {
+            // `<=`: a subtree at exactly the best distance may hold a tie reached earlier.
+            if self.bound_d2(sibling, p) <= best.d2 {
                 self.search_down(p, sibling, &mut best, &mut stack);
             }
             node = up;
@@ -1053,8 +1034,6 @@ mod tests {
     thread_local! {
         /// Closest-point tests run by this thread's queries.
         pub(super) static TESTED: Cell<u64> = const { Cell::new(0) };
-        /// Node bounds computed by this thread's queries.
-        pub(super) static BOUNDS: Cell<u64> = const { Cell::new(0) };
     }
 
     /// The mean number of triangles tested per query, fresh and climbing from the last
@@ -1110,186 +1089,6 @@ mod tests {
         // The answers are the same with and without.
         for &p in &points {
             assert_eq!(s.closest_point(p), plain.closest_point(p));
-        }
-    }
-
-    #[test]
-    fn the_climb_skips_tied_siblings_only_where_they_lose() {
-        // At a vertex of a CAD mesh the distance is 0 to every triangle around it, and the
-        // vertex lies in several boxes at every level: the climb skips a sibling at bound 0
-        // exactly when the fresh query's order reaches it after the best. Every vertex, from
-        // its own answer, from a far triangle, and from each of its tied triangles.
-        for m in [
-            crate::generate::cad_box_with_hole(500),
-            crate::generate::cad_cylinder(400, 3),
-        ] {
-            let s = SurfaceDistance::new(&m);
-            let n = m.triangles.len() as u32;
-            let mut tied_vertices = 0;
-            let (mut near_bounds, mut queries) = (0u64, 0u64);
-            for (v, &x) in m.positions.iter().enumerate() {
-                let p = v3(x);
-                let fresh = s.closest_point(p).expect("not empty");
-                assert_eq!(fresh.1, 0.0);
-                let tied: Vec<u32> = (0..n)
-                    .filter(|&f| {
-                        let [a, b, c] =
-                            m.triangles[f as usize].map(|i| v3(m.positions[i as usize]));
-                        (closest_point_on_triangle(p, a, b, c) - p).length_squared() == 0.0
-                    })
-                    .collect();
-                tied_vertices += usize::from(tied.len() > 1);
-                let far = (v as u32 * 7919 + n / 2) % n;
-                for start in tied.iter().copied().chain([fresh.2, far]) {
-                    BOUNDS.with(|t| t.set(0));
-                    assert_eq!(
-                        s.closest_point_near(p, start),
-                        Some(fresh),
-                        "vertex {v}, start {start}"
-                    );
-                    near_bounds += BOUNDS.with(|t| t.get());
-                    queries += 1;
-                }
-            }
-            assert!(
-                tied_vertices == m.positions.len(),
-                "{tied_vertices} tied vertices"
-            );
-            eprintln!("{} bounds per climb", near_bounds as f64 / queries as f64);
-        }
-    }
-
-    /// A mesh read from a file of the bench's scratch directory (`DELMESH_BIGTRI_DIR`).
-    fn read_mesh(path: &std::path::Path) -> Option<IndexedMesh> {
-        let soup = crate::io::read_soup(path).ok()?;
-        let triangles = soup
-            .offsets
-            .windows(2)
-            .filter(|w| w[1] - w[0] == 3)
-            .map(|w| {
-                let f = &soup.indices[w[0] as usize..w[1] as usize];
-                [f[0], f[1], f[2]]
-            })
-            .collect();
-        Some(IndexedMesh {
-            positions: soup.positions,
-            triangles,
-        })
-    }
-
-    /// Query points: the vertices and the face centroids of `m`, in mesh order.
-    fn vertices_and_centroids(m: &IndexedMesh) -> Vec<DVec3> {
-        let mut pts: Vec<DVec3> = m.positions.iter().map(|&p| v3(p)).collect();
-        pts.extend(m.triangles.iter().map(|t| {
-            let [a, b, c] = t.map(|i| v3(m.positions[i as usize]));
-            (a + b + c) / 3.0
-        }));
-        pts
-    }
-
-    /// Per query: node bounds, closest-point tests, and microseconds, for fresh queries and a
-    /// hinted stream; the sum of the distances as a checksum.
-    fn profile(s: &SurfaceDistance, pts: &[DVec3]) -> [f64; 7] {
-        let n = pts.len() as f64;
-        let run = |f: &mut dyn FnMut(DVec3) -> f64| {
-            TESTED.with(|t| t.set(0));
-            BOUNDS.with(|t| t.set(0));
-            let t0 = std::time::Instant::now();
-            let sum: f64 = pts.iter().map(|&p| f(p)).sum();
-            let us = t0.elapsed().as_secs_f64() * 1e6 / n;
-            let b = BOUNDS.with(|t| t.get()) as f64 / n;
-            let c = TESTED.with(|t| t.get()) as f64 / n;
-            (b, c, us, sum)
-        };
-        let fresh = run(&mut |p| s.distance(p));
-        let mut hint = QueryHint::default();
-        let hinted = run(&mut |p| s.distance_with_hint(p, &mut hint));
-        assert_eq!(fresh.3, hinted.3);
-        [
-            fresh.0, fresh.1, fresh.2, hinted.0, hinted.1, hinted.2, fresh.3,
-        ]
-    }
-
-    /// The measurement of the large-triangle paths (docs/simplification.md, "CAD fans: large
-    /// triangles in the hierarchy"): for each `NAME.ply` and its tenth `NAME_10.ply` in
-    /// `DELMESH_BIGTRI_DIR`, (a) the tenth's vertices and centroids against the input's
-    /// hierarchy, (b) the input's vertices against the tenth's. Run with `--release --ignored`.
-    #[test]
-    #[ignore = "timing driver; needs DELMESH_BIGTRI_DIR with NAME.ply and NAME_10.ply"]
-    fn profile_large_triangle_paths() {
-        let Ok(dir) = std::env::var("DELMESH_BIGTRI_DIR") else {
-            eprintln!("SKIP: DELMESH_BIGTRI_DIR unset");
-            return;
-        };
-        let dir = std::path::PathBuf::from(dir);
-        for name in ["cyl1m", "box1m", "sph1m"] {
-            let (Some(input), Some(tenth)) = (
-                read_mesh(&dir.join(format!("{name}.ply"))),
-                read_mesh(&dir.join(format!("{name}_10.ply"))),
-            ) else {
-                eprintln!("SKIP: {name}.ply or {name}_10.ply absent");
-                continue;
-            };
-            let t0 = std::time::Instant::now();
-            let big = SurfaceDistance::new(&input);
-            let build_big = t0.elapsed().as_secs_f64() * 1e3;
-            let small = SurfaceDistance::new(&tenth);
-            let tenth_points = vertices_and_centroids(&tenth);
-            let input_vertices: Vec<DVec3> = input.positions.iter().map(|&p| v3(p)).collect();
-            let ra = profile(&big, &tenth_points);
-            let rb = profile(&small, &input_vertices);
-            for (case, r) in [("a", ra), ("b", rb)] {
-                eprintln!(
-                    "{name} ({case}): fresh {:.1} bounds {:.2} tests {:.3} us | hinted {:.1} bounds {:.2} tests {:.3} us | sum {:.17e}",
-                    r[0], r[1], r[2], r[3], r[4], r[5], r[6]
-                );
-            }
-            eprintln!("{name}: build of the input's hierarchy {build_big:.0} ms");
-        }
-    }
-    /// The tenth's query points by class (vertices; centroids of cap triangles; centroids of
-    /// wall triangles): where the work of the CAD meshes goes.
-    #[test]
-    #[ignore = "diagnostics; needs DELMESH_BIGTRI_DIR with NAME.ply and NAME_10.ply"]
-    fn profile_query_classes() {
-        let Ok(dir) = std::env::var("DELMESH_BIGTRI_DIR") else {
-            eprintln!("SKIP: DELMESH_BIGTRI_DIR unset");
-            return;
-        };
-        let dir = std::path::PathBuf::from(dir);
-        for name in ["cyl1m", "box1m"] {
-            let (Some(input), Some(tenth)) = (
-                read_mesh(&dir.join(format!("{name}.ply"))),
-                read_mesh(&dir.join(format!("{name}_10.ply"))),
-            ) else {
-                eprintln!("SKIP: {name}.ply or {name}_10.ply absent");
-                continue;
-            };
-            let big = SurfaceDistance::new(&input);
-            let verts: Vec<DVec3> = tenth.positions.iter().map(|&p| v3(p)).collect();
-            let (mut caps, mut walls) = (Vec::new(), Vec::new());
-            for t in &tenth.triangles {
-                let [a, b, c] = t.map(|i| v3(tenth.positions[i as usize]));
-                let n = (b - a).cross(c - a);
-                let m = (a + b + c) / 3.0;
-                if n.z.abs() > 0.5 * n.length() {
-                    caps.push(m);
-                } else {
-                    walls.push(m);
-                }
-            }
-            for (class, pts) in [
-                ("vertices", &verts),
-                ("cap centroids", &caps),
-                ("wall centroids", &walls),
-            ] {
-                let r = profile(&big, pts);
-                let zero = pts.iter().filter(|&&p| big.distance(p) == 0.0).count();
-                eprintln!(
-                    "{name} {class} ({}, {zero} at distance 0): fresh {:.1} bounds {:.2} tests | hinted {:.1} bounds {:.2} tests",
-                    pts.len(), r[0], r[1], r[3], r[4]
-                );
-            }
         }
     }
 }
