@@ -419,20 +419,30 @@ impl SurfaceDistance {
     /// [`reached_before`](Self::reached_before)).
     ///
     /// [`nearest_below`]: Self::nearest_below
+    /// The box cull: whether triangle slot `s`'s box is farther from `p` than `root` (the
+    /// search's reach from its best distance) plus the slot's rounding allowance, so that its
+    /// closest point cannot be taken (see `cull_margin`) and its test is skipped, the answer
+    /// unchanged.
+    #[inline]
+    fn box_culled(&self, s: usize, p: DVec3, root: f64) -> bool {
+        let [a, b, c] = self.corners[s];
+        let box_d2 = (a.min(b).min(c) - p)
+            .max(p - a.max(b).max(c))
+            .max(DVec3::ZERO)
+            .length_squared();
+        let reach = root + self.margin[s];
+        box_d2 > reach * reach
+    }
+
     #[inline]
     fn scan_leaf(&self, p: DVec3, n: usize, best: &mut Best) {
         let nd = &self.nodes[n];
         let first = nd.first as usize;
         for s in first..first + nd.count as usize {
-            let [a, b, c] = self.corners[s];
-            let box_d2 = (a.min(b).min(c) - p)
-                .max(p - a.max(b).max(c))
-                .max(DVec3::ZERO)
-                .length_squared();
-            let reach = best.root + self.margin[s];
-            if box_d2 > reach * reach {
+            if self.box_culled(s, p, best.root) {
                 continue;
             }
+            let [a, b, c] = self.corners[s];
             #[cfg(test)]
             tests::TESTED.with(|t| t.set(t.get() + 1));
             let q = closest_point_on_triangle(p, a, b, c);
@@ -567,13 +577,7 @@ impl SurfaceDistance {
             if nd.count > 0 {
                 let first = nd.first as usize;
                 for s in first..first + nd.count as usize {
-                    let [a, b, c] = self.corners[s];
-                    let box_d2 = (a.min(b).min(c) - p)
-                        .max(p - a.max(b).max(c))
-                        .max(DVec3::ZERO)
-                        .length_squared();
-                    let reach = root + self.margin[s];
-                    if box_d2 > reach * reach {
+                    if self.box_culled(s, p, root) {
                         continue;
                     }
                     #[cfg(test)]
@@ -634,18 +638,10 @@ impl SurfaceDistance {
             if nd.count > 0 {
                 let first = nd.first as usize;
                 for s in first..first + nd.count as usize {
-                    let [a, b, c] = self.corners[s];
-                    // The triangle's box is farther than the best by more than the rounding
-                    // of its closest point could make up: it cannot be taken (see
-                    // `cull_margin`), so the test below is skipped, the answer unchanged.
-                    let box_d2 = (a.min(b).min(c) - p)
-                        .max(p - a.max(b).max(c))
-                        .max(DVec3::ZERO)
-                        .length_squared();
-                    let reach = best_root + self.margin[s];
-                    if box_d2 > reach * reach {
+                    if self.box_culled(s, p, best_root) {
                         continue;
                     }
+                    let [a, b, c] = self.corners[s];
                     #[cfg(test)]
                     tests::TESTED.with(|t| t.set(t.get() + 1));
                     let q = closest_point_on_triangle(p, a, b, c);
