@@ -359,11 +359,7 @@ impl SurfaceDistance {
                 break;
             }
             let up = up as usize;
-            let sibling = if node == up + 1 {
-                self.nodes[up].first as usize
-            } else {
-                up + 1
-            };
+            let sibling = self.sibling(node, up);
             // `<=`: a subtree at exactly the best distance may hold a tie reached earlier.
             if self.bound_d2(sibling, p) <= best.d2 {
                 self.search_down(p, sibling, &mut best, &mut stack);
@@ -419,6 +415,16 @@ impl SurfaceDistance {
     /// [`reached_before`](Self::reached_before)).
     ///
     /// [`nearest_below`]: Self::nearest_below
+    /// The other child of node `up`, whose child `node` is (the left child is `up + 1`).
+    #[inline]
+    fn sibling(&self, node: usize, up: usize) -> usize {
+        if node == up + 1 {
+            self.nodes[up].first as usize
+        } else {
+            up + 1
+        }
+    }
+
     /// The box cull: whether triangle slot `s`'s box is farther from `p` than `root` (the
     /// search's reach from its best distance) plus the slot's rounding allowance, so that its
     /// closest point cannot be taken (see `cull_margin`) and its test is skipped, the answer
@@ -543,11 +549,7 @@ impl SurfaceDistance {
                 break;
             }
             let up = up as usize;
-            let sibling = if node == up + 1 {
-                self.nodes[up].first as usize
-            } else {
-                up + 1
-            };
+            let sibling = self.sibling(node, up);
             if self.bound_d2(sibling, p) <= b2 {
                 found = self.first_within(p, sibling, b2, root, &hit);
             }

@@ -231,6 +231,31 @@ const SAMPLES: [[f64; 3]; 5] = [
     [0.5, 0.5, 0.0],
 ];
 
+/// The far edge `(u, w)` of each face of `v`'s star, as positions.
+fn star_rim(mesh: &Mesh, v: VertexId) -> impl Iterator<Item = (DVec3, DVec3)> + '_ {
+    mesh.outgoing_halfedges(v)
+        .filter(move |&h| mesh.face(h).is_some())
+        .map(move |h| {
+            (
+                mesh.position(mesh.head(h)),
+                mesh.position(mesh.head(mesh.next(h))),
+            )
+        })
+}
+
+/// The distance of the input point `anchor` to the star of `v` with `v` at `p` (0 when the star
+/// has no face).
+fn anchor_distance(mesh: &Mesh, v: VertexId, p: DVec3, anchor: DVec3) -> f64 {
+    let d = star_rim(mesh, v)
+        .map(|(pu, pw)| (closest_point_on_triangle(anchor, p, pu, pw) - anchor).length())
+        .fold(f64::INFINITY, f64::min);
+    if d.is_finite() {
+        d
+    } else {
+        0.0
+    }
+}
+
 /// How far the star of `v`, with `v` at `p`, is from the input: the largest distance of its
 /// samples (`SAMPLES`) to the input and of the input point `anchor` (where `v` was before
 /// the pass) to the star.
@@ -243,23 +268,12 @@ fn star_deviation(
 ) -> f64 {
     let mut hint = QueryHint::default();
     let mut dev = 0.0f64;
-    let mut to_anchor = f64::INFINITY;
-    for h in mesh.outgoing_halfedges(v) {
-        if mesh.face(h).is_none() {
-            continue;
-        }
-        let pu = mesh.position(mesh.head(h));
-        let pw = mesh.position(mesh.head(mesh.next(h)));
+    for (pu, pw) in star_rim(mesh, v) {
         for b in SAMPLES {
             dev = dev.max(input.distance_with_hint(b[0] * p + b[1] * pu + b[2] * pw, &mut hint));
         }
-        to_anchor = to_anchor.min((closest_point_on_triangle(anchor, p, pu, pw) - anchor).length());
     }
-    dev.max(if to_anchor.is_finite() {
-        to_anchor
-    } else {
-        0.0
-    })
+    dev.max(anchor_distance(mesh, v, p, anchor))
 }
 
 /// Whether [`star_deviation`] of the star of `v`, with `v` at `p`, is at most `limit`: the same
@@ -275,39 +289,17 @@ fn star_within(
     anchor: DVec3,
     limit: f64,
 ) -> bool {
-    // `star_deviation` is the largest of 0, the anchor's distance (0 when the star has no
-    // face) and the samples' distances, none of them NaN.
-    let mut to_anchor = f64::INFINITY;
-    for h in mesh.outgoing_halfedges(v) {
-        if mesh.face(h).is_none() {
-            continue;
-        }
-        let pu = mesh.position(mesh.head(h));
-        let pw = mesh.position(mesh.head(mesh.next(h)));
-        to_anchor = to_anchor.min((closest_point_on_triangle(anchor, p, pu, pw) - anchor).length());
-    }
-    let to_anchor = if to_anchor.is_finite() {
-        to_anchor
-    } else {
-        0.0
-    };
-    if !(0.0 <= limit && to_anchor <= limit) {
+    // `star_deviation` is the largest of 0, the anchor's distance and the samples' distances,
+    // none of them NaN.
+    if !(0.0 <= limit && anchor_distance(mesh, v, p, anchor) <= limit) {
         return false;
     }
     let mut hint = QueryHint::default();
-    for h in mesh.outgoing_halfedges(v) {
-        if mesh.face(h).is_none() {
-            continue;
-        }
-        let pu = mesh.position(mesh.head(h));
-        let pw = mesh.position(mesh.head(mesh.next(h)));
-        for b in SAMPLES {
-            if !input.within_with_hint(b[0] * p + b[1] * pu + b[2] * pw, limit, &mut hint) {
-                return false;
-            }
-        }
-    }
-    true
+    star_rim(mesh, v).all(|(pu, pw)| {
+        SAMPLES
+            .iter()
+            .all(|b| input.within_with_hint(b[0] * p + b[1] * pu + b[2] * pw, limit, &mut hint))
+    })
 }
 
 /// How a vertex may move: in its tangent plane (the star's unit normal), and, on a crease,
