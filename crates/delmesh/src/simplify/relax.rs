@@ -514,7 +514,7 @@ pub(super) fn relax(
     star_faces.dedup();
     // Any star may come this close to the largest distance (a lower estimate of it near the
     // candidates), bounded by the shape bound; a star already further may not get further.
-    let slack = (SLACK * deviation_estimate(mesh, &surface, &star_faces)).min(params.h_abs);
+    let slack = (SLACK * deviation_estimate(mesh, surface, &star_faces)).min(params.h_abs);
     let mut original: Vec<Option<DVec3>> = vec![None; cap];
     // Vertices whose star changed in the last round (all of them before the first).
     let mut dirty = vec![true; cap];
@@ -617,16 +617,16 @@ pub(super) fn relax(
             // sample) is measured only for a trial beyond `slack`.
             let mut limit = None;
             let chosen = best.iter().map(|&(_, q)| q).find(|&q| {
-                if star_within(mesh, &surface, v, q, anchor, slack) {
+                if star_within(mesh, surface, v, q, anchor, slack) {
                     return true;
                 }
                 let l = *limit.get_or_insert_with(|| {
-                    star_deviation(mesh, &surface, v, p0, anchor)
+                    star_deviation(mesh, surface, v, p0, anchor)
                         .min(params.h_abs)
                         .max(slack)
                 });
                 // `l == slack`: the same check again.
-                l != slack && star_within(mesh, &surface, v, q, anchor, l)
+                l != slack && star_within(mesh, surface, v, q, anchor, l)
             });
             if let Some(q) = chosen {
                 original[v.index()].get_or_insert(p0);
