@@ -42,9 +42,23 @@ pub fn point_triangle_distance(p: DVec3, t: [DVec3; 3]) -> f64 {
 /// triangles whose projection holds the centre and skips most others by a lateral bound (one
 /// point-triangle distance per call instead of `|P|`, nearly always).
 pub fn local_move(center: DVec3, ring: &[DVec3], patch: &[[u32; 3]]) -> f64 {
+    local_move_or_bound(center, ring, patch, true)
+}
+
+/// The first term of [`local_move`] alone: the distance from `center` to the patch, or 0 when
+/// it is not finite. A lower bound of [`local_move`] (its maximum starts there), equal to it bit
+/// for bit when no sample is farther, which is nearly always; the simplifier queues a re-keyed
+/// vertex with it and measures the samples only when the vertex reaches the top.
+pub fn patch_distance(center: DVec3, ring: &[DVec3], patch: &[[u32; 3]]) -> f64 {
+    local_move_or_bound(center, ring, patch, false)
+}
+
+/// [`local_move`], or with `samples = false` [`patch_distance`].
+#[inline]
+fn local_move_or_bound(center: DVec3, ring: &[DVec3], patch: &[[u32; 3]], samples: bool) -> f64 {
     let n = ring.len();
     if n > MAX_PRUNED_RING {
-        return local_move_plain(center, ring, patch);
+        return local_move_plain(center, ring, patch, samples);
     }
     let tri = |t: &[u32; 3]| {
         [
@@ -154,6 +168,9 @@ pub fn local_move(center: DVec3, ring: &[DVec3], patch: &[[u32; 3]]) -> f64 {
     } else {
         0.0
     };
+    if !samples {
+        return worst2.sqrt();
+    }
     // Built on the first sample the walk does not settle (rare).
     let mut spokes: Option<SpokePlanes> = None;
     let mut to_star2 = |p: DVec3, q: (f64, f64), start: u32, worst2: f64| {
@@ -307,8 +324,8 @@ fn point_triangle_distance2(p: DVec3, t: [DVec3; 3]) -> f64 {
     (closest_point_on_triangle(p, t[0], t[1], t[2]) - p).length_squared()
 }
 
-/// [`local_move`] without pruning: the definition.
-fn local_move_plain(center: DVec3, ring: &[DVec3], patch: &[[u32; 3]]) -> f64 {
+/// [`local_move`] without pruning: the definition (with `samples = false`, [`patch_distance`]).
+fn local_move_plain(center: DVec3, ring: &[DVec3], patch: &[[u32; 3]], samples: bool) -> f64 {
     let n = ring.len();
     let tri = |t: &[u32; 3]| {
         [
@@ -327,6 +344,9 @@ fn local_move_plain(center: DVec3, ring: &[DVec3], patch: &[[u32; 3]]) -> f64 {
             .fold(f64::INFINITY, f64::min)
     };
     let mut worst: f64 = if to_patch.is_finite() { to_patch } else { 0.0 };
+    if !samples {
+        return worst;
+    }
     let is_ring_edge = |x: u32, y: u32| {
         let (lo, hi) = (x.min(y), x.max(y));
         hi - lo == 1 || (lo == 0 && hi as usize == n - 1)
@@ -384,9 +404,10 @@ mod tests {
     }
 
     #[test]
-    fn pruned_local_move_equals_the_plain_loop_bit_for_bit() {
+    fn pruned_local_move_and_its_bound_equal_the_plain_loop_bit_for_bit() {
         let mut r = crate::test_rng::unit(0x853c_49e6_748f_ea9b);
         let mut nonzero = 0;
+        let mut tight = 0;
         for trial in 0..20_000 {
             let n = 3 + trial % 18; // past MAX_PRUNED_RING too
             let bump = 0.6 * (r() - 0.5);
@@ -405,13 +426,22 @@ mod tests {
                 .map(|j| [k, (k + j) % m, (k + j + 1) % m])
                 .collect();
             let pruned = local_move(center, &ring, &patch);
-            let plain = local_move_plain(center, &ring, &patch);
+            let plain = local_move_plain(center, &ring, &patch, true);
             assert_eq!(pruned.to_bits(), plain.to_bits(), "trial {trial}");
+            let bound = patch_distance(center, &ring, &patch);
+            let plain_bound = local_move_plain(center, &ring, &patch, false);
+            assert_eq!(bound.to_bits(), plain_bound.to_bits(), "trial {trial}");
+            assert!(bound <= pruned, "trial {trial}: {bound} > {pruned}");
+            if bound == pruned {
+                tight += 1;
+            }
             if plain > 0.0 {
                 nonzero += 1;
             }
         }
         assert!(nonzero > 19_000);
+        // Random rings are rougher than a mesh's stars, yet the bound is often the answer.
+        assert!(tight > 5_000 && tight < 20_000, "{tight}");
     }
 
     /// Rings the walk can get wrong: saddles, non-convex and non-star-shaped rings (spokes
@@ -479,7 +509,7 @@ mod tests {
                 tris
             };
             let pruned = local_move(center, &ring, &patch);
-            let plain = local_move_plain(center, &ring, &patch);
+            let plain = local_move_plain(center, &ring, &patch, true);
             assert_eq!(
                 pruned.to_bits(),
                 plain.to_bits(),

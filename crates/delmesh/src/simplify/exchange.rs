@@ -633,11 +633,18 @@ impl Worker<'_> {
         let mut skipped = Vec::new();
         let mut patch = Vec::new();
         let mut removed = false;
-        for _ in 0..MAX_POPS {
-            let Some((vi, _)) = self.queue.pop() else {
+        let mut pops = 0;
+        while pops < MAX_POPS {
+            let Some((vi, popped)) = self.queue.pop() else {
                 break;
             };
             let v = VertexId(vi);
+            if self.mesh.is_live_vertex(v) && self.queued_bound(v) {
+                // A lower bound: its key, and look again (not one of the pops).
+                self.refine(v, popped);
+                continue;
+            }
+            pops += 1;
             if !self.mesh.is_live_vertex(v) {
                 continue;
             }

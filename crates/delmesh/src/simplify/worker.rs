@@ -2,7 +2,7 @@
 //! and the bookkeeping that keeps the NLD count, the feature lines and the face error bounds in
 //! step with the edits. See the module docs of [`super`] for the algorithm and its readings.
 
-use super::bound::local_move;
+use super::bound::{local_move, patch_distance};
 use super::cost::{removal_volume, Priority};
 use super::layout::exp_map_layout;
 use super::patch::{delaunay_patch, patch_diagonals, PatchScratch};
@@ -280,8 +280,14 @@ enum Refusal {
 enum Eval {
     /// `D(v)` has NLD edges: insert on them.
     TypeI { priority: Priority },
-    /// Removable with the patch left in the scratch.
-    Collapsible { priority: Priority, new_err: f64 },
+    /// Removable with the patch left in the scratch. With `bound` (re-keying only), the
+    /// priority's `height` is [`patch_distance`], a lower bound of the local move: the loop
+    /// measures the rest when the vertex reaches the top ([`Worker::refine`]).
+    Collapsible {
+        priority: Priority,
+        new_err: f64,
+        bound: bool,
+    },
     /// Not removable now.
     Refused(Refusal),
 }
@@ -479,15 +485,21 @@ const CACHE_VALENCE: usize = 12;
 struct CachedPatch {
     /// [`star_fingerprint`] of the evaluation's inputs; 0 for an empty entry.
     fp: u64,
-    /// The priority computed with the patch after the 3D flips (its `height` is the local move).
+    /// The priority computed with the patch after the 3D flips (its `height` is the local move,
+    /// or with `bound` only [`patch_distance`], a lower bound of it).
     priority: Priority,
+    bound: bool,
     n_tris: u8,
     /// The patch after the 3D flips, in ring indices.
     tris: [[u8; 3]; CACHE_VALENCE - 2],
 }
 
+// One cache line per entry: at 1M faces the loop waits on memory more than it computes.
+const _: () = assert!(std::mem::size_of::<CachedPatch>() == 64);
+
 const NO_CACHE: CachedPatch = CachedPatch {
     fp: 0,
+    bound: false,
     priority: Priority {
         nld: 0,
         volume: 0.0,
@@ -515,15 +527,40 @@ fn star_fingerprint(center: DVec3, pos: &[DVec3], forced: Option<(u32, u32)>) ->
     h | 1
 }
 
+/// The local move of `v`'s removal with the patch of its cache entry `c`, when the entry
+/// matches the star as it is now (leaves the star and patch in `s`); `None` otherwise.
+fn refined_height(
+    ctx: &Ctx<'_>,
+    mesh: &Mesh,
+    v: VertexId,
+    s: &mut Scratch,
+    c: &CachedPatch,
+) -> Option<f64> {
+    cache_hit(ctx, mesh, v, s, c)?;
+    s.tris.clear();
+    s.tris.extend(
+        c.tris[..usize::from(c.n_tris)]
+            .iter()
+            .map(|t| [u32::from(t[0]), u32::from(t[1]), u32::from(t[2])]),
+    );
+    Some(local_move(mesh.position(v), &s.pos, &s.tris))
+}
+
+/// Whether the star and patch in `s` fit a [`CachedPatch`].
+fn cacheable(s: &Scratch) -> bool {
+    s.ring.len() <= CACHE_VALENCE && s.tris.len() <= CACHE_VALENCE - 2
+}
+
 /// The cache entry of a `Collapsible` evaluation whose patch is left in `s` (after the 3D
 /// flips), or an empty entry when the star is too large.
-fn cache_entry(center: DVec3, s: &Scratch, priority: Priority) -> CachedPatch {
-    if s.ring.len() > CACHE_VALENCE || s.tris.len() > CACHE_VALENCE - 2 {
+fn cache_entry(center: DVec3, s: &Scratch, priority: Priority, bound: bool) -> CachedPatch {
+    if !cacheable(s) {
         return NO_CACHE;
     }
     let mut c = CachedPatch {
         fp: star_fingerprint(center, &s.pos, s.forced),
         priority,
+        bound,
         n_tris: s.tris.len() as u8,
         ..NO_CACHE
     };
@@ -587,10 +624,13 @@ fn evaluate_cached(
             .iter()
             .map(|t| [u32::from(t[0]), u32::from(t[1]), u32::from(t[2])]),
     );
-    let priority = Priority {
+    let mut priority = Priority {
         nld: nld_spokes + nld_link,
         ..c.priority
     };
+    if c.bound {
+        priority.height = local_move(center, &s.pos, &s.tris);
+    }
     let refuse = |r: Refusal| {
         if nld_link > 0 {
             Eval::TypeI { priority }
@@ -609,7 +649,11 @@ fn evaluate_cached(
             return Some(refuse(Refusal::Hausdorff));
         }
     }
-    Some(Eval::Collapsible { priority, new_err })
+    Some(Eval::Collapsible {
+        priority,
+        new_err,
+        bound: false,
+    })
 }
 
 /// Evaluates `v`: its type, and for a removable type-II vertex its patch (left in `s.tris`,
@@ -693,6 +737,27 @@ fn fan_eval(ctx: &Ctx<'_>, mesh: &Mesh, v: VertexId) -> Option<Eval> {
     } else {
         Refusal::Patch
     }))
+}
+
+/// Whether re-keying queues [`patch_distance`] bounds (always, but in the tests that compare
+/// with the eager order).
+#[cfg(not(test))]
+#[inline]
+fn defer_samples() -> bool {
+    true
+}
+
+#[cfg(test)]
+fn defer_samples() -> bool {
+    DEFER_SAMPLES.with(|c| c.get())
+}
+
+#[cfg(test)]
+thread_local! {
+    /// [`defer_samples`] on this thread (tests only).
+    static DEFER_SAMPLES: std::cell::Cell<bool> = const { std::cell::Cell::new(true) };
+    /// How many [`Worker::refine`] calls raised a key on this thread (tests only).
+    static RAISED_BOUNDS: std::cell::Cell<usize> = const { std::cell::Cell::new(0) };
 }
 
 #[cfg(test)]
@@ -804,13 +869,22 @@ fn evaluate_star(ctx: &Ctx<'_>, mesh: &Mesh, v: VertexId, s: &mut Scratch, full:
             &mut s.diags,
         );
         let volume = removal_volume(center, &s.pos, &s.tris);
+        // The samples of the local move wait for the pop when the patch can wait in the cache:
+        // most re-keyed vertices are re-keyed again before they reach the top.
+        let bound = cacheable(s) && defer_samples();
+        let height = if bound {
+            patch_distance(center, &s.pos, &s.tris)
+        } else {
+            local_move(center, &s.pos, &s.tris)
+        };
         return Eval::Collapsible {
             priority: Priority {
                 nld,
                 volume,
-                height: local_move(center, &s.pos, &s.tris),
+                height,
             },
             new_err: 0.0,
+            bound,
         };
     }
     if !check_patch_3d(ctx, mesh, center, s) {
@@ -833,6 +907,7 @@ fn evaluate_star(ctx: &Ctx<'_>, mesh: &Mesh, v: VertexId, s: &mut Scratch, full:
             height: mv,
         },
         new_err,
+        bound: false,
     }
 }
 
@@ -1240,7 +1315,9 @@ impl Worker<'_> {
         }
         let eval = evaluate(&ctx, mesh, v, s, false);
         let entry = match eval {
-            Eval::Collapsible { priority, .. } => cache_entry(mesh.position(v), s, priority),
+            Eval::Collapsible {
+                priority, bound, ..
+            } => cache_entry(mesh.position(v), s, priority, bound),
             _ => NO_CACHE,
         };
         self.store_cache(v, entry);
@@ -1255,6 +1332,66 @@ impl Worker<'_> {
                 self.park(v);
             }
         }
+    }
+
+    /// Whether `v`'s queued key is only a lower bound ([`Eval::Collapsible`]'s `bound`): its
+    /// cache entry says so (every push of a collapsible vertex stores its entry first).
+    pub(super) fn queued_bound(&self, v: VertexId) -> bool {
+        self.cache
+            .get(v.index())
+            .is_some_and(|c| c.fp != 0 && c.bound)
+    }
+
+    /// Queues `v`, popped with the lower bound `popped`, at its key: the local move with its
+    /// samples, from the cached patch. The key is the one an eager re-keying would have queued
+    /// (the same patch, the same function), so popping bounds first and refining them changes
+    /// no pop: a vertex comes out for good only when its key is at most every other queued
+    /// key or bound. A star changed since (not expected in the loop: every edit re-keys the
+    /// stars it changes) is re-keyed from scratch.
+    pub(super) fn refine(&mut self, v: VertexId, popped: Priority) {
+        let cached = self.cache[v.index()];
+        let (ctx, mesh, s) = self.eval_parts();
+        match refined_height(&ctx, mesh, v, s, &cached) {
+            Some(height) => self.queue_refined(v, popped, height),
+            None => self.requeue(v),
+        }
+    }
+
+    /// [`Worker::refine`] for every queued bound, the heights in parallel: before the
+    /// relaxation and the fit move vertices, so that the exchange, which pops this queue,
+    /// pops it in the order of eager keys.
+    pub(super) fn refine_queued(&mut self) {
+        let ctx = self.ctx();
+        let mesh: &Mesh = self.mesh;
+        let bounds: Vec<VertexId> = mesh
+            .vertices()
+            .filter(|&v| self.queue.contains(v.0) && self.queued_bound(v))
+            .collect();
+        let heights: Vec<Option<f64>> = bounds
+            .par_iter()
+            .map_init(Scratch::default, |s, &v| {
+                refined_height(&ctx, mesh, v, s, &self.cache[v.index()])
+            })
+            .collect();
+        for (v, height) in bounds.into_iter().zip(heights) {
+            let queued = self.queue.priority_of(v.0).expect("queued");
+            match height {
+                Some(height) => self.queue_refined(v, queued, height),
+                None => self.requeue(v),
+            }
+        }
+    }
+
+    /// Queues `v` at `queued` with its refined `height`, and keeps that in its cache entry.
+    fn queue_refined(&mut self, v: VertexId, queued: Priority, height: f64) {
+        #[cfg(test)]
+        if height != queued.height {
+            RAISED_BOUNDS.with(|c| c.set(c.get() + 1));
+        }
+        let c = &mut self.cache[v.index()];
+        c.priority.height = height;
+        c.bound = false;
+        self.queue.push(v.0, Priority { height, ..queued });
     }
 
     /// Re-evaluates the ring of a changed region, and un-parks the vertices one face beyond it
@@ -1981,9 +2118,9 @@ impl<'m> Worker<'m> {
             .map_init(Scratch::default, |s, &v| {
                 let e = evaluate(&ctx, mesh, v, s, true);
                 let c = match e {
-                    Eval::Collapsible { priority, .. } => {
-                        cache_entry(mesh.position(v), s, priority)
-                    }
+                    Eval::Collapsible {
+                        priority, bound, ..
+                    } => cache_entry(mesh.position(v), s, priority, bound),
                     _ => NO_CACHE,
                 };
                 (v, e, c)
@@ -2080,13 +2217,23 @@ fn stale_evaluations(w: &mut Worker<'_>) -> Vec<String> {
             || w.dirty.get(v.index()).copied().unwrap_or(false);
         let parked = w.is_parked(v);
         let queued = w.queue.priority_of(v.0);
+        let queued_bound = w.queued_bound(v);
         let (ctx, mesh, s) = w.eval_parts();
         if parked {
             if let e @ Eval::Collapsible { .. } = evaluate(&ctx, mesh, v, s, true) {
                 stale.push(format!("{v:?} parked but {e:?}"));
             }
         } else if let (Some(q), false) = (queued, deferred_or_dirty) {
-            if let Eval::Collapsible { priority, .. } = evaluate(&ctx, mesh, v, s, false) {
+            if let Eval::Collapsible {
+                mut priority,
+                bound,
+                ..
+            } = evaluate(&ctx, mesh, v, s, false)
+            {
+                if bound && !queued_bound {
+                    // Refined at a pop and queued again ([`Worker::refine`]).
+                    priority.height = local_move(mesh.position(v), &s.pos, &s.tris);
+                }
                 let same = |a: f64, b: f64| a.to_bits() == b.to_bits();
                 if !same(q.volume, priority.volume) || !same(q.height, priority.height) {
                     stale.push(format!("{v:?} queued at {q:?}, now {priority:?}"));
@@ -2301,6 +2448,11 @@ pub(super) fn removal_loop(
             w.requeue(v);
             continue;
         }
+        if w.queued_bound(v) {
+            // A lower bound at the top: its key, and look again (not a step; once per push).
+            w.refine(v, popped);
+            continue;
+        }
         if limits.piece && w.floor_deferred.get(v.index()).copied().unwrap_or(false) {
             // A removal below the soft quality floor is next: every other one left in the
             // piece costs more than its penalty. The whole mesh's loop decides whether it is
@@ -2405,6 +2557,9 @@ pub(super) fn run(
         opts.trace_every,
         progress,
     )?;
+    if opts.exchange_vertices && stopped_short.is_none() {
+        w.refine_queued();
+    }
     let loop_ms = t0.elapsed().as_secs_f64() * 1e3;
     let mut phase = |phase: Phase, w: &Worker<'_>| {
         progress(Progress {
@@ -2580,7 +2735,9 @@ mod tests {
         match e {
             Eval::TypeI { .. } => "type I".to_string(),
             Eval::Refused(r) => format!("{r:?}"),
-            Eval::Collapsible { priority, new_err } => {
+            Eval::Collapsible {
+                priority, new_err, ..
+            } => {
                 format!("{priority:?} {new_err} {:?}", s.tris)
             }
         }
@@ -2726,6 +2883,8 @@ mod tests {
         edits: usize,
         /// [`fan_eval`]'s answers from the facts during the loop.
         fan_shortcuts: usize,
+        /// The mesh at the end.
+        out: crate::IndexedMesh,
     }
 
     /// The removal loop, with the invariant checks and every `check_stale_every` steps
@@ -2771,6 +2930,7 @@ mod tests {
             target,
             edits: w.counts.flips + w.counts.insertions,
             fan_shortcuts: fan_shortcuts() - before,
+            out: w.mesh.to_indexed(),
         }
     }
 
@@ -2899,6 +3059,33 @@ mod tests {
         }
     }
 
+    /// Queuing re-keyed vertices at a lower bound of their key and refining it at the top
+    /// removes the same vertices in the same order as queuing the key itself: the same mesh
+    /// at the end, bit for bit, with bounds raised on the way (the path that re-queues).
+    #[test]
+    fn deferred_samples_keep_the_eager_order() {
+        // (On icospheres the patch's distance to the centre is always the key.)
+        for (kind, faces) in [
+            (Kind::PerturbedTorus, 3000),
+            (Kind::PerturbedUvSphere, 3000),
+            (Kind::CadBoxWithHole, 3000),
+        ] {
+            let raised = RAISED_BOUNDS.with(|c| c.get());
+            let lazy = loop_to_a_tenth(kind, faces, None, 0);
+            let raised = RAISED_BOUNDS.with(|c| c.get()) - raised;
+            DEFER_SAMPLES.with(|c| c.set(false));
+            let eager = loop_to_a_tenth(kind, faces, None, 0);
+            DEFER_SAMPLES.with(|c| c.set(true));
+            assert_eq!(lazy.vertices, lazy.target, "{kind:?}");
+            assert_eq!(lazy.out.triangles, eager.out.triangles, "{kind:?}");
+            let bits = |m: &crate::IndexedMesh| -> Vec<u64> {
+                m.positions.iter().flatten().map(|x| x.to_bits()).collect()
+            };
+            assert_eq!(bits(&lazy.out), bits(&eager.out), "{kind:?}");
+            assert!(raised > 0, "{kind:?}: no bound was below its key");
+        }
+    }
+
     /// On every vertex of a few meshes, with and without a shape bound: a cache entry made by
     /// the re-keying evaluation gives the pop-time evaluation's outcome and patch, and an entry
     /// of a changed star misses.
@@ -2935,9 +3122,9 @@ mod tests {
                 let (mut s, mut t) = (Scratch::default(), Scratch::default());
                 for &v in &verts {
                     let entry = match evaluate(&ctx, &mesh, v, &mut s, false) {
-                        Eval::Collapsible { priority, .. } => {
-                            cache_entry(mesh.position(v), &s, priority)
-                        }
+                        Eval::Collapsible {
+                            priority, bound, ..
+                        } => cache_entry(mesh.position(v), &s, priority, bound),
                         _ => continue,
                     };
                     // The re-keying hit ([`Worker::requeue`]): the cached cost with fresh NLD
@@ -2993,9 +3180,9 @@ mod tests {
             let entries: Vec<CachedPatch> = around
                 .iter()
                 .map(|&u| match evaluate(&ctx, &mesh, u, &mut s, false) {
-                    Eval::Collapsible { priority, .. } => {
-                        cache_entry(mesh.position(u), &s, priority)
-                    }
+                    Eval::Collapsible {
+                        priority, bound, ..
+                    } => cache_entry(mesh.position(u), &s, priority, bound),
                     _ => NO_CACHE,
                 })
                 .collect();

@@ -93,6 +93,7 @@ pub(super) fn evaluate(
             height: mv,
         },
         new_err,
+        bound: false,
     }
 }
 
