@@ -41,12 +41,16 @@
 
 use crate::geom::{closest_point_on_triangle, v3, DVec3};
 use crate::IndexedMesh;
+use rayon::prelude::*;
 
 /// The most triangles in a leaf.
 pub const LEAF_SIZE: usize = 4;
 
 /// Subtrees smaller than this are built serially.
 const PARALLEL_CUTOFF: usize = 1 << 14;
+
+/// Triangles per task of the build's per-triangle passes.
+const PASS_CHUNK: usize = 1 << 12;
 
 #[derive(Clone, Copy, Debug)]
 struct Node {
@@ -137,20 +141,26 @@ fn node_count(n: usize) -> usize {
 
 impl SurfaceDistance {
     /// Builds the hierarchy over the mesh's triangles.
+    ///
+    /// The per-triangle passes run in parallel (the recursive split too, above
+    /// [`PARALLEL_CUTOFF`]): on the 1M-face sphere they were most of the build, and the input's
+    /// hierarchy is built while nothing else runs. Every pass is a map in triangle or slot order,
+    /// so the hierarchy does not depend on the thread count.
     pub fn new(mesh: &IndexedMesh) -> Self {
         let n_vertices = mesh.positions.len();
-        let mut corners: Vec<[DVec3; 3]> = Vec::with_capacity(mesh.triangles.len());
-        let mut ids: Vec<u32> = Vec::with_capacity(mesh.triangles.len());
-        for (f, t) in mesh.triangles.iter().enumerate() {
-            if !super::is_valid_triangle(t, n_vertices) {
-                continue;
-            }
-            let c = t.map(|i| v3(mesh.positions[i as usize]));
-            if c.iter().all(|p| p.is_finite()) {
-                corners.push(c);
-                ids.push(f as u32);
-            }
-        }
+        let (ids, corners): (Vec<u32>, Vec<[DVec3; 3]>) = mesh
+            .triangles
+            .par_iter()
+            .enumerate()
+            .with_min_len(PASS_CHUNK)
+            .filter_map(|(f, t)| {
+                if !super::is_valid_triangle(t, n_vertices) {
+                    return None;
+                }
+                let c = t.map(|i| v3(mesh.positions[i as usize]));
+                c.iter().all(|p| p.is_finite()).then_some((f as u32, c))
+            })
+            .unzip();
         if corners.is_empty() {
             return Self {
                 nodes: Vec::new(),
@@ -165,19 +175,29 @@ impl SurfaceDistance {
                 oriented: Vec::new(),
             };
         }
-        let centroids: Vec<DVec3> = corners.iter().map(|c| (c[0] + c[1] + c[2]) / 3.0).collect();
+        let (centroids, sliver): (Vec<DVec3>, Vec<bool>) = corners
+            .par_iter()
+            .with_min_len(PASS_CHUNK)
+            .map(|&c| ((c[0] + c[1] + c[2]) / 3.0, is_sliver(c)))
+            .unzip();
         let mut order: Vec<u32> = (0..corners.len() as u32).collect();
         let mut nodes = vec![Node::EMPTY; node_count(order.len())];
-        let sliver: Vec<bool> = corners.iter().map(|&c| is_sliver(c)).collect();
         let input = BuildInput {
             centroids: &centroids,
             corners: &corners,
             sliver: &sliver,
         };
         build(&mut nodes, 0, &mut order, 0, &input);
-        let corners: Vec<[DVec3; 3]> = order.iter().map(|&i| corners[i as usize]).collect();
-        let ids: Vec<u32> = order.iter().map(|&i| ids[i as usize]).collect();
-        let margin = corners.iter().map(|&c| cull_margin(c)).collect();
+        let (corners, ids): (Vec<[DVec3; 3]>, Vec<u32>) = order
+            .par_iter()
+            .with_min_len(PASS_CHUNK)
+            .map(|&i| (corners[i as usize], ids[i as usize]))
+            .unzip();
+        let margin = corners
+            .par_iter()
+            .with_min_len(PASS_CHUNK)
+            .map(|&c| cull_margin(c))
+            .collect();
         // Children come after their parent (the left one right after it), so one backward
         // pass gives every subtree's slots and one forward pass the parents.
         let mut span = vec![[0u32; 2]; nodes.len()];
@@ -836,22 +856,26 @@ fn thin_nodes(
     span: &[[u32; 2]],
     corners: &[[DVec3; 3]],
 ) -> (Vec<u32>, Vec<OrientedBox>) {
-    use rayon::prelude::*;
-    // Per node: twice the area of its triangles and the sum of their (doubled-area) normals.
-    let mut sums = vec![(0.0f64, DVec3::ZERO); nodes.len()];
-    for (n, nd) in nodes.iter().enumerate().rev() {
-        sums[n] = if nd.count > 0 {
+    // Per node: twice the area of its triangles and the sum of their (doubled-area) normals;
+    // the leaves' in parallel, then the inner nodes' from their children.
+    let mut sums: Vec<(f64, DVec3)> = nodes
+        .par_iter()
+        .with_min_len(PASS_CHUNK / LEAF_SIZE)
+        .map(|nd| {
             let slots = nd.first as usize..(nd.first + nd.count) as usize;
-            corners[slots]
+            corners[if nd.count > 0 { slots } else { 0..0 }]
                 .iter()
                 .fold((0.0, DVec3::ZERO), |(a, s), &[p, q, r]| {
                     let m = (q - p).cross(r - p);
                     (a + m.length(), s + m)
                 })
-        } else {
+        })
+        .collect();
+    for (n, nd) in nodes.iter().enumerate().rev() {
+        if nd.count == 0 {
             let (l, r) = (sums[n + 1], sums[nd.first as usize]);
-            (l.0 + r.0, l.1 + r.1)
-        };
+            sums[n] = (l.0 + r.0, l.1 + r.1);
+        }
     }
     let thin: Vec<usize> = (0..nodes.len())
         .filter(|&n| {
