@@ -17,7 +17,7 @@
 //!
 //! ```text
 //! repeat ROUNDS times (stop early when a round moves nothing, or when it neither raised the
-//!         smallest angle nor lowered the number of faces under TARGET_DEG):
+//!         smallest angle by MIN_RISE nor lowered the number of faces under TARGET_DEG):
 //!     C <- free vertices of the faces whose smallest angle is below TARGET_DEG, ordered by the
 //!          smallest such angle (worst first; ties by vertex id); from the second round only
 //!          those whose star changed in the last one
@@ -163,6 +163,15 @@ fn min_angle(a: DVec3, b: DVec3, c: DVec3) -> f64 {
 }
 
 /// The smallest face angle and how many faces are below `target`, of [`face_min_angles`].
+/// Whether a round made progress from `before` to `now` ([`sharp_summary`]s): the smallest
+/// angle rose by at least [`MIN_RISE`] (what a trial must raise its star by), or fewer faces
+/// are under the target. A rise below that is rounding: on the 1M-face CAD box it kept four
+/// more rounds going (the smallest angle 0.00144 -> 0.00413 degrees, 99.97% of the faces under
+/// 5 degrees either way) for 5 s of the run (docs/simplification.md, "The relaxation's end").
+fn made_progress(before: (f64, usize), now: (f64, usize)) -> bool {
+    now.0 > before.0 + MIN_RISE || now.1 < before.1
+}
+
 fn sharp_summary(angles: &[f64], target: f64) -> (f64, usize) {
     let min = angles.iter().copied().fold(f64::INFINITY, f64::min);
     (min, angles.iter().filter(|&&a| a < target).count())
@@ -532,7 +541,7 @@ pub(super) fn relax(
         if round > 0 {
             angles = face_min_angles(mesh);
             let now = sharp_summary(&angles, target);
-            if now.0 <= progress.0 && now.1 >= progress.1 {
+            if !made_progress(progress, now) {
                 break;
             }
             progress = now;
@@ -657,6 +666,17 @@ pub(super) fn relax(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_round_that_only_rounds_the_smallest_angle_up_is_no_progress() {
+        let before = (0.1, 50);
+        assert!(!made_progress(before, (0.1 + 1e-17, 50)));
+        assert!(!made_progress(before, (0.1 + 0.5 * MIN_RISE, 50)));
+        assert!(made_progress(before, (0.2, 51)));
+        assert!(made_progress(before, (0.1 + 2.0 * MIN_RISE, 50)));
+        assert!(made_progress(before, (0.1, 49)));
+        assert!(!made_progress(before, (0.05, 50)));
+    }
     use crate::geom::{is_nld, opposite_angle_sum};
 
     /// A flat hexagon fan whose centre (vertex 0) sits off-centre at `(x, 0, 0)`.
