@@ -41,6 +41,31 @@ pub(super) fn pair(a: VertexId, b: VertexId) -> (u32, u32) {
     (a.0.min(b.0), a.0.max(b.0))
 }
 
+/// The NLD edges of `v`'s link `D(v)`, in link order (as [`Mesh::link`]). The tracked set
+/// holds every NLD edge (each edit re-tests the edges whose faces it changed), so an edge
+/// outside it needs no angle test: on the thousands of link edges of a CAD fan's centre that
+/// test was a third of the 1M-face box's loop (docs/simplification.md, "CAD fans: the link
+/// of a centre"). Checked against the plain angle tests in debug builds.
+fn nld_link<'m>(
+    mesh: &'m Mesh,
+    nld: &'m NldSet,
+    v: VertexId,
+) -> impl Iterator<Item = HalfedgeId> + 'm {
+    #[cfg(debug_assertions)]
+    for h in mesh.link(v) {
+        debug_assert!(
+            !edge_is_nld(mesh, h.edge()) || nld.contains(&pair(mesh.tail(h), mesh.head(h))),
+            "an NLD edge of {v:?}'s link is not tracked"
+        );
+    }
+    mesh.outgoing_halfedges(v)
+        .filter(move |&h| mesh.face(h).is_some())
+        .map(move |h| mesh.next(h))
+        .filter(move |&h| {
+            nld.contains(&pair(mesh.tail(h), mesh.head(h))) && edge_is_nld(mesh, h.edge())
+        })
+}
+
 /// Whether interior edge `e` is NLD (boundary edges are Delaunay by definition).
 #[inline]
 pub(super) fn edge_is_nld(mesh: &Mesh, e: EdgeId) -> bool {
@@ -1773,11 +1798,7 @@ impl Worker<'_> {
     /// Improved vertex inserting on every NLD edge of `D(v)` (an edge between coplanar
     /// triangles is flipped instead). Returns how many edits were made.
     fn insert_around(&mut self, v: VertexId, step: usize) -> Result<usize, SimplifyError> {
-        let link: Vec<(VertexId, VertexId)> = self
-            .mesh
-            .link(v)
-            .into_iter()
-            .filter(|&h| edge_is_nld(self.mesh, h.edge()))
+        let link: Vec<(VertexId, VertexId)> = nld_link(self.mesh, &self.nld, v)
             .map(|h| (self.mesh.tail(h), self.mesh.head(h)))
             .collect();
         let mut made = 0;
@@ -2464,12 +2485,7 @@ pub(super) fn removal_loop(
         // (A refused removal changes nothing, so the type is tested after it, only when needed.)
         let collapsed = w.mesh.n_vertices() > target && w.try_collapse_soft(v, popped, *step)?;
         if collapsed {
-        } else if w
-            .mesh
-            .link(v)
-            .into_iter()
-            .any(|h| edge_is_nld(w.mesh, h.edge()))
-        {
+        } else if nld_link(w.mesh, &w.nld, v).next().is_some() {
             let before = w.mesh.n_vertices();
             let made = w.insert_around(v, *step)?;
             if made == 0 {
