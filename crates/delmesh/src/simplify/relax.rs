@@ -162,7 +162,6 @@ fn min_angle(a: DVec3, b: DVec3, c: DVec3) -> f64 {
         .fold(f64::INFINITY, f64::min)
 }
 
-/// The smallest face angle and how many faces are below `target`, of [`face_min_angles`].
 /// Whether a round made progress from `before` to `now` ([`sharp_summary`]s): the smallest
 /// angle rose by at least [`MIN_RISE`] (what a trial must raise its star by), or fewer faces
 /// are under the target. A rise below that is rounding: on the 1M-face CAD box it kept four
@@ -172,6 +171,7 @@ fn made_progress(before: (f64, usize), now: (f64, usize)) -> bool {
     now.0 > before.0 + MIN_RISE || now.1 < before.1
 }
 
+/// The smallest face angle and how many faces are below `target`, of [`face_min_angles`].
 fn sharp_summary(angles: &[f64], target: f64) -> (f64, usize) {
     let min = angles.iter().copied().fold(f64::INFINITY, f64::min);
     (min, angles.iter().filter(|&&a| a < target).count())
@@ -666,6 +666,7 @@ pub(super) fn relax(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::geom::{is_nld, opposite_angle_sum};
 
     #[test]
     fn a_round_that_only_rounds_the_smallest_angle_up_is_no_progress() {
@@ -677,7 +678,6 @@ mod tests {
         assert!(made_progress(before, (0.1, 49)));
         assert!(!made_progress(before, (0.05, 50)));
     }
-    use crate::geom::{is_nld, opposite_angle_sum};
 
     /// A flat hexagon fan whose centre (vertex 0) sits off-centre at `(x, 0, 0)`.
     fn fan(x: f64) -> IndexedMesh {

@@ -519,7 +519,7 @@ struct CachedPatch {
     tris: [[u8; 3]; CACHE_VALENCE - 2],
 }
 
-// One cache line per entry: at 1M faces the loop waits on memory more than it computes.
+// One cache line per entry: it is read at every pop and re-keying.
 const _: () = assert!(std::mem::size_of::<CachedPatch>() == 64);
 
 const NO_CACHE: CachedPatch = CachedPatch {
@@ -562,13 +562,18 @@ fn refined_height(
     c: &CachedPatch,
 ) -> Option<f64> {
     cache_hit(ctx, mesh, v, s, c)?;
+    load_cached_patch(s, c);
+    Some(local_move(mesh.position(v), &s.pos, &s.tris))
+}
+
+/// The patch of cache entry `c` into `s.tris`.
+fn load_cached_patch(s: &mut Scratch, c: &CachedPatch) {
     s.tris.clear();
     s.tris.extend(
         c.tris[..usize::from(c.n_tris)]
             .iter()
             .map(|t| [u32::from(t[0]), u32::from(t[1]), u32::from(t[2])]),
     );
-    Some(local_move(mesh.position(v), &s.pos, &s.tris))
 }
 
 /// Whether the star and patch in `s` fit a [`CachedPatch`].
@@ -643,12 +648,7 @@ fn evaluate_cached(
 ) -> Option<Eval> {
     let (nld_spokes, nld_link) = cache_hit(ctx, mesh, v, s, c)?;
     let center = mesh.position(v);
-    s.tris.clear();
-    s.tris.extend(
-        c.tris[..usize::from(c.n_tris)]
-            .iter()
-            .map(|t| [u32::from(t[0]), u32::from(t[1]), u32::from(t[2])]),
-    );
+    load_cached_patch(s, c);
     let mut priority = Priority {
         nld: nld_spokes + nld_link,
         ..c.priority
@@ -1376,10 +1376,8 @@ impl Worker<'_> {
     pub(super) fn refine(&mut self, v: VertexId, popped: Priority) {
         let cached = self.cache[v.index()];
         let (ctx, mesh, s) = self.eval_parts();
-        match refined_height(&ctx, mesh, v, s, &cached) {
-            Some(height) => self.queue_refined(v, popped, height),
-            None => self.requeue(v),
-        }
+        let height = refined_height(&ctx, mesh, v, s, &cached);
+        self.queue_refined(v, popped, height);
     }
 
     /// [`Worker::refine`] for every queued bound, the heights in parallel: before the
@@ -1400,15 +1398,17 @@ impl Worker<'_> {
             .collect();
         for (v, height) in bounds.into_iter().zip(heights) {
             let queued = self.queue.priority_of(v.0).expect("queued");
-            match height {
-                Some(height) => self.queue_refined(v, queued, height),
-                None => self.requeue(v),
-            }
+            self.queue_refined(v, queued, height);
         }
     }
 
-    /// Queues `v` at `queued` with its refined `height`, and keeps that in its cache entry.
-    fn queue_refined(&mut self, v: VertexId, queued: Priority, height: f64) {
+    /// Queues `v` at `queued` with its refined `height`, and keeps that in its cache entry;
+    /// re-keys it from scratch when there is none (the cache missed).
+    fn queue_refined(&mut self, v: VertexId, queued: Priority, height: Option<f64>) {
+        let Some(height) = height else {
+            self.requeue(v);
+            return;
+        };
         #[cfg(test)]
         if height != queued.height {
             RAISED_BOUNDS.with(|c| c.set(c.get() + 1));
