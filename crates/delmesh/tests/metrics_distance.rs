@@ -155,18 +155,11 @@ fn culled_triangles_never_hold_the_nearest_point() {
                             2.0 * hash01(3 * k + 2) - 1.0,
                         )
             };
-            // And a triangle's centroid, on it or just off it: on a fan, on one spoke of
-            // thousands, where the wedges of the others prune.
-            let t = m.triangles[(k as usize * 13) % m.triangles.len()];
-            let [a, b, c] = t.map(|i| p3(m.positions[i as usize]));
-            let off = [0.0, 1e-9, -1e-5][k as usize % 3] * DVec3::new(0.3, -0.2, 1.0);
-            for p in [p, (a + b + c) / 3.0 + off] {
-                let (q, d, f) = surface.closest_point(p).expect("not empty");
-                let expected = brute_d2(&m, p);
-                assert_eq!(d, expected.sqrt(), "at {p}");
-                let [a, b, c] = m.triangles[f as usize].map(|i| p3(m.positions[i as usize]));
-                assert_eq!(closest_point_on_triangle(p, a, b, c), q);
-            }
+            let (q, d, f) = surface.closest_point(p).expect("not empty");
+            let expected = brute_d2(&m, p);
+            assert_eq!(d, expected.sqrt(), "at {p}");
+            let [a, b, c] = m.triangles[f as usize].map(|i| p3(m.positions[i as usize]));
+            assert_eq!(closest_point_on_triangle(p, a, b, c), q);
         }
     }
 }
@@ -367,14 +360,9 @@ fn only_thin_nodes_get_oriented_boxes() {
     // queries take the same path as before oriented boxes existed (the same answers and ties).
     // The shared meshes have none either: their simplified outputs are byte-identical to those
     // of the hierarchy without oriented boxes (docs/simplification.md, "CAD fans").
-    // Wedges (a fan's sectors) go on thin nodes whose triangles share a vertex: none where no
-    // node is thin.
-    let cylinder = SurfaceDistance::new(&delmesh::generate::cad_cylinder(2000, 1));
-    assert!(cylinder.oriented_boxes() > 100 && cylinder.wedges() > 100);
-    let holed = SurfaceDistance::new(&delmesh::generate::cad_box_with_hole(500));
-    assert!(holed.oriented_boxes() > 10 && holed.wedges() > 10);
+    assert!(SurfaceDistance::new(&delmesh::generate::cad_cylinder(2000, 1)).oriented_boxes() > 100);
+    assert!(SurfaceDistance::new(&delmesh::generate::cad_box_with_hole(500)).oriented_boxes() > 10);
     assert_eq!(SurfaceDistance::new(&grid(40)).oriented_boxes(), 0);
-    assert_eq!(SurfaceDistance::new(&grid(40)).wedges(), 0);
     let opts = delmesh::generate::GenerateOptions {
         faces: 20_000,
         ..Default::default()
@@ -382,21 +370,16 @@ fn only_thin_nodes_get_oriented_boxes() {
     for &kind in delmesh::generate::Kind::all() {
         use delmesh::generate::Kind;
         let m = delmesh::generate::generate(kind, &opts);
-        let surface = SurfaceDistance::new(&m);
-        let (thin, wedges) = (surface.oriented_boxes(), surface.wedges());
+        let thin = SurfaceDistance::new(&m).oriented_boxes();
         match kind {
-            Kind::CadCylinder | Kind::CadBoxWithHole => {
-                assert!(thin > 100 && wedges > 100, "{}", kind.name())
-            }
+            Kind::CadCylinder | Kind::CadBoxWithHole => assert!(thin > 100, "{}", kind.name()),
             // A pole is a fan of as many slivers as there are segments: thin nodes there.
             Kind::UvSphere | Kind::PerturbedUvSphere => {}
             // The noise makes a few slivers.
             Kind::PerturbedIcosphere | Kind::PerturbedTorus => {
                 assert!(100 * thin < m.triangles.len(), "{}: {thin}", kind.name())
             }
-            Kind::Icosphere | Kind::Torus => {
-                assert_eq!((thin, wedges), (0, 0), "{}", kind.name())
-            }
+            Kind::Icosphere | Kind::Torus => assert_eq!(thin, 0, "{}", kind.name()),
         }
     }
 }

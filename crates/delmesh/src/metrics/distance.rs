@@ -128,10 +128,6 @@ pub struct SurfaceDistance {
     oriented_of: Vec<u32>,
     /// The oriented boxes of the thin nodes ([`thin_nodes`]).
     oriented: Vec<OrientedBox>,
-    /// Per node, its wedge in `wedges` (`u32::MAX`: none); empty when `oriented_of` is.
-    wedge_of: Vec<u32>,
-    /// The wedges of the thin nodes whose triangles share a vertex ([`Wedge`]).
-    wedges: Vec<Wedge>,
 }
 
 /// The number of nodes of the tree over `n >= 1` triangles.
@@ -177,8 +173,6 @@ impl SurfaceDistance {
                 slot_of: vec![u32::MAX; mesh.triangles.len()],
                 oriented_of: Vec::new(),
                 oriented: Vec::new(),
-                wedge_of: Vec::new(),
-                wedges: Vec::new(),
             };
         }
         let (centroids, sliver): (Vec<DVec3>, Vec<bool>) = corners
@@ -199,7 +193,7 @@ impl SurfaceDistance {
             .with_min_len(PASS_CHUNK)
             .map(|&i| (corners[i as usize], ids[i as usize]))
             .unzip();
-        let margin: Vec<f64> = corners
+        let margin = corners
             .par_iter()
             .with_min_len(PASS_CHUNK)
             .map(|&c| cull_margin(c))
@@ -227,7 +221,7 @@ impl SurfaceDistance {
         for (slot, &id) in ids.iter().enumerate() {
             slot_of[id as usize] = slot as u32;
         }
-        let thin = thin_nodes(&nodes, &span, &corners, &margin);
+        let (oriented_of, oriented) = thin_nodes(&nodes, &span, &corners);
         Self {
             nodes,
             corners,
@@ -237,17 +231,9 @@ impl SurfaceDistance {
             span,
             leaf_of,
             slot_of,
-            oriented_of: thin.oriented_of,
-            oriented: thin.oriented,
-            wedge_of: thin.wedge_of,
-            wedges: thin.wedges,
+            oriented_of,
+            oriented,
         }
-    }
-
-    /// How many nodes carry a wedge (a fan's sector, [`Wedge`]): none on a mesh without fans
-    /// of thin triangles.
-    pub fn wedges(&self) -> usize {
-        self.wedges.len()
     }
 
     /// How many nodes carry an oriented box besides their axis-aligned one (nodes much larger
@@ -262,40 +248,13 @@ impl SurfaceDistance {
     /// [`reached_before`](Self::reached_before)'s order, goes through this one function.
     #[inline]
     fn bound_d2(&self, n: usize, p: DVec3) -> f64 {
-        #[cfg(test)]
-        tests::BOUNDS.with(|t| t.set(t.get() + 1));
         let d2 = self.nodes[n].distance_squared(p);
-        // Both are empty unless some node is thin.
         if self.oriented_of.is_empty() {
             return d2;
         }
         match self.oriented_of[n] {
             u32::MAX => d2,
             k => d2.max(self.oriented[k as usize].distance_squared(p)),
-        }
-    }
-
-    /// Whether node `n`'s wedge (where it has one) puts everything in it beyond `d2`
-    /// (`strict`: farther than `d2`; else at least `d2`), so that a search whose best is `d2`
-    /// could take nothing from it. Asked only after `bound_d2` let the node pass, and never
-    /// part of the search order, so the answers, ties included, are those without wedges.
-    #[inline]
-    fn wedge_beyond(&self, n: usize, p: DVec3, d2: f64, strict: bool) -> bool {
-        if self.wedge_of.is_empty() {
-            return false;
-        }
-        match self.wedge_of[n] {
-            u32::MAX => false,
-            k => {
-                #[cfg(test)]
-                tests::BOUNDS.with(|t| t.set(t.get() + 1));
-                let w = self.wedges[k as usize].distance_squared(p);
-                if strict {
-                    w > d2
-                } else {
-                    w >= d2
-                }
-            }
         }
     }
 
@@ -422,8 +381,7 @@ impl SurfaceDistance {
             let up = up as usize;
             let sibling = self.sibling(node, up);
             // `<=`: a subtree at exactly the best distance may hold a tie reached earlier.
-            if self.bound_d2(sibling, p) <= best.d2 && !self.wedge_beyond(sibling, p, best.d2, true)
-            {
+            if self.bound_d2(sibling, p) <= best.d2 {
                 self.search_down(p, sibling, &mut best, &mut stack);
             }
             node = up;
@@ -451,7 +409,7 @@ impl SurfaceDistance {
                     stack[top] = far as u32;
                     top += 1;
                 }
-                if dn <= best.d2 && !self.wedge_beyond(near, p, best.d2, true) {
+                if dn <= best.d2 {
                     n = near;
                     continue;
                 }
@@ -465,7 +423,7 @@ impl SurfaceDistance {
                 // Tested again (storing the distance made the stack, filled per query, cost
                 // more than the test).
                 let c = stack[top] as usize;
-                if self.bound_d2(c, p) <= best.d2 && !self.wedge_beyond(c, p, best.d2, true) {
+                if self.bound_d2(c, p) <= best.d2 {
                     n = c;
                     break;
                 }
@@ -612,7 +570,7 @@ impl SurfaceDistance {
             }
             let up = up as usize;
             let sibling = self.sibling(node, up);
-            if self.bound_d2(sibling, p) <= b2 && !self.wedge_beyond(sibling, p, b2, true) {
+            if self.bound_d2(sibling, p) <= b2 {
                 found = self.first_within(p, sibling, b2, root, &hit);
             }
             node = up;
@@ -662,21 +620,16 @@ impl SurfaceDistance {
                     stack[top] = far as u32;
                     top += 1;
                 }
-                if dn <= b2 && !self.wedge_beyond(near, p, b2, true) {
+                if dn <= b2 {
                     n = near;
                     continue;
                 }
             }
-            loop {
-                if top == 0 {
-                    return None;
-                }
-                top -= 1;
-                n = stack[top] as usize;
-                if !self.wedge_beyond(n, p, b2, true) {
-                    break;
-                }
+            if top == 0 {
+                return None;
             }
+            top -= 1;
+            n = stack[top] as usize;
         }
     }
 
@@ -733,7 +686,7 @@ impl SurfaceDistance {
                     stack[top] = (far as u32, df);
                     top += 1;
                 }
-                if dn < best_d2 && !self.wedge_beyond(near, p, best_d2, false) {
+                if dn < best_d2 {
                     node = near;
                     continue;
                 }
@@ -746,7 +699,7 @@ impl SurfaceDistance {
                 }
                 top -= 1;
                 let (n, d2) = stack[top];
-                if d2 < best_d2 && !self.wedge_beyond(n as usize, p, best_d2, false) {
+                if d2 < best_d2 {
                     node = n as usize;
                     break;
                 }
@@ -888,175 +841,21 @@ impl OrientedBox {
     }
 }
 
-/// A fan's sector: the planar wedge, around one shared vertex (the apex), that holds a node's
-/// triangles. A CAD fan's spokes all meet at the apex, where the oriented boxes of neighbouring
-/// wedges of spokes overlap (each is as wide as its wedge's far end), so a point on the fan is
-/// in several of them at every depth; the sector separates the point from every wedge but its
-/// own, by the point's angular offset times its distance from the apex.
-///
-/// For a point `x` of the node's triangles, `|p - x|^2 >= max(0, |n.(p - a)| - t)^2 +
-/// d(proj p, S)^2`, where `S` (the sector of radius `R` between the two extreme rays, an angle
-/// below pi, so convex) holds the projections of every corner and so of their triangles, and
-/// `t` bounds their offsets from the plane. The bound is lowered by the leaf scans' rounding
-/// allowances (the node's largest [`cull_margin`], [`SLIVER_REL`] of the distance,
-/// [`CULL_ABS`] of the coordinates) and by [`ORIENTED_REL`] of the wedge's extent and of the
-/// query's offset, so that a node it prunes is also farther in floating point.
-#[derive(Clone, Copy, Debug)]
-struct Wedge {
-    apex: DVec3,
-    /// The plane's unit normal and two unit axes in it (`side = normal x axis`).
-    normal: DVec3,
-    axis: DVec3,
-    side: DVec3,
-    /// The extreme rays, unit vectors in `(axis, side)` coordinates, `lo` clockwise of `hi`.
-    lo: [f64; 2],
-    hi: [f64; 2],
-    /// The sector's radius and the triangles' largest offset from the plane.
-    radius: f64,
-    thick: f64,
-    /// The rounding allowance of the node, in distance units (see above).
-    slack: f64,
-}
-
-impl Wedge {
-    /// A lower bound on the squared distance from `p` to the node's triangles.
-    #[inline]
-    fn distance_squared(&self, p: DVec3) -> f64 {
-        let d = p - self.apex;
-        let (x, y, z) = (d.dot(self.axis), d.dot(self.side), d.dot(self.normal));
-        let dz = (z.abs() - self.thick).max(0.0);
-        let [lx, ly] = self.lo;
-        let [hx, hy] = self.hi;
-        let plane2 = if lx * y - ly * x >= 0.0 && x * hy - y * hx >= 0.0 {
-            // Between the rays: the arc or inside.
-            let out = ((x * x + y * y).sqrt() - self.radius).max(0.0);
-            out * out
-        } else {
-            // Outside the angle (below pi): the nearer of the two bounding segments.
-            let segment = |ex: f64, ey: f64| {
-                let s = (x * ex + y * ey).clamp(0.0, self.radius);
-                let (u, v) = (x - s * ex, y - s * ey);
-                u * u + v * v
-            };
-            segment(lx, ly).min(segment(hx, hy))
-        };
-        let slack =
-            self.slack + ORIENTED_REL * d.abs().max_element() + CULL_ABS * p.abs().max_element();
-        let dist = (dz * dz + plane2).sqrt() * (1.0 - SLIVER_REL) - slack;
-        if dist > 0.0 {
-            dist * dist
-        } else {
-            0.0
-        }
-    }
-
-    /// The wedge of the triangles `corners` with normal along `normal` (not zero), whose cull
-    /// margins are `margin`; `None` when they do not all share a corner, when their other
-    /// corners do not lie within an angle below pi around it, or when a margin is infinite.
-    fn of(corners: &[[DVec3; 3]], margin: &[f64], normal: DVec3) -> Option<Self> {
-        let largest_margin = margin.iter().fold(0.0f64, |m, &x| m.max(x));
-        if !largest_margin.is_finite() {
-            return None;
-        }
-        let apex = *corners[0]
-            .iter()
-            .find(|&&a| corners.iter().all(|t| t.contains(&a)))?;
-        let normal = normal.try_normalize()?;
-        let (mut radius2, mut thick, mut mean) = (0.0f64, 0.0f64, DVec3::ZERO);
-        let mut extent = apex.abs().max_element();
-        for &c in corners.iter().flatten() {
-            let d = c - apex;
-            let z = d.dot(normal);
-            let q = d - z * normal;
-            thick = thick.max(z.abs());
-            radius2 = radius2.max(q.length_squared());
-            mean += q;
-            extent = extent.max(c.abs().max_element());
-        }
-        // Any axis in the plane serves (the angles below are taken from it, in (-pi, pi]); the
-        // corners' mean keeps them away from the cut at pi.
-        let axis = (mean - mean.dot(normal) * normal)
-            .try_normalize()
-            .unwrap_or_else(|| normal.any_orthonormal_vector());
-        let side = normal.cross(axis);
-        // The extreme corners by a pseudo-angle (monotone in the angle from `axis`).
-        let pseudo = |x: f64, y: f64| {
-            let r = x.abs() + y.abs();
-            if x >= 0.0 {
-                y / r
-            } else {
-                (2.0 - y.abs() / r).copysign(y)
-            }
-        };
-        let (mut lo, mut hi) = ((f64::INFINITY, [0.0; 2]), (f64::NEG_INFINITY, [0.0; 2]));
-        for &c in corners.iter().flatten() {
-            let d = c - apex;
-            let (x, y) = (d.dot(axis), d.dot(side));
-            if x == 0.0 && y == 0.0 {
-                continue;
-            }
-            let k = pseudo(x, y);
-            if k < lo.0 {
-                lo = (k, [x, y]);
-            }
-            if k > hi.0 {
-                hi = (k, [x, y]);
-            }
-        }
-        let unit = |[x, y]: [f64; 2]| {
-            let l = x.hypot(y);
-            [x / l, y / l]
-        };
-        let (lo, hi) = (unit(lo.1), unit(hi.1));
-        // The rays' angle, from `lo` counterclockwise to `hi`, is below pi (and not near it:
-        // a half-plane would not be worth its test).
-        let (sin, cos) = (lo[0] * hi[1] - lo[1] * hi[0], lo[0] * hi[0] + lo[1] * hi[1]);
-        if !(sin > 0.0 && (cos > 0.0 || sin > 1e-3)) || !(lo[0].is_finite() && hi[0].is_finite()) {
-            return None;
-        }
-        let radius = radius2.sqrt();
-        let slack = largest_margin + ORIENTED_REL * (radius + thick + extent);
-        Some(Self {
-            apex,
-            normal,
-            axis,
-            side,
-            lo,
-            hi,
-            radius,
-            thick,
-            slack,
-        })
-    }
-}
-
-/// The extra bounds of the thin nodes ([`thin_nodes`]): per node, its index into each list
-/// (`u32::MAX`: none); all empty when no node has either.
-struct ThinBounds {
-    oriented_of: Vec<u32>,
-    oriented: Vec<OrientedBox>,
-    wedge_of: Vec<u32>,
-    wedges: Vec<Wedge>,
-}
-
-/// The oriented boxes and wedges of the thin nodes: those whose axis-aligned box is
-/// [`THIN_RATIO`] times the area of their triangles and whose triangles are nearly coplanar
-/// ([`THIN_FLATNESS`]). A thin node gets an oriented box where it is at least four times
-/// smaller than the axis-aligned one ([`OrientedBox::of`]), and a wedge where its triangles
-/// share a vertex around which they span an angle below pi ([`Wedge::of`]: a CAD fan's wedge
-/// of spokes). Returns per-node indices into the boxes and wedges (empty when there are none,
-/// so that queries on ordinary meshes do not look) and the lists.
+/// The oriented boxes of the thin nodes: those whose axis-aligned box is [`THIN_RATIO`] times
+/// the area of their triangles and whose triangles are nearly coplanar ([`THIN_FLATNESS`]),
+/// where the oriented box is at least four times smaller ([`OrientedBox::of`]). Returns the
+/// per-node index into the boxes (empty when there are none, so that queries on ordinary
+/// meshes do not look) and the boxes.
 ///
 /// # Performance
 /// Area and normal sums go up the tree in one pass; each thin node then reads its subtree's
-/// corners a few times, `O(n log n)` at worst and in parallel. No node of the shared meshes or
-/// of the generated spheres and tori is thin.
+/// corners twice, `O(n log n)` at worst and in parallel. No node of the shared meshes or of
+/// the generated spheres and tori is thin.
 fn thin_nodes(
     nodes: &[Node],
     span: &[[u32; 2]],
     corners: &[[DVec3; 3]],
-    margin: &[f64],
-) -> ThinBounds {
+) -> (Vec<u32>, Vec<OrientedBox>) {
     // Per node: twice the area of its triangles and the sum of their (doubled-area) normals;
     // the leaves' in parallel, then the inner nodes' from their children.
     let mut sums: Vec<(f64, DVec3)> = nodes
@@ -1088,48 +887,23 @@ fn thin_nodes(
                 && normal.length() >= THIN_FLATNESS * area2
         })
         .collect();
-    type Found = (usize, Option<OrientedBox>, Option<Wedge>);
-    let found: Vec<Found> = thin
+    let boxes: Vec<(usize, OrientedBox)> = thin
         .par_iter()
-        .map(|&n| {
-            let [a, b] = span[n].map(|x| x as usize);
+        .filter_map(|&n| {
+            let [a, b] = span[n];
             let nd = &nodes[n];
-            let normal = sums[n].1;
-            (
-                n,
-                OrientedBox::of(&corners[a..b], normal, nd.min, nd.max),
-                Wedge::of(&corners[a..b], &margin[a..b], normal),
-            )
+            OrientedBox::of(&corners[a as usize..b as usize], sums[n].1, nd.min, nd.max)
+                .map(|o| (n, o))
         })
-        .filter(|(_, o, w)| o.is_some() || w.is_some())
         .collect();
-    if found.is_empty() {
-        return ThinBounds {
-            oriented_of: Vec::new(),
-            oriented: Vec::new(),
-            wedge_of: Vec::new(),
-            wedges: Vec::new(),
-        };
+    if boxes.is_empty() {
+        return (Vec::new(), Vec::new());
     }
-    let (mut oriented_of, mut wedge_of) =
-        (vec![u32::MAX; nodes.len()], vec![u32::MAX; nodes.len()]);
-    let (mut oriented, mut wedges) = (Vec::new(), Vec::new());
-    for (n, o, w) in found {
-        if let Some(o) = o {
-            oriented_of[n] = oriented.len() as u32;
-            oriented.push(o);
-        }
-        if let Some(w) = w {
-            wedge_of[n] = wedges.len() as u32;
-            wedges.push(w);
-        }
+    let mut of = vec![u32::MAX; nodes.len()];
+    for (k, &(n, _)) in boxes.iter().enumerate() {
+        of[n] = k as u32;
     }
-    ThinBounds {
-        oriented_of,
-        oriented,
-        wedge_of,
-        wedges,
-    }
+    (of, boxes.into_iter().map(|(_, o)| o).collect())
 }
 
 /// Where the last query of a stream ended, for [`SurfaceDistance::distance_with_hint`].
@@ -1282,8 +1056,6 @@ mod tests {
     thread_local! {
         /// Closest-point tests run by this thread's queries.
         pub(super) static TESTED: Cell<u64> = const { Cell::new(0) };
-        /// Node bounds computed by this thread's queries.
-        pub(super) static BOUNDS: Cell<u64> = const { Cell::new(0) };
     }
 
     /// The mean number of triangles tested per query, fresh and climbing from the last
@@ -1325,26 +1097,13 @@ mod tests {
         let (with, with_hint) = mean_tests(&s, &points);
         let mut plain = s.clone();
         plain.oriented_of.clear();
-        plain.wedge_of.clear();
         let (without, _) = mean_tests(&plain, &points);
         // Most points test a few leaves; those near the fan's apex, where every spoke's box
-        // passes, test hundreds (52 per query on average with the wedges, 84 with the boxes alone,
-        // 870 with neither).
+        // passes, test hundreds (about 100 per query on average; 920 without).
         assert!(
-            with < 80.0 && with_hint < 80.0,
+            with < 150.0 && with_hint < 150.0,
             "{with} / {with_hint} tests per query ({without} without oriented boxes)"
         );
-        // The wedges alone: the boxes leave the points near the apex in many nodes.
-        let mut boxes = s.clone();
-        boxes.wedge_of.clear();
-        let (boxes_fresh, boxes_hint) = mean_tests(&boxes, &points);
-        assert!(
-            with < 0.7 * boxes_fresh && with_hint < 0.7 * boxes_hint,
-            "with wedges {with} / {with_hint}, without {boxes_fresh} / {boxes_hint}"
-        );
-        for &p in &points {
-            assert_eq!(s.closest_point(p), boxes.closest_point(p));
-        }
         assert!(
             without > 6.0 * with,
             "without oriented boxes: {without}, with: {with}"
@@ -1352,263 +1111,6 @@ mod tests {
         // The answers are the same with and without.
         for &p in &points {
             assert_eq!(s.closest_point(p), plain.closest_point(p));
-        }
-    }
-
-    /// A reproducible value in `[0, 1)`.
-    fn unit(k: u64) -> f64 {
-        let mut x = k.wrapping_mul(0x9E37_79B9_7F4A_7C15) ^ 0xD1B5_4A32_D192_ED03;
-        x ^= x >> 31;
-        x = x.wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        x ^= x >> 29;
-        (x >> 11) as f64 / (1u64 << 53) as f64
-    }
-
-    #[test]
-    fn a_wedge_is_a_lower_bound_of_its_node_and_separates_spokes() {
-        // Every wedge node of a CAD cylinder's and a CAD box's fans (up to 512 triangles; the
-        // larger ones by every eleventh), against the least computed distance to its
-        // triangles: points near its apex at scales from 1e-9 to 1 of its radius, on and
-        // off the plane, and the centroids of the mesh's triangles (a cap point lies on one
-        // spoke, at distance 0, and must be separated from the other wedges).
-        let (mut checked, mut positive) = (0usize, 0usize);
-        let (mut inside_box, mut separated) = (0usize, 0usize);
-        for m in [
-            crate::generate::cad_cylinder(3000, 2),
-            crate::generate::cad_box_with_hole(800),
-        ] {
-            let s = SurfaceDistance::new(&m);
-            assert!(s.wedges() > 200, "{} wedges", s.wedges());
-            let centroids: Vec<DVec3> = m
-                .triangles
-                .iter()
-                .map(|t| t.map(|i| v3(m.positions[i as usize])))
-                .map(|[a, b, c]| (a + b + c) / 3.0)
-                .collect();
-            for (n, &w) in s.wedge_of.iter().enumerate() {
-                let [a, b] = s.span[n].map(|x| x as usize);
-                if w == u32::MAX || (b - a > 512 && n % 11 != 0) {
-                    continue;
-                }
-                let wedge = &s.wedges[w as usize];
-                let tris = &s.corners[a..b];
-                let nearest = |p: DVec3| {
-                    tris.iter()
-                        .map(|&[x, y, z]| {
-                            (closest_point_on_triangle(p, x, y, z) - p).length_squared()
-                        })
-                        .fold(f64::INFINITY, f64::min)
-                };
-                for k in 0..24u64 {
-                    let key = (n as u64) << 8 | k;
-                    let p = if k < 16 {
-                        let dir = DVec3::new(unit(3 * key), unit(3 * key + 1), unit(3 * key + 2))
-                            - DVec3::splat(0.5);
-                        // In the plane (where the boxes near the apex overlap) or off it.
-                        let flat = if k < 12 { 1.0 } else { 0.9 };
-                        let dir = dir - flat * dir.dot(wedge.normal) * wedge.normal;
-                        let scale = wedge.radius * 10f64.powf(-9.0 * unit(7 * key + 5));
-                        wedge.apex + 2.0 * scale * dir
-                    } else {
-                        centroids[(key as usize * 7919) % centroids.len()]
-                    };
-                    let bound = wedge.distance_squared(p);
-                    let exact = nearest(p);
-                    assert!(
-                        bound <= exact,
-                        "node {n}: bound {bound:e} > {exact:e} at {p}"
-                    );
-                    checked += 1;
-                    positive += usize::from(bound > 0.0);
-                    // Where the boxes do not separate the point, the wedge must.
-                    let boxes = match s.oriented_of[n] {
-                        u32::MAX => s.nodes[n].distance_squared(p),
-                        o => s.oriented[o as usize].distance_squared(p),
-                    };
-                    if boxes == 0.0 && exact > 1e-12 * wedge.radius * wedge.radius {
-                        inside_box += 1;
-                        separated += usize::from(bound > 0.0);
-                    }
-                }
-            }
-        }
-        // The wedges only skip nodes that could give nothing: the same answers as without
-        // them, the triangle on ties included, fresh, climbing and bounded.
-        for m in [
-            crate::generate::cad_cylinder(3000, 2),
-            crate::generate::cad_box_with_hole(800),
-        ] {
-            let s = SurfaceDistance::new(&m);
-            let mut plain = s.clone();
-            plain.wedge_of = vec![u32::MAX; s.nodes.len()];
-            let n = m.triangles.len();
-            for k in 0..3000usize {
-                let [a, b, c] = m.triangles[(k * 7919) % n].map(|i| v3(m.positions[i as usize]));
-                let p = match k % 3 {
-                    0 => (a + b + c) / 3.0,
-                    1 => a + (b - a) * 1e-4 * unit(k as u64) + (c - a) * 1e-4,
-                    _ => (a + b + c) / 3.0 + DVec3::splat(1e-6),
-                };
-                let fresh = s.closest_point(p);
-                assert_eq!(fresh, plain.closest_point(p), "at {p}");
-                let start = ((k * 131) % n) as u32;
-                assert_eq!(s.closest_point_near(p, start), fresh, "at {p}");
-                let d = fresh.map_or(0.0, |f| f.1);
-                let (mut h, mut h0) = (QueryHint::default(), QueryHint::default());
-                assert_eq!(
-                    s.within_with_hint(p, d, &mut h),
-                    plain.within_with_hint(p, d, &mut h0)
-                );
-            }
-        }
-        // (A point between the rays but beyond the shorter spokes' ends is not separated: the
-        // sector's radius is the longest spoke's.)
-        eprintln!("{checked} checked, {positive} positive, {separated} of {inside_box} separated");
-        assert!(
-            checked > 10_000 && positive > checked / 3 && 10 * separated > 9 * inside_box,
-            "{checked} checked, {positive} positive, {separated} of {inside_box} separated"
-        );
-    }
-
-    /// A mesh read from a file (the measurement drivers below).
-    fn read_mesh(path: &std::path::Path) -> Option<IndexedMesh> {
-        let soup = crate::io::read_soup(path).ok()?;
-        let triangles = soup
-            .offsets
-            .windows(2)
-            .filter(|w| w[1] - w[0] == 3)
-            .map(|w| {
-                let f = &soup.indices[w[0] as usize..w[1] as usize];
-                [f[0], f[1], f[2]]
-            })
-            .collect();
-        Some(IndexedMesh {
-            positions: soup.positions,
-            triangles,
-        })
-    }
-
-    /// Per query: node bounds and closest-point tests, fresh and for a hinted stream; the sum
-    /// of the distances as a checksum.
-    fn profile(s: &SurfaceDistance, pts: &[DVec3]) -> [f64; 5] {
-        let n = pts.len() as f64;
-        let run = |f: &mut dyn FnMut(DVec3) -> f64| {
-            TESTED.with(|t| t.set(0));
-            BOUNDS.with(|t| t.set(0));
-            let sum: f64 = pts.iter().map(|&p| f(p)).sum();
-            let b = BOUNDS.with(|t| t.get()) as f64 / n;
-            let c = TESTED.with(|t| t.get()) as f64 / n;
-            (b, c, sum)
-        };
-        let fresh = run(&mut |p| s.distance(p));
-        let mut hint = QueryHint::default();
-        let hinted = run(&mut |p| s.distance_with_hint(p, &mut hint));
-        assert_eq!(fresh.2, hinted.2);
-        [fresh.0, fresh.1, hinted.0, hinted.1, fresh.2]
-    }
-
-    /// The measurement of docs/simplification.md, "CAD fans: a wedge bound": for each
-    /// `NAME.ply` and its tenth `NAME_10.ply` in `DELMESH_WEDGE_DIR`, by class of the tenth's
-    /// points (vertices, cap and wall centroids) against the input's hierarchy, and the input's
-    /// vertices against the tenth's, with and without the wedges (the same sums). Run with
-    /// `--release --ignored --nocapture`.
-    #[test]
-    #[ignore = "measurement driver; needs DELMESH_WEDGE_DIR with NAME.ply and NAME_10.ply"]
-    fn profile_wedges() {
-        let Ok(dir) = std::env::var("DELMESH_WEDGE_DIR") else {
-            eprintln!("SKIP: DELMESH_WEDGE_DIR unset");
-            return;
-        };
-        let dir = std::path::PathBuf::from(dir);
-        for name in ["cyl1m", "box1m", "sph1m"] {
-            let (Some(input), Some(tenth)) = (
-                read_mesh(&dir.join(format!("{name}.ply"))),
-                read_mesh(&dir.join(format!("{name}_10.ply"))),
-            ) else {
-                eprintln!("SKIP: {name}.ply or {name}_10.ply absent");
-                continue;
-            };
-            let t0 = std::time::Instant::now();
-            let big = SurfaceDistance::new(&input);
-            let build = t0.elapsed().as_secs_f64() * 1e3;
-            let small = SurfaceDistance::new(&tenth);
-            eprintln!(
-                "{name}: build {build:.0} ms, {} oriented boxes, {} wedges (tenth: {})",
-                big.oriented_boxes(),
-                big.wedges(),
-                small.wedges()
-            );
-            let verts: Vec<DVec3> = tenth.positions.iter().map(|&p| v3(p)).collect();
-            let (mut caps, mut walls) = (Vec::new(), Vec::new());
-            for t in &tenth.triangles {
-                let [a, b, c] = t.map(|i| v3(tenth.positions[i as usize]));
-                let n = (b - a).cross(c - a);
-                let m = (a + b + c) / 3.0;
-                if n.z.abs() > 0.5 * n.length() {
-                    caps.push(m);
-                } else {
-                    walls.push(m);
-                }
-            }
-            let input_vertices: Vec<DVec3> = input.positions.iter().map(|&p| v3(p)).collect();
-            if name == "cyl1m" {
-                // The top cap alone: a hierarchy of one fan's spokes and nothing else.
-                let top = |m: &IndexedMesh| IndexedMesh {
-                    positions: m.positions.clone(),
-                    triangles: m
-                        .triangles
-                        .iter()
-                        .copied()
-                        .filter(|t| {
-                            let [a, b, c] = t.map(|i| v3(m.positions[i as usize]));
-                            let n = (b - a).cross(c - a);
-                            n.z > 0.5 * n.length() && a.z > 0.0
-                        })
-                        .collect(),
-                };
-                let (cap, cap10) = (top(&input), top(&tenth));
-                let s = SurfaceDistance::new(&cap);
-                let mut s0 = s.clone();
-                s0.wedge_of = vec![u32::MAX; s.nodes.len()];
-                let pts: Vec<DVec3> = cap10
-                    .triangles
-                    .iter()
-                    .map(|t| t.map(|i| v3(cap10.positions[i as usize])))
-                    .map(|[a, b, c]| (a + b + c) / 3.0)
-                    .collect();
-                let (r, r0) = (profile(&s, &pts), profile(&s0, &pts));
-                eprintln!(
-                    "{name} top cap alone ({} triangles, {} wedges; {} points): fresh {:.1} -> {:.1} bounds, {:.2} -> {:.2} tests | hinted {:.1} -> {:.1} bounds, {:.2} -> {:.2} tests",
-                    cap.triangles.len(), s.wedges(), pts.len(), r0[0], r[0], r0[1], r[1], r0[2], r[2], r0[3], r[3]
-                );
-            }
-            let without = |s: &SurfaceDistance| {
-                let mut w = s.clone();
-                if !w.wedge_of.is_empty() {
-                    w.wedge_of = vec![u32::MAX; w.nodes.len()];
-                }
-                w
-            };
-            let (big0, small0) = (without(&big), without(&small));
-            for (class, s, s0, pts) in [
-                ("tenth's vertices", &big, &big0, &verts),
-                ("tenth's cap centroids", &big, &big0, &caps),
-                ("tenth's wall centroids", &big, &big0, &walls),
-                (
-                    "input's vertices vs tenth",
-                    &small,
-                    &small0,
-                    &input_vertices,
-                ),
-            ] {
-                let r = profile(s, pts);
-                let r0 = profile(s0, pts);
-                assert_eq!(r[4], r0[4], "{name} {class}: the sums differ");
-                eprintln!(
-                    "{name} {class} ({}): fresh {:.1} -> {:.1} bounds, {:.2} -> {:.2} tests | hinted {:.1} -> {:.1} bounds, {:.2} -> {:.2} tests",
-                    pts.len(), r0[0], r[0], r0[1], r[1], r0[2], r[2], r0[3], r[3]
-                );
-            }
         }
     }
 }
