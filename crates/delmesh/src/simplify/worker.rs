@@ -3102,6 +3102,45 @@ mod tests {
         }
     }
 
+    /// The whole run, the exchange included (it pops the loop's queue after the fit has moved
+    /// vertices), gives the same mesh with and without the deferred samples.
+    #[test]
+    fn deferred_samples_keep_the_exchange_as_it_was() {
+        for kind in [Kind::PerturbedTorus, Kind::CadBoxWithHole] {
+            let input = generate(
+                kind,
+                &GenerateOptions {
+                    faces: 4000,
+                    ..Default::default()
+                },
+            );
+            let run = |defer: bool| {
+                let mut mesh = Mesh::from_indexed(&input).expect("generated mesh builds");
+                let opts = SimplifyOptions {
+                    target: super::super::Target::Ratio(0.2),
+                    check_invariants: true,
+                    ..Default::default()
+                };
+                DEFER_SAMPLES.with(|c| c.set(defer));
+                let report = super::super::simplify(&mut mesh, &opts).expect("simplifies");
+                DEFER_SAMPLES.with(|c| c.set(true));
+                (report.exchanges, mesh.to_indexed())
+            };
+            let (exchanges, lazy) = run(true);
+            let (_, eager) = run(false);
+            assert!(exchanges > 0, "{kind:?}: the exchange made no exchange");
+            assert_eq!(lazy.triangles, eager.triangles, "{kind:?}");
+            assert!(
+                lazy.positions
+                    .iter()
+                    .flatten()
+                    .zip(eager.positions.iter().flatten())
+                    .all(|(a, b)| a.to_bits() == b.to_bits()),
+                "{kind:?}"
+            );
+        }
+    }
+
     /// On every vertex of a few meshes, with and without a shape bound: a cache entry made by
     /// the re-keying evaluation gives the pop-time evaluation's outcome and patch, and an entry
     /// of a changed star misses.
