@@ -398,13 +398,7 @@ impl SurfaceDistance {
             if nd.count > 0 {
                 self.scan_leaf(p, n, best);
             } else {
-                let (l, r) = (n + 1, nd.first as usize);
-                let (dl, dr) = (self.bound_d2(l, p), self.bound_d2(r, p));
-                let ((near, dn), (far, df)) = if dl <= dr {
-                    ((l, dl), (r, dr))
-                } else {
-                    ((r, dr), (l, dl))
-                };
+                let ((near, dn), (far, df)) = self.children_nearer_first(n, p);
                 if df <= best.d2 {
                     stack[top] = far as u32;
                     top += 1;
@@ -609,13 +603,7 @@ impl SurfaceDistance {
                     }
                 }
             } else {
-                let (l, r) = (n + 1, nd.first as usize);
-                let (dl, dr) = (self.bound_d2(l, p), self.bound_d2(r, p));
-                let ((near, dn), (far, df)) = if dl <= dr {
-                    ((l, dl), (r, dr))
-                } else {
-                    ((r, dr), (l, dl))
-                };
+                let ((near, dn), (far, df)) = self.children_nearer_first(n, p);
                 if df <= b2 {
                     stack[top] = far as u32;
                     top += 1;
@@ -630,6 +618,19 @@ impl SurfaceDistance {
             }
             top -= 1;
             n = stack[top] as usize;
+        }
+    }
+
+    /// The two children of inner node `n` with their bounds at `p`, the nearer first (the left
+    /// one on a tie): the order of every descent.
+    #[inline]
+    fn children_nearer_first(&self, n: usize, p: DVec3) -> ((usize, f64), (usize, f64)) {
+        let (l, r) = (n + 1, self.nodes[n].first as usize);
+        let (dl, dr) = (self.bound_d2(l, p), self.bound_d2(r, p));
+        if dl <= dr {
+            ((l, dl), (r, dr))
+        } else {
+            ((r, dr), (l, dl))
         }
     }
 
@@ -675,13 +676,7 @@ impl SurfaceDistance {
                     }
                 }
             } else {
-                let (l, r) = (node + 1, nd.first as usize);
-                let (dl, dr) = (self.bound_d2(l, p), self.bound_d2(r, p));
-                let ((near, dn), (far, df)) = if dl <= dr {
-                    ((l, dl), (r, dr))
-                } else {
-                    ((r, dr), (l, dl))
-                };
+                let ((near, dn), (far, df)) = self.children_nearer_first(node, p);
                 if df < best_d2 {
                     stack[top] = (far as u32, df);
                     top += 1;
