@@ -89,6 +89,14 @@ fn split_keeps_boundaries_genus_and_features() {
         &featured,
     );
     assert!(r.pieces >= 2);
+    // Fan centres shared by the pieces, edges from them to the pieces' vertices on the
+    // sharp rims (split.rs, `HUB`).
+    let (r, _) = run(
+        "cad cylinder with features",
+        &generated(Kind::CadCylinder, 8000),
+        &featured,
+    );
+    assert!(r.pieces >= 2);
 }
 
 #[test]

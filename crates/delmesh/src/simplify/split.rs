@@ -5,31 +5,48 @@
 //! (docs/simplification.md, speed round 5). Pieces need no synchronisation at all:
 //!
 //! ```text
-//! owner <- recursive median bisection of the vertices along the longest box axis,
-//!          until each part has at most `piece_vertices` (independent of the thread count)
-//! band  <- faces whose vertices have more than one owner (left untouched)
-//! pinned <- vertices of band faces
+//! hubs  <- fan centres (more spokes than a patch takes): owned by no piece
+//! owner <- recursive median bisection of the other vertices along the longest box axis
+//!          (or an axis whose cut crosses far fewer edges), until each part has at most
+//!          `piece_vertices` (independent of the thread count)
+//! band  <- faces whose vertices other than hubs have more than one owner, or only hubs
+//!          (left untouched)
+//! pinned <- vertices of band faces, and the hubs
 //! for each piece p, in parallel:
 //!     mesh_p <- every face with a vertex owned by p (owned vertices keep their whole star;
-//!               a vertex of another piece is copied once per fan of its faces here)
+//!               a hub or a vertex of another piece is copied once per fan of its faces here)
 //!     evaluate every vertex of mesh_p; w_p <- sum of its queued keys^(1/5)
 //! keep_p <- the unpinned vertices all pieces keep, split in proportion to w_p (at most p's)
 //! for each piece p, in parallel:
 //!     Algorithm 2's loop on mesh_p, pinned vertices locked, no edge between two pinned
 //!     vertices split or flipped, until p keeps keep_p of its unpinned vertices, is blocked,
 //!     or would break the quality floor next
-//! merged <- the pieces' faces without a foreign vertex + the band faces, global vertex ids
+//! merged <- the pieces' faces without another piece's vertex + the band faces, global ids
 //! the whole run's loop then continues on `merged` to the exact target (and Delaunay)
 //! ```
 //!
-//! Why it is exact: an unpinned vertex has only owned neighbours, so its star, the faces
-//! across its link and every edge between two owned vertices are in its piece's mesh exactly
-//! as in the whole mesh; every edit a piece makes (a removal of an unpinned vertex, a split or
+//! Why it is exact: an unpinned vertex has only owned neighbours and hubs, so its star, the
+//! faces across its link and every edge with an owned end are in its piece's mesh exactly as
+//! in the whole mesh; every edit a piece makes (a removal of an unpinned vertex, a split or
 //! flip of an edge with an unpinned end, a narrow-triangle collapse of an unpinned apex) reads
-//! and writes only faces whose vertices the piece owns, and no other piece sees those faces.
-//! The band's faces are never written, so the pieces' outputs stitch into a valid mesh. A piece
-//! or stitched mesh that fails to build (not seen; a safety net) makes the run fall back to the
-//! serial loop on the untouched input.
+//! and writes only faces with a vertex the piece owns and no other piece's vertex, and no other
+//! piece sees those faces. The band's faces are never written, so the pieces' outputs stitch
+//! into a valid mesh. A piece or stitched mesh that fails to build makes the run fall back to
+//! the serial loop on the untouched input (a safety net, not seen; it would catch an edge
+//! between two hubs that a piece made while another piece, or the band, has it). One reading
+//! is not the whole mesh's: an edge between two hubs whose other face has only hubs (the CAD
+//! box's top edges) is a boundary edge in the piece, so the piece does not test it for the
+//! Delaunay property; an NLD edge left there is the whole mesh's loop's to mend, as every
+//! edge is after the stitch.
+//!
+//! **CAD parts** (docs/simplification.md, "CAD fans: shared centres and cuts"). A CAD
+//! exporter's disk is one fan from one vertex, and its walls long quads from rim to rim. With
+//! the fan centre owned by one piece, every neighbour in another piece was pinned, and a cut
+//! between the rims pinned both: on the 1M-face CAD box and cylinder every vertex of every
+//! piece was pinned, and the whole loop ran serially after the stitch. Hubs pin nobody
+//! (a piece keeps them, pinned, and the whole mesh's loop removes them once their valence has
+//! come down), and a cut along another axis is taken when it crosses [`CUT_GAIN`] times
+//! fewer edges ([`cut_axis`]).
 //!
 //! The pieces together stop a little short of the target: they keep their unpinned vertices
 //! times the target ratio, plus [`PIECE_SLACK`] of the removals. The band is thus still at the
@@ -73,7 +90,9 @@
 //! mesh's loop. Hand-written: the bisection is a `select_nth_unstable` per level, and the
 //! stitching needs the halfedge mesh's fans, which no partitioning crate knows.
 
-use super::worker::{nld_pairs, pair, removal_loop, Counters, LoopLimits, Scales, Worker};
+use super::worker::{
+    is_fan_centre, nld_pairs, pair, removal_loop, Counters, LoopLimits, Scales, Worker,
+};
 use super::{Phase, Progress, SimplifyError, SimplifyOptions};
 use crate::mesh::{FaceId, Mesh, VertexId};
 use crate::IndexedMesh;
@@ -124,6 +143,13 @@ const PROGRESS_EVERY: usize = 4096;
 const PROGRESS_MS: u64 = 200;
 
 const NONE: u32 = u32::MAX;
+
+/// The owner of a fan centre ([`is_fan_centre`]): no piece. A CAD exporter's fan joins one
+/// vertex to thousands, more than a piece holds, and an owned centre would pin every
+/// neighbour in another piece. A centre is copied into every piece that has faces around it,
+/// pinned there (a piece could not remove it anyway: no patch takes that many spokes), and
+/// pins none of its neighbours.
+const HUB: u32 = u32::MAX - 1;
 
 /// The outcome of the pieces' phase.
 pub(super) struct PiecesDone {
@@ -229,7 +255,10 @@ fn plan(mesh: &Mesh, max_piece: usize) -> Option<Plan> {
         .par_iter()
         .map(|&v| {
             let o = owner[v.index()];
-            mesh.one_ring(v).any(|u| owner[u.index()] != o)
+            o == HUB
+                || mesh
+                    .one_ring(v)
+                    .any(|u| owner[u.index()] != o && owner[u.index()] != HUB)
         })
         .collect();
     for (&v, &p) in verts.iter().zip(&pin) {
@@ -471,10 +500,18 @@ fn shares(weights: &[f64], unpinned: &[usize], total: usize) -> Vec<usize> {
 /// Vertex owners (piece index per vertex id, `NONE` for dead ids), the pieces as ranges of
 /// `ids`, and `ids` (the live vertex ids grouped by piece).
 fn partition(mesh: &Mesh, max_piece: usize) -> (Vec<u32>, Vec<(usize, usize)>, Vec<u32>) {
-    let mut ids: Vec<u32> = mesh.vertices().map(|v| v.0).collect();
-    let mut ranges = Vec::new();
-    bisect(mesh, &mut ids, 0, max_piece.max(1), &mut ranges);
     let mut owner = vec![NONE; mesh.vertex_capacity()];
+    let mut ids: Vec<u32> = Vec::with_capacity(mesh.n_vertices());
+    for v in mesh.vertices() {
+        if is_fan_centre(mesh, v) {
+            owner[v.index()] = HUB;
+        } else {
+            ids.push(v.0);
+        }
+    }
+    let mut ranges = Vec::new();
+    let mut side = vec![NONE; mesh.vertex_capacity()];
+    bisect(mesh, &mut ids, 0, max_piece.max(1), &mut ranges, &mut side);
     for (p, &(a, b)) in ranges.iter().enumerate() {
         for &v in &ids[a..b] {
             owner[v as usize] = p as u32;
@@ -483,10 +520,18 @@ fn partition(mesh: &Mesh, max_piece: usize) -> (Vec<u32>, Vec<(usize, usize)>, V
     (owner, ranges, ids)
 }
 
-/// Median bisection of `ids` along the longest axis of their bounding box, recursively, until
-/// each part has at most `max` vertices. Ties in the coordinate are broken by the vertex id, so
-/// the split depends only on the mesh.
-fn bisect(mesh: &Mesh, ids: &mut [u32], offset: usize, max: usize, out: &mut Vec<(usize, usize)>) {
+/// Median bisection of `ids` recursively, until each part has at most `max` vertices: along
+/// the longest axis of their bounding box, unless another axis's median cuts far fewer edges
+/// ([`cut_axis`]). Ties in the coordinate are broken by the vertex id, so the split depends
+/// only on the mesh. `side` is scratch (one entry per vertex id).
+fn bisect(
+    mesh: &Mesh,
+    ids: &mut [u32],
+    offset: usize,
+    max: usize,
+    out: &mut Vec<(usize, usize)>,
+    side: &mut [u32],
+) {
     if ids.len() <= max {
         out.push((offset, offset + ids.len()));
         return;
@@ -499,15 +544,71 @@ fn bisect(mesh: &Mesh, ids: &mut [u32], offset: usize, max: usize, out: &mut Vec
             hi[k] = hi[k].max(p[k]);
         }
     }
-    let axis = (0..3)
+    let longest = (0..3)
         .max_by(|&a, &b| (hi[a] - lo[a]).total_cmp(&(hi[b] - lo[b])))
         .unwrap_or(0);
-    let key = |v: u32| mesh.position(VertexId(v)).to_array()[axis];
     let mid = ids.len() / 2;
-    ids.select_nth_unstable_by(mid, |&a, &b| key(a).total_cmp(&key(b)).then(a.cmp(&b)));
+    let axis = cut_axis(mesh, ids, mid, longest, side);
+    split_median(mesh, ids, mid, axis);
     let (left, right) = ids.split_at_mut(mid);
-    bisect(mesh, left, offset, max, out);
-    bisect(mesh, right, offset + mid, max, out);
+    bisect(mesh, left, offset, max, out, side);
+    bisect(mesh, right, offset + mid, max, out, side);
+}
+
+/// Puts the `mid` vertices of `ids` lowest along `axis` (ties by id) first.
+fn split_median(mesh: &Mesh, ids: &mut [u32], mid: usize, axis: usize) {
+    let key = |v: u32| mesh.position(VertexId(v)).to_array()[axis];
+    ids.select_nth_unstable_by(mid, |&a, &b| key(a).total_cmp(&key(b)).then(a.cmp(&b)));
+}
+
+/// Vertices sampled per candidate axis by [`cut_axis`].
+const CUT_SAMPLES: usize = 4096;
+
+/// How many times fewer edges another axis's cut must cross to be taken over the longest.
+/// The cuts of the 1M perturbed torus's 30k-vertex parts across the tube cross 2.4-3 times
+/// fewer edges than along it (a different partition there: Hausdorff +3%), those of the 1M
+/// CAD box and cylinder thousands of times fewer (7812 against 0-2 counted).
+const CUT_GAIN: usize = 8;
+
+/// The axis to cut `ids` along at its median: `longest`, unless another axis's cut crosses
+/// [`CUT_GAIN`] times fewer edges (counted from every k-th vertex, at most [`CUT_SAMPLES`]).
+/// Each edge a cut crosses pins both its ends. On a smooth mesh no axis is much better than
+/// the longest, and the pieces are those of a plain longest-axis bisection; a CAD part's
+/// long wall quads join its top and bottom rims, so a cut between them pins them all.
+fn cut_axis(mesh: &Mesh, ids: &mut [u32], mid: usize, longest: usize, side: &mut [u32]) -> usize {
+    let stride = ids.len().div_ceil(CUT_SAMPLES).max(1);
+    let mut crossings = |axis: usize, ids: &mut [u32]| {
+        split_median(mesh, ids, mid, axis);
+        for (i, &v) in ids.iter().enumerate() {
+            side[v as usize] = u32::from(i >= mid);
+        }
+        let crossed = ids
+            .iter()
+            .step_by(stride)
+            .map(|&v| {
+                let s = side[v as usize];
+                mesh.one_ring(VertexId(v))
+                    .filter(|u| {
+                        let t = side[u.index()];
+                        t != NONE && t != s
+                    })
+                    .count()
+            })
+            .sum::<usize>();
+        for &v in ids.iter() {
+            side[v as usize] = NONE;
+        }
+        crossed
+    };
+    let at_longest = crossings(longest, ids);
+    let mut best = (at_longest, longest);
+    for axis in (0..3).filter(|&a| a != longest) {
+        let c = crossings(axis, ids);
+        if CUT_GAIN * c < at_longest && c < best.0 {
+            best = (c, axis);
+        }
+    }
+    best.1
 }
 
 /// What every piece reads.
@@ -645,10 +746,23 @@ fn build_piece(ctx: &PieceCtx<'_>, p: u32, owned: &[u32]) -> Option<(Mesh, Built
         let mut local = HashSet::default();
         for &v in owned {
             for u in mesh.one_ring(VertexId(v)) {
-                if v < u.0 && ctx.owner[u.index()] == p && all.contains(&(v, u.0)) {
-                    let (a, b) = (ctx.owned_local[v as usize], ctx.owned_local[u.index()]);
-                    local.insert((a.min(b), a.max(b)));
+                if !all.contains(&(v.min(u.0), v.max(u.0))) {
+                    continue;
                 }
+                let a = ctx.owned_local[v as usize];
+                let b = match ctx.owner[u.index()] {
+                    o if o == p && v < u.0 => ctx.owned_local[u.index()],
+                    // A fan centre's copy on the faces of this edge (one fan holds them).
+                    HUB => match mesh
+                        .vertex_faces(VertexId(v))
+                        .find_map(|f| copies.get(&(u.0, f.0)))
+                    {
+                        Some(&l) => l,
+                        None => continue,
+                    },
+                    _ => continue,
+                };
+                local.insert((a.min(b), a.max(b)));
             }
         }
         local
@@ -669,6 +783,16 @@ fn build_piece(ctx: &PieceCtx<'_>, p: u32, owned: &[u32]) -> Option<(Mesh, Built
     ))
 }
 
+/// Whether a face of the input is the band's, left untouched by every piece: its vertices
+/// other than fan centres have more than one owner, or it has none but fan centres.
+fn is_band_face(owner: &[u32], t: [VertexId; 3]) -> bool {
+    let mut owners = t.iter().map(|v| owner[v.index()]).filter(|&o| o != HUB);
+    match owners.next() {
+        None => true,
+        Some(o) => owners.any(|x| x != o),
+    }
+}
+
 /// Stitches the pieces' meshes and the band faces into one mesh; `None` if it does not build.
 fn stitch(ctx: &PieceCtx<'_>, owned: &[Vec<u32>], pieces: Vec<PieceOut>) -> Option<PiecesDone> {
     let mesh = ctx.mesh;
@@ -683,9 +807,15 @@ fn stitch(ctx: &PieceCtx<'_>, owned: &[Vec<u32>], pieces: Vec<PieceOut>) -> Opti
     let mut merged = vec![NONE; mesh.vertex_capacity()];
     let mut positions: Vec<[f64; 3]> = Vec::new();
     for v in mesh.vertices() {
-        let p = ctx.owner[v.index()] as usize;
+        let p = ctx.owner[v.index()];
+        if p == HUB {
+            // Pinned in every piece: where it was.
+            merged[v.index()] = positions.len() as u32;
+            positions.push(mesh.position(v).to_array());
+            continue;
+        }
         let l = VertexId(ctx.owned_local[v.index()]);
-        let pm = &pieces.get(p)?.mesh;
+        let pm = &pieces.get(p as usize)?.mesh;
         if pm.is_live_vertex(l) {
             merged[v.index()] = positions.len() as u32;
             positions.push(pm.position(l).to_array());
@@ -712,18 +842,22 @@ fn stitch(ctx: &PieceCtx<'_>, owned: &[Vec<u32>], pieces: Vec<PieceOut>) -> Opti
     }
     let mut triangles: Vec<[u32; 3]> = Vec::with_capacity(mesh.n_faces());
     for (piece, map) in pieces.iter().zip(&local_maps) {
-        let is_copy = |v: VertexId| (piece.n_owned..piece.n_initial).contains(&v.index());
+        // A copy of another piece's vertex: its faces are the band's. A fan centre's copies
+        // are every piece's own.
+        let is_foreign = |v: VertexId| {
+            (piece.n_owned..piece.n_initial).contains(&v.index())
+                && ctx.owner[piece.copy_of[v.index() - piece.n_owned] as usize] != HUB
+        };
         for f in piece.mesh.faces() {
             let t = piece.mesh.face_vertices(f);
-            if !t.iter().any(|&v| is_copy(v)) {
+            if !t.iter().any(|&v| is_foreign(v)) {
                 triangles.push(t.map(|v| map.get(v.index()).copied().unwrap_or(NONE)));
             }
         }
     }
     for f in mesh.faces() {
         let t = mesh.face_vertices(f);
-        let o = ctx.owner[t[0].index()];
-        if t.iter().any(|v| ctx.owner[v.index()] != o) {
+        if is_band_face(ctx.owner, t) {
             triangles.push(t.map(|v| merged[v.index()]));
         }
     }
@@ -736,9 +870,13 @@ fn stitch(ctx: &PieceCtx<'_>, owned: &[Vec<u32>], pieces: Vec<PieceOut>) -> Opti
     })
     .ok()?;
     let features = ctx.features.map(|all| {
+        // The band's (two owners, or two fan centres); a piece's own carry the rest.
         let mut set: HashSet<(u32, u32)> = all
             .iter()
-            .filter(|&&(a, b)| ctx.owner[a as usize] != ctx.owner[b as usize])
+            .filter(|&&(a, b)| {
+                let (oa, ob) = (ctx.owner[a as usize], ctx.owner[b as usize]);
+                (oa != ob && oa != HUB && ob != HUB) || (oa == HUB && ob == HUB)
+            })
             .map(|&(a, b)| pair(VertexId(merged[a as usize]), VertexId(merged[b as usize])))
             .collect();
         for (piece, map) in pieces.iter().zip(&local_maps) {
@@ -907,5 +1045,86 @@ mod tests {
             .expect("every piece builds");
         pieces.swap(0, 1);
         assert!(stitch(&ctx, &plan.owned, pieces).is_none());
+    }
+
+    /// The share of the owned vertices that are pinned.
+    fn pinned_share(plan: &Plan) -> f64 {
+        let owned: usize = plan.owned.iter().map(Vec::len).sum();
+        let pinned = plan
+            .owned
+            .iter()
+            .flatten()
+            .filter(|&&v| plan.pinned[v as usize]);
+        pinned.count() as f64 / owned as f64
+    }
+
+    #[test]
+    fn cad_fan_centres_and_walls_pin_few_vertices() {
+        // Each cap of the cylinder is one fan from a rim vertex, and each wall quad joins the
+        // top rim to the bottom one: with the centres owned by a piece, or a cut between the
+        // rims, every vertex was pinned and the pieces removed nothing.
+        for (name, kind, feature) in [
+            ("cylinder", Kind::CadCylinder, Some(30.0)),
+            ("box", Kind::CadBoxWithHole, Some(30.0)),
+            ("box without features", Kind::CadBoxWithHole, None),
+        ] {
+            let input = generate(
+                kind,
+                &GenerateOptions {
+                    faces: 8000,
+                    ..Default::default()
+                },
+            );
+            let mesh = Mesh::from_indexed(&input).expect("a generated CAD mesh builds");
+            let plan = plan(&mesh, 500).expect("several pieces");
+            let hubs: Vec<VertexId> = mesh
+                .vertices()
+                .filter(|&v| plan.owner[v.index()] == HUB)
+                .collect();
+            assert!(!hubs.is_empty() && hubs.iter().all(|&v| is_fan_centre(&mesh, v)));
+            let share = pinned_share(&plan);
+            assert!(share < 0.1, "{name}: {:.0}% pinned", 100.0 * share);
+            let features = feature.map(|deg| super::super::worker::feature_pairs(&mesh, deg));
+            let opts = SimplifyOptions {
+                check_invariants: true,
+                feature_angle_deg: feature,
+                ..Default::default()
+            };
+            let target = mesh.n_vertices() / 5;
+            let ctx = plan.ctx(
+                &mesh,
+                features.as_ref(),
+                &opts,
+                Scales::of(&mesh),
+                target,
+                0,
+            );
+            let pieces = run_pieces(&ctx, &plan.owned, &mut |_| {})
+                .expect("no invariant broken")
+                .expect("every piece builds");
+            let done = stitch(&ctx, &plan.owned, pieces).expect("the pieces stitch");
+            done.mesh.validate().expect("the stitched mesh is valid");
+            assert_eq!(
+                done.mesh.euler_characteristic(),
+                mesh.euler_characteristic(),
+                "{name}"
+            );
+            // The pieces did the work: about 0.2 + 0.05 * 0.8 of their unpinned vertices kept.
+            assert!(
+                done.mesh.n_vertices() < mesh.n_vertices() / 2,
+                "{name}: {} of {} vertices left",
+                done.mesh.n_vertices(),
+                mesh.n_vertices()
+            );
+            if let (Some(before), Some(after)) = (&features, &done.features) {
+                assert!(after.len() >= before.len() / 10, "{name}: features lost");
+                for &(a, b) in after {
+                    assert!(
+                        done.mesh.find_halfedge(VertexId(a), VertexId(b)).is_some(),
+                        "{name}: feature ({a}, {b}) is not an edge"
+                    );
+                }
+            }
+        }
     }
 }

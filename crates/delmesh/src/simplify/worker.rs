@@ -33,7 +33,7 @@ const COLLAPSE_DEVIATION_REL: f64 = 5e-4;
 
 /// Stars of higher valence get no patch (the patch is `O(k^3)`): such a vertex is refused, and
 /// removing its neighbours brings its valence down.
-const MAX_PATCH_VALENCE: usize = 48;
+pub(super) const MAX_PATCH_VALENCE: usize = 48;
 
 /// Sorted vertex pair: an edge's name that survives edits that renumber edge ids.
 #[inline]
@@ -142,7 +142,7 @@ fn push_new<T: PartialEq>(list: &mut Vec<T>, x: T) {
 /// Whether `v` has more than [`MAX_PATCH_VALENCE`] spokes (so never a patch). O(1): at most
 /// `MAX_PATCH_VALENCE + 1` steps.
 #[inline]
-fn is_fan_centre(mesh: &Mesh, v: VertexId) -> bool {
+pub(super) fn is_fan_centre(mesh: &Mesh, v: VertexId) -> bool {
     mesh.outgoing_halfedges(v).nth(MAX_PATCH_VALENCE).is_some()
 }
 
