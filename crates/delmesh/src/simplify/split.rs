@@ -510,8 +510,15 @@ fn partition(mesh: &Mesh, max_piece: usize) -> (Vec<u32>, Vec<(usize, usize)>, V
         }
     }
     let mut ranges = Vec::new();
-    let mut side = vec![NONE; mesh.vertex_capacity()];
-    bisect(mesh, &mut ids, 0, max_piece.max(1), &mut ranges, &mut side);
+    let mut in_part = vec![false; mesh.vertex_capacity()];
+    bisect(
+        mesh,
+        &mut ids,
+        0,
+        max_piece.max(1),
+        &mut ranges,
+        &mut in_part,
+    );
     for (p, &(a, b)) in ranges.iter().enumerate() {
         for &v in &ids[a..b] {
             owner[v as usize] = p as u32;
@@ -523,14 +530,14 @@ fn partition(mesh: &Mesh, max_piece: usize) -> (Vec<u32>, Vec<(usize, usize)>, V
 /// Median bisection of `ids` recursively, until each part has at most `max` vertices: along
 /// the longest axis of their bounding box, unless another axis's median cuts far fewer edges
 /// ([`cut_axis`]). Ties in the coordinate are broken by the vertex id, so the split depends
-/// only on the mesh. `side` is scratch (one entry per vertex id).
+/// only on the mesh. `in_part` is scratch for [`cut_axis`].
 fn bisect(
     mesh: &Mesh,
     ids: &mut [u32],
     offset: usize,
     max: usize,
     out: &mut Vec<(usize, usize)>,
-    side: &mut [u32],
+    in_part: &mut [bool],
 ) {
     if ids.len() <= max {
         out.push((offset, offset + ids.len()));
@@ -548,11 +555,11 @@ fn bisect(
         .max_by(|&a, &b| (hi[a] - lo[a]).total_cmp(&(hi[b] - lo[b])))
         .unwrap_or(0);
     let mid = ids.len() / 2;
-    let axis = cut_axis(mesh, ids, mid, longest, side);
+    let axis = cut_axis(mesh, ids, longest, in_part);
     split_median(mesh, ids, mid, axis);
     let (left, right) = ids.split_at_mut(mid);
-    bisect(mesh, left, offset, max, out, side);
-    bisect(mesh, right, offset + mid, max, out, side);
+    bisect(mesh, left, offset, max, out, in_part);
+    bisect(mesh, right, offset + mid, max, out, in_part);
 }
 
 /// Puts the `mid` vertices of `ids` lowest along `axis` (ties by id) first.
@@ -571,42 +578,47 @@ const CUT_SAMPLES: usize = 4096;
 const CUT_GAIN: usize = 8;
 
 /// The axis to cut `ids` along at its median: `longest`, unless another axis's cut crosses
-/// [`CUT_GAIN`] times fewer edges (counted from every k-th vertex, at most [`CUT_SAMPLES`]).
-/// Each edge a cut crosses pins both its ends. On a smooth mesh no axis is much better than
-/// the longest, and the pieces are those of a plain longest-axis bisection; a CAD part's
-/// long wall quads join its top and bottom rims, so a cut between them pins them all.
-fn cut_axis(mesh: &Mesh, ids: &mut [u32], mid: usize, longest: usize, side: &mut [u32]) -> usize {
+/// [`CUT_GAIN`] times fewer edges. Each edge a cut crosses pins both its ends. On a smooth mesh
+/// no axis is much better than the longest, and the pieces are those of a plain longest-axis
+/// bisection; a CAD part's long wall quads join its top and bottom rims, so a cut between them
+/// pins them all. Estimated on every k-th vertex (at most [`CUT_SAMPLES`]): their median along
+/// the axis stands for the part's, and their edges to the part's vertices across it are
+/// counted, so the choice costs a few thousand ring walks, not a pass per axis. `in_part` is
+/// scratch (one entry per vertex id, all false), false again on return.
+fn cut_axis(mesh: &Mesh, ids: &[u32], longest: usize, in_part: &mut [bool]) -> usize {
     let stride = ids.len().div_ceil(CUT_SAMPLES).max(1);
-    let mut crossings = |axis: usize, ids: &mut [u32]| {
-        split_median(mesh, ids, mid, axis);
-        for (i, &v) in ids.iter().enumerate() {
-            side[v as usize] = u32::from(i >= mid);
-        }
-        let crossed = ids
+    let sample: Vec<u32> = ids.iter().step_by(stride).copied().collect();
+    for &v in ids {
+        in_part[v as usize] = true;
+    }
+    let part = &*in_part;
+    let crossings = |axis: usize| {
+        let key = |v: u32| (mesh.position(VertexId(v)).to_array()[axis], v);
+        let order = |a: &(f64, u32), b: &(f64, u32)| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1));
+        let mut keys: Vec<(f64, u32)> = sample.iter().map(|&v| key(v)).collect();
+        let mid = keys.len() / 2;
+        let (_, &mut median, _) = keys.select_nth_unstable_by(mid, order);
+        let below = |v: u32| order(&key(v), &median).is_lt();
+        sample
             .iter()
-            .step_by(stride)
             .map(|&v| {
-                let s = side[v as usize];
+                let side = below(v);
                 mesh.one_ring(VertexId(v))
-                    .filter(|u| {
-                        let t = side[u.index()];
-                        t != NONE && t != s
-                    })
+                    .filter(|u| part[u.index()] && below(u.0) != side)
                     .count()
             })
-            .sum::<usize>();
-        for &v in ids.iter() {
-            side[v as usize] = NONE;
-        }
-        crossed
+            .sum::<usize>()
     };
-    let at_longest = crossings(longest, ids);
+    let at_longest = crossings(longest);
     let mut best = (at_longest, longest);
     for axis in (0..3).filter(|&a| a != longest) {
-        let c = crossings(axis, ids);
+        let c = crossings(axis);
         if CUT_GAIN * c < at_longest && c < best.0 {
             best = (c, axis);
         }
+    }
+    for &v in ids {
+        in_part[v as usize] = false;
     }
     best.1
 }
