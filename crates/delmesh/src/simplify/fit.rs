@@ -685,6 +685,14 @@ pub(super) fn fit(
         // Boundary vertices stay even without `lock_boundary` (such meshes are refused anyway).
         fixed[v.index()] = on_feature || mesh.is_boundary_vertex(v);
     }
+    if mesh.vertices().all(|v| fixed[v.index()]) {
+        // Nothing can move (a CAD part with features: every vertex on a feature line): the
+        // outcome the rounds would reach, without their queries (2 s on the 1M CAD box).
+        return FitOutcome {
+            ms: t0.elapsed().as_secs_f64() * 1e3,
+            ..Default::default()
+        };
+    }
     let samples = samples(input, mesh.n_vertices());
     let mut mover = Mover {
         fixed: &fixed,
