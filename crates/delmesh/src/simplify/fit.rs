@@ -19,6 +19,8 @@
 //! repeat ROUNDS times:
 //!     for each sample p (in parallel): its closest output point q on face f, the barycentrics
 //!         b of q, and the residual r_p = n_f . (p - q)          (exact BVH query)
+//!     from the second round: if the estimate's samples (below) are GIVE_UP_RATIO times
+//!         farther than before fitting, stop and undo everything as at the end
 //!     for four points q per output face f (centroid, and barycentrics (2/3, 1/6, 1/6) and
 //!         its rotations): their closest input point p, r = n_f . (p - q), weight area / 4
 //!     weights w_p <- area * (1 + (r_p / rms(r))^2)     (leaning towards the largest distances)
@@ -137,6 +139,12 @@ pub const SOLVE_ITERS: usize = 12;
 pub const MAX_HALVINGS: usize = 4;
 /// The most a star triangle may turn from its normal before fitting, in degrees.
 pub const MAX_TURN_DEG: f64 = 30.0;
+/// A round after which the largest distance of the estimate's samples is more than this
+/// times its value before fitting ends the fit, undone. Measured after the first round: the
+/// 17 shared rows 0.62-1.34 times (cross.stl at 50%, 1.34, is undone at the end), a 30 x 30
+/// bumpy grid 1.06 (the second round brings it below 1 and the fit is kept), the 100k CAD box
+/// 3.55 (1.08e-6 against 2.8e-7 at the end, undone).
+pub const GIVE_UP_RATIO: f64 = 2.0;
 /// Smoothing passes over the solved offsets per round (`t_v <- (1 - a) t_v + a mean(t_ring)`).
 pub const SMOOTH_ITERS: usize = 2;
 /// The weight `a` of the ring's mean in each smoothing pass.
@@ -716,11 +724,20 @@ pub(super) fn fit(
     // Each query starts from the same sample's hit in the previous pass (see `correspond`).
     let mut seeds: Option<Vec<u32>> = None;
     let mut reverse_seeds: Vec<u32> = Vec::new();
+    let mut worsened = false;
     for round in 0..ROUNDS {
         let mut hits = correspond(mesh, &faces, &samples, seeds.as_deref());
         seeds = Some(hit_faces(&hits));
+        let sampled = hits.iter().step_by(stride).map(|h| h.d).fold(0.0, f64::max);
         if round == 0 {
-            est_before = hits.iter().step_by(stride).map(|h| h.d).fold(0.0, f64::max);
+            est_before = sampled;
+        } else if sampled > GIVE_UP_RATIO * est_before {
+            // The last round took the estimate's input points much farther from the output
+            // than before fitting: undone below without the rounds left (on a CAD box the rim
+            // vertices, pulled out by the hole's wall, went up off the top, and the next
+            // round made it worse).
+            worsened = true;
+            break;
         }
         let mut base_w: Vec<f64> = samples.iter().map(|s| s.w).collect();
         reverse_hits(
@@ -839,7 +856,11 @@ pub(super) fn fit(
         sub_seeds = hit_faces(&hits);
         hits.iter().map(|h| h.d).fold(offset, f64::max)
     };
-    let mut est_after = estimate(mesh, &mover.original);
+    let mut est_after = if worsened {
+        f64::INFINITY
+    } else {
+        estimate(mesh, &mover.original)
+    };
     // One ratio step from the mesh as it is (closed meshes; see the module docs), undone when
     // it raised the estimate by more than RATIO_TOLERANCE over `reference`: the estimate
     // after it, if kept.
@@ -870,8 +891,10 @@ pub(super) fn fit(
         }
         Some(est)
     };
-    if let Some(est) = keep_ratio(mesh, &mut mover, &mut t, &mut normal, est_after) {
-        est_after = est;
+    if !worsened {
+        if let Some(est) = keep_ratio(mesh, &mut mover, &mut t, &mut normal, est_after) {
+            est_after = est;
+        }
     }
     let mut outcome = FitOutcome {
         original: MovedFrom::collect(mesh, &mover.original),
