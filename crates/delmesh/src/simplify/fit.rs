@@ -856,6 +856,7 @@ pub(super) fn fit(
         sub_seeds = hit_faces(&hits);
         hits.iter().map(|h| h.d).fold(offset, f64::max)
     };
+    // Given up: infinitely far, so the fit is undone below.
     let mut est_after = if worsened {
         f64::INFINITY
     } else {

@@ -795,10 +795,11 @@ fn build_piece(ctx: &PieceCtx<'_>, p: u32, owned: &[u32]) -> Option<(Mesh, Built
     ))
 }
 
-/// Whether a face of the input is the band's, left untouched by every piece: its vertices
-/// other than fan centres have more than one owner, or it has none but fan centres.
-fn is_band_face(owner: &[u32], t: [VertexId; 3]) -> bool {
-    let mut owners = t.iter().map(|v| owner[v.index()]).filter(|&o| o != HUB);
+/// Whether a face or edge of the input with these vertex owners is the band's, left
+/// untouched by every piece: its vertices other than fan centres have more than one owner, or
+/// it has none but fan centres.
+fn is_band(owners: &[u32]) -> bool {
+    let mut owners = owners.iter().filter(|&&o| o != HUB);
     match owners.next() {
         None => true,
         Some(o) => owners.any(|x| x != o),
@@ -869,7 +870,7 @@ fn stitch(ctx: &PieceCtx<'_>, owned: &[Vec<u32>], pieces: Vec<PieceOut>) -> Opti
     }
     for f in mesh.faces() {
         let t = mesh.face_vertices(f);
-        if is_band_face(ctx.owner, t) {
+        if is_band(&t.map(|v| ctx.owner[v.index()])) {
             triangles.push(t.map(|v| merged[v.index()]));
         }
     }
@@ -882,13 +883,10 @@ fn stitch(ctx: &PieceCtx<'_>, owned: &[Vec<u32>], pieces: Vec<PieceOut>) -> Opti
     })
     .ok()?;
     let features = ctx.features.map(|all| {
-        // The band's (two owners, or two fan centres); a piece's own carry the rest.
+        // The band's; the pieces' own sets carry the rest.
         let mut set: HashSet<(u32, u32)> = all
             .iter()
-            .filter(|&&(a, b)| {
-                let (oa, ob) = (ctx.owner[a as usize], ctx.owner[b as usize]);
-                (oa != ob && oa != HUB && ob != HUB) || (oa == HUB && ob == HUB)
-            })
+            .filter(|&&(a, b)| is_band(&[ctx.owner[a as usize], ctx.owner[b as usize]]))
             .map(|&(a, b)| pair(VertexId(merged[a as usize]), VertexId(merged[b as usize])))
             .collect();
         for (piece, map) in pieces.iter().zip(&local_maps) {

@@ -33,7 +33,7 @@ const COLLAPSE_DEVIATION_REL: f64 = 5e-4;
 
 /// Stars of higher valence get no patch (the patch is `O(k^3)`): such a vertex is refused, and
 /// removing its neighbours brings its valence down.
-pub(super) const MAX_PATCH_VALENCE: usize = 48;
+const MAX_PATCH_VALENCE: usize = 48;
 
 /// Sorted vertex pair: an edge's name that survives edits that renumber edge ids.
 #[inline]
