@@ -13,6 +13,7 @@
 //! M, spots <- measure: input vertices to the output, and the centroid, edge midpoints and
 //!             corners of each output face to the input; spots = the samples within
 //!             SPOT_FRACTION of the largest distance M, the farthest per output face
+//! if M is within fit::ON_INPUT_REL of the diagonal: stop (the output is on the input)
 //! repeat at most MAX_ROUNDS times:
 //!     for each spot (at most MAX_SPOTS):
 //!         split the free edge of the spot's face nearest the spot (the far edge itself when
@@ -684,12 +685,18 @@ pub(super) fn exchange(
     input: &IndexedMesh,
     input_dist: &SurfaceDistance,
     keep_start: bool,
+    on_input: f64,
     step: usize,
 ) -> Result<ExchangeOutcome, SimplifyError> {
     let t0 = Instant::now();
     let mut now = measure(w.mesh, input, input_dist);
     let start_max = now.max;
     let mut outcome = ExchangeOutcome::default();
+    if now.max <= on_input {
+        // The output lies on the input (see `fit::ON_INPUT_REL`): no spot worth a vertex.
+        outcome.ms = t0.elapsed().as_secs_f64() * 1e3;
+        return Ok(outcome);
+    }
     let n0 = w.mesh.n_vertices();
     let start_angle = {
         let mesh: &Mesh = w.mesh;

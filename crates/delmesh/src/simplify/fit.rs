@@ -87,6 +87,14 @@
 //! (corners are locked by the simplifier; a vertex on a feature line is skipped rather than
 //! slid along it).
 //!
+//! # An output already on the input
+//!
+//! When every distance of the first round's correspondence (both ways) is within
+//! [`ON_INPUT_REL`] of the input's diagonal, the fit returns before moving anything
+//! ([`FitOutcome::on_input`]) and the caller skips the exchange: there is no error to split
+//! (CAD parts whose removals were all coplanar), and moves of 1e-7 of the diagonal, about the
+//! rounding of single-precision file coordinates, would not survive the output file.
+//!
 //! # The shape bound and the fall-back
 //!
 //! With `max_hausdorff_rel`, no offset exceeds half the bound. After the rounds, the largest
@@ -160,6 +168,9 @@ const CENTROIDS_BELOW: usize = 8;
 pub const ESTIMATE_SAMPLES: usize = 100_000;
 /// Samples per parallel chunk.
 const CHUNK: usize = 4096;
+/// An output within this fraction of the input's bounding-box diagonal of the input, both ways,
+/// is not fitted (see the [module docs](self)).
+pub const ON_INPUT_REL: f64 = 1e-7;
 
 /// What one fit did, and how to undo it.
 #[derive(Clone, Debug, Default)]
@@ -171,6 +182,9 @@ pub struct FitOutcome {
     /// Whether the fit undid itself (its estimate of the distance got worse); `moved` then
     /// counts the vertices of the ratio step kept alone, if any.
     pub reverted: bool,
+    /// Whether the fit found the output already on the input (every sample of its first
+    /// correspondence, both ways, within [`FitParams::on_input`]) and moved nothing.
+    pub on_input: bool,
     /// The positions before fitting of every vertex it moved.
     original: MovedFrom,
 }
@@ -669,6 +683,9 @@ pub(super) struct FitParams<'a> {
     pub features: Option<&'a HashSet<(u32, u32)>>,
     /// The shape bound in mesh units (infinite when none).
     pub h_abs: f64,
+    /// [`ON_INPUT_REL`] times the input's bounding-box diagonal: an output whose samples are
+    /// all this close to the input, both ways, is left as it is.
+    pub on_input: f64,
 }
 
 /// Fits the vertices of the simplified `mesh` to `input` (see the [module docs](self)).
@@ -748,6 +765,15 @@ pub(super) fn fit(
             &mut base_w,
             &mut reverse_seeds,
         );
+        if round == 0 && hits.iter().all(|h| h.d <= params.on_input) {
+            // Nothing to split: the output lies on the input (CAD parts whose removals were
+            // all coplanar). No move has been made yet.
+            return FitOutcome {
+                on_input: true,
+                ms: t0.elapsed().as_secs_f64() * 1e3,
+                ..Default::default()
+            };
+        }
         normal.iter_mut().for_each(|n| *n = DVec3::ZERO);
         for tri in &faces {
             let [a, b, c] = tri.map(|v| mesh.position(v));

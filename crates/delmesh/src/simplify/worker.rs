@@ -2606,18 +2606,21 @@ pub(super) fn run(
         let params = super::fit::FitParams {
             features: w.features.as_ref(),
             h_abs,
+            on_input: super::fit::ON_INPUT_REL * diag,
         };
         let dist = input_dist.get_or_init(|| SurfaceDistance::new(&input));
         fit = super::fit::fit(w.mesh, &input, dist, &params);
     }
     let mut exchange = super::exchange::ExchangeOutcome::default();
-    if opts.exchange_vertices && stopped_short.is_none() {
+    // The fit found the output on the input (and moved nothing since): no spot to exchange.
+    if opts.exchange_vertices && stopped_short.is_none() && !fit.on_input {
         phase(Phase::Exchanging, &w);
         exchange = super::exchange::exchange(
             &mut w,
             &input,
             input_dist.get_or_init(|| SurfaceDistance::new(&input)),
             opts.max_hausdorff_rel.is_some(),
+            super::fit::ON_INPUT_REL * diag,
             step,
         )?;
     }
@@ -2731,6 +2734,7 @@ pub(super) fn run(
         fit_moved: fit.moved,
         fit_ms: fit.ms,
         fit_reverted: fit.reverted,
+        fit_on_input: fit.on_input,
         relax_moved: relax.moved,
         relax_ms: relax.ms,
         relax_min_angle_before_deg: relax.min_angle_before_deg,
