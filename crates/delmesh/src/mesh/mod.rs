@@ -343,6 +343,22 @@ impl Mesh {
     pub fn find_halfedge(&self, a: VertexId, b: VertexId) -> Option<HalfedgeId> {
         self.outgoing_halfedges(a).find(|&h| self.head(h) == b)
     }
+    /// [`find_halfedge`](Self::find_halfedge), walking both ends' spokes in step: O(the
+    /// smaller valence), so that a CAD fan centre's thousands of spokes are looked up from
+    /// their rim end. Twice the walk of `find_halfedge` when `a` and `b` are not joined.
+    pub fn find_halfedge_either(&self, a: VertexId, b: VertexId) -> Option<HalfedgeId> {
+        let (mut from_a, mut from_b) = (self.outgoing_halfedges(a), self.outgoing_halfedges(b));
+        loop {
+            let h = from_a.next()?;
+            if self.head(h) == b {
+                return Some(h);
+            }
+            let h = from_b.next()?;
+            if self.head(h) == a {
+                return Some(h.twin());
+            }
+        }
+    }
 
     // ---- boundary --------------------------------------------------------------------------
 

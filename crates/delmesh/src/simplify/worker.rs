@@ -146,25 +146,9 @@ pub(super) fn is_fan_centre(mesh: &Mesh, v: VertexId) -> bool {
     mesh.outgoing_halfedges(v).nth(MAX_PATCH_VALENCE).is_some()
 }
 
-/// The halfedge from `a` to `b`, found by walking both ends' spokes in step: O(the smaller
-/// valence), so a fan centre's spokes are looked up from their rim end.
-fn find_halfedge_either(mesh: &Mesh, a: VertexId, b: VertexId) -> Option<HalfedgeId> {
-    let (mut from_a, mut from_b) = (mesh.outgoing_halfedges(a), mesh.outgoing_halfedges(b));
-    loop {
-        let h = from_a.next()?;
-        if mesh.head(h) == b {
-            return Some(h);
-        }
-        let h = from_b.next()?;
-        if mesh.head(h) == a {
-            return Some(h.twin());
-        }
-    }
-}
-
 /// How many faces of `v` have the edge `p` opposite `v` (0, 1, or 2 on a doubled face).
 fn faces_opposite(mesh: &Mesh, p: (u32, u32), v: VertexId) -> u32 {
-    let Some(h) = find_halfedge_either(mesh, VertexId(p.0), VertexId(p.1)) else {
+    let Some(h) = mesh.find_halfedge_either(VertexId(p.0), VertexId(p.1)) else {
         return 0;
     };
     [h, h.twin()]
@@ -797,7 +781,7 @@ thread_local! {
 /// when `v` is not enrolled.
 fn fan_facts(ctx: &Ctx<'_>, mesh: &Mesh, v: VertexId) -> Option<(u32, u32, usize)> {
     let facts = ctx.nld.fans.get(&v.0)?;
-    let spoke = |x: u32| find_halfedge_either(mesh, v, VertexId(x)).is_some();
+    let spoke = |x: u32| mesh.find_halfedge_either(v, VertexId(x)).is_some();
     let nld_spokes = facts
         .nld_spokes
         .iter()
@@ -1228,7 +1212,7 @@ impl Worker<'_> {
         let nld = &mut self.nld;
         let features = self.features.as_ref();
         if let Some(mut facts) = nld.fans.remove(&v.0) {
-            let spoke = |x: u32| find_halfedge_either(mesh, v, VertexId(x)).is_some();
+            let spoke = |x: u32| mesh.find_halfedge_either(v, VertexId(x)).is_some();
             facts
                 .nld_spokes
                 .retain(|&x| nld.contains(&pair(v, VertexId(x))) && spoke(x));
@@ -1286,7 +1270,7 @@ impl Worker<'_> {
                 if w == u {
                     continue;
                 }
-                let Some(h) = find_halfedge_either(mesh, w, u) else {
+                let Some(h) = mesh.find_halfedge_either(w, u) else {
                     continue;
                 };
                 let spoke = pair(u, w);
@@ -1471,7 +1455,7 @@ impl Worker<'_> {
                 if w == u || !mesh.is_live_vertex(w) {
                     continue;
                 }
-                if let Some(h) = find_halfedge_either(mesh, w, u) {
+                if let Some(h) = mesh.find_halfedge_either(w, u) {
                     across(h.twin(), &mut beyond);
                     across(mesh.next(h), &mut beyond);
                 }
@@ -1652,6 +1636,48 @@ impl Worker<'_> {
         ok
     }
 
+    /// The NLD edges of `v`'s link as (tail, head) of their link halfedges: in link order
+    /// ([`nld_link`]), or for an enrolled fan centre from its [`FanFacts`] in vertex order,
+    /// without the walk of its thousands of link edges (on the 1M-face CAD box the whole
+    /// mesh's loop spent half its time walking centres' links).
+    fn nld_link_pairs(&mut self, v: VertexId) -> Vec<(VertexId, VertexId)> {
+        self.refresh_fan(v);
+        let mesh: &Mesh = self.mesh;
+        let Some(facts) = self.nld.fans.get(&v.0) else {
+            return nld_link(mesh, &self.nld, v)
+                .map(|h| (mesh.tail(h), mesh.head(h)))
+                .collect();
+        };
+        // `refresh_fan` kept the tracked pairs opposite `v`; orient each as `v`'s link does.
+        let mut pairs: Vec<(VertexId, VertexId)> = facts
+            .nld_link
+            .iter()
+            .filter_map(|&(x, y)| {
+                let h = mesh.find_halfedge_either(VertexId(x), VertexId(y))?;
+                let h = if mesh.opposite_vertex(h) == Some(v) {
+                    h
+                } else {
+                    h.twin()
+                };
+                edge_is_nld(mesh, h.edge()).then(|| (mesh.tail(h), mesh.head(h)))
+            })
+            .collect();
+        pairs.sort_unstable();
+        #[cfg(debug_assertions)]
+        {
+            // As unordered pairs: an edge opposite `v` in two faces is walked twice.
+            let mut walked: Vec<(u32, u32)> = nld_link(mesh, &self.nld, v)
+                .map(|h| pair(mesh.tail(h), mesh.head(h)))
+                .collect();
+            walked.sort_unstable();
+            walked.dedup();
+            let mut found: Vec<(u32, u32)> = pairs.iter().map(|&(a, b)| pair(a, b)).collect();
+            found.sort_unstable();
+            debug_assert_eq!(found, walked, "fan facts of {v:?} disagree with its link");
+        }
+        pairs
+    }
+
     /// Removes `v` if it is (still) collapsible. Returns whether it was removed.
     pub(super) fn try_collapse(&mut self, v: VertexId, step: usize) -> Result<bool, SimplifyError> {
         self.refresh_fan(v);
@@ -1774,7 +1800,7 @@ impl Worker<'_> {
             }
         }
         for (x, y) in [(k, g), (a, k), (k, b), (b, g), (g, a)] {
-            if let Some(hx) = self.mesh.find_halfedge(x, y) {
+            if let Some(hx) = self.mesh.find_halfedge_either(x, y) {
                 if edge_is_nld(self.mesh, hx.edge()) {
                     self.nld.insert(pair(x, y));
                 } else {
@@ -1798,16 +1824,14 @@ impl Worker<'_> {
     /// Improved vertex inserting on every NLD edge of `D(v)` (an edge between coplanar
     /// triangles is flipped instead). Returns how many edits were made.
     fn insert_around(&mut self, v: VertexId, step: usize) -> Result<usize, SimplifyError> {
-        let link: Vec<(VertexId, VertexId)> = nld_link(self.mesh, &self.nld, v)
-            .map(|h| (self.mesh.tail(h), self.mesh.head(h)))
-            .collect();
+        let link = self.nld_link_pairs(v);
         let mut made = 0;
         for (a, b) in link {
             if self.is_pinned(a) && self.is_pinned(b) {
                 // A band edge of a piece (or next to it): left to the whole mesh.
                 continue;
             }
-            let Some(h) = self.mesh.find_halfedge(a, b) else {
+            let Some(h) = self.mesh.find_halfedge_either(a, b) else {
                 continue;
             };
             let e = h.edge();
@@ -1967,7 +1991,7 @@ fn touched_around(
                     continue;
                 }
                 for w in mesh.one_ring(c) {
-                    if !seen.contains(&w) && find_halfedge_either(mesh, w, d).is_some() {
+                    if !seen.contains(&w) && mesh.find_halfedge_either(w, d).is_some() {
                         seen.insert(w);
                         changed.push(w);
                     }
@@ -2324,7 +2348,7 @@ pub(super) fn removal_loop(
             // stops as soon as the mesh is Delaunay, and the trace reports real counts.
             let mesh: &Mesh = w.mesh;
             w.nld.retain(|&(a, b)| {
-                find_halfedge_either(mesh, VertexId(a), VertexId(b))
+                mesh.find_halfedge_either(VertexId(a), VertexId(b))
                     .is_some_and(|h| edge_is_nld(mesh, h.edge()))
             });
         }
@@ -2485,7 +2509,7 @@ pub(super) fn removal_loop(
         // (A refused removal changes nothing, so the type is tested after it, only when needed.)
         let collapsed = w.mesh.n_vertices() > target && w.try_collapse_soft(v, popped, *step)?;
         if collapsed {
-        } else if nld_link(w.mesh, &w.nld, v).next().is_some() {
+        } else if !w.nld_link_pairs(v).is_empty() {
             let before = w.mesh.n_vertices();
             let made = w.insert_around(v, *step)?;
             if made == 0 {

@@ -47,7 +47,8 @@ impl Mesh {
                 reason: "both faces of the edge have the same apex",
             });
         }
-        if self.find_halfedge(c, d).is_some() {
+        // From either end: an apex may be a CAD fan centre with thousands of spokes.
+        if self.find_halfedge_either(c, d).is_some() {
             return Err(EditError::EdgeExists { a: c, b: d });
         }
         let [pa, pb, pc, pd] = [a, b, c, d].map(|v| self.position(v));
