@@ -2414,7 +2414,7 @@ pub(super) fn removal_loop(
                 *step += 1;
                 let before = w.mesh.n_vertices();
                 let mut made = 0;
-                if let Some(h) = w.mesh.find_halfedge(VertexId(a), VertexId(b)) {
+                if let Some(h) = w.mesh.find_halfedge_either(VertexId(a), VertexId(b)) {
                     for apex in [w.mesh.opposite_vertex(h), w.mesh.opposite_vertex(h.twin())]
                         .into_iter()
                         .flatten()
