@@ -497,6 +497,35 @@ impl SurfaceDistance {
         }
     }
 
+    /// The largest distance from `points` to the surface (0 for no points): exactly the
+    /// largest [`distance`](Self::distance), found with fewer full queries. A point within
+    /// the largest distance found so far (of its chunk) cannot raise it, and
+    /// [`within_with_hint`](Self::within_with_hint) says so at the first triangle within it;
+    /// only the others get a full query. Parallel over chunks of the points, in order within
+    /// each (nearby points in a row reuse the last answer).
+    ///
+    /// # Performance
+    /// On a CAD part's output, whose points lie on the input up to rounding, a full query must
+    /// rule out every box that holds the point (a fan's spokes pass through many), a check
+    /// only finds one triangle: the relaxation's estimate over 100k face centroids of the 1M
+    /// CAD cylinder took 1.1 s of full queries (docs/simplification.md, "Outputs on the
+    /// input").
+    pub fn largest_distance(&self, points: &[DVec3]) -> f64 {
+        points
+            .par_chunks(PASS_CHUNK)
+            .map(|chunk| {
+                let mut hint = QueryHint::default();
+                let mut largest = 0.0f64;
+                for &p in chunk {
+                    if !self.within_with_hint(p, largest, &mut hint) {
+                        largest = largest.max(self.distance_with_hint(p, &mut hint));
+                    }
+                }
+                largest
+            })
+            .reduce(|| 0.0, f64::max)
+    }
+
     /// Whether the surface comes within `bound` of `p`: exactly
     /// `self.distance(p) <= bound` (so `false` for a NaN `bound`, and for an empty surface or a
     /// non-finite `p` only an infinite `bound` passes), answered without finding the nearest
@@ -1069,6 +1098,36 @@ mod tests {
             s.distance_with_hint(p, &mut hint);
         });
         (fresh, hinted)
+    }
+
+    #[test]
+    fn the_largest_distance_is_the_largest_of_the_distances() {
+        // Points on a CAD cylinder up to rounding (centroids), above it, and inside it.
+        let m = crate::generate::cad_cylinder(400, 3);
+        let s = SurfaceDistance::new(&m);
+        let mut points: Vec<DVec3> = m
+            .triangles
+            .iter()
+            .map(|t| t.map(|i| v3(m.positions[i as usize])))
+            .map(|[a, b, c]| (a + b + c) / 3.0)
+            .collect();
+        let lifted: Vec<DVec3> = points
+            .iter()
+            .enumerate()
+            .map(|(i, &p)| p * (1.0 + 1e-3 * ((i * 7919) % 13) as f64))
+            .collect();
+        points.extend(lifted);
+        let plain = points.iter().map(|&p| s.distance(p)).fold(0.0, f64::max);
+        assert!(plain > 0.0);
+        assert_eq!(s.largest_distance(&points), plain);
+        assert_eq!(
+            s.largest_distance(&points[..100]),
+            points[..100]
+                .iter()
+                .map(|&p| s.distance(p))
+                .fold(0.0, f64::max)
+        );
+        assert_eq!(s.largest_distance(&[]), 0.0);
     }
 
     #[test]

@@ -89,11 +89,15 @@
 //!
 //! # An output already on the input
 //!
-//! When every distance of the first round's correspondence (both ways) is within
-//! [`ON_INPUT_REL`] of the input's diagonal, the fit returns before moving anything
-//! ([`FitOutcome::on_input`]) and the caller skips the exchange: there is no error to split
-//! (CAD parts whose removals were all coplanar), and moves of 1e-7 of the diagonal, about the
-//! rounding of single-precision file coordinates, would not survive the output file.
+//! When every point of the first round's correspondence (the input samples, and the four
+//! points per output face) is within [`ON_INPUT_REL`] of the input's diagonal from the other
+//! surface, the fit returns before moving anything ([`FitOutcome::on_input`]) and the caller
+//! skips the exchange: there is no error to split (CAD parts whose removals were all
+//! coplanar), and moves of 1e-7 of the diagonal, about the rounding of single-precision file
+//! coordinates, would not survive the output file. The test runs before the rounds, by
+//! checks that stop at the first triangle within the tolerance (a full query on a CAD fan
+//! must rule out every spoke's box around the point) and at the first point beyond it (any
+//! curved output: its first face's points).
 //!
 //! # The shape bound and the fall-back
 //!
@@ -133,7 +137,7 @@ use super::moved::MovedFrom;
 use super::predicates::{has_angle_below, star_move_ok};
 use crate::geom::{barycentric_in_triangle, doubled_area_vector, triangle_angles, v3, DVec3};
 use crate::mesh::{FaceId, Mesh, VertexId};
-use crate::metrics::SurfaceDistance;
+use crate::metrics::{QueryHint, SurfaceDistance};
 use crate::IndexedMesh;
 use rayon::prelude::*;
 use rustc_hash::FxHashSet as HashSet;
@@ -182,8 +186,8 @@ pub struct FitOutcome {
     /// Whether the fit undid itself (its estimate of the distance got worse); `moved` then
     /// counts the vertices of the ratio step kept alone, if any.
     pub reverted: bool,
-    /// Whether the fit found the output already on the input (every sample of its first
-    /// correspondence, both ways, within [`FitParams::on_input`]) and moved nothing.
+    /// Whether the fit found the output already on the input (every point of its first
+    /// round's correspondence, both ways, within [`FitParams::on_input`]) and moved nothing.
     pub on_input: bool,
     /// The positions before fitting of every vertex it moved.
     original: MovedFrom,
@@ -326,23 +330,7 @@ fn correspond(
     samples: &[Sample],
     seeds: Option<&[u32]>,
 ) -> Vec<Hit> {
-    let positions: Vec<[f64; 3]> = (0..mesh.vertex_capacity())
-        .map(|i| {
-            let v = VertexId(i as u32);
-            if mesh.is_live_vertex(v) {
-                mesh.position(v).to_array()
-            } else {
-                [0.0; 3]
-            }
-        })
-        .collect();
-    let triangles: Vec<[u32; 3]> = faces.iter().map(|t| t.map(|v| v.0)).collect();
-    let out = IndexedMesh {
-        positions,
-        triangles,
-    };
-    let bvh = SurfaceDistance::new(&out);
-    let bvh = &bvh;
+    let bvh = &output_surface(mesh, faces);
     samples
         .par_chunks(CHUNK)
         .enumerate()
@@ -379,11 +367,74 @@ fn correspond(
         .collect()
 }
 
+/// The closest-point hierarchy of the output faces `faces` (triangle `i` is `faces[i]`; a
+/// positions array indexed by vertex id, so no renumbering).
+fn output_surface(mesh: &Mesh, faces: &[[VertexId; 3]]) -> SurfaceDistance {
+    let positions: Vec<[f64; 3]> = (0..mesh.vertex_capacity())
+        .map(|i| {
+            let v = VertexId(i as u32);
+            if mesh.is_live_vertex(v) {
+                mesh.position(v).to_array()
+            } else {
+                [0.0; 3]
+            }
+        })
+        .collect();
+    let triangles: Vec<[u32; 3]> = faces.iter().map(|t| t.map(|v| v.0)).collect();
+    SurfaceDistance::new(&IndexedMesh {
+        positions,
+        triangles,
+    })
+}
+
+/// Whether the first round would find the output on the input: every point of
+/// [`reverse_hits`] (on faces with a normal) and every sample within `tol` of the other
+/// surface, the same test as on that round's hits, by checks that stop at the first triangle
+/// within `tol` ([`SurfaceDistance::within_with_hint`]) and at the first point beyond it. The
+/// output's points go first: off the input (any curved output) the first of them answers,
+/// before the output's hierarchy is built.
+fn on_input(
+    mesh: &Mesh,
+    faces: &[[VertexId; 3]],
+    samples: &[Sample],
+    input_bvh: &SurfaceDistance,
+    tol: f64,
+) -> bool {
+    let outward = faces.par_chunks(CHUNK / 4).all(|chunk| {
+        let mut hint = QueryHint::default();
+        chunk.iter().all(|tri| {
+            let [a, b, c] = tri.map(|v| mesh.position(v));
+            doubled_area_vector(a, b, c).normalize_or_zero() == DVec3::ZERO
+                || REVERSE_POINTS.iter().all(|b3| {
+                    let p = a * b3[0] + b * b3[1] + c * b3[2];
+                    input_bvh.within_with_hint(p, tol, &mut hint)
+                })
+        })
+    });
+    outward && {
+        let bvh = output_surface(mesh, faces);
+        samples.par_chunks(CHUNK).all(|chunk| {
+            let mut hint = QueryHint::default();
+            chunk
+                .iter()
+                .all(|s| bvh.within_with_hint(s.p, tol, &mut hint))
+        })
+    }
+}
+
 /// The face of each hit (`u32::MAX` where the query found none or the face was unusable), as
 /// seeds for the next queries of the same samples.
 fn hit_faces(hits: &[Hit]) -> Vec<u32> {
     hits.iter().map(|h| h.face).collect()
 }
+
+/// The barycentrics of [`reverse_hits`]'s points on each output face.
+const REVERSE_POINTS: [[f64; 3]; 4] = [
+    [1.0 / 3.0, 1.0 / 3.0, 1.0 / 3.0],
+    [2.0 / 3.0, 1.0 / 6.0, 1.0 / 6.0],
+    [1.0 / 6.0, 2.0 / 3.0, 1.0 / 6.0],
+    [1.0 / 6.0, 1.0 / 6.0, 2.0 / 3.0],
+];
 
 /// Output-to-input samples: four points per output face (centroid and the three points at
 /// barycentrics (2/3, 1/6, 1/6)), each with the residual to its closest input point along the
@@ -399,12 +450,7 @@ fn reverse_hits(
     w: &mut Vec<f64>,
     seeds: &mut Vec<u32>,
 ) {
-    const B: [[f64; 3]; 4] = [
-        [1.0 / 3.0, 1.0 / 3.0, 1.0 / 3.0],
-        [2.0 / 3.0, 1.0 / 6.0, 1.0 / 6.0],
-        [1.0 / 6.0, 2.0 / 3.0, 1.0 / 6.0],
-        [1.0 / 6.0, 1.0 / 6.0, 2.0 / 3.0],
-    ];
+    const B: [[f64; 3]; 4] = REVERSE_POINTS;
     let old: &[u32] = seeds;
     let found: Vec<[ReverseHit; 4]> = faces
         .par_chunks(CHUNK / 4)
@@ -728,6 +774,15 @@ pub(super) fn fit(
     };
     let face_ids: Vec<FaceId> = mesh.faces().collect();
     let faces: Vec<[VertexId; 3]> = face_ids.iter().map(|&f| mesh.face_vertices(f)).collect();
+    if on_input(mesh, &faces, &samples, input_bvh, params.on_input) {
+        // Nothing to split: the output lies on the input (CAD parts whose removals were all
+        // coplanar).
+        return FitOutcome {
+            on_input: true,
+            ms: t0.elapsed().as_secs_f64() * 1e3,
+            ..Default::default()
+        };
+    }
     let mut est_before = 0.0f64;
     let stride = samples.len().div_ceil(ESTIMATE_SAMPLES).max(1);
     let mut t = vec![0.0f64; cap];
@@ -765,15 +820,6 @@ pub(super) fn fit(
             &mut base_w,
             &mut reverse_seeds,
         );
-        if round == 0 && hits.iter().all(|h| h.d <= params.on_input) {
-            // Nothing to split: the output lies on the input (CAD parts whose removals were
-            // all coplanar). No move has been made yet.
-            return FitOutcome {
-                on_input: true,
-                ms: t0.elapsed().as_secs_f64() * 1e3,
-                ..Default::default()
-            };
-        }
         normal.iter_mut().for_each(|n| *n = DVec3::ZERO);
         for tri in &faces {
             let [a, b, c] = tri.map(|v| mesh.position(v));
@@ -961,6 +1007,63 @@ mod tests {
             mesh.set_position(v, p * s);
         }
         (mesh, reference)
+    }
+
+    /// The first round's test, on its hits: every distance of the correspondence (input
+    /// samples to the output, the reverse points to the input) within `tol`.
+    fn first_round_on_input(mesh: &Mesh, input: &IndexedMesh, tol: f64) -> bool {
+        let faces: Vec<[VertexId; 3]> = mesh.faces().map(|f| mesh.face_vertices(f)).collect();
+        let samples = samples(input, mesh.n_vertices());
+        let mut hits = correspond(mesh, &faces, &samples, None);
+        let (mut w, mut seeds) = (vec![0.0; hits.len()], Vec::new());
+        reverse_hits(
+            mesh,
+            &faces,
+            &SurfaceDistance::new(input),
+            &mut hits,
+            &mut w,
+            &mut seeds,
+        );
+        hits.iter().all(|h| h.d <= tol)
+    }
+
+    #[test]
+    fn the_on_input_check_agrees_with_the_first_rounds_hits() {
+        let input = crate::generate::cad_box_with_hole(48);
+        let bvh = SurfaceDistance::new(&input);
+        let check = |mesh: &Mesh, tol: f64| {
+            let faces: Vec<[VertexId; 3]> = mesh.faces().map(|f| mesh.face_vertices(f)).collect();
+            let samples = samples(&input, mesh.n_vertices());
+            let fast = on_input(mesh, &faces, &samples, &bvh, tol);
+            assert_eq!(fast, first_round_on_input(mesh, &input, tol), "tol {tol}");
+            fast
+        };
+        let mut mesh = Mesh::from_indexed(&input).expect("the box builds");
+        assert!(check(&mesh, 1e-12), "the input itself is on the input");
+        // One vertex lifted off its face: beyond a small tolerance, within a large one.
+        let v = mesh.vertices().nth(7).expect("a vertex");
+        let n = mesh
+            .vertex_faces(v)
+            .map(|f| {
+                let [a, b, c] = mesh.face_positions(f);
+                doubled_area_vector(a, b, c)
+            })
+            .sum::<DVec3>()
+            .normalize();
+        mesh.set_position(v, mesh.position(v) + 1e-4 * n);
+        assert!(!check(&mesh, 1e-6));
+        assert!(check(&mesh, 1e-2));
+        // A curved surface against a sphere's own input: off it at once.
+        let sphere = crate::generate::icosphere(3);
+        let mut round = Mesh::from_indexed(&sphere).expect("the sphere builds");
+        for v in round.vertices().collect::<Vec<_>>() {
+            round.set_position(v, round.position(v) * 1.001);
+        }
+        let faces: Vec<[VertexId; 3]> = round.faces().map(|f| round.face_vertices(f)).collect();
+        let samples = samples(&sphere, round.n_vertices());
+        let sphere_bvh = SurfaceDistance::new(&sphere);
+        assert!(!on_input(&round, &faces, &samples, &sphere_bvh, 1e-6));
+        assert!(!first_round_on_input(&round, &sphere, 1e-6));
     }
 
     fn log_ratio_gap(mesh: &Mesh, (a_in, v_in): (f64, f64)) -> f64 {

@@ -372,14 +372,15 @@ fn goals(mesh: &Mesh, v: VertexId, cos_crease: f64) -> ([Option<DVec3>; 3], Opti
 /// largest distance of the centroids of at most [`ESTIMATE_FACES`] faces of `faces`.
 fn deviation_estimate(mesh: &Mesh, input: &SurfaceDistance, faces: &[FaceId]) -> f64 {
     let stride = faces.len().div_ceil(ESTIMATE_FACES).max(1);
-    faces
-        .par_iter()
+    let centroids: Vec<DVec3> = faces
+        .iter()
         .step_by(stride)
         .map(|&f| {
             let [a, b, c] = mesh.face_positions(f);
-            input.distance((a + b + c) / 3.0)
+            (a + b + c) / 3.0
         })
-        .reduce(|| 0.0, f64::max)
+        .collect();
+    input.largest_distance(&centroids)
 }
 
 /// The input triangles the pass can reach from the `covered` vertices, as a triangle soup (each

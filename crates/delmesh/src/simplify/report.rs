@@ -142,9 +142,10 @@ pub struct SimplifyReport {
     /// Whether the fit was undone: its own distance estimate got worse, or the exact Hausdorff
     /// distance measured at the end exceeded `max_hausdorff_rel`.
     pub fit_reverted: bool,
-    /// Whether the fit found the output already on the input (every sample of its first
-    /// correspondence, both ways, within 1e-7 of the bounding-box diagonal: CAD parts whose
-    /// removals were all coplanar) and skipped itself and the exchange.
+    /// Whether the fit found the output already on the input (every input vertex within 1e-7
+    /// of the bounding-box diagonal of the output, and four points of every output face as
+    /// close to the input: CAD parts whose removals were all coplanar) and skipped itself and
+    /// the exchange.
     pub fit_on_input: bool,
     /// Vertices moved by the tangential relaxation ([`super::SimplifyOptions::relax_angles`]);
     /// 0 without it or when it was undone.
