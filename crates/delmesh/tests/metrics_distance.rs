@@ -500,3 +500,27 @@ fn automatic_sample_count_follows_the_face_count() {
     let c = compare(&unit_cube(), &unit_cube(), &o);
     assert_eq!(c.samples_per_surface, delmesh::metrics::MIN_AUTO_SAMPLES);
 }
+
+#[test]
+fn the_hausdorff_distance_alone_is_the_comparisons() {
+    use delmesh::generate::{cad_cylinder, icosphere, perturb};
+    use delmesh::metrics::{compute, hausdorff_with_parts};
+    // Two spheres apart, a CAD part against itself (every sample on the other surface up to
+    // rounding) and against a perturbed copy, with the automatic and a fixed sample count.
+    let sphere = icosphere(3);
+    let cad = cad_cylinder(200, 2);
+    let pairs = [
+        (perturb(&sphere, 0.3, 7), sphere.clone()),
+        (cad.clone(), cad.clone()),
+        (perturb(&cad, 0.2, 3), cad.clone()),
+    ];
+    for (i, (mesh, reference)) in pairs.iter().enumerate() {
+        for o in [CompareOptions::default(), opts(5000, 11)] {
+            let full = compare(mesh, reference, &o);
+            let (dm, dr) = (SurfaceDistance::new(mesh), SurfaceDistance::new(reference));
+            let diag = compute(reference).bbox_diagonal;
+            let (h, rel) = hausdorff_with_parts(mesh, &dm, reference, &dr, diag, &o);
+            assert_eq!((h, rel), (full.hausdorff, full.hausdorff_rel), "pair {i}");
+        }
+    }
+}

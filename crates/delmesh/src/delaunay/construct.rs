@@ -1058,15 +1058,28 @@ pub(super) fn run(
     })
 }
 
-/// The symmetric Hausdorff distance between `output` and `input` over `diag`, sampled by
-/// [`crate::metrics::compare`] (vertices plus area-uniform samples on both surfaces).
+/// The symmetric Hausdorff distance between `output` and `input` over `diag`, sampled as
+/// [`crate::metrics::compare`] samples (vertices plus area-uniform samples on both surfaces),
+/// without its mean distance ([`crate::metrics::hausdorff_with_parts`]).
 fn hausdorff_rel(
     input: &crate::IndexedMesh,
     output: &crate::IndexedMesh,
     diag: f64,
 ) -> Option<f64> {
-    let c = crate::metrics::compare(output, input, &crate::metrics::CompareOptions::default());
-    (diag > 0.0 && c.hausdorff.is_finite()).then(|| c.hausdorff / diag)
+    use crate::metrics::SurfaceDistance;
+    let (d_out, d_in) = rayon::join(
+        || SurfaceDistance::new(output),
+        || SurfaceDistance::new(input),
+    );
+    let (h, _) = crate::metrics::hausdorff_with_parts(
+        output,
+        &d_out,
+        input,
+        &d_in,
+        diag,
+        &crate::metrics::CompareOptions::default(),
+    );
+    (diag > 0.0 && h.is_finite()).then(|| h / diag)
 }
 
 #[cfg(test)]

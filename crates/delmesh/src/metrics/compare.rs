@@ -123,8 +123,8 @@ pub fn compare_with_parts(
 ) -> Comparison {
     let samples = opts.samples_for(mesh.triangles.len(), reference.triangles.len());
     let (to_ref, to_mesh) = rayon::join(
-        || one_way(mesh, dr, samples, opts.seed, 0),
-        || one_way(reference, dm, samples, opts.seed, 1),
+        || one_way(mesh, dr, samples, opts.seed, 0, true),
+        || one_way(reference, dm, samples, opts.seed, 1, true),
     );
     let hausdorff = to_ref.max.max(to_mesh.max);
     let count = to_ref.count + to_mesh.count;
@@ -135,20 +135,8 @@ pub fn compare_with_parts(
     } else {
         0.0
     };
-    let diag = r.bbox_diagonal;
-    let rel = |x: f64| {
-        if diag > 0.0 {
-            x / diag
-        } else if x == 0.0 {
-            0.0
-        } else {
-            f64::INFINITY
-        }
-    };
-    let delta_r = match (m.r, r.r) {
-        (Some(a), Some(b)) if b != 0.0 => Some((a - b).abs() / b.abs()),
-        _ => None,
-    };
+    let rel = |x: f64| relative(x, r.bbox_diagonal);
+    let delta_r = delta_r(m, r);
     let volume_change_rel = match (m.volume, r.volume) {
         (Some(a), Some(b)) if b != 0.0 => Some((a - b) / b.abs()),
         _ => None,
@@ -172,6 +160,53 @@ pub fn compare_with_parts(
     }
 }
 
+/// `|r - r_ref| / |r_ref|` of a mesh's and a reference's [`Metrics`] ([`Comparison::delta_r`]);
+/// `None` unless both have an `r` and the reference's is not 0.
+pub fn delta_r(m: &Metrics, r: &Metrics) -> Option<f64> {
+    match (m.r, r.r) {
+        (Some(a), Some(b)) if b != 0.0 => Some((a - b).abs() / b.abs()),
+        _ => None,
+    }
+}
+
+/// `x` as a fraction of `diag`: 0 for 0, infinite for anything else when `diag` is 0.
+fn relative(x: f64, diag: f64) -> f64 {
+    if diag > 0.0 {
+        x / diag
+    } else if x == 0.0 {
+        0.0
+    } else {
+        f64::INFINITY
+    }
+}
+
+/// The symmetric Hausdorff distance of [`compare_with_parts`] and its fraction of `diag` (the
+/// reference's bounding-box diagonal for [`Comparison::hausdorff_rel`]): the same samples and
+/// exactly the same value, without the mean distance, so that a sample gets a full query only
+/// when it lies beyond the largest distance found so far in its chunk.
+///
+/// # Performance
+/// On a CAD part whose output lies on its input (every sample on a fan's spokes up to
+/// rounding), a full query rules out every spoke's box around the point; the simplifier's
+/// final measurement of the 1M-face CAD cylinder took 6.7 s of them
+/// (docs/simplification.md, "Outputs on the input").
+pub fn hausdorff_with_parts(
+    mesh: &IndexedMesh,
+    dm: &SurfaceDistance,
+    reference: &IndexedMesh,
+    dr: &SurfaceDistance,
+    diag: f64,
+    opts: &CompareOptions,
+) -> (f64, f64) {
+    let samples = opts.samples_for(mesh.triangles.len(), reference.triangles.len());
+    let (to_ref, to_mesh) = rayon::join(
+        || one_way(mesh, dr, samples, opts.seed, 0, false),
+        || one_way(reference, dm, samples, opts.seed, 1, false),
+    );
+    let hausdorff = to_ref.max.max(to_mesh.max);
+    (hausdorff, relative(hausdorff, diag))
+}
+
 /// Distances from the samples of one surface to another.
 struct OneWay {
     max: f64,
@@ -184,6 +219,18 @@ impl OneWay {
         self.max = self.max.max(d);
         self.sum.add(d);
         self.count += 1;
+    }
+
+    /// Adds the distance from `p` to `to`; without `mean`, only what the largest needs: a
+    /// point within the largest so far cannot raise it, and a check says so at the first
+    /// triangle within it ([`SurfaceDistance::within_with_hint`]) instead of a full query
+    /// (`sum` and `count` are then not kept).
+    fn measure(&mut self, to: &SurfaceDistance, p: DVec3, hint: &mut QueryHint, mean: bool) {
+        if mean {
+            self.add(to.distance_with_hint(p, hint));
+        } else if !to.within_with_hint(p, self.max, hint) {
+            self.max = self.max.max(to.distance_with_hint(p, hint));
+        }
     }
 
     fn merge(&mut self, o: &OneWay) {
@@ -201,6 +248,7 @@ fn one_way(
     samples: usize,
     seed: u64,
     side: u64,
+    mean: bool,
 ) -> OneWay {
     let pos = &from.positions;
     let n = pos.len();
@@ -250,7 +298,7 @@ fn one_way(
         };
         let mut hint = QueryHint::default();
         for &p in &vertices[range] {
-            part.add(to.distance_with_hint(p, &mut hint));
+            part.measure(to, p, &mut hint, mean);
         }
         part
     });
@@ -286,7 +334,7 @@ fn one_way(
             let [a, b, c] = tris[f];
             let s = r1.sqrt();
             let p = a * (1.0 - s) + b * (s * (1.0 - r2)) + c * (s * r2);
-            part.add(to.distance_with_hint(p, &mut hint));
+            part.measure(to, p, &mut hint, mean);
         }
         part
     });

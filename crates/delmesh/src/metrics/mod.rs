@@ -20,8 +20,8 @@ mod distance;
 mod topology;
 
 pub use compare::{
-    compare, compare_with_metrics, compare_with_parts, CompareOptions, Comparison,
-    MAX_AUTO_SAMPLES, MIN_AUTO_SAMPLES,
+    compare, compare_with_metrics, compare_with_parts, delta_r, hausdorff_with_parts,
+    CompareOptions, Comparison, MAX_AUTO_SAMPLES, MIN_AUTO_SAMPLES,
 };
 pub use distance::{QueryHint, SurfaceDistance, LEAF_SIZE};
 

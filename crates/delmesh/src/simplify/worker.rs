@@ -2532,6 +2532,13 @@ pub(super) fn removal_loop(
 }
 
 /// Runs Algorithm 2 on `mesh`; see the module docs of [`super`].
+/// What the final measurement reports: [`crate::metrics::Comparison`]'s `delta_r` and
+/// `hausdorff_rel`, the same numbers.
+struct Shape {
+    delta_r: Option<f64>,
+    hausdorff_rel: f64,
+}
+
 pub(super) fn run(
     mesh: &mut Mesh,
     opts: &SimplifyOptions,
@@ -2677,21 +2684,26 @@ pub(super) fn run(
     // undo) and were built for the fit and the exchange already.
     let input_metrics = crate::metrics::compute(&input);
     let input_dist = input_dist.get_or_init(|| SurfaceDistance::new(&input));
+    // The report needs `delta_r` and the Hausdorff distance, not the mean distance: the
+    // Hausdorff distance alone is the same number for far fewer full queries.
     let compare = |mesh: &Mesh| {
         let output = mesh.to_indexed();
         let (m, dm) = rayon::join(
             || crate::metrics::compute(&output),
             || SurfaceDistance::new(&output),
         );
-        crate::metrics::compare_with_parts(
+        let (_, hausdorff_rel) = crate::metrics::hausdorff_with_parts(
             &output,
-            &m,
             &dm,
             &input,
-            &input_metrics,
             input_dist,
+            input_metrics.bbox_diagonal,
             &crate::metrics::CompareOptions::default(),
-        )
+        );
+        Shape {
+            delta_r: crate::metrics::delta_r(&m, &input_metrics),
+            hausdorff_rel,
+        }
     };
     let mut cmp = compare(w.mesh);
     if let (Some(start), Some(h)) = (exchange.start.take(), opts.max_hausdorff_rel) {
