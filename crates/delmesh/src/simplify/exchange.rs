@@ -552,10 +552,13 @@ impl Worker<'_> {
         let mut changed = vec![ins.s, ins.a, ins.b, ins.c, ins.d];
         changed.extend(ins.flips.iter().flat_map(|&(k, g)| [k, g]));
         let core = changed.clone();
+        // A set beside the list (which keeps its order): around a CAD fan centre the list
+        // has its thousands of neighbours, and a scan per neighbour was quadratic.
+        let mut seen: HashSet<VertexId> = changed.iter().copied().collect();
         for v in core {
             if self.mesh.is_live_vertex(v) {
                 for u in self.mesh.one_ring(v) {
-                    if !changed.contains(&u) {
+                    if seen.insert(u) {
                         changed.push(u);
                     }
                 }
