@@ -1648,10 +1648,12 @@ impl Worker<'_> {
                 .map(|h| (mesh.tail(h), mesh.head(h)))
                 .collect();
         };
-        // `refresh_fan` kept the tracked pairs opposite `v`; orient each as `v`'s link does.
+        // The tracked NLD pairs opposite `v` (as `nld_link` takes them; `refresh_fan` has pruned
+        // the list unless nothing is tracked), each oriented as `v`'s link orients it.
         let mut pairs: Vec<(VertexId, VertexId)> = facts
             .nld_link
             .iter()
+            .filter(|&p| self.nld.contains(p))
             .filter_map(|&(x, y)| {
                 let h = mesh.find_halfedge_either(VertexId(x), VertexId(y))?;
                 let h = if mesh.opposite_vertex(h) == Some(v) {
