@@ -65,7 +65,9 @@
 //! `(kappa / T)^(1/5)` of its vertices, and the pieces' shares of the kept vertices are their
 //! sums of initial keys to the 1/5, whatever `T` is: no threshold or quantile to estimate
 //! (the initial keys underestimate the final threshold by orders of magnitude, but the
-//! threshold cancels). The initial keys are those of the pieces' own evaluation (an unpinned
+//! threshold cancels). Where the input is sampled unevenly (closer one way than the other),
+//! the loop evens the spacing first, and each key counts times its star's [`anisotropy`] to
+//! the 4th. The initial keys are those of the pieces' own evaluation (an unpinned
 //! vertex's star is the whole mesh's), summed in vertex order per piece and combined in piece
 //! order: the shares depend on the mesh only, not on the thread count. The total kept is the
 //! equal-ratio one, so the whole mesh's loop has the same work left; a piece's share is at
@@ -135,6 +137,12 @@ const PIECE_SLACK: f64 = 0.05;
 /// `d / d0 = (kappa / T)^(1/5)`: a region keeps vertices in proportion to the sum of its
 /// initial keys to the 1/5, whatever `T` is.
 const SHARE_EXPONENT: f64 = 0.2;
+
+/// The largest [`anisotropy`] a star counts with: the correction is for sampling that is
+/// uneven over a region, and a single odd star (a sliver beside a CAD fan, whose spokes
+/// differ a thousandfold) should not outweigh its piece. Measured with 4, 8 and 1000 on the
+/// 1M-face UV sphere and perturbed torus: the same outputs' distances to 4 digits.
+const MAX_ANISOTROPY: f64 = 8.0;
 
 /// Queue pops of a piece between two publications of its progress.
 const PROGRESS_EVERY: usize = 4096;
@@ -448,15 +456,41 @@ fn run_loops(
 }
 
 /// A piece's removal weight ([`shares`]): the sum over its queued vertices of their initial
-/// key to the power [`SHARE_EXPONENT`] (vertices below `n_initial`, i.e. the piece's own;
-/// pinned, locked and refused ones are not queued and count 0).
+/// key to the power [`SHARE_EXPONENT`], times their star's [`anisotropy`] to the power
+/// `4 SHARE_EXPONENT` (vertices below `n_initial`, i.e. the piece's own; pinned, locked and
+/// refused ones are not queued and count 0).
 fn share_weight(w: &Worker<'_>, n_initial: usize) -> f64 {
     (0..n_initial as u32)
-        .filter_map(|v| w.queue.priority_of(v))
-        .map(|p| p.key())
-        .filter(|k| k.is_finite() && *k > 0.0)
-        .map(|k| k.powf(SHARE_EXPONENT))
+        .filter_map(|v| w.queue.priority_of(v).map(|p| (VertexId(v), p.key())))
+        .filter(|(_, k)| k.is_finite() && *k > 0.0)
+        .map(|(v, k)| (k * anisotropy(w.mesh, v).powi(4)).powf(SHARE_EXPONENT))
         .sum()
+}
+
+/// The star's longest spoke over its shortest, at most [`MAX_ANISOTROPY`] (1 for a degenerate
+/// star). Where the input's vertices are `e` apart one way and `r e` the other (a UV sphere
+/// towards its poles: `r` about 4 at 75 degrees), a removal's patch joins the near neighbours,
+/// and the key is about `k^4 e^9 (r e)`; the greedy loop removes those cheap vertices first
+/// until the spacing is even, and from then on the region goes as an evenly sampled one of
+/// the same area, whose key is `k^4 (r e^2)^5`: `r^4` times the first. So the key that says
+/// how many vertices the region keeps is the measured one times `r^4` ([`share_weight`]).
+/// Without it, the pieces of the 1M-face UV sphere kept 1455 and 464 vertices beyond 70 and
+/// 80 degrees of latitude where the serial loop keeps 2385 and 784, and the Hausdorff
+/// distance there was 48% above the serial one (docs/simplification.md, "Pieces' shares on
+/// uneven sampling").
+fn anisotropy(mesh: &Mesh, v: VertexId) -> f64 {
+    let c = mesh.position(v);
+    let (lo, hi) = mesh
+        .one_ring(v)
+        .map(|u| (mesh.position(u) - c).length())
+        .fold((f64::INFINITY, 0.0f64), |(lo, hi), l| {
+            (lo.min(l), hi.max(l))
+        });
+    if lo > 0.0 && lo.is_finite() {
+        (hi / lo).min(MAX_ANISOTROPY)
+    } else {
+        1.0
+    }
 }
 
 /// The unpinned vertices each piece keeps: `total` split in proportion to `weights`, each
@@ -941,6 +975,43 @@ mod tests {
             }
         });
         Mesh::from_indexed(&m).expect("the grid builds")
+    }
+
+    #[test]
+    fn an_unevenly_sampled_region_weighs_as_an_evenly_sampled_one() {
+        // The same bowl, sampled evenly and four times closer along y than along x: the greedy
+        // loop evens the second's spacing first, so both should keep as many vertices.
+        let opts = SimplifyOptions::default();
+        let weights = |nx: u32, ny: u32| {
+            let m = crate::generate::height_field(nx, ny, [1.0, 1.0], 0.0, |x, y| {
+                0.5 * ((x - 0.5).powi(2) + (y - 0.5).powi(2))
+            });
+            let mut mesh = Mesh::from_indexed(&m).expect("the grid builds");
+            let (n, scales, nld) = (mesh.n_vertices(), Scales::of(&mesh), nld_pairs(&mesh));
+            let mut w = Worker::new(&mut mesh, &opts, scales, None, nld, Vec::new());
+            w.evaluate_all();
+            let plain: f64 = (0..n as u32)
+                .filter_map(|v| w.queue.priority_of(v))
+                .map(|p| p.key())
+                .filter(|k| k.is_finite() && *k > 0.0)
+                .map(|k| k.powf(SHARE_EXPONENT))
+                .sum();
+            (share_weight(&w, n), plain)
+        };
+        let (even, even_plain) = weights(40, 40);
+        let (uneven, uneven_plain) = weights(40, 160);
+        assert!(
+            (uneven / even - 1.0).abs() < 0.3,
+            "weights {uneven} (uneven) against {even} (even)"
+        );
+        // The keys alone would give the closely sampled region less than half the share.
+        assert!(
+            uneven_plain < 0.5 * even_plain,
+            "keys alone {uneven_plain} against {even_plain}"
+        );
+        eprintln!("weights: even {even} ({even_plain} by the keys alone), uneven {uneven} ({uneven_plain})");
+        let ico = Mesh::from_indexed(&crate::generate::icosphere(1)).expect("builds");
+        assert!((anisotropy(&ico, VertexId(0)) - 1.0).abs() < 1e-12);
     }
 
     #[test]
