@@ -450,7 +450,6 @@ fn reverse_hits(
     w: &mut Vec<f64>,
     seeds: &mut Vec<u32>,
 ) {
-    const B: [[f64; 3]; 4] = REVERSE_POINTS;
     let old: &[u32] = seeds;
     let found: Vec<[ReverseHit; 4]> = faces
         .par_chunks(CHUNK / 4)
@@ -466,7 +465,7 @@ fn reverse_hits(
                 let area = 0.5 * n2.length();
                 let n = n2.normalize_or_zero();
                 let mut one = |k: usize| {
-                    let bary = B[k];
+                    let bary = REVERSE_POINTS[k];
                     let p = a * bary[0] + b * bary[1] + c * bary[2];
                     let seed = old.get(4 * fi + k).copied().unwrap_or(prev);
                     let Some((q, d, t)) = bvh.closest_point_near(p, seed) else {
@@ -765,13 +764,6 @@ pub(super) fn fit(
         };
     }
     let samples = samples(input, mesh.n_vertices());
-    let mut mover = Mover {
-        fixed: &fixed,
-        start: face_start(mesh),
-        cos_turn: MAX_TURN_DEG.to_radians().cos(),
-        h_abs: params.h_abs,
-        original: vec![None; cap],
-    };
     let face_ids: Vec<FaceId> = mesh.faces().collect();
     let faces: Vec<[VertexId; 3]> = face_ids.iter().map(|&f| mesh.face_vertices(f)).collect();
     if on_input(mesh, &faces, &samples, input_bvh, params.on_input) {
@@ -783,6 +775,13 @@ pub(super) fn fit(
             ..Default::default()
         };
     }
+    let mut mover = Mover {
+        fixed: &fixed,
+        start: face_start(mesh),
+        cos_turn: MAX_TURN_DEG.to_radians().cos(),
+        h_abs: params.h_abs,
+        original: vec![None; cap],
+    };
     let mut est_before = 0.0f64;
     let stride = samples.len().div_ceil(ESTIMATE_SAMPLES).max(1);
     let mut t = vec![0.0f64; cap];

@@ -1680,6 +1680,17 @@ impl Worker<'_> {
         pairs
     }
 
+    /// Whether `v`'s link has an NLD edge (type I): [`Worker::nld_link_pairs`] for a fan
+    /// centre, the first edge [`nld_link`] finds otherwise (no list).
+    fn has_nld_link(&mut self, v: VertexId) -> bool {
+        self.refresh_fan(v);
+        if self.nld.fans.contains_key(&v.0) {
+            !self.nld_link_pairs(v).is_empty()
+        } else {
+            nld_link(self.mesh, &self.nld, v).next().is_some()
+        }
+    }
+
     /// Removes `v` if it is (still) collapsible. Returns whether it was removed.
     pub(super) fn try_collapse(&mut self, v: VertexId, step: usize) -> Result<bool, SimplifyError> {
         self.refresh_fan(v);
@@ -2511,7 +2522,7 @@ pub(super) fn removal_loop(
         // (A refused removal changes nothing, so the type is tested after it, only when needed.)
         let collapsed = w.mesh.n_vertices() > target && w.try_collapse_soft(v, popped, *step)?;
         if collapsed {
-        } else if !w.nld_link_pairs(v).is_empty() {
+        } else if w.has_nld_link(v) {
             let before = w.mesh.n_vertices();
             let made = w.insert_around(v, *step)?;
             if made == 0 {
