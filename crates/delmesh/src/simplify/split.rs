@@ -596,10 +596,22 @@ fn bisect(
     bisect(mesh, right, offset + mid, max, out, in_part);
 }
 
+/// Vertex `v`'s place along `axis`: its coordinate, ties broken by its id (compare with
+/// [`by_place`]), so that every split depends only on the mesh.
+fn place(mesh: &Mesh, axis: usize, v: u32) -> (f64, u32) {
+    (mesh.position(VertexId(v)).to_array()[axis], v)
+}
+
+/// The total order of [`place`]s.
+fn by_place(a: &(f64, u32), b: &(f64, u32)) -> std::cmp::Ordering {
+    a.0.total_cmp(&b.0).then(a.1.cmp(&b.1))
+}
+
 /// Puts the `mid` vertices of `ids` lowest along `axis` (ties by id) first.
 fn split_median(mesh: &Mesh, ids: &mut [u32], mid: usize, axis: usize) {
-    let key = |v: u32| mesh.position(VertexId(v)).to_array()[axis];
-    ids.select_nth_unstable_by(mid, |&a, &b| key(a).total_cmp(&key(b)).then(a.cmp(&b)));
+    ids.select_nth_unstable_by(mid, |&a, &b| {
+        by_place(&place(mesh, axis, a), &place(mesh, axis, b))
+    });
 }
 
 /// Vertices sampled per candidate axis by [`cut_axis`].
@@ -627,12 +639,10 @@ fn cut_axis(mesh: &Mesh, ids: &[u32], longest: usize, in_part: &mut [bool]) -> u
     }
     let part = &*in_part;
     let crossings = |axis: usize| {
-        let key = |v: u32| (mesh.position(VertexId(v)).to_array()[axis], v);
-        let order = |a: &(f64, u32), b: &(f64, u32)| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1));
-        let mut keys: Vec<(f64, u32)> = sample.iter().map(|&v| key(v)).collect();
+        let mut keys: Vec<(f64, u32)> = sample.iter().map(|&v| place(mesh, axis, v)).collect();
         let mid = keys.len() / 2;
-        let (_, &mut median, _) = keys.select_nth_unstable_by(mid, order);
-        let below = |v: u32| order(&key(v), &median).is_lt();
+        let (_, &mut median, _) = keys.select_nth_unstable_by(mid, by_place);
+        let below = |v: u32| by_place(&place(mesh, axis, v), &median).is_lt();
         sample
             .iter()
             .map(|&v| {

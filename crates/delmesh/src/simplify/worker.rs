@@ -1642,6 +1642,11 @@ impl Worker<'_> {
     /// mesh's loop spent half its time walking centres' links).
     fn nld_link_pairs(&mut self, v: VertexId) -> Vec<(VertexId, VertexId)> {
         self.refresh_fan(v);
+        self.refreshed_link_pairs(v)
+    }
+
+    /// [`Worker::nld_link_pairs`] once `v`'s fan facts are refreshed.
+    fn refreshed_link_pairs(&self, v: VertexId) -> Vec<(VertexId, VertexId)> {
         let mesh: &Mesh = self.mesh;
         let Some(facts) = self.nld.fans.get(&v.0) else {
             return nld_link(mesh, &self.nld, v)
@@ -1685,7 +1690,7 @@ impl Worker<'_> {
     fn has_nld_link(&mut self, v: VertexId) -> bool {
         self.refresh_fan(v);
         if self.nld.fans.contains_key(&v.0) {
-            !self.nld_link_pairs(v).is_empty()
+            !self.refreshed_link_pairs(v).is_empty()
         } else {
             nld_link(self.mesh, &self.nld, v).next().is_some()
         }
@@ -2644,13 +2649,15 @@ pub(super) fn run(
         relax.min_angle_before_deg = m;
         relax.min_angle_after_deg = m;
     }
+    // Closer than this to the input, both ways, the output is neither fitted nor exchanged.
+    let on_input = super::fit::ON_INPUT_REL * diag;
     let mut fit = super::fit::FitOutcome::default();
     if opts.fit_vertices {
         phase(Phase::Fitting, &w);
         let params = super::fit::FitParams {
             features: w.features.as_ref(),
             h_abs,
-            on_input: super::fit::ON_INPUT_REL * diag,
+            on_input,
         };
         let dist = input_dist.get_or_init(|| SurfaceDistance::new(&input));
         fit = super::fit::fit(w.mesh, &input, dist, &params);
@@ -2664,7 +2671,7 @@ pub(super) fn run(
             &input,
             input_dist.get_or_init(|| SurfaceDistance::new(&input)),
             opts.max_hausdorff_rel.is_some(),
-            super::fit::ON_INPUT_REL * diag,
+            on_input,
             step,
         )?;
     }
