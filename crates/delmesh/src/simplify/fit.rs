@@ -121,13 +121,16 @@
 //! ([`SurfaceDistance::closest_point_near`]), and inside the leaves the hierarchy skips the
 //! triangles whose own box is already farther than the best (exact, see its docs). The queries
 //! are most of the fit's time (about 60% of its CPU time on the 1M-face sphere to 10%): about
-//! 21-25 nodes and, since the skip, 2-4 triangle tests per query. The solve runs in parallel
-//! over the rows (residuals) and over the vertices (each gathers its rows in row order, so the
-//! sums are those of a sequential pass, to the bit; the gather and the update are one pass);
-//! the per-face start state, the weights and the smoothing (Jacobi: each vertex reads the
-//! previous pass only) run in parallel too. Sequential, `O(n)` and `O(m)`: the normals and the
-//! `r` gradients (sums in face order), the grouping of the rows by vertex, and the checked moves
-//! (their order decides which neighbour a check sees). A spatial (Morton) order of the queries
+//! 21-25 nodes and, since the skip, 2-4 triangle tests per query. The solve sums the hits
+//! per output face once per round (`FaceSystem`: nine coefficients per face, in hit order), so
+//! each Richardson step reads the faces (100k on the 1M-face sphere to 10%) instead of the hits
+//! (900k): it runs in parallel over the faces (each corner's residual) and over the vertices
+//! (each gathers its corners in face order; the gather and the update are one pass), which
+//! took the two rounds' solve (hits to offsets) from 230-250 to 100-145 ms on that sphere. The per-face start state, the
+//! weights and the smoothing (Jacobi: each vertex reads the previous pass only) run in
+//! parallel too. Sequential, `O(n)` and `O(m)`: the normals and the `r` gradients (sums in
+//! face order), the per-face sums, and the checked moves (their order decides which neighbour
+//! a check sees). A spatial (Morton) order of the queries
 //! was measured and did not pay (the mesh orders are coherent enough). Hand-written on top of
 //! [`SurfaceDistance`] (the metrics' own exact query) rather than a crate: the work is the
 //! correspondence, and that structure is already here. Measured in docs/simplification.md
@@ -503,79 +506,143 @@ fn reverse_hits(
 /// (`u32::MAX`: none).
 type ReverseHit = (Option<(Hit, f64)>, u32);
 
-/// One term of the least-squares solve: a sample's output face corners `v`, the residual's
-/// derivative in each corner's offset `c`, and its residual `r` before the offsets (its weight
-/// times the barycentrics is in [`Incidence`], the only place that reads it; the residual pass
-/// reads every row twelve times per round, so rows are kept small).
-struct Row {
-    v: [u32; 3],
-    c: [f64; 3],
-    r: f64,
+/// The least-squares system of one round, summed per output face: over the hits on face `f`
+/// (weight `w`, barycentrics `b`, residual `r`, and `c_j = b_j (n_j . n_f)` the residual's
+/// derivative in corner `j`'s offset), `m[f][i][j] = sum w b_i c_j`, `g[f][i] = sum w b_i r`
+/// and `d[f][i] = sum w b_i`. A Richardson step then reads nine numbers per face instead of
+/// every hit (the 1M-face sphere to 10%: 100k faces against 900k hits): the same linear
+/// iteration, its sums taken in another order.
+struct FaceSystem {
+    m: Vec<[[f64; 3]; 3]>,
+    g: Vec<[f64; 3]>,
+    d: Vec<[f64; 3]>,
 }
 
-impl Row {
-    /// The row of a hit without a usable face: no vertex reads it.
-    const UNUSED: Row = Row {
-        v: [u32::MAX; 3],
-        c: [0.0; 3],
-        r: 0.0,
-    };
+impl FaceSystem {
+    /// Sums the hits with a usable face (weights `weight`), in hit order; `face_n` holds the
+    /// faces' unit normals, `normal` the vertices' offset directions.
+    fn assemble(
+        faces: &[[VertexId; 3]],
+        face_n: &[DVec3],
+        normal: &[DVec3],
+        hits: &[Hit],
+        weight: &[f64],
+    ) -> Self {
+        let n = faces.len();
+        let mut sys = FaceSystem {
+            m: vec![[[0.0; 3]; 3]; n],
+            g: vec![[0.0; 3]; n],
+            d: vec![[0.0; 3]; n],
+        };
+        // Per face, the normals' components along the face normal (a hit's c is b times it).
+        let along: Vec<[f64; 3]> = faces
+            .par_iter()
+            .zip(face_n.par_iter())
+            .with_min_len(CHUNK)
+            .map(|(tri, &nf)| tri.map(|v| normal[v.index()].dot(nf)))
+            .collect();
+        for (h, &w) in hits.iter().zip(weight) {
+            if h.face == u32::MAX {
+                continue;
+            }
+            let f = h.face as usize;
+            let c = [0, 1, 2].map(|j| h.b[j] * along[f][j]);
+            for i in 0..3 {
+                let wb = w * h.b[i];
+                for j in 0..3 {
+                    sys.m[f][i][j] += wb * c[j];
+                }
+                sys.g[f][i] += wb * h.r;
+                sys.d[f][i] += wb;
+            }
+        }
+        sys
+    }
+    /// [`SOLVE_ITERS`] Richardson steps from `t`, each `t_v += sum (g - m t) / D_v` over the
+    /// corners of `v` (`D_v = sum d` over them), fixed vertices and vertices without rows left
+    /// as they are. `den` and `resid` are scratch (one entry per vertex slot, per face).
+    fn solve(
+        &self,
+        faces: &[[VertexId; 3]],
+        corners: &Corners,
+        fixed: &[bool],
+        t: &mut [f64],
+        den: &mut [f64],
+        resid: &mut [[f64; 3]],
+    ) {
+        let d_corner = self.d.as_flattened();
+        den.par_iter_mut()
+            .with_min_len(CHUNK)
+            .enumerate()
+            .for_each(|(v, dv)| *dv = corners.sum_at(v, d_corner));
+        let den: &[f64] = den;
+        for _ in 0..SOLVE_ITERS {
+            // Per face corner: its rows' weighted residuals at the current offsets.
+            let tt: &[f64] = t;
+            resid
+                .par_iter_mut()
+                .zip(faces.par_iter())
+                .enumerate()
+                .with_min_len(CHUNK / 4)
+                .for_each(|(f, (y, tri))| {
+                    let tf = tri.map(|v| tt[v.index()]);
+                    let (m, g) = (&self.m[f], &self.g[f]);
+                    *y = [0, 1, 2]
+                        .map(|i| g[i] - (m[i][0] * tf[0] + m[i][1] * tf[1] + m[i][2] * tf[2]));
+                });
+            // Each vertex gathers its corners (it reads and writes only its own offset).
+            let y = resid.as_flattened();
+            t.par_iter_mut()
+                .with_min_len(CHUNK)
+                .enumerate()
+                .for_each(|(v, tv)| {
+                    if !fixed[v] && den[v] > 0.0 {
+                        *tv += corners.sum_at(v, y) / den[v];
+                    }
+                });
+        }
+    }
 }
 
-/// The rows of the solve grouped by vertex (compressed sparse rows): for vertex `v`, the rows
-/// that have it as a corner, in row order, with that corner's weighted barycentric.
-#[derive(Default)]
-struct Incidence {
-    /// `start[v]..start[v + 1]` indexes `row` and `wb` for vertex `v`.
+/// For each vertex, the corners it is (`3 f + i`: corner `i` of face `f` of the fit's face
+/// list), in face order (compressed sparse rows); the faces do not change during a fit.
+struct Corners {
+    /// `start[v]..start[v + 1]` indexes `corner` for vertex `v`.
     start: Vec<u32>,
-    row: Vec<u32>,
-    wb: Vec<f64>,
+    corner: Vec<u32>,
 }
 
-impl Incidence {
-    /// Groups `rows` by corner (a counting sort, stable in row order; unused rows left out);
-    /// `wb` yields each row's weight times its barycentrics, in row order.
-    fn build(&mut self, rows: &[Row], wb: impl Iterator<Item = [f64; 3]>, n_vertices: usize) {
-        self.start.clear();
-        self.start.resize(n_vertices + 1, 0);
-        for row in rows.iter().filter(|row| row.v[0] != u32::MAX) {
-            for &v in &row.v {
-                self.start[v as usize + 1] += 1;
+impl Corners {
+    /// Groups the corners of `faces` by vertex (a counting sort, in face order).
+    fn new(faces: &[[VertexId; 3]], n_vertices: usize) -> Self {
+        let mut start = vec![0u32; n_vertices + 1];
+        for tri in faces {
+            for v in tri {
+                start[v.index() + 1] += 1;
             }
         }
         for v in 0..n_vertices {
-            self.start[v + 1] += self.start[v];
+            start[v + 1] += start[v];
         }
-        let n = self.start[n_vertices] as usize;
-        self.row.resize(n, 0);
-        self.wb.resize(n, 0.0);
-        let mut next: Vec<u32> = self.start[..n_vertices].to_vec();
-        for (k, (row, wb)) in rows.iter().zip(wb).enumerate() {
-            if row.v[0] == u32::MAX {
-                continue;
-            }
-            for i in 0..3 {
-                let e = &mut next[row.v[i] as usize];
-                self.row[*e as usize] = k as u32;
-                self.wb[*e as usize] = wb[i];
+        let mut corner = vec![0u32; start[n_vertices] as usize];
+        let mut next: Vec<u32> = start[..n_vertices].to_vec();
+        for (f, tri) in faces.iter().enumerate() {
+            for (i, v) in tri.iter().enumerate() {
+                let e = &mut next[v.index()];
+                corner[*e as usize] = (3 * f + i) as u32;
                 *e += 1;
             }
         }
+        Corners { start, corner }
     }
 
-    /// `out[v] = sum of wb * value(row)` over the rows of `v` (see [`Self::sum_at`]).
-    fn sums(&self, value: impl Fn(usize) -> f64 + Sync, out: &mut [f64]) {
-        out.par_iter_mut()
-            .with_min_len(CHUNK)
-            .enumerate()
-            .for_each(|(v, o)| *o = self.sum_at(v, &value));
-    }
-
-    /// The sum of `wb * value(row)` over the rows of `v`, added in row order from 0.
+    /// The sum of `per_corner` (indexed `3 f + i`) over the corners of `v`, in face order.
     #[inline]
-    fn sum_at(&self, v: usize, value: impl Fn(usize) -> f64) -> f64 {
+    fn sum_at(&self, v: usize, per_corner: &[f64]) -> f64 {
         let (a, b) = (self.start[v] as usize, self.start[v + 1] as usize);
-        (a..b).fold(0.0, |acc, e| acc + self.wb[e] * value(self.row[e] as usize))
+        self.corner[a..b]
+            .iter()
+            .fold(0.0, |acc, &k| acc + per_corner[k as usize])
     }
 }
 
@@ -788,10 +855,9 @@ pub(super) fn fit(
     let mut normal = vec![DVec3::ZERO; cap];
     let mut den = vec![0.0f64; cap];
     let mut weight: Vec<f64> = Vec::with_capacity(samples.len());
-    let mut resid: Vec<f64> = Vec::new();
+    let mut resid: Vec<[f64; 3]> = vec![[0.0; 3]; faces.len()];
     let mut scratch: Vec<f64> = Vec::new();
-    let mut incidence = Incidence::default();
-    let mut rows: Vec<Row> = Vec::new();
+    let corners = Corners::new(&faces, cap);
     // Each query starts from the same sample's hit in the previous pass (see `correspond`).
     let mut seeds: Option<Vec<u32>> = None;
     let mut reverse_seeds: Vec<u32> = Vec::new();
@@ -856,56 +922,8 @@ pub(super) fn fit(
             })
             .collect_into_vec(&mut weight);
         t.iter_mut().for_each(|x| *x = 0.0);
-        // One row per hit: corners and each corner's normal component along the face normal
-        // (the derivative of the residual in t); a hit without a usable face gets an unused
-        // row (corners `u32::MAX`), which keeps the collect indexed (a filtered parallel
-        // collect cost a third of the solve) and the rows of the usable hits in their order.
-        hits.par_iter()
-            .map(|h| {
-                if h.face == u32::MAX {
-                    return Row::UNUSED;
-                }
-                let tri = faces[h.face as usize];
-                let nf = face_n[h.face as usize];
-                Row {
-                    v: tri.map(|v| v.0),
-                    c: [0, 1, 2].map(|i| h.b[i] * normal[tri[i].index()].dot(nf)),
-                    r: h.r,
-                }
-            })
-            .collect_into_vec(&mut rows);
-        resid.resize(rows.len(), 0.0);
-        // Each vertex gathers its rows' terms in row order (the order of a sequential scatter,
-        // so the sums are the same to the bit), which lets the vertices run in parallel.
-        let wb = hits.iter().zip(&weight).map(|(h, &w)| h.b.map(|b| w * b));
-        incidence.build(&rows, wb, cap);
-        incidence.sums(|_| 1.0, &mut den);
-        for _ in 0..SOLVE_ITERS {
-            let tt = &t;
-            resid
-                .par_iter_mut()
-                .zip(rows.par_iter())
-                .with_min_len(CHUNK)
-                .for_each(|(r, row)| {
-                    if row.v[0] == u32::MAX {
-                        return;
-                    }
-                    *r = row.r
-                        - (0..3)
-                            .map(|i| row.c[i] * tt[row.v[i] as usize])
-                            .sum::<f64>();
-                });
-            // The gather and the update in one pass (a vertex reads only its own sum).
-            let resid = &resid;
-            t.par_iter_mut()
-                .with_min_len(CHUNK)
-                .enumerate()
-                .for_each(|(v, tv)| {
-                    if !fixed[v] && den[v] > 0.0 {
-                        *tv += incidence.sum_at(v, |row| resid[row]) / den[v];
-                    }
-                });
-        }
+        let system = FaceSystem::assemble(&faces, &face_n, &normal, &hits, &weight);
+        system.solve(&faces, &corners, &fixed, &mut t, &mut den, &mut resid);
         // Independent per-vertex offsets roughen the surface: smooth them a little.
         smooth_offsets(mesh, &fixed, &mut t, &mut scratch);
         mover.apply(mesh, &t, &normal);
@@ -1068,6 +1086,94 @@ mod tests {
     fn log_ratio_gap(mesh: &Mesh, (a_in, v_in): (f64, f64)) -> f64 {
         let (a, v) = area_volume(mesh);
         (a / a_in).ln() - (v / v_in).ln()
+    }
+
+    #[test]
+    fn the_per_face_solve_is_the_per_hit_iteration() {
+        // Hits spread over the faces of a bumpy sphere (several per face, some unusable),
+        // solved per face and by the per-hit iteration it sums: the same offsets.
+        let (mesh, _) = bumpy_sphere();
+        let faces: Vec<[VertexId; 3]> = mesh.faces().map(|f| mesh.face_vertices(f)).collect();
+        let cap = mesh.vertex_capacity();
+        let face_n: Vec<DVec3> = faces
+            .iter()
+            .map(|t| {
+                let [a, b, c] = t.map(|v| mesh.position(v));
+                doubled_area_vector(a, b, c).normalize_or_zero()
+            })
+            .collect();
+        let normal: Vec<DVec3> = (0..cap)
+            .map(|i| mesh.position(VertexId(i as u32)).normalize_or_zero())
+            .collect();
+        let mut hits = Vec::new();
+        let mut weight = Vec::new();
+        for k in 0..7 * faces.len() {
+            let x = (k as f64 * 0.618_034).fract();
+            let y = (k as f64 * 0.414_214).fract() * (1.0 - x);
+            hits.push(Hit {
+                face: if k % 11 == 5 {
+                    u32::MAX
+                } else {
+                    ((k * 37) % faces.len()) as u32
+                },
+                b: [x, y, 1.0 - x - y],
+                r: 0.01 * (k as f64).sin(),
+                d: 0.0,
+            });
+            weight.push(1.0 + (k % 3) as f64);
+        }
+        let mut fixed = vec![false; cap];
+        fixed[3] = true;
+        let system = FaceSystem::assemble(&faces, &face_n, &normal, &hits, &weight);
+        let corners = Corners::new(&faces, cap);
+        let mut t = vec![0.0; cap];
+        let (mut den, mut resid) = (vec![0.0; cap], vec![[0.0; 3]; faces.len()]);
+        system.solve(&faces, &corners, &fixed, &mut t, &mut den, &mut resid);
+        // The per-hit iteration: r'_p = r_p - sum_i c_i t_i, t_v += sum_p w b_v r'_p / D_v.
+        let mut want = vec![0.0; cap];
+        let mut d = vec![0.0; cap];
+        for (h, w) in hits.iter().zip(&weight) {
+            if h.face != u32::MAX {
+                for (i, v) in faces[h.face as usize].iter().enumerate() {
+                    d[v.index()] += w * h.b[i];
+                }
+            }
+        }
+        for _ in 0..SOLVE_ITERS {
+            let mut num = vec![0.0; cap];
+            for (h, w) in hits.iter().zip(&weight) {
+                if h.face == u32::MAX {
+                    continue;
+                }
+                let tri = faces[h.face as usize];
+                let nf = face_n[h.face as usize];
+                let r = h.r
+                    - (0..3)
+                        .map(|i| h.b[i] * normal[tri[i].index()].dot(nf) * want[tri[i].index()])
+                        .sum::<f64>();
+                for (i, v) in tri.iter().enumerate() {
+                    num[v.index()] += w * h.b[i] * r;
+                }
+            }
+            for v in 0..cap {
+                if !fixed[v] && d[v] > 0.0 {
+                    want[v] += num[v] / d[v];
+                }
+            }
+        }
+        assert_eq!(t[3], 0.0, "a fixed vertex keeps its offset");
+        assert!(
+            want.iter().any(|&x| x.abs() > 1e-4),
+            "the test moves something"
+        );
+        for v in 0..cap {
+            assert!(
+                (t[v] - want[v]).abs() <= 1e-12,
+                "vertex {v}: {} vs {}",
+                t[v],
+                want[v]
+            );
+        }
     }
 
     #[test]
