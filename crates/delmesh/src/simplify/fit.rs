@@ -549,8 +549,8 @@ impl FaceSystem {
             let c = [0, 1, 2].map(|j| h.b[j] * along[f][j]);
             for i in 0..3 {
                 let wb = w * h.b[i];
-                for j in 0..3 {
-                    sys.m[f][i][j] += wb * c[j];
+                for (m, cj) in sys.m[f][i].iter_mut().zip(c) {
+                    *m += wb * cj;
                 }
                 sys.g[f][i] += wb * h.r;
                 sys.d[f][i] += wb;
