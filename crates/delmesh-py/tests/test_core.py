@@ -156,6 +156,15 @@ def test_bad_arrays_raise_value_errors_naming_the_row(V, F, message):
     assert isinstance(info.value, ValueError)
 
 
+@pytest.mark.parametrize("scale", [1e100, 1e-100])
+def test_coordinates_beyond_the_computable_range_raise(scale):
+    V, F = delmesh.generate("icosphere", faces=320)
+    for call in (delmesh.metrics, lambda V, F: delmesh.simplify(V, F, ratio=0.5)):
+        with pytest.raises(delmesh.MeshArrayError, match="rescale the mesh"):
+            call(V * scale, F)
+    delmesh.simplify(V * 1e20, F, ratio=0.5)  # within the range
+
+
 def test_bad_files_raise_mesh_file_errors(tmp_path):
     empty = tmp_path / "empty.off"
     empty.write_bytes(b"")

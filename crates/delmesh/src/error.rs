@@ -16,6 +16,19 @@ pub enum IndexError {
         /// Its coordinates.
         value: [f64; 3],
     },
+    /// The coordinates are too large or the mesh too small for `f64` arithmetic: see
+    /// [`crate::soup::MAX_COORDINATE`] and [`crate::soup::MIN_DIAGONAL`].
+    #[error(
+        "coordinates out of range: the largest |coordinate| is {largest:.3e} and the bounding-box \
+         diagonal {diagonal:.3e}; delmesh needs |coordinate| <= 1e30 and a diagonal >= 1e-30 \
+         (rescale the mesh)"
+    )]
+    OutOfScale {
+        /// The largest coordinate magnitude.
+        largest: f64,
+        /// The bounding box's diagonal.
+        diagonal: f64,
+    },
     /// A triangle refers to a vertex that does not exist.
     #[error("triangle {row} {triangle:?} refers to a vertex outside 0..{vertices}")]
     OutOfRange {
@@ -46,6 +59,14 @@ pub enum Error {
     /// A soup could not be made into a manifold mesh.
     #[error(transparent)]
     Soup(#[from] crate::soup::SoupError),
+    /// A file's coordinates are out of range ([`IndexError::OutOfScale`]).
+    #[error("{path}: {source}")]
+    ArraysInFile {
+        /// The file.
+        path: String,
+        /// What is wrong with its arrays.
+        source: IndexError,
+    },
     /// A file's faces could not be made into a manifold mesh.
     #[error("{path}: {source}")]
     SoupInFile {

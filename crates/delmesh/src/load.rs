@@ -14,7 +14,8 @@ use crate::IndexedMesh;
 ///
 /// # Errors
 /// [`Error::Read`] when the file cannot be parsed (the message names the file and the line or
-/// byte), [`Error::SoupInFile`] when its faces cannot be made into a manifold mesh.
+/// byte), [`Error::SoupInFile`] when its faces cannot be made into a manifold mesh,
+/// [`Error::ArraysInFile`] when its coordinates are out of range ([`IndexedMesh::check_scale`]).
 pub fn read_mesh(
     path: &Path,
     options: &RepairOptions,
@@ -24,8 +25,13 @@ pub fn read_mesh(
     if Format::from_path(path) == Some(Format::Stl) {
         options.weld = true;
     }
-    soup::repair(&soup, &options).map_err(|source| Error::SoupInFile {
+    let (mesh, report) = soup::repair(&soup, &options).map_err(|source| Error::SoupInFile {
         path: path.display().to_string(),
         source,
-    })
+    })?;
+    mesh.check_scale().map_err(|source| Error::ArraysInFile {
+        path: path.display().to_string(),
+        source,
+    })?;
+    Ok((mesh, report))
 }

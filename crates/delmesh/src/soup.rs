@@ -67,6 +67,16 @@ impl Soup {
     }
 }
 
+/// The largest coordinate magnitude delmesh computes with. Volumes are cubes of coordinates
+/// and the simplifier's keys sixth powers of lengths: a sphere scaled by 1e100 came out of
+/// `simplify` with a 90-degree smallest angle and no `delta_r`, and at 1e200 the distance
+/// measure's boxes overflowed and it took minutes; 1e-40 to 1e40 gave the unscaled output's
+/// figures (docs/metrics.md, "Scale").
+pub const MAX_COORDINATE: f64 = 1e30;
+/// The smallest bounding-box diagonal delmesh computes with (squared areas and the keys
+/// underflow below: a sphere scaled by 1e-100 had no removal at all).
+pub const MIN_DIAGONAL: f64 = 1e-30;
+
 /// A triangle mesh as flat arrays (libigl's `(V, F)`): what readers produce after repair, what
 /// writers consume, and what metrics measure.
 #[derive(Clone, Debug, Default, PartialEq)]
@@ -89,6 +99,39 @@ impl IndexedMesh {
         };
         mesh.check_arrays()?;
         Ok(mesh)
+    }
+
+    /// Checks that the coordinates are within [`MAX_COORDINATE`] and the bounding-box diagonal
+    /// at least [`MIN_DIAGONAL`] (what the algorithms can compute with; the arrays themselves
+    /// are [`Self::check_arrays`]'s). Non-finite coordinates count as out of range. A mesh
+    /// without vertices passes.
+    ///
+    /// # Errors
+    /// [`IndexError::OutOfScale`].
+    pub fn check_scale(&self) -> Result<(), IndexError> {
+        if self.positions.is_empty() {
+            return Ok(());
+        }
+        let (mut lo, mut hi) = ([f64::INFINITY; 3], [f64::NEG_INFINITY; 3]);
+        let mut largest = 0.0f64;
+        for p in &self.positions {
+            for k in 0..3 {
+                // `max` would skip a NaN: it counts as out of range.
+                largest = if p[k].is_nan() {
+                    f64::NAN
+                } else {
+                    largest.max(p[k].abs())
+                };
+                lo[k] = lo[k].min(p[k]);
+                hi[k] = hi[k].max(p[k]);
+            }
+        }
+        let diagonal = (0..3).map(|k| (hi[k] - lo[k]).powi(2)).sum::<f64>().sqrt();
+        if largest <= MAX_COORDINATE && diagonal >= MIN_DIAGONAL {
+            Ok(())
+        } else {
+            Err(IndexError::OutOfScale { largest, diagonal })
+        }
     }
 
     /// Checks the arrays themselves: every coordinate finite (checked first), every index in

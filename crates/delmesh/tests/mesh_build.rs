@@ -240,3 +240,69 @@ fn compact_without_tombstones_is_identity() {
     assert!(maps.faces.iter().all(|f| f.is_some()));
     assert_eq!(maps.edges.iter().flatten().count(), 90);
 }
+
+/// The octahedron sphere of the zoo with every coordinate multiplied by `s`.
+fn scaled_sphere(s: f64) -> IndexedMesh {
+    let mut m = zoo()
+        .into_iter()
+        .find(|(name, _)| *name == "octa_sphere2")
+        .expect("zoo has octa_sphere2")
+        .1;
+    for p in &mut m.positions {
+        *p = p.map(|c| c * s);
+    }
+    m
+}
+
+#[test]
+fn coordinates_beyond_the_computable_range_are_refused() {
+    for s in [1e100, 1e200, 1e-100, 0.0] {
+        let m = scaled_sphere(s);
+        assert!(
+            matches!(
+                Mesh::from_indexed(&m),
+                Err(BuildError::OutOfScale(
+                    delmesh::error::IndexError::OutOfScale { .. }
+                ))
+            ),
+            "scale {s}"
+        );
+        assert!(m.check_scale().is_err(), "scale {s}");
+    }
+    // The limits themselves (the sphere has |coordinate| 1 and a diagonal of 2 sqrt 3).
+    for s in [delmesh::soup::MAX_COORDINATE, delmesh::soup::MIN_DIAGONAL] {
+        let m = scaled_sphere(s);
+        assert!(Mesh::from_indexed(&m).is_ok(), "scale {s}");
+    }
+    let message = scaled_sphere(1e200)
+        .check_scale()
+        .expect_err("out of range")
+        .to_string();
+    assert!(
+        message.contains("1.000e200") && message.contains("rescale"),
+        "{message}"
+    );
+}
+
+#[test]
+fn a_file_beyond_the_computable_range_is_refused_by_name() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let path = dir.path().join("huge.off");
+    let m = scaled_sphere(1e200);
+    let mut text = format!("OFF\n{} {} 0\n", m.positions.len(), m.triangles.len());
+    for p in &m.positions {
+        text += &format!("{} {} {}\n", p[0], p[1], p[2]);
+    }
+    for t in &m.triangles {
+        text += &format!("3 {} {} {}\n", t[0], t[1], t[2]);
+    }
+    std::fs::write(&path, text).expect("write");
+    let err = delmesh::read_mesh(&path, &Default::default()).expect_err("out of range");
+    assert!(matches!(err, delmesh::Error::ArraysInFile { .. }), "{err}");
+    let message = err.to_string();
+    assert!(
+        message.starts_with(&path.display().to_string()),
+        "{message}"
+    );
+    assert!(!message.contains('\n'), "{message}");
+}

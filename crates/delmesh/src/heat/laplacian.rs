@@ -56,7 +56,8 @@ pub(crate) fn check_mesh(mesh: &IndexedMesh) -> Result<(), HeatError> {
     if mesh.triangles.is_empty() {
         return Err(HeatError::EmptyMesh);
     }
-    Ok(mesh.check_arrays()?)
+    mesh.check_arrays()?;
+    Ok(mesh.check_scale()?)
 }
 
 fn corners(mesh: &IndexedMesh, t: &[u32; 3]) -> [DVec3; 3] {

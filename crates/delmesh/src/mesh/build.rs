@@ -57,6 +57,7 @@ impl Mesh {
                 });
             }
         }
+        m.check_scale().map_err(BuildError::OutOfScale)?;
 
         // Bucket corners by their lower endpoint (counting sort).
         let n_corners = 3 * nf;

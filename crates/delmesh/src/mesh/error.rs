@@ -67,6 +67,10 @@ pub enum BuildError {
         /// Its coordinates.
         position: [f64; 3],
     },
+    /// The coordinates are out of the range delmesh computes with
+    /// ([`crate::IndexedMesh::check_scale`]).
+    #[error(transparent)]
+    OutOfScale(crate::error::IndexError),
     /// The mesh has too many elements for `u32` ids.
     #[error("{faces} faces / {vertices} vertices exceed the u32 id range")]
     TooLarge {
