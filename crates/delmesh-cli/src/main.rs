@@ -7,15 +7,58 @@ mod commands;
 
 use std::process::ExitCode;
 
+use clap::error::ErrorKind;
 use clap::Parser;
+use delmesh::io::WriteError;
+use delmesh::Error;
 
 fn main() -> ExitCode {
-    let cli = commands::Cli::parse();
+    let cli = match commands::Cli::try_parse() {
+        Ok(cli) => cli,
+        Err(err) => return argument_error(err),
+    };
     match commands::run(cli) {
         Ok(code) => code,
         Err(err) => {
-            eprintln!("delmesh: {err}");
+            eprintln!("delmesh: {}", message(&err));
             ExitCode::FAILURE
         }
+    }
+}
+
+/// Help and version requests as clap prints them; an argument error as one line (clap's
+/// message without its usage block) and exit status 2.
+fn argument_error(err: clap::Error) -> ExitCode {
+    if matches!(
+        err.kind(),
+        ErrorKind::DisplayHelp
+            | ErrorKind::DisplayVersion
+            | ErrorKind::DisplayHelpOnMissingArgumentOrSubcommand
+    ) {
+        err.exit();
+    }
+    let text = err.render().to_string();
+    let problem: Vec<&str> = text
+        .lines()
+        .take_while(|line| !line.starts_with("Usage:"))
+        .map(str::trim)
+        .filter(|line| !line.is_empty())
+        .collect();
+    let problem = problem.join(" ");
+    eprintln!(
+        "delmesh: {} (--help lists the options)",
+        problem.trim_start_matches("error: ")
+    );
+    ExitCode::from(2)
+}
+
+/// The error's line, in the command's terms where the library's are generic.
+fn message(err: &Error) -> String {
+    match err {
+        Error::Write(WriteError::Exists { path }) => format!(
+            "{}: refusing to overwrite an existing file (--force replaces it)",
+            path.display()
+        ),
+        other => other.to_string(),
     }
 }

@@ -155,6 +155,132 @@ fn bad_inputs_give_one_line_and_a_non_zero_exit() {
 }
 
 #[test]
+fn a_huge_mesh_file_is_refused_in_one_line() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let path = dir.path().join("huge.off");
+    let text = "OFF\n4 4 0\n0 0 0\n1e200 0 0\n0 1e200 0\n0 0 1e200\n\
+                3 0 2 1\n3 0 1 3\n3 0 3 2\n3 1 2 3\n";
+    fs::write(&path, text).expect("write");
+    for args in [
+        &["inspect"][..],
+        &["simplify", "--ratio", "0.5", "-o", "x.off"],
+    ] {
+        let out = delmesh()
+            .args(&args[..1])
+            .arg(&path)
+            .args(&args[1..])
+            .current_dir(dir.path())
+            .output()
+            .expect("runs");
+        assert_eq!(out.status.code(), Some(1), "{args:?}");
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(stderr.trim_end().lines().count(), 1, "{stderr}");
+        assert!(
+            stderr.contains("huge.off") && stderr.contains("rescale"),
+            "{stderr}"
+        );
+    }
+    assert!(!dir.path().join("x.off").exists());
+}
+
+#[test]
+fn every_output_is_checked_before_the_run_and_none_is_left_on_failure() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let input = generated(dir.path(), "icosphere", 320, "in.off");
+    let existing = dir.path().join("existing.json");
+    fs::write(&existing, "{}").expect("write");
+    let simplify = |args: &[&str]| {
+        let mut cmd = delmesh();
+        cmd.current_dir(dir.path())
+            .args(["simplify", "in.off", "--ratio", "0.5"])
+            .args(args);
+        cmd.output().expect("runs")
+    };
+    // (arguments, what the one-line error names)
+    let cases: [(&[&str], &str); 7] = [
+        (
+            &["-o", "a.obj", "--json", "a.obj", "--force"],
+            "two outputs",
+        ),
+        (&["-o", "b.off", "--trace", "./b.off"], "two outputs"),
+        (&["-o", "c.off", "--trace", "nodir/t.csv"], "does not exist"),
+        (&["-o", "d.off", "--json", "nodir/r.json"], "does not exist"),
+        (&["-o", "e.off", "--json", "existing.json"], "--force"),
+        (
+            &["-o", "f.off", "--json", "in.off", "--force"],
+            "input file",
+        ),
+        (&["-o", "nodir/g.off"], "does not exist"),
+    ];
+    let before = fs::read(&input).expect("input");
+    for (args, named) in cases {
+        let out = simplify(args);
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(1), "{args:?}: {stderr}");
+        assert_eq!(stderr.trim_end().lines().count(), 1, "{args:?}: {stderr}");
+        assert!(stderr.contains(named), "{args:?}: {stderr}");
+        assert!(!dir.path().join(args[1]).exists(), "{args:?}: output left");
+    }
+    assert_eq!(fs::read(&input).expect("input"), before, "input untouched");
+    assert_eq!(fs::read(&existing).expect("kept"), b"{}");
+    // The mesh, the trace and the report all land when all can.
+    let out = simplify(&["-o", "ok.off", "--trace", "ok.csv", "--json", "ok.json"]);
+    assert!(out.status.success());
+    for name in ["ok.off", "ok.csv", "ok.json"] {
+        assert!(dir.path().join(name).exists(), "{name}");
+    }
+    let names: Vec<String> = fs::read_dir(dir.path())
+        .expect("dir")
+        .map(|e| e.expect("entry").file_name().to_string_lossy().into_owned())
+        .collect();
+    assert!(
+        names.iter().all(|n| !n.starts_with(".tmp")),
+        "no temporary file left: {names:?}"
+    );
+}
+
+#[test]
+fn argument_errors_are_one_line_in_the_commands_terms() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let input = generated(dir.path(), "icosphere", 80, "in.off");
+    // (arguments after `simplify in.off -o out.off`, exit code, what the line says)
+    let cases: [(&[&str], i32, &str); 5] = [
+        (&[], 2, "--ratio"),
+        (
+            &["--ratio", "0.5", "--vertices", "3"],
+            2,
+            "cannot be used with",
+        ),
+        (&["--ratio", "-1"], 1, "--ratio: -1 is not in [0, 1]"),
+        (
+            &["--ratio", "0.5", "--feature-angle", "-10"],
+            1,
+            "--feature-angle: -10",
+        ),
+        (
+            &["--ratio", "0.5", "--max-hausdorff", "-1"],
+            1,
+            "--max-hausdorff",
+        ),
+    ];
+    for (args, code, says) in cases {
+        let out = delmesh()
+            .arg("simplify")
+            .arg(&input)
+            .args(["-o"])
+            .arg(dir.path().join("out.off"))
+            .args(args)
+            .output()
+            .expect("runs");
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(code), "{args:?}: {stderr}");
+        assert_eq!(stderr.trim_end().lines().count(), 1, "{args:?}: {stderr}");
+        assert!(stderr.contains(says), "{args:?}: {stderr}");
+    }
+    assert!(!dir.path().join("out.off").exists());
+}
+
+#[test]
 fn every_shared_mesh_inspects() {
     let Some(dir) = shared_support::meshes_dir() else {
         return;
@@ -355,7 +481,7 @@ fn simplify_meets_the_target_and_writes_trace_and_report() {
         .arg(&refused)
         .assert()
         .failure()
-        .stderr(predicates::str::contains("min_angle_deg"));
+        .stderr(predicates::str::contains("--min-angle"));
     assert!(!refused.exists());
 }
 

@@ -8,10 +8,10 @@ use delmesh::delaunay::{self, ConstructOptions, Delta};
 use delmesh::generate::{self, GenerateOptions, Kind};
 use delmesh::heat::{Boundary, HeatOptions, HeatSolver, Source};
 use delmesh::io::{self, WriteOptions};
-use delmesh::mesh::Mesh;
+use delmesh::mesh::{BuildError, Mesh};
 use delmesh::metrics::{CompareOptions, Report};
 use delmesh::render::{self, RenderError, RenderOptions};
-use delmesh::simplify::{SimplifyOptions, Target};
+use delmesh::simplify::{SimplifyError, SimplifyOptions, Target};
 use delmesh::soup::RepairOptions;
 use delmesh::IndexedMesh;
 use numpy::ndarray::Array2;
@@ -51,8 +51,12 @@ type Arrays<'py> = (Bound<'py, PyArray2<f64>>, Bound<'py, PyArray2<i64>>);
 fn to_py(err: delmesh::Error) -> PyErr {
     use delmesh::Error as E;
     match &err {
-        E::Index(_) => MeshArrayError::new_err(err.to_string()),
-        E::Read(_) | E::Write(_) => MeshFileError::new_err(err.to_string()),
+        E::Index(_) | E::Build(BuildError::OutOfScale(_)) => {
+            MeshArrayError::new_err(err.to_string())
+        }
+        E::Read(_) | E::Write(_) | E::ArraysInFile { .. } => {
+            MeshFileError::new_err(err.to_string())
+        }
         E::Render(RenderError::Exists { .. } | RenderError::Io { .. }) => {
             MeshFileError::new_err(err.to_string())
         }
@@ -93,7 +97,9 @@ fn mesh_from_arrays(
         }
         triangles.push([t[0] as u32, t[1] as u32, t[2] as u32]);
     }
-    IndexedMesh::new(positions, triangles).map_err(|e| to_py(e.into()))
+    let mesh = IndexedMesh::new(positions, triangles).map_err(|e| to_py(e.into()))?;
+    mesh.check_scale().map_err(|e| to_py(e.into()))?;
+    Ok(mesh)
 }
 
 /// Hands an [`IndexedMesh`] back as `(V float64 #V x 3, F int64 #F x 3)`.
@@ -254,7 +260,7 @@ fn simplify<'py>(
     py: Python<'py>,
     v: PyReadonlyArray2<'py, f64>,
     f: PyReadonlyArray2<'py, i64>,
-    target_vertices: Option<usize>,
+    target_vertices: Option<i64>,
     ratio: Option<f64>,
     max_hausdorff: Option<f64>,
     feature_angle: Option<f64>,
@@ -266,7 +272,9 @@ fn simplify<'py>(
 ) -> PyResult<(Arrays<'py>, String)> {
     let indexed = mesh_from_arrays(&v, &f)?;
     let target = match (target_vertices, ratio) {
-        (Some(n), None) => Target::Vertices(n),
+        (Some(n), None) => Target::Vertices(usize::try_from(n).map_err(|_| {
+            DelmeshError::new_err(format!("target_vertices must be >= 0, not {n}"))
+        })?),
         (None, Some(r)) => Target::Ratio(r),
         _ => {
             return Err(DelmeshError::new_err(
@@ -285,6 +293,23 @@ fn simplify<'py>(
         exchange_vertices: exchange,
         ..SimplifyOptions::default()
     };
+    delmesh::simplify::check_options(&options).map_err(|err| match err {
+        // The message in this function's terms: its keyword, not the library's field.
+        SimplifyError::BadOption { name, reason } => {
+            let keyword = match name {
+                "target" => "ratio",
+                "max_hausdorff_rel" => "max_hausdorff",
+                "min_angle_deg" => "min_angle",
+                "feature_angle_deg" => "feature_angle",
+                other => other,
+            };
+            DelmeshError::new_err(format!(
+                "{keyword}: {}",
+                reason.trim_start_matches("the ratio ")
+            ))
+        }
+        other => to_py(other.into()),
+    })?;
     let (out, report) = py
         .detach(|| -> Result<_, delmesh::Error> {
             let mut mesh = Mesh::from_indexed(&indexed)?;

@@ -135,6 +135,22 @@ def test_simplify_min_angle_floor():
         delmesh.simplify(V, F, ratio=0.5, min_angle=45)
 
 
+@pytest.mark.parametrize(
+    "options, message",
+    [
+        ({"ratio": 1.5}, "^ratio: 1.5 is not in"),
+        ({"ratio": 0.5, "feature_angle": -10.0}, "^feature_angle: -10"),
+        ({"ratio": 0.5, "max_hausdorff": float("nan")}, "^max_hausdorff: NaN"),
+        ({"target_vertices": -1}, "^target_vertices must be >= 0, not -1"),
+    ],
+)
+def test_bad_simplify_options_are_named_by_their_keyword(options, message):
+    V, F = delmesh.generate("icosphere", faces=80)
+    with pytest.raises(delmesh.DelmeshError, match=message) as info:
+        delmesh.simplify(V, F, **options)
+    assert isinstance(info.value, ValueError)
+
+
 def bumpy_grid(n):
     """An open (n+1) x (n+1) height field: one boundary loop of 4 n vertices."""
     x, y = np.meshgrid(np.linspace(0, 1, n + 1), np.linspace(0, 1, n + 1))

@@ -202,10 +202,12 @@ fn write_refusals_leave_no_temporary_file() {
     let e = write_mesh(&dir.path().join("broken.off"), &broken, &opts(true)).expect_err("invalid");
     assert!(matches!(e, WriteError::Invalid { .. }), "{e}");
 
-    // Directory that does not exist: an io error naming the path.
-    let e = write_mesh(&dir.path().join("nope/out.ply"), &m, &opts(true)).expect_err("io");
+    // Directory that does not exist: refused before writing, naming the path and the directory.
+    let e = write_mesh(&dir.path().join("nope/out.ply"), &m, &opts(true)).expect_err("no dir");
     assert!(
-        matches!(e, WriteError::Io { .. }) && e.to_string().contains("nope"),
+        matches!(e, WriteError::NoDirectory { .. })
+            && e.to_string().contains("nope/out.ply")
+            && e.to_string().contains("does not exist"),
         "{e}"
     );
 

@@ -5,13 +5,16 @@ use std::process::ExitCode;
 
 use clap::Args;
 use delmesh::delaunay::{self, ConstructOptions, Delta};
+use delmesh::io;
 use delmesh::mesh::Mesh;
 use delmesh::Error;
 
-use super::{load, progress_bar, save, write_json, InputArgs, OutputArgs};
+use super::outputs::{persist_all, Outputs};
+use super::{load, progress_bar, stage_json, InputArgs, OutputArgs};
 
 /// Make every interior edge locally Delaunay, keeping the topology and the shape.
 #[derive(Debug, Args)]
+#[command(allow_negative_numbers = true)]
 pub struct ConstructArgs {
     /// The input mesh file.
     input_path: PathBuf,
@@ -47,6 +50,11 @@ pub struct ConstructArgs {
 const PARTIAL: u8 = 3;
 
 pub fn run(args: ConstructArgs) -> Result<ExitCode, Error> {
+    let mut outputs = Outputs::new(args.output.force, &[&args.input_path]);
+    outputs.plan_mesh(&args.output.output)?;
+    if let Some(path) = &args.json {
+        outputs.plan(path)?;
+    }
     let indexed = load(&args.input_path, &args.input)?;
     let mut mesh = Mesh::from_indexed(&indexed)?;
     let delta = match (args.delta, args.delta_factor) {
@@ -69,10 +77,15 @@ pub fn run(args: ConstructArgs) -> Result<ExitCode, Error> {
         bar.tick();
     })?;
     bar.finish_and_clear();
-    save(&mesh.to_indexed(), &args.output, &[&args.input_path])?;
+    let mut staged = vec![io::stage_mesh(
+        &args.output.output,
+        &mesh.to_indexed(),
+        &outputs.options(!args.output.ascii),
+    )?];
     if let Some(path) = &args.json {
-        write_json(path, &report, args.output.force, &[&args.input_path])?;
+        staged.push(stage_json(path, &report, &outputs.options(false))?);
     }
+    persist_all(staged)?;
     println!("{}", report.summary());
     if report.is_complete() || args.allow_partial {
         Ok(ExitCode::SUCCESS)

@@ -12,6 +12,8 @@ use delmesh::metrics;
 use delmesh::simplify::{self, SimplifyOptions, Target};
 use delmesh::Error;
 
+use super::outputs::Outputs;
+
 /// Generate a CAD-like mesh full of slivers, make it Delaunay (Algorithm 1), then simplify it
 /// back to half its vertices keeping it Delaunay (Algorithm 2), reporting each step.
 #[derive(Debug, Args)]
@@ -35,6 +37,9 @@ pub struct DemoArgs {
 
 pub fn run(args: DemoArgs) -> Result<ExitCode, Error> {
     let kind = super::parse_kind(&args.kind)?;
+    if let Some(path) = &args.output {
+        Outputs::new(args.force, &[]).plan_mesh(path)?;
+    }
     let input = generate::generate(
         kind,
         &GenerateOptions {

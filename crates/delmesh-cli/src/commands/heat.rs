@@ -10,10 +10,12 @@ use delmesh::heat::{Boundary, HeatOptions, HeatSolver, Source};
 use delmesh::io::{self, WriteOptions};
 use delmesh::{Error, IndexedMesh};
 
+use super::outputs::Outputs;
 use super::{load, parse_triple, InputArgs};
 
 /// Geodesic distance by the heat method (Crane et al. 2013) with the cotan Laplacian.
 #[derive(Debug, Args)]
+#[command(allow_negative_numbers = true)]
 pub struct HeatArgs {
     /// The input mesh file.
     input_path: PathBuf,
@@ -49,6 +51,7 @@ enum BoundaryArg {
 
 pub fn run(args: HeatArgs) -> Result<ExitCode, Error> {
     DistanceFormat::of(&args.output)?;
+    Outputs::new(args.force, &[&args.input_path]).plan(&args.output)?;
     let mesh = load(&args.input_path, &args.input)?;
     let mut sources: Vec<Source> = args.sources.iter().map(|&v| Source::Vertex(v)).collect();
     for p in &args.source_points {

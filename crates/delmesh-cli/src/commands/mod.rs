@@ -3,6 +3,7 @@
 mod construct;
 mod demo;
 mod heat;
+mod outputs;
 mod render;
 mod simplify;
 
@@ -16,6 +17,7 @@ use delmesh::io::{self, WriteOptions};
 use delmesh::metrics::{CompareOptions, Report};
 use delmesh::soup::RepairOptions;
 use delmesh::{Error, IndexedMesh};
+use outputs::Outputs;
 
 /// Delaunay mesh construction and simplification by minimal volume destruction.
 #[derive(Debug, Parser)]
@@ -44,6 +46,7 @@ enum Command {
         input: InputArgs,
     },
     /// Generate a test mesh (spheres, tori, perturbed versions, CAD-like solids).
+    #[command(allow_negative_numbers = true)]
     Generate {
         /// One of: icosphere, uv-sphere, torus, perturbed-icosphere, perturbed-uv-sphere,
         /// perturbed-torus, cad-cylinder, cad-box-with-hole.
@@ -101,7 +104,7 @@ pub(crate) struct OutputArgs {
     pub(crate) force: bool,
     /// Write PLY and STL as text instead of binary.
     #[arg(long)]
-    ascii: bool,
+    pub(crate) ascii: bool,
 }
 
 /// Runs one subcommand.
@@ -130,6 +133,7 @@ pub fn run(cli: Cli) -> Result<ExitCode, Error> {
             perturb,
         } => {
             let kind = parse_kind(&kind)?;
+            Outputs::new(output.force, &[]).plan_mesh(&output.output)?;
             if !(perturb.is_finite() && perturb >= 0.0) {
                 return Err(Error::Usage(format!(
                     "--perturb must be finite and >= 0, not {perturb}"
@@ -160,6 +164,7 @@ pub fn run(cli: Cli) -> Result<ExitCode, Error> {
             output,
             input,
         } => {
+            Outputs::new(output.force, &[&input_path]).plan_mesh(&output.output)?;
             let mesh = load(&input_path, &input)?;
             save(&mesh, &output, &[&input_path])?;
         }
@@ -226,23 +231,16 @@ pub(crate) fn parse_pair<T: std::str::FromStr>(text: &str) -> Result<(T, T), Str
     }
 }
 
-/// Writes a report as pretty JSON, atomically, never over an input.
-pub(crate) fn write_json<T: serde::Serialize>(
+/// Stages a report as pretty JSON (see [`outputs`]).
+pub(crate) fn stage_json<T: serde::Serialize>(
     path: &Path,
     value: &T,
-    overwrite: bool,
-    inputs: &[&Path],
-) -> Result<(), Error> {
-    let options = WriteOptions {
-        overwrite,
-        protected: inputs.iter().map(|p| p.to_path_buf()).collect(),
-        binary: false,
-    };
-    io::write_atomic(path, &options, |w| {
+    options: &WriteOptions,
+) -> Result<io::Staged, Error> {
+    Ok(io::stage(path, options, |w| {
         serde_json::to_writer_pretty(&mut *w, value).map_err(std::io::Error::other)?;
         writeln!(w)
-    })?;
-    Ok(())
+    })?)
 }
 
 /// A spinner with a message, drawn on standard error only when asked for and only when that

@@ -9,11 +9,13 @@ use delmesh::heat::{HeatOptions, HeatSolver, Source};
 use delmesh::render::{self, RenderOptions};
 use delmesh::{Error, IndexedMesh};
 
+use super::outputs::Outputs;
 use super::{load, parse_pair, InputArgs};
 
 /// Draw a mesh to PNG: shading, a scalar with a colour legend and isolines, wireframe, NLD
 /// edges in red; several meshes side by side with --compare.
 #[derive(Debug, Args)]
+#[command(allow_negative_numbers = true)]
 pub struct RenderArgs {
     /// The mesh file.
     input_path: PathBuf,
@@ -57,6 +59,10 @@ pub struct RenderArgs {
 }
 
 pub fn run(args: RenderArgs) -> Result<ExitCode, Error> {
+    let mut inputs: Vec<&Path> = vec![&args.input_path];
+    inputs.extend(args.compare.iter().map(PathBuf::as_path));
+    inputs.extend(args.scalar.iter().map(PathBuf::as_path));
+    Outputs::new(args.force, &inputs).plan(&args.output)?;
     let first = load(&args.input_path, &args.input)?;
     let mut meshes = vec![(args.input_path.clone(), first)];
     for path in &args.compare {

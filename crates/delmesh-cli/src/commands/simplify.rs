@@ -5,31 +5,35 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 use clap::Args;
-use delmesh::io::{self, WriteOptions};
+use delmesh::io;
 use delmesh::mesh::Mesh;
-use delmesh::simplify::{self, SimplifyOptions, Target};
+use delmesh::simplify::{self, SimplifyError, SimplifyOptions, Target};
 use delmesh::Error;
 
-use super::{load, progress_bar, save, write_json, InputArgs, OutputArgs};
+use super::outputs::{persist_all, Outputs};
+use super::{load, progress_bar, stage_json, InputArgs, OutputArgs};
 
 /// Remove vertices down to a target count, cheapest volume first, keeping the mesh Delaunay.
 #[derive(Debug, Args)]
+#[command(allow_negative_numbers = true)]
+#[group(id = "target", required = true, multiple = false, args = ["vertices", "ratio"])]
 pub struct SimplifyArgs {
     /// The input mesh file.
     input_path: PathBuf,
     #[command(flatten)]
     output: OutputArgs,
-    /// Keep this many vertices.
-    #[arg(long, required_unless_present = "ratio", conflicts_with = "ratio")]
+    /// Keep this many vertices (give this or --ratio).
+    #[arg(long)]
     vertices: Option<usize>,
-    /// Keep this fraction of the vertices, in [0, 1].
+    /// Keep this fraction of the vertices, in [0, 1] (give this or --vertices).
     #[arg(long)]
     ratio: Option<f64>,
     /// Refuse removals that would move the surface further than this fraction of the
-    /// bounding-box diagonal from the input.
+    /// bounding-box diagonal from the input (finite, >= 0; default: no bound).
     #[arg(long, value_name = "H")]
     max_hausdorff: Option<f64>,
-    /// Lock vertices on edges whose dihedral angle exceeds this many degrees.
+    /// Lock vertices on edges whose dihedral angle exceeds this many degrees, in (0, 180)
+    /// (default: no feature lock).
     #[arg(long, value_name = "DEG")]
     feature_angle: Option<f64>,
     /// Skip the vertex fitting that moves vertices off the input surface to split the error on
@@ -50,6 +54,7 @@ pub struct SimplifyArgs {
     /// already had a sharper one); 0 turns the check off. Without --max-hausdorff it is soft:
     /// such a removal is deferred and taken only when every other costs far more (the
     /// report's min_angle_floor_deg and floor_breaks say so); with it, such removals are refused.
+    /// In [0, 30].
     #[arg(long, value_name = "DEG", default_value_t = 10.0)]
     min_angle: f64,
     /// Let boundary vertices be removed too, along the boundary (by default every boundary
@@ -70,8 +75,6 @@ pub struct SimplifyArgs {
 }
 
 pub fn run(args: SimplifyArgs) -> Result<ExitCode, Error> {
-    let indexed = load(&args.input_path, &args.input)?;
-    let mut mesh = Mesh::from_indexed(&indexed)?;
     let target = match (args.vertices, args.ratio) {
         (Some(n), _) => Target::Vertices(n),
         (None, Some(r)) => Target::Ratio(r),
@@ -88,6 +91,15 @@ pub fn run(args: SimplifyArgs) -> Result<ExitCode, Error> {
         lock_boundary: !args.unlock_boundary,
         ..SimplifyOptions::default()
     };
+    // Everything that can be refused without the mesh is, before reading it.
+    simplify::check_options(&options).map_err(flag_error)?;
+    let mut outputs = Outputs::new(args.output.force, &[&args.input_path]);
+    outputs.plan_mesh(&args.output.output)?;
+    for path in [&args.trace, &args.json].into_iter().flatten() {
+        outputs.plan(path)?;
+    }
+    let indexed = load(&args.input_path, &args.input)?;
+    let mut mesh = Mesh::from_indexed(&indexed)?;
     let bar = progress_bar(args.progress, "simplify");
     if args.progress {
         // The phases after the removals report once each and can take seconds on large CAD
@@ -102,30 +114,30 @@ pub fn run(args: SimplifyArgs) -> Result<ExitCode, Error> {
         bar.tick();
     })?;
     bar.finish_and_clear();
-    save(&mesh.to_indexed(), &args.output, &[&args.input_path])?;
-    let protected = vec![args.input_path.clone()];
+    let text = outputs.options(false);
+    let mut staged = vec![io::stage_mesh(
+        &args.output.output,
+        &mesh.to_indexed(),
+        &outputs.options(!args.output.ascii),
+    )?];
     if let Some(path) = &args.trace {
-        let options = WriteOptions {
-            overwrite: args.output.force,
-            protected,
-            binary: false,
-        };
-        io::write_atomic(path, &options, |w| {
+        staged.push(io::stage(path, &text, |w| {
             writeln!(w, "step,vertices,nld_edges")?;
             for row in &report.trace {
                 writeln!(w, "{},{},{}", row.step, row.vertices, row.nld_edges)?;
             }
             Ok(())
-        })?;
+        })?);
     }
     if let Some(path) = &args.json {
-        write_json(path, &report, args.output.force, &[&args.input_path])?;
+        staged.push(stage_json(path, &report, &text)?);
     }
+    persist_all(staged)?;
     println!("{}", report.summary());
     if !report.reached {
         // Stopping short is an answer, not a failure: the output is valid and Delaunay.
         eprintln!(
-            "delmesh: {}: stopped at {} vertices, short of the target {}: {}",
+            "delmesh: warning: {}: stopped at {} vertices, short of the target {}: {}",
             args.input_path.display(),
             report.vertices_out,
             report.target,
@@ -133,4 +145,24 @@ pub fn run(args: SimplifyArgs) -> Result<ExitCode, Error> {
         );
     }
     Ok(ExitCode::SUCCESS)
+}
+
+/// An option error in the command's own terms (its flag, not the library's field).
+fn flag_error(err: SimplifyError) -> Error {
+    match err {
+        SimplifyError::BadOption { name, reason } => {
+            let flag = match name {
+                "target" => "--ratio",
+                "max_hausdorff_rel" => "--max-hausdorff",
+                "min_angle_deg" => "--min-angle",
+                "feature_angle_deg" => "--feature-angle",
+                other => other,
+            };
+            Error::Usage(format!(
+                "{flag}: {}",
+                reason.trim_start_matches("the ratio ")
+            ))
+        }
+        other => other.into(),
+    }
 }

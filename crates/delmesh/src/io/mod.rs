@@ -68,7 +68,10 @@ use std::path::Path;
 
 use crate::soup::Soup;
 
-pub use write::{write_atomic, write_mesh, write_ply_with_scalar, WriteError, WriteOptions};
+pub use write::{
+    check_target, same_target, stage, stage_mesh, write_atomic, write_mesh, write_ply_with_scalar,
+    Staged, WriteError, WriteOptions,
+};
 
 /// A mesh file format, chosen by file extension.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]

@@ -53,6 +53,14 @@ pub enum WriteError {
         /// The target path.
         path: PathBuf,
     },
+    /// The directory the file would go into does not exist.
+    #[error("{path}: the directory {dir} does not exist")]
+    NoDirectory {
+        /// The target path.
+        path: PathBuf,
+        /// Its directory.
+        dir: PathBuf,
+    },
     /// The mesh or the extra data cannot be written as asked.
     #[error("{path}: {problem}")]
     Invalid {
@@ -86,11 +94,24 @@ pub enum WriteError {
 /// `opts.overwrite` is off; [`WriteError::Invalid`] for an index out of range or a non-finite
 /// coordinate; [`WriteError::Io`] for file-system failures.
 pub fn write_mesh(path: &Path, mesh: &IndexedMesh, opts: &WriteOptions) -> Result<(), WriteError> {
+    stage_mesh(path, mesh, opts)?.persist()
+}
+
+/// [`write_mesh`] up to the rename: the complete file in a temporary sibling of `path`, put in
+/// place by [`Staged::persist`] (a command writing several files stages them all first).
+///
+/// # Errors
+/// As [`write_mesh`].
+pub fn stage_mesh(
+    path: &Path,
+    mesh: &IndexedMesh,
+    opts: &WriteOptions,
+) -> Result<Staged, WriteError> {
     let format = Format::from_path(path).ok_or_else(|| WriteError::UnknownExtension {
         path: path.to_path_buf(),
     })?;
     check_mesh(path, mesh)?;
-    write_atomic(path, opts, |w| match format {
+    stage(path, opts, |w| match format {
         Format::Obj => obj::write(w, mesh),
         Format::Off => off::write(w, mesh),
         Format::Ply => ply::write(w, mesh, None, opts.binary),
@@ -191,27 +212,20 @@ fn canonical(path: &Path) -> Option<PathBuf> {
     Some(parent.canonicalize().ok()?.join(path.file_name()?))
 }
 
-/// Writes any file the way meshes are written: into a temporary file beside `path`, synced,
-/// then renamed into place and the directory synced; refusing a protected path always and an
-/// existing one unless `opts.overwrite`. Reports, CSV files and pictures use it too.
+/// Whether `a` and `b` name the same file (after canonicalisation, also when neither exists
+/// yet: `./out/../r.json` and `r.json` are the same).
+pub fn same_target(a: &Path, b: &Path) -> bool {
+    a == b || (canonical(a).is_some() && canonical(a) == canonical(b))
+}
+
+/// The checks [`write_atomic`] makes before writing, for a caller that wants them before its
+/// work: `path` is not protected, does not exist unless `opts.overwrite`, and its directory
+/// exists.
 ///
 /// # Errors
-/// [`WriteError::Protected`], [`WriteError::Exists`], or [`WriteError::Io`] naming the path.
-pub fn write_atomic(
-    path: &Path,
-    opts: &WriteOptions,
-    body: impl FnOnce(&mut BufWriter<&mut File>) -> std::io::Result<()>,
-) -> Result<(), WriteError> {
-    let io = |source: std::io::Error| WriteError::Io {
-        path: path.to_path_buf(),
-        source,
-    };
-    let target = canonical(path);
-    let is_protected = opts
-        .protected
-        .iter()
-        .any(|p| p.as_path() == path || (target.is_some() && canonical(p) == target));
-    if is_protected {
+/// [`WriteError::Protected`], [`WriteError::Exists`] or [`WriteError::NoDirectory`].
+pub fn check_target(path: &Path, opts: &WriteOptions) -> Result<(), WriteError> {
+    if opts.protected.iter().any(|p| same_target(p, path)) {
         return Err(WriteError::Protected {
             path: path.to_path_buf(),
         });
@@ -221,12 +235,65 @@ pub fn write_atomic(
             path: path.to_path_buf(),
         });
     }
-    let dir = match path.parent() {
+    let dir = directory(path);
+    if !dir.is_dir() {
+        return Err(WriteError::NoDirectory {
+            path: path.to_path_buf(),
+            dir: dir.to_path_buf(),
+        });
+    }
+    Ok(())
+}
+
+/// The directory `path` goes into (`.` for a bare file name).
+fn directory(path: &Path) -> &Path {
+    match path.parent() {
         Some(p) if !p.as_os_str().is_empty() => p,
         _ => Path::new("."),
+    }
+}
+
+/// Writes any file the way meshes are written: into a temporary file beside `path`, synced,
+/// then renamed into place and the directory synced; refusing a protected path always and an
+/// existing one unless `opts.overwrite`. Reports, CSV files and pictures use it too.
+///
+/// # Errors
+/// [`WriteError::Protected`], [`WriteError::Exists`], [`WriteError::NoDirectory`], or
+/// [`WriteError::Io`] naming the path.
+pub fn write_atomic(
+    path: &Path,
+    opts: &WriteOptions,
+    body: impl FnOnce(&mut BufWriter<&mut File>) -> std::io::Result<()>,
+) -> Result<(), WriteError> {
+    stage(path, opts, body)?.persist()
+}
+
+/// A complete file in a temporary sibling of its target, synced, not yet in place: made by
+/// [`stage`] or [`stage_mesh`], put in place by [`Staged::persist`]; dropped, it removes the
+/// temporary file and leaves the target untouched.
+#[derive(Debug)]
+pub struct Staged {
+    tmp: NamedTempFile,
+    path: PathBuf,
+    overwrite: bool,
+}
+
+/// [`write_atomic`] up to the rename (see [`Staged`]).
+///
+/// # Errors
+/// As [`write_atomic`].
+pub fn stage(
+    path: &Path,
+    opts: &WriteOptions,
+    body: impl FnOnce(&mut BufWriter<&mut File>) -> std::io::Result<()>,
+) -> Result<Staged, WriteError> {
+    let io = |source: std::io::Error| WriteError::Io {
+        path: path.to_path_buf(),
+        source,
     };
+    check_target(path, opts)?;
     // Dropping `tmp` on any early return deletes the temporary file.
-    let mut tmp = NamedTempFile::new_in(dir).map_err(io)?;
+    let mut tmp = NamedTempFile::new_in(directory(path)).map_err(io)?;
     {
         let mut w = BufWriter::with_capacity(1 << 16, tmp.as_file_mut());
         body(&mut w).map_err(io)?;
@@ -242,22 +309,40 @@ pub fn write_atomic(
     }
     // Reach the disk before the rename, so a crash leaves the old file or the whole new one.
     tmp.as_file().sync_all().map_err(io)?;
-    let persisted = if opts.overwrite {
-        tmp.persist(path).map(drop)
-    } else {
-        // Also catches a file created between the check above and now.
-        tmp.persist_noclobber(path).map(drop)
-    };
-    persisted.map_err(|e| {
-        if e.error.kind() == std::io::ErrorKind::AlreadyExists {
-            WriteError::Exists {
-                path: path.to_path_buf(),
-            }
+    Ok(Staged {
+        tmp,
+        path: path.to_path_buf(),
+        overwrite: opts.overwrite,
+    })
+}
+
+impl Staged {
+    /// Renames the file into place and syncs the directory; without `overwrite`, fails if the
+    /// target appeared since it was staged.
+    ///
+    /// # Errors
+    /// [`WriteError::Exists`] or [`WriteError::Io`] naming the path.
+    pub fn persist(self) -> Result<(), WriteError> {
+        let path = self.path;
+        let io = |source: std::io::Error| WriteError::Io {
+            path: path.clone(),
+            source,
+        };
+        let persisted = if self.overwrite {
+            self.tmp.persist(&path).map(drop)
         } else {
-            io(e.error)
-        }
-    })?;
-    sync_dir(dir).map_err(io)
+            // Also catches a file created between the check and now.
+            self.tmp.persist_noclobber(&path).map(drop)
+        };
+        persisted.map_err(|e| {
+            if e.error.kind() == std::io::ErrorKind::AlreadyExists {
+                WriteError::Exists { path: path.clone() }
+            } else {
+                io(e.error)
+            }
+        })?;
+        sync_dir(directory(&path)).map_err(io)
+    }
 }
 
 /// Makes the rename itself durable: on POSIX the new directory entry reaches the disk only when

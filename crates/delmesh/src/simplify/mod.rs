@@ -360,12 +360,17 @@ pub fn simplify_with_progress(
     worker::run(mesh, opts, progress)
 }
 
-fn check_options(opts: &SimplifyOptions) -> Result<(), SimplifyError> {
+/// Checks the options alone, as [`simplify`] does first (front ends call it before reading a
+/// mesh).
+///
+/// # Errors
+/// [`SimplifyError::BadOption`] naming the first option out of range.
+pub fn check_options(opts: &SimplifyOptions) -> Result<(), SimplifyError> {
     if let Target::Ratio(r) = opts.target {
         if !(r.is_finite() && (0.0..=1.0).contains(&r)) {
             return Err(SimplifyError::BadOption {
                 name: "target",
-                reason: format!("ratio {r} is not in [0, 1]"),
+                reason: format!("the ratio {r} is not in [0, 1]"),
             });
         }
     }
