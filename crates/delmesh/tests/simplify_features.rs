@@ -137,3 +137,33 @@ proptest! {
         prop_assert_eq!(mesh.n_boundary_loops(), 0);
     }
 }
+
+#[test]
+fn a_locked_mesh_that_grows_to_become_delaunay_says_so() {
+    // The decimated knight (137 NLD edges) with every edge over 20 degrees a feature: most
+    // vertices are locked, and the insertions that make it Delaunay outnumber the removals.
+    let Some(dir) = shared_meshes() else {
+        return;
+    };
+    let path = dir.join("decimated-knight.off");
+    if !path.exists() {
+        eprintln!("SKIP: {} absent", path.display());
+        return;
+    }
+    let mut mesh = build(&read_shared(&path));
+    let n_in = mesh.n_vertices();
+    let opts = SimplifyOptions {
+        target: Target::Ratio(0.2),
+        feature_angle_deg: Some(20.0),
+        ..Default::default()
+    };
+    let r = simplify(&mut mesh, &opts).expect("runs");
+    assert!(r.vertices_out > n_in, "{}", r.summary());
+    assert!(!r.reached && r.nld_after == 0, "{}", r.summary());
+    let why = r.stopped_short.as_deref().expect("a reason");
+    assert!(
+        why.contains("more vertices than the input") && why.contains("insertions"),
+        "{why}"
+    );
+    mesh.validate().expect("valid");
+}
