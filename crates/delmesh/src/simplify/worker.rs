@@ -2583,45 +2583,55 @@ pub(super) fn run(
     }];
     let mut step = 0usize;
     // Large meshes: the removals first run on independent pieces in parallel (super::split),
-    // then the loop below finishes on the stitched mesh.
+    // then the loop finishes on the stitched mesh. The input's hierarchy is built beside them
+    // (the whole mesh's loop is serial, and every run needs the hierarchy, for the final
+    // measurement at least).
     let mut piece_counters = Counters::default();
     let (mut pieces, mut pieces_ms) = (0, 0.0);
-    let t_pieces = Instant::now();
-    if let Some(done) = super::split::remove_in_pieces(
-        mesh,
-        opts,
-        scales,
-        target,
-        features.as_ref(),
-        nld_before,
-        progress,
-    )? {
-        *mesh = done.mesh;
-        features = done.features;
-        nld_init = nld_pairs(mesh);
-        step = done.steps;
-        piece_counters = done.counters;
-        pieces = done.pieces;
-        pieces_ms = t_pieces.elapsed().as_secs_f64() * 1e3;
-        let row = TraceRow {
-            step,
-            vertices: mesh.n_vertices(),
-            nld_edges: nld_init.len(),
-        };
-        push_trace_row(&mut trace, row, target, progress);
-    }
-    let mut w = Worker::new(mesh, opts, scales, features, nld_init, Vec::new());
-    w.counts.add(&piece_counters);
-    w.evaluate_all();
-    let limits = LoopLimits::new(target, vertices_in, nld_before, false);
-    let stopped_short = removal_loop(
-        &mut w,
-        &limits,
-        &mut step,
-        &mut trace,
-        opts.trace_every,
-        progress,
-    )?;
+    let (mut w, stopped_short) = std::thread::scope(|scope| {
+        let built = scope.spawn(|| SurfaceDistance::new(&input));
+        let t_pieces = Instant::now();
+        if let Some(done) = super::split::remove_in_pieces(
+            mesh,
+            opts,
+            scales,
+            target,
+            features.as_ref(),
+            nld_before,
+            progress,
+        )? {
+            *mesh = done.mesh;
+            features = done.features;
+            nld_init = nld_pairs(mesh);
+            step = done.steps;
+            piece_counters = done.counters;
+            pieces = done.pieces;
+            pieces_ms = t_pieces.elapsed().as_secs_f64() * 1e3;
+            let row = TraceRow {
+                step,
+                vertices: mesh.n_vertices(),
+                nld_edges: nld_init.len(),
+            };
+            push_trace_row(&mut trace, row, target, progress);
+        }
+        let mut w = Worker::new(mesh, opts, scales, features, nld_init, Vec::new());
+        w.counts.add(&piece_counters);
+        w.evaluate_all();
+        let limits = LoopLimits::new(target, vertices_in, nld_before, false);
+        let stopped_short = removal_loop(
+            &mut w,
+            &limits,
+            &mut step,
+            &mut trace,
+            opts.trace_every,
+            progress,
+        )?;
+        // A panic in the build leaves the hierarchy to be built when first needed.
+        if let Ok(dist) = built.join() {
+            let _ = input_dist.set(dist);
+        }
+        Ok::<_, SimplifyError>((w, stopped_short))
+    })?;
     if opts.exchange_vertices && stopped_short.is_none() {
         w.refine_queued();
     }
