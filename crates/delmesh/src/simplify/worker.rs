@@ -2628,7 +2628,7 @@ pub(super) fn run(
         )?;
         // A panic in the build leaves the hierarchy to be built when first needed.
         if let Ok(dist) = built.join() {
-            let _ = input_dist.set(dist);
+            input_dist.get_or_init(|| dist);
         }
         Ok::<_, SimplifyError>((w, stopped_short))
     })?;
