@@ -254,3 +254,50 @@ fn relative_path_in_current_directory_is_protected_by_its_absolute_name() {
     let e = write_mesh(&dotted, &awkward(), &o).expect_err("protected");
     assert!(matches!(e, WriteError::Protected { .. }), "{e}");
 }
+
+#[test]
+fn a_staged_file_lands_only_when_persisted() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let (mesh_path, report_path) = (dir.path().join("m.off"), dir.path().join("r.json"));
+    let m = awkward();
+    // Staged, then dropped: neither the target nor a temporary file is left.
+    let staged = delmesh::io::stage_mesh(&mesh_path, &m, &opts(true)).expect("staged");
+    assert!(!mesh_path.exists(), "not in place before persist");
+    drop(staged);
+    assert!(entries(dir.path()).is_empty(), "{:?}", entries(dir.path()));
+    // Both staged, then both persisted.
+    let mesh = delmesh::io::stage_mesh(&mesh_path, &m, &opts(true)).expect("staged");
+    let report = delmesh::io::stage(&report_path, &opts(true), |w| {
+        use std::io::Write;
+        w.write_all(b"{}\n")
+    })
+    .expect("staged");
+    mesh.persist().expect("persisted");
+    report.persist().expect("persisted");
+    assert_eq!(
+        entries(dir.path()),
+        vec!["m.off".to_string(), "r.json".to_string()]
+    );
+    assert_eq!(read_soup(&mesh_path).expect("reads").positions, m.positions);
+    // A target that appeared after staging is not replaced without overwrite.
+    let keep = WriteOptions::default(); // no overwrite
+    let again = delmesh::io::stage_mesh(&dir.path().join("n.off"), &m, &keep).expect("staged");
+    std::fs::write(dir.path().join("n.off"), b"meanwhile").expect("write");
+    assert!(matches!(again.persist(), Err(WriteError::Exists { .. })));
+    assert_eq!(
+        std::fs::read(dir.path().join("n.off")).expect("kept"),
+        b"meanwhile"
+    );
+    // The checks alone: the same paths and answers as the writers'.
+    let check = |p: &std::path::Path| delmesh::io::check_target(p, &keep);
+    assert!(matches!(check(&mesh_path), Err(WriteError::Exists { .. })));
+    assert!(matches!(
+        check(&dir.path().join("nope").join("x.off")),
+        Err(WriteError::NoDirectory { .. })
+    ));
+    assert!(check(&dir.path().join("fresh.off")).is_ok());
+    assert!(delmesh::io::same_target(
+        &dir.path().join(".").join("m.off"),
+        &mesh_path
+    ));
+}

@@ -12,7 +12,11 @@
 //!
 //! Writers ([`write_mesh`], [`write_ply_with_scalar`]) write into a temporary file in the target's
 //! directory and rename it into place, so a failed write never leaves a half-written file, and
-//! they refuse to replace an existing file (unless asked) or any input file (ever).
+//! they refuse to replace an existing file (unless asked) or any input file (ever). A caller
+//! writing several files checks them all first ([`check_target`], [`same_target`]), stages each
+//! ([`stage_mesh`], [`stage`]: complete and synced beside its target) and renames them only
+//! once all are staged ([`Staged::persist`]); the CLI does so for a mesh with its report and
+//! trace.
 //!
 //! # Hardening
 //!
