@@ -89,7 +89,8 @@
 //! Not used under a shape bound (`max_hausdorff_rel`): the per-face error estimates would have
 //! to travel through the pieces and back. Pieces lock their boundary (a boundary removal would
 //! move the cut); with `lock_boundary = false` the boundary removals are left to the whole
-//! mesh's loop. Hand-written: the bisection is a `select_nth_unstable` per level, and the
+//! mesh's loop. Hand-written: the bisection is a `select_nth_unstable` per part (the two halves
+//! of a part in parallel), and the
 //! stitching needs the halfedge mesh's fans, which no partitioning crate knows.
 
 use super::worker::{
@@ -543,16 +544,8 @@ fn partition(mesh: &Mesh, max_piece: usize) -> (Vec<u32>, Vec<(usize, usize)>, V
             ids.push(v.0);
         }
     }
-    let mut ranges = Vec::new();
     let mut in_part = vec![false; mesh.vertex_capacity()];
-    bisect(
-        mesh,
-        &mut ids,
-        0,
-        max_piece.max(1),
-        &mut ranges,
-        &mut in_part,
-    );
+    let ranges = bisect(mesh, &mut ids, 0, max_piece.max(1), &mut in_part);
     for (p, &(a, b)) in ranges.iter().enumerate() {
         for &v in &ids[a..b] {
             owner[v as usize] = p as u32;
@@ -564,18 +557,18 @@ fn partition(mesh: &Mesh, max_piece: usize) -> (Vec<u32>, Vec<(usize, usize)>, V
 /// Median bisection of `ids` recursively, until each part has at most `max` vertices: along
 /// the longest axis of their bounding box, unless another axis's median cuts far fewer edges
 /// ([`cut_axis`]). Ties in the coordinate are broken by the vertex id, so the split depends
-/// only on the mesh. `in_part` is scratch for [`cut_axis`].
+/// only on the mesh. Returns the parts' ranges in `ids` (from `offset`), in order. The two
+/// halves are bisected in parallel (each is its own slice; the ranges are concatenated left
+/// first, so the result is the serial one). `in_part` is scratch for [`cut_axis`] (all false).
 fn bisect(
     mesh: &Mesh,
     ids: &mut [u32],
     offset: usize,
     max: usize,
-    out: &mut Vec<(usize, usize)>,
     in_part: &mut [bool],
-) {
+) -> Vec<(usize, usize)> {
     if ids.len() <= max {
-        out.push((offset, offset + ids.len()));
-        return;
+        return vec![(offset, offset + ids.len())];
     }
     let (mut lo, mut hi) = ([f64::INFINITY; 3], [f64::NEG_INFINITY; 3]);
     for &v in ids.iter() {
@@ -592,8 +585,16 @@ fn bisect(
     let axis = cut_axis(mesh, ids, longest, in_part);
     split_median(mesh, ids, mid, axis);
     let (left, right) = ids.split_at_mut(mid);
-    bisect(mesh, left, offset, max, out, in_part);
-    bisect(mesh, right, offset + mid, max, out, in_part);
+    let n_slots = in_part.len();
+    let (mut out, right_out) = rayon::join(
+        || bisect(mesh, left, offset, max, in_part),
+        || {
+            let mut scratch = vec![false; n_slots];
+            bisect(mesh, right, offset + mid, max, &mut scratch)
+        },
+    );
+    out.extend(right_out);
+    out
 }
 
 /// Vertex `v`'s place along `axis`: its coordinate, ties broken by its id (compare with

@@ -2583,13 +2583,19 @@ pub(super) fn run(
     }];
     let mut step = 0usize;
     // Large meshes: the removals first run on independent pieces in parallel (super::split),
-    // then the loop finishes on the stitched mesh. The input's hierarchy is built beside them
-    // (the whole mesh's loop is serial, and every run needs the hierarchy, for the final
-    // measurement at least).
+    // then the loop finishes on the stitched mesh. The input's hierarchy and metrics are
+    // computed beside them (the whole mesh's loop is serial, and every run needs both, for the
+    // final measurement at least).
     let mut piece_counters = Counters::default();
     let (mut pieces, mut pieces_ms) = (0, 0.0);
+    let mut input_metrics = None;
     let (mut w, stopped_short) = std::thread::scope(|scope| {
-        let built = scope.spawn(|| SurfaceDistance::new(&input));
+        let built = scope.spawn(|| {
+            (
+                SurfaceDistance::new(&input),
+                crate::metrics::compute(&input),
+            )
+        });
         let t_pieces = Instant::now();
         if let Some(done) = super::split::remove_in_pieces(
             mesh,
@@ -2626,9 +2632,10 @@ pub(super) fn run(
             opts.trace_every,
             progress,
         )?;
-        // A panic in the build leaves the hierarchy to be built when first needed.
-        if let Ok(dist) = built.join() {
+        // A panic in the build leaves both to be computed when first needed.
+        if let Ok((dist, metrics)) = built.join() {
             input_dist.get_or_init(|| dist);
+            input_metrics = Some(metrics);
         }
         Ok::<_, SimplifyError>((w, stopped_short))
     })?;
@@ -2711,8 +2718,8 @@ pub(super) fn run(
         nld_edges: nld_after,
     });
     // The input's metrics and hierarchy serve every comparison below (up to four, one per
-    // undo) and were built for the fit and the exchange already.
-    let input_metrics = crate::metrics::compute(&input);
+    // undo); both were computed during the removals.
+    let input_metrics = input_metrics.unwrap_or_else(|| crate::metrics::compute(&input));
     let input_dist = input_dist.get_or_init(|| SurfaceDistance::new(&input));
     // The report needs `delta_r` and the Hausdorff distance, not the mean distance: the
     // Hausdorff distance alone is the same number for far fewer full queries.
