@@ -281,6 +281,54 @@ fn argument_errors_are_one_line_in_the_commands_terms() {
 }
 
 #[test]
+fn heat_sources_and_the_csv_use_the_files_vertex_numbers() {
+    // An octahedron after an unused vertex 0: reading drops it, which renumbers the rest.
+    let dir = tempfile::tempdir().expect("tempdir");
+    let path = dir.path().join("unused.off");
+    let text = "OFF\n7 8 0\n5 5 5\n1 0 0\n-1 0 0\n0 1 0\n0 -1 0\n0 0 1\n0 0 -1\n\
+                3 1 3 5\n3 3 2 5\n3 2 4 5\n3 4 1 5\n3 3 1 6\n3 2 3 6\n3 4 2 6\n3 1 4 6\n";
+    fs::write(&path, text).expect("write");
+    let csv = dir.path().join("d.csv");
+    delmesh()
+        .arg("heat")
+        .arg(&path)
+        .args(["--source", "2", "-o"])
+        .arg(&csv)
+        .assert()
+        .success();
+    let rows: Vec<Vec<f64>> = fs::read_to_string(&csv)
+        .expect("csv")
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').map(|x| x.parse().expect("number")).collect())
+        .collect();
+    assert_eq!(rows.len(), 6);
+    // The row of file vertex 2 (-1, 0, 0) is the source; file vertex 1 (1, 0, 0) is the far pole.
+    let row = |v: f64| rows.iter().find(|r| r[0] == v).expect("row");
+    assert_eq!(&row(2.0)[1..4], &[-1.0, 0.0, 0.0]);
+    assert!(row(2.0)[4].abs() < 1e-9, "{:?}", row(2.0));
+    assert_eq!(&row(1.0)[1..4], &[1.0, 0.0, 0.0]);
+    assert!(rows.iter().all(|r| r[4] <= row(1.0)[4] + 1e-9), "{rows:?}");
+    // The dropped vertex and a missing one: one line naming the file.
+    for (v, says) in [("0", "used by no face"), ("7", "has 7 vertices")] {
+        let out = delmesh()
+            .arg("heat")
+            .arg(&path)
+            .args(["--source", v, "-o"])
+            .arg(dir.path().join("e.csv"))
+            .output()
+            .expect("runs");
+        assert_eq!(out.status.code(), Some(1));
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        let last = stderr.trim_end().lines().last().unwrap_or_default();
+        assert!(
+            last.contains("unused.off") && last.contains(says),
+            "{stderr}"
+        );
+    }
+}
+
+#[test]
 fn every_shared_mesh_inspects() {
     let Some(dir) = shared_support::meshes_dir() else {
         return;

@@ -91,6 +91,8 @@ fn base(r: &RepairReport) -> RepairReport {
         output_faces: r.output_faces,
         components: r.components,
         closed_components: r.closed_components,
+        vertex_map: r.vertex_map.clone(),
+        vertex_origin: r.vertex_origin.clone(),
         ..RepairReport::default()
     }
 }
@@ -577,4 +579,37 @@ fn self_intersecting_polygon_falls_back_to_a_fan_and_says_so() {
     assert_eq!(r.triangulated_polygons, 1);
     assert_eq!(m.triangles, vec![[0, 1, 2], [0, 2, 3]]);
     assert!(r.lines().iter().any(|l| l.contains("fan")));
+}
+
+#[test]
+fn the_vertex_maps_follow_welds_and_drops() {
+    // Vertex 0 is used by no face, vertex 5 repeats vertex 2's position (welded into it).
+    let p = [
+        [9., 9., 9.],
+        [0., 0., 0.],
+        [1., 0., 0.],
+        [0., 1., 0.],
+        [0., 0., 1.],
+        [1., 0., 0.],
+    ];
+    let s = soup(&p, &[&[1, 3, 2], &[1, 5, 4], &[1, 4, 3], &[5, 3, 4]]);
+    let opts = RepairOptions {
+        weld: true,
+        ..defaults()
+    };
+    let (m, r) = repair(&s, &opts).unwrap();
+    assert_eq!(m.positions.len(), 4);
+    assert_eq!(r.vertex_map.len(), 6);
+    assert_eq!(r.vertex_map[0], u32::MAX, "dropped");
+    assert_eq!(r.vertex_map[5], r.vertex_map[2], "welded");
+    for (f, &o) in r.vertex_map.iter().enumerate() {
+        if o != u32::MAX {
+            assert_eq!(m.positions[o as usize], p[f], "soup vertex {f}");
+        }
+    }
+    assert_eq!(r.vertex_origin.len(), m.positions.len());
+    for (o, &f) in r.vertex_origin.iter().enumerate() {
+        assert_eq!(m.positions[o], p[f as usize], "output vertex {o}");
+        assert_eq!(r.vertex_map[f as usize], o as u32);
+    }
 }

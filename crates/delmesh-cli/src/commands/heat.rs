@@ -11,7 +11,7 @@ use delmesh::io::{self, WriteOptions};
 use delmesh::{Error, IndexedMesh};
 
 use super::outputs::Outputs;
-use super::{load, parse_triple, InputArgs};
+use super::{load_numbered, parse_triple, InputArgs, Numbering};
 
 /// Geodesic distance by the heat method (Crane et al. 2013) with the cotan Laplacian.
 #[derive(Debug, Args)]
@@ -52,8 +52,13 @@ enum BoundaryArg {
 pub fn run(args: HeatArgs) -> Result<ExitCode, Error> {
     DistanceFormat::of(&args.output)?;
     Outputs::new(args.force, &[&args.input_path]).plan(&args.output)?;
-    let mesh = load(&args.input_path, &args.input)?;
-    let mut sources: Vec<Source> = args.sources.iter().map(|&v| Source::Vertex(v)).collect();
+    let (mesh, numbering) = load_numbered(&args.input_path, &args.input)?;
+    // Vertex indices are the file's: the repair may have renumbered them.
+    let mut sources: Vec<Source> = args
+        .sources
+        .iter()
+        .map(|&v| Ok(Source::Vertex(numbering.mesh_vertex("--source", v)?)))
+        .collect::<Result<_, Error>>()?;
     for p in &args.source_points {
         sources.push(Source::nearest_point(&mesh, DVec3::from_array(*p))?);
     }
@@ -75,7 +80,14 @@ pub fn run(args: HeatArgs) -> Result<ExitCode, Error> {
         },
     )?;
     let distance = solver.distance(&sources)?;
-    write_distance(&args.output, &mesh, &distance, args.force, &args.input_path)?;
+    write_distance(
+        &args.output,
+        &mesh,
+        &distance,
+        &numbering,
+        args.force,
+        &args.input_path,
+    )?;
     let finite = distance.iter().copied().filter(|d| d.is_finite());
     let max = finite.fold(0.0f64, f64::max);
     println!(
@@ -111,11 +123,13 @@ impl DistanceFormat {
     }
 }
 
-/// Writes per-vertex distances as PLY (with the mesh) or CSV, by the output's extension.
+/// Writes per-vertex distances as PLY (with the mesh) or CSV, by the output's extension; the
+/// CSV's `vertex` column is the input file's numbering.
 pub(crate) fn write_distance(
     path: &Path,
     mesh: &IndexedMesh,
     distance: &[f64],
+    numbering: &Numbering,
     overwrite: bool,
     input: &Path,
 ) -> Result<(), Error> {
@@ -131,7 +145,8 @@ pub(crate) fn write_distance(
         DistanceFormat::Csv => io::write_atomic(path, &options, |w| {
             writeln!(w, "vertex,x,y,z,distance")?;
             for (i, (p, d)) in mesh.positions.iter().zip(distance).enumerate() {
-                writeln!(w, "{i},{},{},{},{d}", p[0], p[1], p[2])?;
+                let v = numbering.file_vertex(i);
+                writeln!(w, "{v},{},{},{},{d}", p[0], p[1], p[2])?;
             }
             Ok(())
         })?,

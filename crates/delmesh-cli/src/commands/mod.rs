@@ -174,6 +174,16 @@ pub fn run(cli: Cli) -> Result<ExitCode, Error> {
 
 /// Reads and repairs a mesh, telling on standard error what the repair changed.
 pub(crate) fn load(path: &Path, input: &InputArgs) -> Result<IndexedMesh, Error> {
+    Ok(load_numbered(path, input)?.0)
+}
+
+/// [`load`], with the file's vertex numbering: the mesh index of each file vertex
+/// (`u32::MAX`: dropped) and the file index of each mesh vertex (the repair may weld, drop and
+/// split vertices, which renumbers the rest).
+pub(crate) fn load_numbered(
+    path: &Path,
+    input: &InputArgs,
+) -> Result<(IndexedMesh, Numbering), Error> {
     let options = RepairOptions {
         make_manifold: input.repair,
         ..RepairOptions::default()
@@ -182,7 +192,43 @@ pub(crate) fn load(path: &Path, input: &InputArgs) -> Result<IndexedMesh, Error>
     for line in report.lines() {
         eprintln!("{}: {line}", path.display());
     }
-    Ok(mesh)
+    let numbering = Numbering {
+        path: path.to_path_buf(),
+        to_mesh: report.vertex_map,
+        to_file: report.vertex_origin,
+    };
+    Ok((mesh, numbering))
+}
+
+/// A file's vertex numbering against its repaired mesh's (see [`load_numbered`]).
+pub(crate) struct Numbering {
+    path: PathBuf,
+    to_mesh: Vec<u32>,
+    to_file: Vec<u32>,
+}
+
+impl Numbering {
+    /// The mesh index of file vertex `v` given for `option`, or a one-line error naming the
+    /// file when it has no such vertex or the repair dropped it.
+    pub(crate) fn mesh_vertex(&self, option: &str, v: u32) -> Result<u32, Error> {
+        match self.to_mesh.get(v as usize) {
+            None => Err(Error::Usage(format!(
+                "{}: {option} {v}: the file has {} vertices",
+                self.path.display(),
+                self.to_mesh.len()
+            ))),
+            Some(&u32::MAX) => Err(Error::Usage(format!(
+                "{}: {option} {v}: the vertex is used by no face (dropped when reading)",
+                self.path.display()
+            ))),
+            Some(&m) => Ok(m),
+        }
+    }
+
+    /// The file index of mesh vertex `m`.
+    pub(crate) fn file_vertex(&self, m: usize) -> u32 {
+        self.to_file.get(m).copied().unwrap_or(m as u32)
+    }
 }
 
 /// Writes a mesh atomically, never over one of the inputs.

@@ -10,7 +10,7 @@ use delmesh::render::{self, RenderOptions};
 use delmesh::{Error, IndexedMesh};
 
 use super::outputs::Outputs;
-use super::{load, parse_pair, InputArgs};
+use super::{load, load_numbered, parse_pair, InputArgs};
 
 /// Draw a mesh to PNG: shading, a scalar with a colour legend and isolines, wireframe, NLD
 /// edges in red; several meshes side by side with --compare.
@@ -63,7 +63,7 @@ pub fn run(args: RenderArgs) -> Result<ExitCode, Error> {
     inputs.extend(args.compare.iter().map(PathBuf::as_path));
     inputs.extend(args.scalar.iter().map(PathBuf::as_path));
     Outputs::new(args.force, &inputs).plan(&args.output)?;
-    let first = load(&args.input_path, &args.input)?;
+    let (first, numbering) = load_numbered(&args.input_path, &args.input)?;
     let mut meshes = vec![(args.input_path.clone(), first)];
     for path in &args.compare {
         meshes.push((path.clone(), load(path, &args.input)?));
@@ -72,16 +72,13 @@ pub fn run(args: RenderArgs) -> Result<ExitCode, Error> {
         Some(path) => Some(read_scalar_csv(path, meshes[0].1.positions.len())?),
         None => None,
     };
+    // The source is a vertex of the file: the repair may have renumbered them.
     let source_point = match args.heat_source {
-        Some(v) => match meshes[0].1.positions.get(v as usize) {
-            Some(p) => Some((v, DVec3::from_array(*p))),
-            None => {
-                return Err(Error::Usage(format!(
-                    "--heat-source {v}: the mesh has {} vertices",
-                    meshes[0].1.positions.len()
-                )))
-            }
-        },
+        Some(v) => {
+            let m = numbering.mesh_vertex("--heat-source", v)?;
+            let p = meshes[0].1.positions[m as usize];
+            Some((m, DVec3::from_array(p)))
+        }
         None => None,
     };
     let mut panels = Vec::with_capacity(meshes.len());

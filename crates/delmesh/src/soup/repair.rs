@@ -147,6 +147,16 @@ pub struct RepairReport {
     pub closed_components: usize,
     /// Closed components reversed because their signed volume was negative.
     pub outward_flipped_components: usize,
+    /// For each soup vertex (the file's numbering), its index in the output mesh, or
+    /// `u32::MAX` when it was dropped (used by no face). Welded vertices map to the one they
+    /// were merged into, a split non-manifold vertex to the fan that kept its index. Front ends
+    /// that take vertex indices (heat sources) translate them with it. Not in the JSON.
+    #[serde(skip)]
+    pub vertex_map: Vec<u32>,
+    /// For each output vertex, the soup vertex it comes from (the inverse of `vertex_map`; the
+    /// copies that split a non-manifold vertex name that vertex too). Not in the JSON.
+    #[serde(skip)]
+    pub vertex_origin: Vec<u32>,
 }
 
 impl RepairReport {
@@ -397,7 +407,8 @@ pub fn repair(soup: &Soup, opts: &RepairOptions) -> Result<(IndexedMesh, RepairR
         outward(&mut tris, &positions, &comps, &mut report);
     }
 
-    // 9. Unreferenced vertices.
+    // 9. Unreferenced vertices. `kept[w]`: working vertex -> output vertex.
+    let mut kept_as: Option<Vec<u32>> = None;
     if opts.drop_unreferenced {
         let mut used = vec![NONE; positions.len()];
         for t in &tris {
@@ -421,7 +432,27 @@ pub fn repair(soup: &Soup, opts: &RepairOptions) -> Result<(IndexedMesh, RepairR
             }
         }
         positions = new_positions;
+        kept_as = Some(used);
     }
+    report.vertex_map = remap
+        .iter()
+        .map(|&w| match &kept_as {
+            Some(used) => used[w as usize],
+            None => w,
+        })
+        .collect();
+    report.vertex_origin = match &kept_as {
+        Some(used) => {
+            let mut origin = vec![NONE; positions.len()];
+            for (w, &k) in used.iter().enumerate() {
+                if k != NONE {
+                    origin[k as usize] = orig[w];
+                }
+            }
+            origin
+        }
+        None => orig,
+    };
 
     report.output_vertices = positions.len();
     report.output_faces = tris.len();
