@@ -329,6 +329,86 @@ fn heat_sources_and_the_csv_use_the_files_vertex_numbers() {
 }
 
 #[test]
+fn heat_options_and_unreachable_vertices_are_told_in_one_line() {
+    // Two octahedra apart: the second has no source.
+    let dir = tempfile::tempdir().expect("tempdir");
+    let path = dir.path().join("two.off");
+    let mut text = String::from("OFF\n12 16 0\n");
+    for dx in [0.0, 5.0] {
+        for p in [
+            [1., 0., 0.],
+            [-1., 0., 0.],
+            [0., 1., 0.],
+            [0., -1., 0.],
+            [0., 0., 1.],
+            [0., 0., -1.],
+        ] {
+            text += &format!("{} {} {}\n", p[0] + dx, p[1], p[2]);
+        }
+    }
+    for o in [0, 6] {
+        for t in [
+            [0, 2, 4],
+            [2, 1, 4],
+            [1, 3, 4],
+            [3, 0, 4],
+            [2, 0, 5],
+            [1, 2, 5],
+            [3, 1, 5],
+            [0, 3, 5],
+        ] {
+            text += &format!("3 {} {} {}\n", t[0] + o, t[1] + o, t[2] + o);
+        }
+    }
+    fs::write(&path, text).expect("write");
+    let heat = |args: &[&str], out: &str| {
+        delmesh()
+            .arg("heat")
+            .arg(&path)
+            .args(args)
+            .arg("-o")
+            .arg(dir.path().join(out))
+            .output()
+            .expect("runs")
+    };
+    let one_line = |out: &std::process::Output, says: &str| {
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(1), "{stderr}");
+        assert_eq!(stderr.trim_end().lines().count(), 1, "{stderr}");
+        assert!(stderr.contains(says), "{stderr}");
+    };
+    one_line(
+        &heat(&["--source", "0"], "d.ply"),
+        "6 vertices are in components without a source",
+    );
+    assert!(!dir.path().join("d.ply").exists());
+    let out = heat(&["--source", "0"], "d.csv");
+    assert!(out.status.success());
+    assert!(String::from_utf8_lossy(&out.stdout).contains("6 in components without a source"));
+    let csv = fs::read_to_string(dir.path().join("d.csv")).expect("csv");
+    assert_eq!(csv.lines().filter(|l| l.ends_with(",inf")).count(), 6);
+    one_line(
+        &heat(&["--source", "0", "--t-coef", "1e300"], "e.csv"),
+        "--t-coef 1e300: must be in",
+    );
+    one_line(
+        &heat(&["--source-point", "1e308,0,0"], "e.csv"),
+        "two.off: the point",
+    );
+    // Negative coordinates are values, not flags.
+    assert!(heat(&["--source-point", "-1,0,0"], "f.csv")
+        .status
+        .success());
+    delmesh()
+        .arg("render")
+        .arg(&path)
+        .args(["--view", "-30,20", "--size", "64,64", "-o"])
+        .arg(dir.path().join("v.png"))
+        .assert()
+        .success();
+}
+
+#[test]
 fn every_shared_mesh_inspects() {
     let Some(dir) = shared_support::meshes_dir() else {
         return;

@@ -298,7 +298,7 @@ fn bad_input_is_rejected_with_the_culprit() {
             Err(HeatError::BadBarycentric { index: 0, .. })
         ));
     }
-    for t_coef in [0.0, -1.0, f64::NAN, f64::INFINITY] {
+    for t_coef in [0.0, -1.0, f64::NAN, f64::INFINITY, 1e-300, 1e20, 1e300] {
         assert!(matches!(
             HeatSolver::new(&mesh, &HeatOptions { t_coef, ..opts }),
             Err(HeatError::InvalidTimeCoefficient { .. })

@@ -6,7 +6,7 @@ use std::process::ExitCode;
 
 use clap::{Args, ValueEnum};
 use delmesh::geom::DVec3;
-use delmesh::heat::{Boundary, HeatOptions, HeatSolver, Source};
+use delmesh::heat::{Boundary, HeatOptions, HeatSolver, Source, T_COEF_RANGE};
 use delmesh::io::{self, WriteOptions};
 use delmesh::{Error, IndexedMesh};
 
@@ -23,7 +23,12 @@ pub struct HeatArgs {
     #[arg(long = "source", value_name = "VERTEX")]
     sources: Vec<u32>,
     /// A source point X,Y,Z, snapped to the nearest surface point; repeatable.
-    #[arg(long = "source-point", value_name = "X,Y,Z", value_parser = parse_triple)]
+    #[arg(
+        long = "source-point",
+        value_name = "X,Y,Z",
+        value_parser = parse_triple,
+        allow_hyphen_values = true
+    )]
     source_points: Vec<[f64; 3]>,
     /// The output: `.ply` (the mesh with a per-vertex `distance` property) or `.csv`
     /// (`vertex,x,y,z,distance`).
@@ -32,7 +37,7 @@ pub struct HeatArgs {
     /// Overwrite the output if it exists.
     #[arg(long)]
     force: bool,
-    /// m in the time step t = m h^2 (h the mean edge length).
+    /// m in the time step t = m h^2 (h the mean edge length), in [1e-4, 1e4].
     #[arg(long, default_value_t = 1.0)]
     t_coef: f64,
     /// Boundary condition of the heat step.
@@ -50,9 +55,19 @@ enum BoundaryArg {
 }
 
 pub fn run(args: HeatArgs) -> Result<ExitCode, Error> {
-    DistanceFormat::of(&args.output)?;
+    let format = DistanceFormat::of(&args.output)?;
     Outputs::new(args.force, &[&args.input_path]).plan(&args.output)?;
+    let (lo, hi) = T_COEF_RANGE;
+    if !(lo..=hi).contains(&args.t_coef) {
+        return Err(Error::Usage(format!(
+            "--t-coef {:e}: must be in [{lo:e}, {hi:e}]",
+            args.t_coef
+        )));
+    }
     let (mesh, numbering) = load_numbered(&args.input_path, &args.input)?;
+    // The method's errors are about this file's mesh (a degenerate triangle, a far point).
+    let in_file =
+        |e: delmesh::heat::HeatError| Error::Usage(format!("{}: {e}", args.input_path.display()));
     // Vertex indices are the file's: the repair may have renumbered them.
     let mut sources: Vec<Source> = args
         .sources
@@ -60,7 +75,7 @@ pub fn run(args: HeatArgs) -> Result<ExitCode, Error> {
         .map(|&v| Ok(Source::Vertex(numbering.mesh_vertex("--source", v)?)))
         .collect::<Result<_, Error>>()?;
     for p in &args.source_points {
-        sources.push(Source::nearest_point(&mesh, DVec3::from_array(*p))?);
+        sources.push(Source::nearest_point(&mesh, DVec3::from_array(*p)).map_err(in_file)?);
     }
     if sources.is_empty() {
         return Err(Error::Usage(
@@ -78,8 +93,18 @@ pub fn run(args: HeatArgs) -> Result<ExitCode, Error> {
             t_coef: args.t_coef,
             boundary,
         },
-    )?;
-    let distance = solver.distance(&sources)?;
+    )
+    .map_err(in_file)?;
+    let distance = solver.distance(&sources).map_err(in_file)?;
+    // Components without a source are infinitely far: CSV says `inf`, PLY cannot.
+    let unreachable = distance.iter().filter(|d| d.is_infinite()).count();
+    if unreachable > 0 && matches!(format, DistanceFormat::Ply) {
+        return Err(Error::Usage(format!(
+            "{}: {unreachable} vertices are in components without a source (distance \
+             infinite); give a source in every component, or write .csv",
+            args.input_path.display()
+        )));
+    }
     write_distance(
         &args.output,
         &mesh,
@@ -90,8 +115,13 @@ pub fn run(args: HeatArgs) -> Result<ExitCode, Error> {
     )?;
     let finite = distance.iter().copied().filter(|d| d.is_finite());
     let max = finite.fold(0.0f64, f64::max);
+    let note = if unreachable > 0 {
+        format!(" ({unreachable} in components without a source: inf)")
+    } else {
+        String::new()
+    };
     println!(
-        "{}: distance from {} source(s) over {} vertices, max {max:.6}",
+        "{}: distance from {} source(s) over {} vertices, max {max:.6}{note}",
         args.output.display(),
         sources.len(),
         distance.len()

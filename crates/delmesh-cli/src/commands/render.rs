@@ -46,7 +46,13 @@ pub struct RenderArgs {
     #[arg(long)]
     smooth: bool,
     /// Camera azimuth,elevation in degrees.
-    #[arg(long, value_name = "AZ,EL", value_parser = parse_pair::<f64>, default_value = "30,20")]
+    #[arg(
+        long,
+        value_name = "AZ,EL",
+        value_parser = parse_pair::<f64>,
+        default_value = "30,20",
+        allow_hyphen_values = true
+    )]
     view: (f64, f64),
     /// Image (or, with --compare, panel) size W,H in pixels.
     #[arg(long, value_name = "W,H", value_parser = parse_pair::<u32>, default_value = "800,800")]

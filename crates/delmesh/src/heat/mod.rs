@@ -32,7 +32,9 @@ mod laplacian;
 mod solver;
 
 pub use laplacian::{cotan_laplacian, CotanLaplacian};
-pub use solver::{heat_distance, Boundary, HeatOptions, HeatSolver, HeatTimings, Source};
+pub use solver::{
+    heat_distance, Boundary, HeatOptions, HeatSolver, HeatTimings, Source, T_COEF_RANGE,
+};
 
 use thiserror::Error;
 
@@ -45,8 +47,9 @@ pub enum HeatError {
     /// The mesh arrays themselves are bad (a non-finite coordinate, an index out of range).
     #[error(transparent)]
     Input(#[from] crate::error::IndexError),
-    /// A point given by coordinates (a source point) is NaN or infinite.
-    #[error("the point {point:?} has a non-finite coordinate")]
+    /// A point given by coordinates (a source point) is NaN, infinite, or beyond
+    /// [`crate::soup::MAX_COORDINATE`] (its squared distances would overflow).
+    #[error("the point {point:?} has a coordinate that is not finite or beyond 1e30")]
     NonFinitePoint {
         /// The point given.
         point: [f64; 3],
@@ -60,8 +63,8 @@ pub enum HeatError {
         /// Its vertex indices.
         vertices: [u32; 3],
     },
-    /// The time coefficient is not finite and positive.
-    #[error("t_coef must be finite and positive, got {t_coef}")]
+    /// The time coefficient is outside [`T_COEF_RANGE`].
+    #[error("t_coef must be in [1e-4, 1e4], got {t_coef}")]
     InvalidTimeCoefficient {
         /// The value given.
         t_coef: f64,

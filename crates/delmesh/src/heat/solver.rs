@@ -33,6 +33,12 @@ pub enum Boundary {
     Average,
 }
 
+/// The accepted range of [`HeatOptions::t_coef`]. Beyond it the step is no longer a heat
+/// step of the mesh's scale: at 1e-300 every heat value underflowed and every distance came
+/// out 0, at 1e20 the distances went negative, at 1e300 the factorization failed (a
+/// 252-vertex icosphere, session 12).
+pub const T_COEF_RANGE: (f64, f64) = (1e-4, 1e4);
+
 /// Options of the heat method.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct HeatOptions {
@@ -78,10 +84,10 @@ impl Source {
     ///
     /// # Errors
     /// [`HeatError::EmptyMesh`] when there is no triangle, [`HeatError::NonFinitePoint`] for a
-    /// non-finite `point`, [`HeatError::DegenerateTriangle`] when the
+    /// `point` not finite or beyond [`crate::soup::MAX_COORDINATE`], [`HeatError::DegenerateTriangle`] when the
     /// nearest triangle has no area.
     pub fn nearest_point(mesh: &IndexedMesh, point: DVec3) -> Result<Source, HeatError> {
-        if !point.is_finite() {
+        if !(point.abs().max_element() <= crate::soup::MAX_COORDINATE) {
             return Err(HeatError::NonFinitePoint {
                 point: point.to_array(),
             });
@@ -279,7 +285,7 @@ impl HeatSolver {
     /// Assembles `L` and `M` and factors the heat and Poisson matrices.
     ///
     /// # Errors
-    /// - [`HeatError::InvalidTimeCoefficient`] unless `opts.t_coef` is finite and positive;
+    /// - [`HeatError::InvalidTimeCoefficient`] unless `opts.t_coef` is in [`T_COEF_RANGE`];
     /// - the mesh errors of [`cotan_laplacian`] (empty, non-finite, bad index, degenerate);
     /// - [`HeatError::Factorization`] when a matrix is not numerically positive definite
     ///   (e.g. from nearly degenerate triangles whose cotangents overflow).
@@ -293,7 +299,7 @@ impl HeatSolver {
     /// Memory is that of the factors, roughly `O(V log V)` entries for a surface mesh (77M
     /// values, 0.6 GB, each, for 655k vertices).
     pub fn new(mesh: &IndexedMesh, opts: &HeatOptions) -> Result<HeatSolver, HeatError> {
-        if !(opts.t_coef.is_finite() && opts.t_coef > 0.0) {
+        if !(T_COEF_RANGE.0..=T_COEF_RANGE.1).contains(&opts.t_coef) {
             return Err(HeatError::InvalidTimeCoefficient {
                 t_coef: opts.t_coef,
             });
