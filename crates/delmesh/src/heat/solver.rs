@@ -87,7 +87,8 @@ impl Source {
     /// `point` not finite or beyond [`crate::soup::MAX_COORDINATE`], [`HeatError::DegenerateTriangle`] when the
     /// nearest triangle has no area.
     pub fn nearest_point(mesh: &IndexedMesh, point: DVec3) -> Result<Source, HeatError> {
-        if !(point.abs().max_element() <= crate::soup::MAX_COORDINATE) {
+        let within = |c: f64| c.is_finite() && c.abs() <= crate::soup::MAX_COORDINATE;
+        if !point.to_array().into_iter().all(within) {
             return Err(HeatError::NonFinitePoint {
                 point: point.to_array(),
             });
