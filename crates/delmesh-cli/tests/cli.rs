@@ -152,6 +152,24 @@ fn bad_inputs_give_one_line_and_a_non_zero_exit() {
         .assert()
         .code(1);
     delmesh().arg("frobnicate").assert().code(2);
+    // Sizes beyond what a command makes: refused at once, not clamped or run for minutes.
+    delmesh()
+        .args([
+            "generate",
+            "icosphere",
+            "--faces",
+            "1000000000",
+            "-o",
+            "big.off",
+        ])
+        .assert()
+        .code(1)
+        .stderr(predicate::str::contains("at most 20000000"));
+    delmesh()
+        .args(["demo", "--faces", "1000000000"])
+        .assert()
+        .code(1)
+        .stderr(predicate::str::contains("at most 2000000"));
 }
 
 #[test]

@@ -21,10 +21,11 @@ pub struct DemoArgs {
     /// The built-in mesh (see `delmesh generate --help` for the kinds).
     #[arg(long, default_value = "cad-box-with-hole")]
     kind: String,
-    /// Its approximate face count.
+    /// Its approximate face count (at most 2000000: the demo is a quick look; `generate`,
+    /// `construct` and `simplify` take larger meshes).
     #[arg(long, default_value_t = 5000)]
     faces: usize,
-    /// Also write the Delaunay mesh here.
+    /// Also write the Delaunay mesh (the construction's output, before simplifying) here.
     #[arg(short, long)]
     output: Option<PathBuf>,
     /// Overwrite the output if it exists.
@@ -35,8 +36,19 @@ pub struct DemoArgs {
     json: bool,
 }
 
+/// The demo's largest mesh: at 2M faces it took 35 s here, at 1e9 it had taken 5.8 GB when
+/// stopped after a minute (session 12).
+const DEMO_MAX_FACES: usize = 2_000_000;
+
 pub fn run(args: DemoArgs) -> Result<ExitCode, Error> {
     let kind = super::parse_kind(&args.kind)?;
+    if args.faces > DEMO_MAX_FACES {
+        return Err(Error::Usage(format!(
+            "--faces {}: the demo takes at most {DEMO_MAX_FACES} (a quick look; generate, \
+             construct and simplify take larger meshes)",
+            args.faces
+        )));
+    }
     if let Some(path) = &args.output {
         Outputs::new(args.force, &[]).plan_mesh(path)?;
     }

@@ -53,7 +53,7 @@ enum Command {
         kind: String,
         #[command(flatten)]
         output: OutputArgs,
-        /// Approximate number of faces.
+        /// Approximate number of faces (at most 20000000).
         #[arg(long, default_value_t = GenerateOptions::default().faces)]
         faces: usize,
         /// Seed of the perturbation noise.
@@ -133,6 +133,12 @@ pub fn run(cli: Cli) -> Result<ExitCode, Error> {
             perturb,
         } => {
             let kind = parse_kind(&kind)?;
+            if faces > generate::MAX_FACES {
+                return Err(Error::Usage(format!(
+                    "--faces {faces}: at most {} faces are generated",
+                    generate::MAX_FACES
+                )));
+            }
             Outputs::new(output.force, &[]).plan_mesh(&output.output)?;
             if !(perturb.is_finite() && perturb >= 0.0) {
                 return Err(Error::Usage(format!(
