@@ -413,6 +413,16 @@ fn heat_options_and_unreachable_vertices_are_told_in_one_line() {
         &heat(&["--source-point", "1e308,0,0"], "e.csv"),
         "two.off: the point",
     );
+    one_line(
+        &delmesh()
+            .arg("render")
+            .arg(&path)
+            .arg("-o")
+            .arg(dir.path().join("pic.jpg"))
+            .output()
+            .expect("runs"),
+        "name it .png",
+    );
     // Negative coordinates are values, not flags.
     assert!(heat(&["--source-point", "-1,0,0"], "f.csv")
         .status

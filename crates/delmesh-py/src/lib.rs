@@ -169,6 +169,14 @@ fn metrics_json(
         (None, None) => None,
         _ => return Err(MeshArrayError::new_err("ref must be a (V, F) pair")),
     };
+    // Beyond this the comparison runs for minutes, outside the GIL, deaf to Ctrl-C.
+    const MAX_SAMPLES: usize = 100_000_000;
+    if samples.is_some_and(|n| n > MAX_SAMPLES) {
+        return Err(DelmeshError::new_err(format!(
+            "samples must be at most {MAX_SAMPLES}, not {}",
+            samples.unwrap_or_default()
+        )));
+    }
     let defaults = CompareOptions::default();
     let options = CompareOptions {
         samples: samples.unwrap_or(defaults.samples),

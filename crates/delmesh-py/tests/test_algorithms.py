@@ -190,3 +190,17 @@ def test_simplify_stops_short_on_a_tetrahedron():
     V2, F2, info = delmesh.simplify(V, F, target_vertices=2)
     assert not info["reached"] and info["stopped_short"]
     assert len(V2) == 4
+
+
+def test_heat_sources_must_be_integer_indices():
+    V, F = delmesh.generate("icosphere", faces=80)
+    for bad in (1.5, [0.0, 2.0], True):
+        with pytest.raises(delmesh.DelmeshError, match="integer vertex indices"):
+            delmesh.heat_distance(V, F, bad)
+    assert delmesh.heat_distance(V, F, np.array([5], dtype=np.int32))[5] == pytest.approx(0.0, abs=1e-12)
+
+
+def test_metrics_refuses_an_unbounded_sample_count():
+    V, F = delmesh.generate("icosphere", faces=80)
+    with pytest.raises(delmesh.DelmeshError, match="samples must be at most"):
+        delmesh.metrics(V, F, ref=(V, F), samples=10**12)

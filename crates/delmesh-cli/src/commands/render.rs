@@ -65,6 +65,16 @@ pub struct RenderArgs {
 }
 
 pub fn run(args: RenderArgs) -> Result<ExitCode, Error> {
+    let png = args
+        .output
+        .extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("png"));
+    if !png {
+        return Err(Error::Usage(format!(
+            "{}: the picture is PNG: name it .png",
+            args.output.display()
+        )));
+    }
     let mut inputs: Vec<&Path> = vec![&args.input_path];
     inputs.extend(args.compare.iter().map(PathBuf::as_path));
     inputs.extend(args.scalar.iter().map(PathBuf::as_path));

@@ -165,7 +165,11 @@ class HeatSolver:
     def distance(self, sources: Any) -> np.ndarray:
         """Distance from the nearest source vertex (an index or a sequence of them), per vertex;
         ``inf`` on components that hold no source."""
-        return self._solver.distance([int(s) for s in np.atleast_1d(sources)])
+        s = np.atleast_1d(np.asarray(sources))
+        if s.dtype.kind not in "iu":
+            # 1.5 or True would otherwise be taken as vertex 1.
+            raise DelmeshError(f"sources must be integer vertex indices, not {s.dtype}")
+        return self._solver.distance([int(i) for i in s])
 
 
 def heat_distance(V: Any, F: Any, sources: Any, t_coef: float = 1.0, boundary: str = "average") -> np.ndarray:
