@@ -298,13 +298,52 @@ fn argument_errors_are_one_line_in_the_commands_terms() {
     assert!(!dir.path().join("out.off").exists());
 }
 
+/// An OFF text of octahedra centred at `x` offsets `centres` (vertices +-x, +-y, +-z in that
+/// order), after `unused` vertices that no face uses.
+fn octahedra_off(centres: &[f64], unused: usize) -> String {
+    let n = 6 * centres.len();
+    let mut text = format!("OFF\n{} {} 0\n", n + unused, 8 * centres.len());
+    for _ in 0..unused {
+        text += "5 5 5\n";
+    }
+    let corners = [
+        [1., 0., 0.],
+        [-1., 0., 0.],
+        [0., 1., 0.],
+        [0., -1., 0.],
+        [0., 0., 1.],
+        [0., 0., -1.],
+    ];
+    for dx in centres {
+        for p in corners {
+            text += &format!("{} {} {}\n", p[0] + dx, p[1], p[2]);
+        }
+    }
+    let faces = [
+        [0, 2, 4],
+        [2, 1, 4],
+        [1, 3, 4],
+        [3, 0, 4],
+        [2, 0, 5],
+        [1, 2, 5],
+        [3, 1, 5],
+        [0, 3, 5],
+    ];
+    for k in 0..centres.len() {
+        let o = unused + 6 * k;
+        for t in faces {
+            text += &format!("3 {} {} {}\n", t[0] + o, t[1] + o, t[2] + o);
+        }
+    }
+    text
+}
+
 #[test]
 fn heat_sources_and_the_csv_use_the_files_vertex_numbers() {
     // An octahedron after an unused vertex 0: reading drops it, which renumbers the rest.
     let dir = tempfile::tempdir().expect("tempdir");
     let path = dir.path().join("unused.off");
-    let text = "OFF\n7 8 0\n5 5 5\n1 0 0\n-1 0 0\n0 1 0\n0 -1 0\n0 0 1\n0 0 -1\n\
-                3 1 3 5\n3 3 2 5\n3 2 4 5\n3 4 1 5\n3 3 1 6\n3 2 3 6\n3 4 2 6\n3 1 4 6\n";
+    let text = octahedra_off(&[0.0], 1);
     fs::write(&path, text).expect("write");
     let csv = dir.path().join("d.csv");
     delmesh()
@@ -351,33 +390,7 @@ fn heat_options_and_unreachable_vertices_are_told_in_one_line() {
     // Two octahedra apart: the second has no source.
     let dir = tempfile::tempdir().expect("tempdir");
     let path = dir.path().join("two.off");
-    let mut text = String::from("OFF\n12 16 0\n");
-    for dx in [0.0, 5.0] {
-        for p in [
-            [1., 0., 0.],
-            [-1., 0., 0.],
-            [0., 1., 0.],
-            [0., -1., 0.],
-            [0., 0., 1.],
-            [0., 0., -1.],
-        ] {
-            text += &format!("{} {} {}\n", p[0] + dx, p[1], p[2]);
-        }
-    }
-    for o in [0, 6] {
-        for t in [
-            [0, 2, 4],
-            [2, 1, 4],
-            [1, 3, 4],
-            [3, 0, 4],
-            [2, 0, 5],
-            [1, 2, 5],
-            [3, 1, 5],
-            [0, 3, 5],
-        ] {
-            text += &format!("3 {} {} {}\n", t[0] + o, t[1] + o, t[2] + o);
-        }
-    }
+    let text = octahedra_off(&[0.0, 5.0], 0);
     fs::write(&path, text).expect("write");
     let heat = |args: &[&str], out: &str| {
         delmesh()
