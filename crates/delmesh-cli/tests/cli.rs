@@ -298,53 +298,32 @@ fn argument_errors_are_one_line_in_the_commands_terms() {
     assert!(!dir.path().join("out.off").exists());
 }
 
-/// An OFF text of octahedra centred at `x` offsets `centres` (vertices +-x, +-y, +-z in that
-/// order), after `unused` vertices that no face uses.
-fn octahedra_off(centres: &[f64], unused: usize) -> String {
-    let n = 6 * centres.len();
-    let mut text = format!("OFF\n{} {} 0\n", n + unused, 8 * centres.len());
-    for _ in 0..unused {
-        text += "5 5 5\n";
+/// Writes to `path` (OFF) `copies` of the library's icosahedron, the k-th moved by 5k along x,
+/// after `unused` vertices that no face uses; returns the arrays written.
+fn icosahedra_file(path: &Path, copies: usize, unused: usize) -> delmesh::IndexedMesh {
+    let one = delmesh::generate::icosphere(0);
+    let mut mesh = delmesh::IndexedMesh {
+        positions: vec![[5.0, 5.0, 5.0]; unused],
+        triangles: Vec::new(),
+    };
+    for k in 0..copies {
+        let o = mesh.positions.len() as u32;
+        let dx = 5.0 * k as f64;
+        mesh.positions
+            .extend(one.positions.iter().map(|p| [p[0] + dx, p[1], p[2]]));
+        mesh.triangles
+            .extend(one.triangles.iter().map(|t| t.map(|v| v + o)));
     }
-    let corners = [
-        [1., 0., 0.],
-        [-1., 0., 0.],
-        [0., 1., 0.],
-        [0., -1., 0.],
-        [0., 0., 1.],
-        [0., 0., -1.],
-    ];
-    for dx in centres {
-        for p in corners {
-            text += &format!("{} {} {}\n", p[0] + dx, p[1], p[2]);
-        }
-    }
-    let faces = [
-        [0, 2, 4],
-        [2, 1, 4],
-        [1, 3, 4],
-        [3, 0, 4],
-        [2, 0, 5],
-        [1, 2, 5],
-        [3, 1, 5],
-        [0, 3, 5],
-    ];
-    for k in 0..centres.len() {
-        let o = unused + 6 * k;
-        for t in faces {
-            text += &format!("3 {} {} {}\n", t[0] + o, t[1] + o, t[2] + o);
-        }
-    }
-    text
+    delmesh::io::write_mesh(path, &mesh, &Default::default()).expect("written");
+    mesh
 }
 
 #[test]
 fn heat_sources_and_the_csv_use_the_files_vertex_numbers() {
-    // An octahedron after an unused vertex 0: reading drops it, which renumbers the rest.
+    // An icosahedron after an unused vertex 0: reading drops it, which renumbers the rest.
     let dir = tempfile::tempdir().expect("tempdir");
     let path = dir.path().join("unused.off");
-    let text = octahedra_off(&[0.0], 1);
-    fs::write(&path, text).expect("write");
+    let mesh = icosahedra_file(&path, 1, 1);
     let csv = dir.path().join("d.csv");
     delmesh()
         .arg("heat")
@@ -359,15 +338,22 @@ fn heat_sources_and_the_csv_use_the_files_vertex_numbers() {
         .skip(1)
         .map(|l| l.split(',').map(|x| x.parse().expect("number")).collect())
         .collect();
-    assert_eq!(rows.len(), 6);
-    // The row of file vertex 2 (-1, 0, 0) is the source; file vertex 1 (1, 0, 0) is the far pole.
-    let row = |v: f64| rows.iter().find(|r| r[0] == v).expect("row");
-    assert_eq!(&row(2.0)[1..4], &[-1.0, 0.0, 0.0]);
-    assert!(row(2.0)[4].abs() < 1e-9, "{:?}", row(2.0));
-    assert_eq!(&row(1.0)[1..4], &[1.0, 0.0, 0.0]);
-    assert!(rows.iter().all(|r| r[4] <= row(1.0)[4] + 1e-9), "{rows:?}");
+    assert_eq!(rows.len(), 12);
+    // Each row's vertex is the file's: its position is that file vertex's. The row of file
+    // vertex 2 is the source, and the farthest row its antipode.
+    for r in &rows {
+        assert_eq!(&r[1..4], &mesh.positions[r[0] as usize][..], "{r:?}");
+    }
+    let source = rows.iter().find(|r| r[0] == 2.0).expect("source row");
+    assert!(source[4].abs() < 1e-9, "{source:?}");
+    let far = rows
+        .iter()
+        .max_by(|a, b| a[4].total_cmp(&b[4]))
+        .expect("rows");
+    let p = mesh.positions[2];
+    assert_eq!(&far[1..4], &[-p[0], -p[1], -p[2]], "{rows:?}");
     // The dropped vertex and a missing one: one line naming the file.
-    for (v, says) in [("0", "used by no face"), ("7", "has 7 vertices")] {
+    for (v, says) in [("0", "used by no face"), ("13", "has 13 vertices")] {
         let out = delmesh()
             .arg("heat")
             .arg(&path)
@@ -387,11 +373,10 @@ fn heat_sources_and_the_csv_use_the_files_vertex_numbers() {
 
 #[test]
 fn heat_options_and_unreachable_vertices_are_told_in_one_line() {
-    // Two octahedra apart: the second has no source.
+    // Two icosahedra apart: the second has no source.
     let dir = tempfile::tempdir().expect("tempdir");
     let path = dir.path().join("two.off");
-    let text = octahedra_off(&[0.0, 5.0], 0);
-    fs::write(&path, text).expect("write");
+    icosahedra_file(&path, 2, 0);
     let heat = |args: &[&str], out: &str| {
         delmesh()
             .arg("heat")
@@ -410,14 +395,14 @@ fn heat_options_and_unreachable_vertices_are_told_in_one_line() {
     };
     one_line(
         &heat(&["--source", "0"], "d.ply"),
-        "6 vertices are in components without a source",
+        "12 vertices are in components without a source",
     );
     assert!(!dir.path().join("d.ply").exists());
     let out = heat(&["--source", "0"], "d.csv");
     assert!(out.status.success());
-    assert!(String::from_utf8_lossy(&out.stdout).contains("6 in components without a source"));
+    assert!(String::from_utf8_lossy(&out.stdout).contains("12 in components without a source"));
     let csv = fs::read_to_string(dir.path().join("d.csv")).expect("csv");
-    assert_eq!(csv.lines().filter(|l| l.ends_with(",inf")).count(), 6);
+    assert_eq!(csv.lines().filter(|l| l.ends_with(",inf")).count(), 12);
     one_line(
         &heat(&["--source", "0", "--t-coef", "1e300"], "e.csv"),
         "--t-coef 1e300: must be in",
