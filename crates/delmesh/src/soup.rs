@@ -126,7 +126,14 @@ impl IndexedMesh {
                 hi[k] = hi[k].max(p[k]);
             }
         }
-        let diagonal = (0..3).map(|k| (hi[k] - lo[k]).powi(2)).sum::<f64>().sqrt();
+        // Scaled by the largest extent, so that a tiny box does not underflow to 0.
+        let extent = [0, 1, 2].map(|k| hi[k] - lo[k]);
+        let e = extent.iter().fold(0.0f64, |m, &x| m.max(x));
+        let diagonal = if e > 0.0 && e.is_finite() {
+            e * extent.iter().map(|x| (x / e).powi(2)).sum::<f64>().sqrt()
+        } else {
+            e
+        };
         if largest <= MAX_COORDINATE && diagonal >= MIN_DIAGONAL {
             Ok(())
         } else {

@@ -274,6 +274,12 @@ fn coordinates_beyond_the_computable_range_are_refused() {
         let m = scaled_sphere(s);
         assert!(Mesh::from_indexed(&m).is_ok(), "scale {s}");
     }
+    // A tiny mesh's diagonal is told as it is, not underflowed to 0.
+    let tiny = scaled_sphere(1e-300)
+        .check_scale()
+        .expect_err("tiny")
+        .to_string();
+    assert!(tiny.contains("diagonal 3.464e-300"), "{tiny}");
     let message = scaled_sphere(1e200)
         .check_scale()
         .expect_err("out of range")
