@@ -311,10 +311,7 @@ fn simplify<'py>(
                 "feature_angle_deg" => "feature_angle",
                 other => other,
             };
-            DelmeshError::new_err(format!(
-                "{keyword}: {}",
-                reason.trim_start_matches("the ratio ")
-            ))
+            DelmeshError::new_err(format!("{keyword}: {reason}"))
         }
         other => to_py(other.into()),
     })?;

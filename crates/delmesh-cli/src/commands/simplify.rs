@@ -158,10 +158,7 @@ fn flag_error(err: SimplifyError) -> Error {
                 "feature_angle_deg" => "--feature-angle",
                 other => other,
             };
-            Error::Usage(format!(
-                "{flag}: {}",
-                reason.trim_start_matches("the ratio ")
-            ))
+            Error::Usage(format!("{flag}: {reason}"))
         }
         other => other.into(),
     }

@@ -215,7 +215,11 @@ fn canonical(path: &Path) -> Option<PathBuf> {
 /// Whether `a` and `b` name the same file (after canonicalisation, also when neither exists
 /// yet: `./out/../r.json` and `r.json` are the same).
 pub fn same_target(a: &Path, b: &Path) -> bool {
-    a == b || (canonical(a).is_some() && canonical(a) == canonical(b))
+    if a == b {
+        return true;
+    }
+    let ca = canonical(a);
+    ca.is_some() && ca == canonical(b)
 }
 
 /// The checks [`write_atomic`] makes before writing, for a caller that wants them before its

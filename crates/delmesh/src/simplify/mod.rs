@@ -370,7 +370,7 @@ pub fn check_options(opts: &SimplifyOptions) -> Result<(), SimplifyError> {
         if !(r.is_finite() && (0.0..=1.0).contains(&r)) {
             return Err(SimplifyError::BadOption {
                 name: "target",
-                reason: format!("the ratio {r} is not in [0, 1]"),
+                reason: format!("{r} is not in [0, 1]"),
             });
         }
     }
