@@ -193,3 +193,22 @@ def test_non_manifold_file_needs_repair(tmp_path):
 def test_unknown_generator_kind():
     with pytest.raises(delmesh.DelmeshError, match="unknown mesh kind"):
         delmesh.generate("teapot")
+
+
+@pytest.mark.parametrize(
+    "call, message",
+    [
+        (lambda V, F: delmesh.generate("icosphere", faces=-1), "faces must be >= 0"),
+        (lambda V, F: delmesh.generate("icosphere", seed=2.5), "seed must be a non-negative integer"),
+        (lambda V, F: delmesh.metrics(V, F, ref=(V, F), samples=-5), "samples must be >= 0"),
+        (lambda V, F: delmesh.construct(V, F, max_insertions=-1), "max_insertions must be >= 0"),
+        (lambda V, F: delmesh.render(V, F, size=(10,)), "size must be a pair"),
+        (lambda V, F: delmesh.render(V, F, size=(-1, 5)), "size must be >= 0"),
+        (lambda V, F: delmesh.render(V, F, isolines=True), "isolines must be a non-negative integer"),
+        (lambda V, F: delmesh.simplify(V, F, target_vertices=2.5), "target_vertices must be a non-negative"),
+    ],
+)
+def test_bad_counts_raise_delmesh_errors(call, message):
+    V, F = delmesh.generate("icosphere", faces=80)
+    with pytest.raises(delmesh.DelmeshError, match=message):
+        call(V, F)

@@ -324,12 +324,17 @@ fn print_report(report: &Report, json: bool) {
             let delta_r = c
                 .delta_r
                 .map_or("n/a (open mesh)".to_string(), |d| format!("{d:.3e}"));
+            // As the JSON's null: a reference without area has no relative change.
+            let area_change = if c.area_change_rel.is_finite() {
+                format!("{:+.3e}", c.area_change_rel)
+            } else {
+                "n/a (the reference has no area)".to_string()
+            };
             println!(
                 "vs reference: delta_r {delta_r}, Hausdorff {:.4}% and mean distance {:.4}% of the \
-                 reference's bbox diagonal, area change {:+.3e}",
+                 reference's bbox diagonal, area change {area_change}",
                 100.0 * c.hausdorff_rel,
                 100.0 * c.mean_distance_rel,
-                c.area_change_rel
             );
         }
     }

@@ -96,6 +96,28 @@ def write_mesh(
     _delmesh.write_mesh(os.fspath(path), V, F, overwrite, binary)
 
 
+def _count(name: str, value: Any) -> Optional[int]:
+    """``value`` as a non-negative ``int`` (``None`` stays ``None``); otherwise a
+    :class:`DelmeshError` naming ``name`` (the binding's own conversion would raise an
+    ``OverflowError`` or ``TypeError``, which ``except DelmeshError`` does not catch)."""
+    if value is None:
+        return None
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, np.integer)):
+        raise DelmeshError(f"{name} must be a non-negative integer, not {value!r}")
+    if value < 0:
+        raise DelmeshError(f"{name} must be >= 0, not {value}")
+    return int(value)
+
+
+def _pair(name: str, value: Any) -> Tuple[Any, Any]:
+    """``value`` as a pair, or a :class:`DelmeshError` naming ``name``."""
+    try:
+        a, b = value
+    except (TypeError, ValueError):
+        raise DelmeshError(f"{name} must be a pair, not {value!r}") from None
+    return a, b
+
+
 def metrics(
     V: Any,
     F: Any,
@@ -108,6 +130,7 @@ def metrics(
     Returns the same dictionary as ``delmesh inspect --json`` (keys: docs/metrics.md).
     """
     V, F = _mesh(V, F)
+    samples, seed = _count("samples", samples), _count("seed", seed)
     if ref is None:
         return json.loads(_delmesh.metrics_json(V, F, None, None, samples, seed))
     try:
@@ -123,7 +146,7 @@ def generate(
 ) -> Tuple[np.ndarray, np.ndarray]:
     """Generates a test mesh: ``icosphere``, ``uv-sphere``, ``torus``, ``perturbed-icosphere``,
     ``perturbed-uv-sphere``, ``perturbed-torus``, ``cad-cylinder`` or ``cad-box-with-hole``."""
-    return _delmesh.generate_mesh(kind, faces, seed, perturb)
+    return _delmesh.generate_mesh(kind, _count("faces", faces), _count("seed", seed), perturb)
 
 
 def construct(
@@ -145,7 +168,8 @@ def construct(
     """
     V, F = _mesh(V, F)
     (V2, F2), report = _delmesh.construct(
-        V, F, delta, delta_factor, max_insertions, flip_coplanar, max_hausdorff
+        V, F, delta, delta_factor, _count("max_insertions", max_insertions), flip_coplanar,
+        max_hausdorff,
     )
     return V2, F2, json.loads(report)
 
@@ -200,8 +224,10 @@ def render(
         scalar = np.ascontiguousarray(scalar, dtype=np.float64).ravel()
         if len(scalar) != len(V):
             raise MeshArrayError(f"scalar has {len(scalar)} values for {len(V)} vertices")
+    width, height = (_count("size", x) for x in _pair("size", size))
+    azimuth, elevation = (float(x) for x in _pair("view", view))
     rgb, width, height = _delmesh.render_rgb(
-        V, F, int(size[0]), int(size[1]), float(view[0]), float(view[1]), scalar, int(isolines),
+        V, F, width, height, azimuth, elevation, scalar, _count("isolines", isolines),
         wireframe, highlight_nld, smooth, title,
         None if path is None else os.fspath(path), overwrite,
     )
@@ -244,7 +270,7 @@ def simplify(
     (V2, F2), report = _delmesh.simplify(
         V,
         F,
-        target_vertices,
+        _count("target_vertices", target_vertices),
         ratio,
         max_hausdorff,
         feature_angle,
