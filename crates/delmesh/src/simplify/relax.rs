@@ -93,7 +93,6 @@ use crate::metrics::{QueryHint, SurfaceDistance};
 use crate::IndexedMesh;
 use rayon::prelude::*;
 use rustc_hash::FxHashSet as HashSet;
-use std::sync::OnceLock;
 use std::time::Instant;
 
 /// Faces whose smallest angle is below this, in degrees, have their vertices relaxed.
@@ -149,9 +148,9 @@ pub(super) struct RelaxParams<'a> {
     pub features: Option<&'a HashSet<(u32, u32)>>,
     /// The shape bound in mesh units (infinite when none).
     pub h_abs: f64,
-    /// The caller's hierarchy of the whole input, built here if the pass needs it and it is not
-    /// yet (the fit and the final measurement use the same one); `None`: a hierarchy of its own.
-    pub input_dist: Option<&'a OnceLock<SurfaceDistance>>,
+    /// The caller's hierarchy of the whole input (the fit and the final measurement use the
+    /// same one); `None`: a hierarchy of its own when the pass needs the whole input.
+    pub input_dist: Option<&'a SurfaceDistance>,
 }
 
 /// The smallest angle of triangle (a, b, c), in radians.
@@ -514,7 +513,7 @@ pub(super) fn relax(
             own = SurfaceDistance::new(&part);
             &own
         }
-        (None, Some(shared)) => shared.get_or_init(|| SurfaceDistance::new(input)),
+        (None, Some(shared)) => shared,
         (None, None) => {
             own = SurfaceDistance::new(input);
             &own

@@ -2564,9 +2564,6 @@ pub(super) fn run(
 ) -> Result<SimplifyReport, SimplifyError> {
     let t0 = Instant::now();
     let input = mesh.to_indexed();
-    // The input's closest-point hierarchy, built once when first needed (fit, exchange, the
-    // final comparison).
-    let input_dist: std::sync::OnceLock<SurfaceDistance> = std::sync::OnceLock::new();
     let vertices_in = mesh.n_vertices();
     let target = opts.target.count(vertices_in);
     let scales = Scales::of(mesh);
@@ -2588,8 +2585,7 @@ pub(super) fn run(
     // final measurement at least).
     let mut piece_counters = Counters::default();
     let (mut pieces, mut pieces_ms) = (0, 0.0);
-    let mut input_metrics = None;
-    let (mut w, stopped_short) = std::thread::scope(|scope| {
+    let (mut w, stopped_short, input_dist, input_metrics) = std::thread::scope(|scope| {
         let built = scope.spawn(|| {
             (
                 SurfaceDistance::new(&input),
@@ -2632,12 +2628,10 @@ pub(super) fn run(
             opts.trace_every,
             progress,
         )?;
-        // A panic in the build leaves both to be computed when first needed.
-        if let Ok((dist, metrics)) = built.join() {
-            input_dist.get_or_init(|| dist);
-            input_metrics = Some(metrics);
-        }
-        Ok::<_, SimplifyError>((w, stopped_short))
+        let (dist, metrics) = built
+            .join()
+            .unwrap_or_else(|panic| std::panic::resume_unwind(panic));
+        Ok::<_, SimplifyError>((w, stopped_short, dist, metrics))
     })?;
     if opts.exchange_vertices && stopped_short.is_none() {
         w.refine_queued();
@@ -2676,8 +2670,7 @@ pub(super) fn run(
             h_abs,
             on_input,
         };
-        let dist = input_dist.get_or_init(|| SurfaceDistance::new(&input));
-        fit = super::fit::fit(w.mesh, &input, dist, &params);
+        fit = super::fit::fit(w.mesh, &input, &input_dist, &params);
     }
     let mut exchange = super::exchange::ExchangeOutcome::default();
     // The fit found the output on the input (and moved nothing since): no spot to exchange.
@@ -2686,7 +2679,7 @@ pub(super) fn run(
         exchange = super::exchange::exchange(
             &mut w,
             &input,
-            input_dist.get_or_init(|| SurfaceDistance::new(&input)),
+            &input_dist,
             opts.max_hausdorff_rel.is_some(),
             on_input,
             step,
@@ -2719,8 +2712,6 @@ pub(super) fn run(
     });
     // The input's metrics and hierarchy serve every comparison below (up to four, one per
     // undo); both were computed during the removals.
-    let input_metrics = input_metrics.unwrap_or_else(|| crate::metrics::compute(&input));
-    let input_dist = input_dist.get_or_init(|| SurfaceDistance::new(&input));
     // The report needs `delta_r` and the Hausdorff distance, not the mean distance: the
     // Hausdorff distance alone is the same number for far fewer full queries.
     let compare = |mesh: &Mesh| {
@@ -2733,7 +2724,7 @@ pub(super) fn run(
             &output,
             &dm,
             &input,
-            input_dist,
+            &input_dist,
             input_metrics.bbox_diagonal,
             &crate::metrics::CompareOptions::default(),
         );
