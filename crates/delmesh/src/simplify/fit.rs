@@ -126,9 +126,9 @@
 //! each Richardson step reads the faces (100k on the 1M-face sphere to 10%) instead of the hits
 //! (900k): it runs in parallel over the faces (each corner's residual) and over the vertices
 //! (each gathers its corners in face order; the gather and the update are one pass), which
-//! took the two rounds' solve (hits to offsets) from 230-250 to 100-145 ms on that sphere. The per-face start state, the
-//! weights and the smoothing (Jacobi: each vertex reads the previous pass only) run in
-//! parallel too. Sequential, `O(n)` and `O(m)`: the normals and the `r` gradients (sums in
+//! took the two rounds' solve (hits to offsets) from 230-250 to 100-145 ms on that sphere.
+//! The per-face start state, the weights and the smoothing (Jacobi: each vertex reads the
+//! previous pass only) run in parallel too. Sequential, `O(n)` and `O(m)`: the normals and the `r` gradients (sums in
 //! face order), the per-face sums, and the checked moves (their order decides which neighbour
 //! a check sees). A spatial (Morton) order of the queries
 //! was measured and did not pay (the mesh orders are coherent enough). Hand-written on top of
