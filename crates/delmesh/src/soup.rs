@@ -112,28 +112,17 @@ impl IndexedMesh {
         if self.positions.is_empty() {
             return Ok(());
         }
-        let (mut lo, mut hi) = ([f64::INFINITY; 3], [f64::NEG_INFINITY; 3]);
-        let mut largest = 0.0f64;
-        for p in &self.positions {
-            for k in 0..3 {
-                // `max` would skip a NaN: it counts as out of range.
-                largest = if p[k].is_nan() {
-                    f64::NAN
-                } else {
-                    largest.max(p[k].abs())
-                };
-                lo[k] = lo[k].min(p[k]);
-                hi[k] = hi[k].max(p[k]);
-            }
-        }
-        // Scaled by the largest extent, so that a tiny box does not underflow to 0.
-        let extent = [0, 1, 2].map(|k| hi[k] - lo[k]);
-        let e = extent.iter().fold(0.0f64, |m, &x| m.max(x));
-        let diagonal = if e > 0.0 && e.is_finite() {
-            e * extent.iter().map(|x| (x / e).powi(2)).sum::<f64>().sqrt()
+        let finite = self.positions.iter().flatten().all(|c| c.is_finite());
+        let largest = if finite {
+            self.positions
+                .iter()
+                .flatten()
+                .fold(0.0f64, |m, c| m.max(c.abs()))
         } else {
-            e
+            f64::NAN
         };
+        let diagonal =
+            crate::mesh::bbox_diagonal(self.positions.iter().map(|p| crate::geom::v3(*p)));
         if largest <= MAX_COORDINATE && diagonal >= MIN_DIAGONAL {
             Ok(())
         } else {

@@ -84,8 +84,8 @@ impl Source {
     ///
     /// # Errors
     /// [`HeatError::EmptyMesh`] when there is no triangle, [`HeatError::NonFinitePoint`] for a
-    /// `point` not finite or beyond [`crate::soup::MAX_COORDINATE`], [`HeatError::DegenerateTriangle`] when the
-    /// nearest triangle has no area.
+    /// `point` not finite or beyond [`crate::soup::MAX_COORDINATE`],
+    /// [`HeatError::DegenerateTriangle`] when the nearest triangle has no area.
     pub fn nearest_point(mesh: &IndexedMesh, point: DVec3) -> Result<Source, HeatError> {
         let within = |c: f64| c.is_finite() && c.abs() <= crate::soup::MAX_COORDINATE;
         if !point.to_array().into_iter().all(within) {

@@ -407,7 +407,8 @@ impl Mesh {
     }
 }
 
-/// The diagonal of the bounding box of some points; 0 for none.
+/// The diagonal of the bounding box of some points; 0 for none. A box so small that the squared
+/// length underflows (or so large that it overflows) is measured scaled by its largest extent.
 pub(crate) fn bbox_diagonal(points: impl Iterator<Item = DVec3>) -> f64 {
     let mut lo = DVec3::splat(f64::INFINITY);
     let mut hi = DVec3::splat(f64::NEG_INFINITY);
@@ -417,9 +418,15 @@ pub(crate) fn bbox_diagonal(points: impl Iterator<Item = DVec3>) -> f64 {
         hi = hi.max(p);
         any = true;
     }
-    if any {
-        (hi - lo).length()
+    if !any {
+        return 0.0;
+    }
+    let extent = hi - lo;
+    let d = extent.length();
+    let e = extent.max_element();
+    if (d == 0.0 || d.is_infinite()) && e > 0.0 && e.is_finite() {
+        e * (extent / e).length()
     } else {
-        0.0
+        d
     }
 }

@@ -407,7 +407,7 @@ pub fn repair(soup: &Soup, opts: &RepairOptions) -> Result<(IndexedMesh, RepairR
         outward(&mut tris, &positions, &comps, &mut report);
     }
 
-    // 9. Unreferenced vertices. `kept[w]`: working vertex -> output vertex.
+    // 9. Unreferenced vertices. `kept_as[w]`: working vertex -> output vertex.
     let mut kept_as: Option<Vec<u32>> = None;
     if opts.drop_unreferenced {
         let mut used = vec![NONE; positions.len()];
