@@ -56,7 +56,8 @@ enum BoundaryArg {
 
 pub fn run(args: HeatArgs) -> Result<ExitCode, Error> {
     let format = DistanceFormat::of(&args.output)?;
-    Outputs::new(args.force, &[&args.input_path]).plan(&args.output)?;
+    let mut outputs = Outputs::new(args.force, &[&args.input_path]);
+    outputs.plan(&args.output)?;
     let (lo, hi) = T_COEF_RANGE;
     if !(lo..=hi).contains(&args.t_coef) {
         return Err(Error::Usage(format!(
@@ -107,11 +108,11 @@ pub fn run(args: HeatArgs) -> Result<ExitCode, Error> {
     }
     write_distance(
         &args.output,
+        &format,
         &mesh,
         &distance,
         &numbering,
-        args.force,
-        &args.input_path,
+        &outputs.options(true),
     )?;
     let finite = distance.iter().copied().filter(|d| d.is_finite());
     let max = finite.fold(0.0f64, f64::max);
@@ -155,24 +156,19 @@ impl DistanceFormat {
 
 /// Writes per-vertex distances as PLY (with the mesh) or CSV, by the output's extension; the
 /// CSV's `vertex` column is the input file's numbering.
-pub(crate) fn write_distance(
+fn write_distance(
     path: &Path,
+    format: &DistanceFormat,
     mesh: &IndexedMesh,
     distance: &[f64],
     numbering: &Numbering,
-    overwrite: bool,
-    input: &Path,
+    options: &WriteOptions,
 ) -> Result<(), Error> {
-    let options = WriteOptions {
-        overwrite,
-        protected: vec![input.to_path_buf()],
-        binary: true,
-    };
-    match DistanceFormat::of(path)? {
+    match format {
         DistanceFormat::Ply => {
-            io::write_ply_with_scalar(path, mesh, "distance", distance, &options)?
+            io::write_ply_with_scalar(path, mesh, "distance", distance, options)?
         }
-        DistanceFormat::Csv => io::write_atomic(path, &options, |w| {
+        DistanceFormat::Csv => io::write_atomic(path, options, |w| {
             writeln!(w, "vertex,x,y,z,distance")?;
             for (i, (p, d)) in mesh.positions.iter().zip(distance).enumerate() {
                 let v = numbering.file_vertex(i);
