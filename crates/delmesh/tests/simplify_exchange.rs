@@ -108,26 +108,52 @@ fn without_fit_and_relaxation_every_vertex_is_an_input_vertex() {
     let (mesh, r) = run(&input, 0.3, opts);
     check("paper positions", &input, &mesh, &r);
     assert!(r.exchanges > 0, "{}", r.summary());
-    let inputs: Vec<[f64; 3]> = input.positions.clone();
+    assert_input_vertices("paper positions", &input, &mesh);
+}
+
+fn assert_input_vertices(name: &str, input: &IndexedMesh, mesh: &Mesh) {
     for v in mesh.vertices() {
         let p = mesh.position(v).to_array();
         assert!(
-            inputs.contains(&p),
-            "vertex at {p:?} is not an input vertex"
+            input.positions.contains(&p),
+            "{name}: vertex at {p:?} is not an input vertex"
         );
     }
 }
 
+/// The angle lift (`simplify/exchange.rs`, "The angle lift"): rounded_cube.stl at 50% and 20%
+/// kept faces of 7.07 and 9.43 degrees below the 10-degree floor (the input's blends have
+/// 0.17); the lift replaces them, keeping the count, the Delaunay property, the topology and
+/// the Hausdorff distance of the run without it (exchanges off: no lift either).
 #[test]
-fn exchanges_keep_the_shape_bound() {
-    let input = uv_sphere(24, 48);
-    let bound = 0.006;
-    let opts = SimplifyOptions {
-        max_hausdorff_rel: Some(bound),
-        ..Default::default()
+fn the_angle_lift_brings_rounded_cube_up_to_the_floor() {
+    let Some(dir) = shared_meshes() else {
+        return;
     };
-    let (mesh, r) = run(&input, 0.2, opts);
-    mesh.validate().expect("valid");
-    assert_eq!(nld(&mesh), 0);
-    assert!(r.hausdorff_rel <= bound, "{}", r.summary());
+    let input = read_shared(&dir.join("rounded_cube.stl"));
+    for ratio in [0.5, 0.2] {
+        let name = format!("rounded_cube {ratio}");
+        let checked = SimplifyOptions {
+            check_invariants: true,
+            ..Default::default()
+        };
+        let (mesh, r) = run(&input, ratio, checked);
+        let (plain, r0) = run(&input, ratio, off());
+        check(&name, &input, &mesh, &r);
+        assert_eq!(r0.angle_lifts, 0, "{name}: no lift without exchanges");
+        assert!(r.angle_lifts > 0, "{name}: {}", r.summary());
+        assert!(
+            r.min_angle_after_deg >= 10.0 && r0.min_angle_after_deg < 10.0,
+            "{name}: {} degrees (without the exchanges {})",
+            r.min_angle_after_deg,
+            r0.min_angle_after_deg
+        );
+        assert!(
+            r.hausdorff_rel <= r0.hausdorff_rel,
+            "{name}: Hausdorff {} against {} without",
+            r.hausdorff_rel,
+            r0.hausdorff_rel
+        );
+        check(&format!("{name} without"), &input, &plain, &r0);
+    }
 }

@@ -46,8 +46,9 @@ pub struct SimplifyArgs {
     #[arg(long)]
     no_relax: bool,
     /// Skip the vertex exchange that inserts vertices where the output is farthest from the
-    /// input and removes as many elsewhere, while that lowers the measured distance (not in
-    /// the paper).
+    /// input and removes as many elsewhere, while that lowers the measured distance, and the
+    /// angle lift that does the same at the circumcentres of triangles sharper than
+    /// --min-angle (not in the paper).
     #[arg(long)]
     no_exchange: bool,
     /// Avoid removals that create a triangle sharper than this many degrees (unless the star

@@ -264,7 +264,8 @@ def simplify(
     kept, ``info["floor_breaks"]`` how many went below); with it, such removals are refused. ``lock_boundary=False`` lets boundary vertices be removed too, along the
     boundary (the loops keep their number). ``exchange=False`` skips the vertex exchange that
     inserts vertices where the output is farthest from the input and removes as many
-    elsewhere (``info["exchanges"]`` counts them).
+    elsewhere (``info["exchanges"]`` counts them), and the angle lift that does the same at
+    the circumcentres of triangles sharper than ``min_angle`` (``info["angle_lifts"]``).
     """
     V, F = _mesh(V, F)
     (V2, F2), report = _delmesh.simplify(

@@ -51,6 +51,34 @@
 //! output. The fit's own undo (when the bound breaks) restores vertex positions by id, so the
 //! exchange is undone first.
 //!
+//! # The angle lift
+//! Faces sharper than the removals' quality floor (`min_angle_deg`, 10 degrees by default) can
+//! outlive the removals: the floor compares a patch with its star's own sharpest angle, and
+//! the soft floor lets a few removals below it. The relaxation moves vertices and keeps the
+//! connectivity; the faces it leaves need a new vertex. [`lift_angles`] runs the same
+//! exchanges with other spots, as Delaunay refinement does:
+//!
+//! ```text
+//! faces <- the faces below the floor with no CAD fan centre as a corner, sharpest first
+//! if none, or more than LIFT_ROUNDS * MAX_SPOTS: stop (the smallest angle could not rise)
+//! M <- measure; repeat at most LIFT_ROUNDS times:
+//!     the MAX_SPOTS sharpest faces; bar <- min(the next face's angle, the floor)
+//!     for each: its circumcentre put on the input (the nearest input vertex when the fit
+//!         and the relaxation are off), in the output face found by walking there across
+//!         free edges (none beyond a boundary or feature edge); split, move, Lawson flips,
+//!         remove the cheapest vertex elsewhere, as above, with no new face sharper than bar
+//!         and none farther than LEVEL_FRACTION * M (or ON_INPUT_REL of the diagonal)
+//!     measure again: keep the round if M did not grow and the faces' smallest angle rose,
+//!         or held with fewer faces below the floor; otherwise restore it and stop
+//! ```
+//!
+//! The circumcentre is the point that Delaunay refinement inserts: in the plane, each new
+//! face at the old face's shortest edge has twice its smallest angle (5.7 -> 11.4 degrees in
+//! the unit test). A fan's slivers are left alone: every exchange there re-evaluates the
+//! centre's thousands of neighbours. The caller measures the output exactly before and after
+//! the lift and undoes it when the Hausdorff distance grew, or `delta_r` rose above both its
+//! value before and [`LIFT_DELTA_R`] (measured in docs/simplification.md, "The angle lift").
+//!
 //! # Performance
 //! A measurement builds a [`SurfaceDistance`] of the output (`O(m log m)`) and runs one exact
 //! closest-point query per input vertex, four per output face and one per output vertex (the
@@ -62,7 +90,7 @@
 //! docs/simplification.md.
 
 use super::bound::point_triangle_distance;
-use super::worker::{edge_is_nld, pair, Worker};
+use super::worker::{edge_is_nld, is_fan_centre, pair, Worker};
 use super::SimplifyError;
 use crate::geom::{doubled_area_vector, triangle_angles, v3, DVec3};
 use crate::mesh::{EdgeId, FaceId, HalfedgeId, Mesh, VertexId};
@@ -120,6 +148,9 @@ struct Spot {
     /// The output edge whose midpoint was the farthest sample (output to input), by its ends:
     /// the chord to split, which need not be the face's edge nearest to `target`.
     edge: Option<[VertexId; 2]>,
+    /// The angle lift's spots: the face the target lies in (`face` is then the sharp face,
+    /// whose ring the round protects from removals).
+    at: Option<[VertexId; 3]>,
 }
 
 /// The corner of input triangle `t` nearest to `q` other than the points `taken` (the output
@@ -276,6 +307,7 @@ fn measure(mesh: &Mesh, input: &IndexedMesh, input_dist: &SurfaceDistance) -> Me
             target: v3(input.positions[i]),
             face: faces[t as usize],
             edge: None,
+            at: None,
         })
         .chain(
             to_in
@@ -289,6 +321,7 @@ fn measure(mesh: &Mesh, input: &IndexedMesh, input_dist: &SurfaceDistance) -> Me
                     edge: (1..=3)
                         .contains(&k)
                         .then(|| [faces[t][k - 1], faces[t][k % 3]]),
+                    at: None,
                 }),
         )
         .collect();
@@ -380,7 +413,9 @@ impl Worker<'_> {
         // The face nearest the spot among the faces at the measured face's vertices (an
         // earlier exchange of the round may have replaced the measured face).
         let f = spot
-            .face
+            .at
+            .as_ref()
+            .unwrap_or(&spot.face)
             .iter()
             .filter(|&&v| self.mesh.is_live_vertex(v))
             .flat_map(|&v| self.mesh.vertex_faces(v))
@@ -477,6 +512,40 @@ impl Worker<'_> {
             self.undo_insert(&ins);
             None
         }
+    }
+
+    /// The face whose plane holds `q` inside it, found by walking from `f` across free edges
+    /// toward `q` (at most `max_steps` faces); `None` when the walk meets a boundary or a
+    /// feature edge, or does not arrive.
+    fn locate(&self, mut f: FaceId, q: DVec3, max_steps: usize) -> Option<FaceId> {
+        let mut came_over: Option<EdgeId> = None;
+        for _ in 0..max_steps {
+            let [a, b, c] = self.mesh.face_positions(f);
+            let n = doubled_area_vector(a, b, c);
+            // The edge `q` lies farthest beyond (signed distance in the face's plane).
+            let beyond = self
+                .mesh
+                .face_halfedges(f)
+                .into_iter()
+                .filter(|h| Some(h.edge()) != came_over)
+                .map(|h| {
+                    let t = self.mesh.position(self.mesh.tail(h));
+                    let e = self.mesh.position(self.mesh.head(h)) - t;
+                    let side = e.cross(q - t).dot(n) / e.length().max(f64::MIN_POSITIVE);
+                    (side, h)
+                })
+                .filter(|&(side, _)| side < 0.0)
+                .min_by(|x, y| x.0.total_cmp(&y.0));
+            let Some((_, h)) = beyond else {
+                return Some(f);
+            };
+            if !self.is_free_edge(h.edge()) {
+                return None;
+            }
+            came_over = Some(h.edge());
+            f = self.mesh.face(h.twin())?;
+        }
+        None
     }
 
     /// Whether flipping `e` keeps its two new faces facing like the old ones and unfolded.
@@ -805,6 +874,10 @@ fn exchange_round(
     }
     let mut made = 0;
     for spot in spots {
+        if spot.at.is_some() && !is_sharper_than(w.mesh, spot.face, probe.min_angle) {
+            // An earlier exchange of the round replaced or lifted the sharp face.
+            continue;
+        }
         let err = if w.h_abs.is_finite() {
             spot.face
                 .iter()
@@ -838,6 +911,190 @@ fn exchange_round(
         }
     }
     Ok(made)
+}
+
+/// The most rounds of the angle lift.
+pub const LIFT_ROUNDS: usize = 8;
+/// The largest `delta_r` the angle lift may leave when the output had less before it (the
+/// QEM tools leave 0.002 to 0.012 on the shared meshes at 20%, fandisk's 2e-5 and 7e-5
+/// aside; bench/simplify/results.md).
+pub const LIFT_DELTA_R: f64 = 1e-3;
+/// The most faces the lift's walk to a circumcentre crosses.
+pub const LIFT_WALK: usize = 32;
+
+/// What the angle lift did.
+#[derive(Clone, Debug, Default)]
+pub(super) struct LiftOutcome {
+    /// Exchanges kept (each one insertion and one removal).
+    pub exchanges: usize,
+    /// Rounds tried.
+    pub rounds: usize,
+    /// Time of the step.
+    pub ms: f64,
+    /// The mesh and the collapse count before the step, when exchanges were kept: the
+    /// caller's fall-back when the exact measurement finds the output farther from the input.
+    pub start: Option<(Mesh, usize)>,
+}
+
+/// The smallest angle (radians) and the vertices of every face below `floor` with no CAD fan
+/// centre among its corners, sharpest first. A fan's slivers (thousands around one vertex)
+/// are not lifted: each exchange there re-evaluates the centre's whole ring, and 16 a round
+/// cannot lift a fan.
+fn sharp_faces(mesh: &Mesh, floor: f64) -> Vec<(f64, [VertexId; 3])> {
+    let faces: Vec<FaceId> = mesh.faces().collect();
+    let mut all: Vec<(f64, [VertexId; 3])> = faces
+        .par_iter()
+        .filter_map(|&f| {
+            let [a, b, c] = mesh.face_positions(f);
+            let angle = min_angle(a, b, c);
+            let v = mesh.face_vertices(f);
+            (angle < floor && !v.iter().any(|&x| is_fan_centre(mesh, x))).then_some((angle, v))
+        })
+        .collect();
+    all.par_sort_unstable_by(|a, b| {
+        a.0.total_cmp(&b.0)
+            .then(a.1.map(|v| v.0).cmp(&b.1.map(|v| v.0)))
+    });
+    all
+}
+
+/// The face with these vertices in this order, when it is still there.
+fn find_face(mesh: &Mesh, v: [VertexId; 3]) -> Option<FaceId> {
+    if !v.iter().all(|&x| mesh.is_live_vertex(x)) {
+        return None;
+    }
+    let h = mesh.find_halfedge(v[0], v[1])?;
+    (mesh.opposite_vertex(h)? == v[2]).then_some(())?;
+    mesh.face(h)
+}
+
+/// Whether the face with these vertices is still there with an angle below `angle`.
+fn is_sharper_than(mesh: &Mesh, v: [VertexId; 3], angle: f64) -> bool {
+    find_face(mesh, v).is_some_and(|f| {
+        let [a, b, c] = mesh.face_positions(f);
+        min_angle(a, b, c) < angle
+    })
+}
+
+/// The lift's spot for sharp face `v`: its circumcentre put on the input surface (with
+/// `snap`, the input vertex nearest to that), in the output face that holds it. `None` when
+/// that point is beyond a boundary or feature edge, or too far.
+fn circumcentre_spot(
+    w: &Worker<'_>,
+    input: &IndexedMesh,
+    input_dist: &SurfaceDistance,
+    v: [VertexId; 3],
+    snap: bool,
+) -> Option<Spot> {
+    let f = find_face(w.mesh, v)?;
+    let p = w.mesh.face_positions(f);
+    let (q, _, t) = input_dist.closest_point(crate::geom::circumcenter(p[0], p[1], p[2])?)?;
+    // The nearest input vertex is a poorer place (on rounded_cube.stl's slivered blends it
+    // lifted nothing) and is only taken where the output must keep input positions.
+    let target = if snap {
+        // None when every corner of the input triangle is a corner of the face.
+        let c = nearest_corner(input, t, q, &p);
+        input.triangles[t as usize]
+            .iter()
+            .any(|&i| v3(input.positions[i as usize]) == c)
+            .then_some(c)?
+    } else {
+        q
+    };
+    let at = w.locate(f, target, LIFT_WALK)?;
+    Some(Spot {
+        d: 0.0,
+        target,
+        face: v,
+        edge: None,
+        at: Some(w.mesh.face_vertices(at)),
+    })
+}
+
+/// The angle lift (not in the paper): exchanges that replace faces sharper than `floor`
+/// (the removals' quality floor, radians) by inserting a vertex at each one's circumcentre,
+/// as Delaunay refinement does, and removing the cheapest removable vertex elsewhere. With
+/// `snap`, new vertices are put on input vertices. See the module docs, "The angle lift".
+pub(super) fn lift_angles(
+    w: &mut Worker<'_>,
+    input: &IndexedMesh,
+    input_dist: &SurfaceDistance,
+    floor: f64,
+    snap: bool,
+    on_input: f64,
+    step: usize,
+) -> Result<LiftOutcome, SimplifyError> {
+    let t0 = Instant::now();
+    let mut outcome = LiftOutcome::default();
+    // Progress, compared in order: the smallest angle of the faces the lift may change, then
+    // fewer of them below the floor.
+    let progress =
+        |faces: &[(f64, [VertexId; 3])]| (faces.first().map_or(floor, |x| x.0), faces.len());
+    let better = |a: (f64, usize), b: (f64, usize)| a.0 > b.0 || (a.0 == b.0 && a.1 < b.1);
+    let mut faces = sharp_faces(w.mesh, floor);
+    let start_progress = progress(&faces);
+    // More faces below the floor than the rounds can take (the walls of a 1M-face CAD
+    // cylinder have 50k slivers): the smallest angle could not rise.
+    if start_progress.1 == 0 || start_progress.1 > LIFT_ROUNDS * MAX_SPOTS {
+        outcome.ms = t0.elapsed().as_secs_f64() * 1e3;
+        return Ok(outcome);
+    }
+    let n0 = w.mesh.n_vertices();
+    let mut now = measure(w.mesh, input, input_dist);
+    let mut at = start_progress;
+    let mut start = Some(snapshot(w));
+    for round in 0..LIFT_ROUNDS {
+        let k = at.1.min(MAX_SPOTS);
+        if k == 0 {
+            break;
+        }
+        outcome.rounds += 1;
+        let before_round = (round > 0).then(|| snapshot(w));
+        // New faces must be at least as good as every face the round leaves alone, and need
+        // not be better than the floor.
+        let probe = Probe {
+            input: input_dist,
+            input_mesh: input,
+            measured: &now,
+            level: (LEVEL_FRACTION * now.max).max(on_input),
+            min_angle: faces.get(k).map_or(floor, |x| x.0.min(floor)),
+        };
+        let spots: Vec<Spot> = faces[..k]
+            .iter()
+            .filter_map(|x| circumcentre_spot(w, input, input_dist, x.1, snap))
+            .collect();
+        let made = exchange_round(w, &spots, &probe, step)?;
+        let next = (made > 0 && w.mesh.n_vertices() == n0).then(|| {
+            (
+                measure(w.mesh, input, input_dist),
+                sharp_faces(w.mesh, floor),
+            )
+        });
+        match next {
+            Some((m, f))
+                if m.max <= now.max.max(on_input) && {
+                    let p = progress(&f);
+                    p.0 >= at.0 && better(p, at)
+                } =>
+            {
+                outcome.exchanges += made;
+                at = progress(&f);
+                faces = f;
+                now = m;
+            }
+            _ => {
+                if let Some(s) = before_round.or_else(|| start.take()) {
+                    restore(w, s);
+                }
+                break;
+            }
+        }
+    }
+    if outcome.exchanges > 0 {
+        outcome.start = start.map(|s| (s.0, s.3));
+    }
+    outcome.ms = t0.elapsed().as_secs_f64() * 1e3;
+    Ok(outcome)
 }
 
 #[cfg(test)]
@@ -929,5 +1186,134 @@ mod tests {
         let other = nearest_corner(&sphere, t, q, &[c]);
         assert_ne!(other, c);
         assert!(sphere.positions.iter().any(|&p| v3(p) == other));
+    }
+
+    /// A flat `n x n` grid of squares (each split into two triangles) over `[0, 10]^2`.
+    fn plane(n: u32) -> IndexedMesh {
+        crate::generate::height_field(n, n, [10.0, 10.0], 0.0, |_, _| 0.0)
+    }
+
+    /// Lawson flips until no interior edge is NLD (a planar mesh: they terminate).
+    fn flip_to_delaunay(mesh: &mut Mesh) {
+        loop {
+            let nld: Vec<EdgeId> = mesh
+                .edges()
+                .filter(|&e| !mesh.is_boundary_edge(e) && edge_is_nld(mesh, e))
+                .collect();
+            if nld.is_empty() {
+                return;
+            }
+            for e in nld {
+                if edge_is_nld(mesh, e) {
+                    mesh.flip(e).expect("a planar NLD edge flips");
+                }
+            }
+        }
+    }
+
+    fn smallest_angle(mesh: &Mesh) -> f64 {
+        mesh.faces()
+            .map(|f| {
+                let [a, b, c] = mesh.face_positions(f);
+                min_angle(a, b, c)
+            })
+            .fold(f64::MAX, f64::min)
+    }
+
+    #[test]
+    fn locate_walks_to_the_face_holding_the_point_and_stops_at_the_boundary() {
+        let input = plane(8);
+        let mut mesh = Mesh::from_indexed(&input).expect("grid builds");
+        let opts = super::super::SimplifyOptions::default();
+        let scales = super::super::worker::Scales::of(&mesh);
+        let w = Worker::new(&mut mesh, &opts, scales, None, Vec::new(), Vec::new());
+        let start = w.mesh.faces().next().expect("a face");
+        let q = v3([7.9, 7.0, 0.0]);
+        let f = w.locate(start, q, 64).expect("inside the grid");
+        let [a, b, c] = w.mesh.face_positions(f);
+        // q is inside (a, b, c): the three sub-triangles' areas add up to the face's.
+        let area = |x: DVec3, y: DVec3, z: DVec3| doubled_area_vector(x, y, z).length();
+        let sum = area(q, b, c) + area(a, q, c) + area(a, b, q);
+        assert!(
+            (sum - area(a, b, c)).abs() < 1e-12,
+            "{sum} {}",
+            area(a, b, c)
+        );
+        // Beyond the boundary: no face.
+        assert!(w.locate(start, v3([11.9, 5.0, 0.0]), 64).is_none());
+        // Too far for the walk.
+        assert!(w.locate(start, q, 2).is_none());
+    }
+
+    #[test]
+    fn the_lift_replaces_sharp_faces_keeping_the_count_and_the_delaunay_property() {
+        for snap in [false, true] {
+            lift_on_a_plane(snap);
+        }
+    }
+
+    fn lift_on_a_plane(snap: bool) {
+        // The output: a 10 x 10 grid of unit squares on a 100 x 100 input grid of the same
+        // plane (every output vertex an input vertex), with one interior vertex slid to the
+        // input vertex a tenth from its right neighbour, made Delaunay by flips: the faces at
+        // the short edge have 5.7 degrees, and on the plane every removal keeps the output
+        // on the input.
+        let input = plane(100);
+        let fine = |i: u32, j: u32| input.positions[(j * 101 + i) as usize];
+        let coarse = plane(10);
+        let output = IndexedMesh {
+            positions: (0..=10)
+                .flat_map(|j| (0..=10).map(move |i| (i, j)))
+                .map(|(i, j)| fine(10 * i, 10 * j))
+                .collect(),
+            triangles: coarse.triangles.clone(),
+        };
+        let mut mesh = Mesh::from_indexed(&output).expect("grid builds");
+        let v = VertexId(5 * 11 + 4);
+        mesh.set_position(v, v3(fine(49, 50)));
+        flip_to_delaunay(&mut mesh);
+        let floor = 10f64.to_radians();
+        let before = smallest_angle(&mesh);
+        assert!(before < floor, "{}", before.to_degrees());
+        let n0 = mesh.n_vertices();
+        let opts = super::super::SimplifyOptions {
+            check_invariants: true,
+            ..Default::default()
+        };
+        let scales = super::super::worker::Scales::of(&mesh);
+        let on_input = 1e-7 * scales.diag;
+        let input_dist = SurfaceDistance::new(&input);
+        let mut w = Worker::new(&mut mesh, &opts, scales, None, Vec::new(), Vec::new());
+        w.evaluate_all();
+        let out = lift_angles(&mut w, &input, &input_dist, floor, snap, on_input, 0)
+            .expect("the invariants hold");
+        assert!(out.exchanges > 0, "snap {snap}: {out:?}");
+        assert!(out.start.is_some(), "the caller's fall-back");
+        w.mesh.validate().expect("valid");
+        assert_eq!(w.mesh.n_vertices(), n0, "the count is kept");
+        assert!(nld_pairs_of(w.mesh).is_empty(), "Delaunay");
+        let after = smallest_angle(w.mesh);
+        assert!(
+            after >= floor,
+            "{} -> {}",
+            before.to_degrees(),
+            after.to_degrees()
+        );
+        // Every vertex is still on the plane, inside the grid; with `snap`, every vertex is
+        // at an input position.
+        for x in w.mesh.vertices() {
+            let p = w.mesh.position(x);
+            assert!(p.z.abs() < 1e-12 && (0.0..=10.0).contains(&p.x), "{p}");
+            if snap {
+                assert!(
+                    input.positions.contains(&p.to_array()),
+                    "{p} is not an input vertex"
+                );
+            }
+        }
+    }
+
+    fn nld_pairs_of(mesh: &Mesh) -> Vec<(u32, u32)> {
+        super::super::worker::nld_pairs(mesh)
     }
 }

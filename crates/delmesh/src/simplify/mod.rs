@@ -133,7 +133,10 @@
 //!   distance drops; every exchange keeps the count, the Delaunay property, locks, topology and
 //!   the smallest angle. It lowered the mean Hausdorff ratio to the best QEM tool from 1.096 to
 //!   1.050 on the ten shared rows but meets neither missed row (docs/simplification.md, Vertex
-//!   exchange). [`SimplifyOptions::exchange_vertices`]` = false` turns it off.
+//!   exchange). Then the angle lift exchanges faces sharper than the quality floor for a
+//!   vertex at their circumcentre (Delaunay refinement's point) and a removal elsewhere; it is
+//!   undone when the output ends farther from the input (docs/simplification.md, The angle
+//!   lift). [`SimplifyOptions::exchange_vertices`]` = false` turns both off.
 //!
 //! # Performance
 //!
@@ -258,7 +261,9 @@ pub struct SimplifyOptions {
     /// vertex at such a place and removes the cheapest removable vertex elsewhere, so the count
     /// stays the target, the mesh stays Delaunay and its smallest angle does not drop; the step
     /// is kept only when it lowers the measured largest distance, and undone when the exact
-    /// distance breaks `max_hausdorff_rel`. Not in the paper.
+    /// distance breaks `max_hausdorff_rel`. Then the same exchanges put vertices at the
+    /// circumcentres of faces sharper than `min_angle_deg` (the angle lift; the report's
+    /// `angle_lifts`), kept only when the exact distance did not grow. Not in the paper.
     pub exchange_vertices: bool,
     /// The removals of a mesh with more vertices than `split_above_vertices` (and than this)
     /// run first on independent pieces of at most this many vertices, in parallel, before the

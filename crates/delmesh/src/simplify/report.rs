@@ -134,6 +134,14 @@ pub struct SimplifyReport {
     pub exchanges: usize,
     /// Wall time of the exchange step, in milliseconds (part of `time_ms`).
     pub exchange_ms: f64,
+    /// Angle lifts kept (with [`super::SimplifyOptions::exchange_vertices`] and a quality
+    /// floor): exchanges that replaced a face sharper than the floor by inserting a vertex at
+    /// its circumcentre and removed the cheapest removable vertex elsewhere; 0 when no face
+    /// was below the floor, none could be lifted, or the lift was undone because the output
+    /// ended farther from the input.
+    pub angle_lifts: usize,
+    /// Wall time of the angle lift, in milliseconds (part of `time_ms`).
+    pub lift_ms: f64,
     /// Vertices moved off their input position by the vertex fitting
     /// ([`super::SimplifyOptions::fit_vertices`]); 0 without it or when it was undone.
     pub fit_moved: usize,

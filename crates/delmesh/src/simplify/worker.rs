@@ -2685,6 +2685,18 @@ pub(super) fn run(
             step,
         )?;
     }
+    let mut lift = super::exchange::LiftOutcome::default();
+    if opts.exchange_vertices && stopped_short.is_none() && opts.min_angle_deg > 0.0 {
+        lift = super::exchange::lift_angles(
+            &mut w,
+            &input,
+            &input_dist,
+            opts.min_angle_deg.to_radians(),
+            !opts.fit_vertices && !opts.relax_angles,
+            on_input,
+            step,
+        )?;
+    }
     let time_ms = t0.elapsed().as_secs_f64() * 1e3;
     let t1 = Instant::now();
     let nld_after = nld_pairs(w.mesh).len();
@@ -2734,6 +2746,23 @@ pub(super) fn run(
         }
     };
     let mut cmp = compare(w.mesh);
+    if let Some((start, collapses)) = lift.start.take() {
+        // The lift trades no distance for angles, and little of `r`: undone when the exact
+        // measurement finds the output farther from the input than before it, or its
+        // `delta_r` above both the one before and [`LIFT_DELTA_R`].
+        let before = compare(&start);
+        if cmp.hausdorff_rel > before.hausdorff_rel
+            || cmp
+                .delta_r
+                .zip(before.delta_r)
+                .is_some_and(|(a, b)| a > b.max(super::exchange::LIFT_DELTA_R))
+        {
+            *w.mesh = start;
+            w.counts.collapses = collapses;
+            lift.exchanges = 0;
+            cmp = before;
+        }
+    }
     if let (Some(start), Some(h)) = (exchange.start.take(), opts.max_hausdorff_rel) {
         if cmp.hausdorff_rel > h {
             // Above the bound with the exchanges: undo them first (super::exchange).
@@ -2807,6 +2836,8 @@ pub(super) fn run(
         measure_ms: t1.elapsed().as_secs_f64() * 1e3,
         exchanges: exchange.exchanges,
         exchange_ms: exchange.ms,
+        angle_lifts: lift.exchanges,
+        lift_ms: lift.ms,
         fit_moved: fit.moved,
         fit_ms: fit.ms,
         fit_reverted: fit.reverted,
