@@ -11,13 +11,15 @@ print("# Simplification benchmark (measured)\n")
 print("Command: `bash bench/simplify/run.sh` (release build; QEM tools installed by the script into")
 print("`bench/.venv`). Every output is measured by the same code (`delmesh::metrics::compute` and")
 print("`compare` against the input): NLD = interior edges with opposite angles > pi + 1e-9,")
-print("delta_r = |r - r_in| / r_in (r = area / volume), Hausdorff as % of the input's bbox diagonal.\n")
-print("| mesh | ratio | tool | vertices | NLD | min angle (deg) | delta_r | Hausdorff % | time ms |")
-print("|---|---|---|---|---|---|---|---|---|")
+print("delta_r = |r - r_in| / r_in (r = area / volume), Hausdorff and mean distance (over the samples")
+print("of both surfaces) as % of the input's bbox diagonal, < 15 deg = % of triangles whose smallest")
+print("angle is below 15 degrees.\n")
+print("| mesh | ratio | tool | vertices | NLD | min angle (deg) | < 15 deg % | delta_r | Hausdorff % | mean distance % | time ms |")
+print("|---|---|---|---|---|---|---|---|---|---|---|")
 for m in sorted(meas, key=lambda m: (m["mesh"], -m["ratio"], m["tool"])):
     t = ours[(m["mesh"], m["ratio"])]["time_ms"] if m["tool"] == "delmesh" else times.get((m["mesh"], m["ratio"], m["tool"]))
     ts = f"{t:.0f}" if t is not None else ""
-    print(f"| {m['mesh']} | {m['ratio']} | {m['tool']} | {m['vertices']} | {m['nld_edges']} | {m['min_angle_deg']:.2f} | {m['delta_r']:.5f} | {100*m['hausdorff_rel']:.3f} | {ts} |")
+    print(f"| {m['mesh']} | {m['ratio']} | {m['tool']} | {m['vertices']} | {m['nld_edges']} | {m['min_angle_deg']:.2f} | {100*m['frac_min_angle_below_15']:.1f} | {m['delta_r']:.5f} | {100*m['hausdorff_rel']:.3f} | {100*m['mean_distance_rel']:.4f} | {ts} |")
 
 lp = os.path.join(out, "large.jsonl")
 if os.path.exists(lp):

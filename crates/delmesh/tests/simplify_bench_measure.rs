@@ -51,7 +51,9 @@ fn bench_measure() {
             serde_json::json!({
                 "mesh": mesh, "ratio": ratio.parse::<f64>().unwrap_or(0.0), "tool": tool,
                 "vertices": m.vertices, "nld_edges": m.nld_edges, "min_angle_deg": m.min_angle_deg,
+                "frac_min_angle_below_15": m.frac_min_angle_below_15,
                 "delta_r": c.delta_r.unwrap_or(f64::NAN), "hausdorff_rel": c.hausdorff_rel,
+                "mean_distance_rel": c.mean_distance_rel,
             })
         );
     }
