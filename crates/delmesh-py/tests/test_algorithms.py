@@ -117,6 +117,26 @@ def test_simplify_exchange_keyword():
     assert on["hausdorff_rel"] < off["hausdorff_rel"]
 
 
+def test_simplify_angle_lift_reaches_the_floor_on_rounded_cube():
+    # The angle lift (docs/simplification.md, "The angle lift"): rounded_cube.stl at 50% keeps
+    # a 7.07-degree face without the exchanges, and none below the 10-degree floor with them.
+    import pathlib
+    import warnings
+
+    path = pathlib.Path(__file__).resolve().parents[4] / "shared" / "meshes" / "rounded_cube.stl"
+    if not path.is_file():
+        warnings.warn(f"SKIP: {path} absent")
+        pytest.skip(f"{path} absent")
+    V, F = delmesh.read_mesh(path)
+    V1, F1, off = delmesh.simplify(V, F, ratio=0.5, exchange=False)
+    V2, F2, on = delmesh.simplify(V, F, ratio=0.5)
+    assert off["angle_lifts"] == 0 and on["angle_lifts"] > 0
+    m = delmesh.metrics(V2, F2)
+    assert m["min_angle_deg"] >= 10.0 > delmesh.metrics(V1, F1)["min_angle_deg"]
+    assert m["nld_edges"] == 0 and len(V2) == len(V1)
+    assert on["hausdorff_rel"] <= off["hausdorff_rel"]
+
+
 def test_simplify_min_angle_floor():
     V, F = delmesh.generate("torus", faces=3000)
     V, F, _ = delmesh.construct(V, F)
