@@ -680,3 +680,31 @@ fn simplify_unlock_boundary_goes_below_the_boundary_count() {
     assert_eq!(free["vertices_out"], 10);
     assert_eq!(free["nld_after"], 0);
 }
+
+/// Binary STL stores single precision: the rounding made one edge of the bunny's construction
+/// NLD and two of the knight's (their `f64` outputs are Delaunay); the written files are
+/// mended (`delaunay::round_to_f32`) and read back Delaunay.
+#[test]
+fn binary_stl_outputs_stay_delaunay() {
+    let Some(meshes) = shared_support::meshes_dir() else {
+        return;
+    };
+    let dir = tempfile::tempdir().expect("tempdir");
+    for name in ["bunny.off", "decimated-knight.off"] {
+        let output = dir.path().join(format!("{name}.stl"));
+        delmesh()
+            .arg("construct")
+            .arg(meshes.join(name))
+            .arg("-o")
+            .arg(&output)
+            .assert()
+            .success()
+            .stderr(predicate::str::contains("warning").not());
+        delmesh()
+            .arg("inspect")
+            .arg(&output)
+            .assert()
+            .success()
+            .stdout(predicate::str::contains("NLD edges: 0 "));
+    }
+}

@@ -10,7 +10,7 @@ use delmesh::mesh::Mesh;
 use delmesh::Error;
 
 use super::outputs::{persist_all, Outputs};
-use super::{load, progress_bar, stage_json, InputArgs, OutputArgs};
+use super::{delaunay_output, load, progress_bar, stage_json, InputArgs, OutputArgs};
 
 /// Make every interior edge locally Delaunay, keeping the topology and the shape.
 #[derive(Debug, Args)]
@@ -77,9 +77,10 @@ pub fn run(args: ConstructArgs) -> Result<ExitCode, Error> {
         bar.tick();
     })?;
     bar.finish_and_clear();
+    let written = delaunay_output(&mut mesh, &args.output.output, !args.output.ascii);
     let mut staged = vec![io::stage_mesh(
         &args.output.output,
-        &mesh.to_indexed(),
+        &written,
         &outputs.options(!args.output.ascii),
     )?];
     if let Some(path) = &args.json {

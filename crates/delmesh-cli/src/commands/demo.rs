@@ -62,13 +62,14 @@ pub fn run(args: DemoArgs) -> Result<ExitCode, Error> {
     let before = metrics::compute(&input);
     let mut mesh = Mesh::from_indexed(&input)?;
     let construction = delaunay::construct(&mut mesh, &ConstructOptions::default())?;
-    let delaunay_mesh = mesh.to_indexed();
     if let Some(path) = &args.output {
         let options = WriteOptions {
             overwrite: args.force,
             ..WriteOptions::default()
         };
-        io::write_mesh(path, &delaunay_mesh, &options)?;
+        // A copy: the demo goes on with the mesh in full precision.
+        let written = super::delaunay_output(&mut mesh.clone(), path, options.binary);
+        io::write_mesh(path, &written, &options)?;
     }
     let target = Target::Vertices(input.positions.len() / 2);
     let simplification = simplify::simplify(

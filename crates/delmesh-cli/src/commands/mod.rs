@@ -237,6 +237,29 @@ impl Numbering {
     }
 }
 
+/// Delaunay `mesh` as it is written to `path`: binary STL stores `f32` coordinates, and their
+/// rounding can tip a cocircular edge NLD, so for it the positions are rounded here and the
+/// edges mended ([`delmesh::delaunay::round_to_f32`]); a warning names the file when an edge
+/// stays NLD.
+pub(crate) fn delaunay_output(
+    mesh: &mut delmesh::mesh::Mesh,
+    path: &Path,
+    binary: bool,
+) -> IndexedMesh {
+    if binary && io::Format::from_path(path) == Some(io::Format::Stl) {
+        let rounding = delmesh::delaunay::round_to_f32(mesh);
+        if rounding.nld_left > 0 {
+            eprintln!(
+                "warning: {}: {} edges are not locally Delaunay in single precision (binary \
+                 STL); .ply, .off, .obj or --ascii keep every digit",
+                path.display(),
+                rounding.nld_left
+            );
+        }
+    }
+    mesh.to_indexed()
+}
+
 /// Writes a mesh atomically, never over one of the inputs.
 pub(crate) fn save(mesh: &IndexedMesh, output: &OutputArgs, inputs: &[&Path]) -> Result<(), Error> {
     let options = WriteOptions {

@@ -188,11 +188,13 @@ mod construct;
 pub mod insertion;
 mod queue;
 mod report;
+mod single_precision;
 
 pub(crate) use construct::is_coplanar;
 pub use construct::{insert_on_edge, InsertOutcome, InsertParams, Inserted};
 pub use insertion::{Choice, Insertion, Quad};
 pub use report::{ConstructReport, Progress};
+pub use single_precision::{round_to_f32, F32Rounding};
 
 use crate::mesh::{EditError, Mesh, ValidationError};
 

@@ -2749,9 +2749,14 @@ pub(super) fn run(
     if let Some((start, collapses)) = lift.start.take() {
         // The lift trades no distance for angles, and little of `r`: undone when the exact
         // measurement finds the output farther from the input than before it, or its
-        // `delta_r` above both the one before and [`LIFT_DELTA_R`].
+        // `delta_r` above both the one before and [`LIFT_DELTA_R`]; and above the shape bound,
+        // since the undos below restore the fit's and the relaxation's positions, under which
+        // the lift's new faces were never checked.
         let before = compare(&start);
         if cmp.hausdorff_rel > before.hausdorff_rel
+            || opts
+                .max_hausdorff_rel
+                .is_some_and(|h| cmp.hausdorff_rel > h)
             || cmp
                 .delta_r
                 .zip(before.delta_r)

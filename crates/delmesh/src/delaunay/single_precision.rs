@@ -1,0 +1,230 @@
+//! Keeping a Delaunay mesh Delaunay in single precision (binary STL stores `f32` coordinates).
+//!
+//! An edge whose opposite angles sum to pi within about 1e-7 (a cocircular quad: the grids on
+//! a CAD part's flat faces, the insertions of the construction on a sphere) can come out of
+//! the rounding above `pi + 1e-9`, the NLD threshold. Measured on the shared meshes written as
+//! binary STL by the CLI: the construction of bunny.off (1 NLD edge) and of
+//! decimated-knight.off (2), the simplification of fandisk.off to 20% (1), and of cross.stl to
+//! 50% and 20% under `--max-hausdorff 0.001` (1 each); every other run of the 13 meshes (the
+//! construction, 50% and 20%) came out Delaunay.
+//!
+//! [`round_to_f32`] rounds every position to the nearest `f32`; then, for each edge the rounding
+//! made NLD, it moves one of the edge's four vertices to a neighbouring `f32` position (one
+//! unit in the last place up or down in each coordinate: 26 candidates per vertex) where that
+//! edge and every edge of the moved vertex's faces are locally Delaunay, no face of it
+//! degenerate. Where no such move exists and the edge's two faces are coplanar within
+//! [`FLAT_RAD`], it flips the edge instead: the surface is the same up to that tilt. A flip
+//! elsewhere would change the surface, so a curved edge that no move mends is left NLD and
+//! counted. Passes repeat while edges are left (at most [`PASSES`]): a flip or a move can
+//! tip a neighbouring edge, as on a grid of cocircular squares, where every edge is at pi.
+
+use crate::geom::{is_nld, v3, DVec3};
+use crate::mesh::{EdgeId, Mesh, VertexId};
+
+use super::report::edge_angle_sum;
+
+/// Passes over the edges left NLD.
+pub const PASSES: usize = 8;
+/// The largest angle between the normals of an NLD edge's two faces for which it is flipped
+/// (radians): the flip then moves the surface by at most about `FLAT_RAD / 4` of the edge's
+/// length, a few `f32` steps.
+pub const FLAT_RAD: f64 = 1e-6;
+
+/// What [`round_to_f32`] did.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct F32Rounding {
+    /// Vertices moved one `f32` step beyond their rounding to restore a locally Delaunay edge.
+    pub nudged: usize,
+    /// Edges between coplanar faces flipped where no such move helped.
+    pub flipped: usize,
+    /// Interior edges still NLD after the rounding and the nudges (0 on every case measured).
+    pub nld_left: usize,
+}
+
+/// Rounds every vertex position of `mesh` to `f32` precision, nudging vertices by one `f32`
+/// step where the rounding made an edge NLD (see the [module docs](self)). A mesh that was not
+/// Delaunay gets its NLD edges counted in `nld_left` too, and nudged where one step helps.
+pub fn round_to_f32(mesh: &mut Mesh) -> F32Rounding {
+    let vertices: Vec<VertexId> = mesh.vertices().collect();
+    for &v in &vertices {
+        let p = mesh.position(v).to_array().map(|c| c as f32 as f64);
+        mesh.set_position(v, v3(p));
+    }
+    let mut outcome = F32Rounding::default();
+    let mut nld: Vec<EdgeId> = mesh.edges().filter(|&e| edge_is_nld(mesh, e)).collect();
+    for _ in 0..PASSES {
+        if nld.is_empty() {
+            break;
+        }
+        for &e in &nld {
+            if !edge_is_nld(mesh, e) {
+                continue;
+            }
+            if nudge_for(mesh, e) {
+                outcome.nudged += 1;
+            } else if is_flat(mesh, e) && mesh.flip(e).is_ok() {
+                outcome.flipped += 1;
+            }
+        }
+        nld = mesh.edges().filter(|&e| edge_is_nld(mesh, e)).collect();
+    }
+    outcome.nld_left = nld.len();
+    outcome
+}
+
+/// Whether the two faces of interior edge `e` are coplanar within [`FLAT_RAD`].
+fn is_flat(mesh: &Mesh, e: EdgeId) -> bool {
+    let h = e.halfedge(0);
+    let (Some(f), Some(g)) = (mesh.face(h), mesh.face(h.twin())) else {
+        return false;
+    };
+    let normal = |f| {
+        let [a, b, c] = mesh.face_positions(f);
+        crate::geom::doubled_area_vector(a, b, c).normalize_or_zero()
+    };
+    let (n, m) = (normal(f), normal(g));
+    n != DVec3::ZERO && m != DVec3::ZERO && n.cross(m).length() <= FLAT_RAD && n.dot(m) > 0.0
+}
+
+/// Whether interior edge `e` is NLD by the metrics' test.
+fn edge_is_nld(mesh: &Mesh, e: EdgeId) -> bool {
+    edge_angle_sum(mesh, e).is_some_and(is_nld)
+}
+
+/// The next `f32` above (`up`) or below `c`, for a finite `c` (`f32::next_up` needs a newer
+/// Rust than the crate's 1.85).
+fn f32_step(c: f32, up: bool) -> f32 {
+    if c == 0.0 {
+        let tiny = f32::from_bits(1);
+        return if up { tiny } else { -tiny };
+    }
+    let bits = c.to_bits();
+    f32::from_bits(if (c > 0.0) == up { bits + 1 } else { bits - 1 })
+}
+
+/// The `f32` positions one step from `p` in one to three coordinates.
+fn neighbours(p: DVec3) -> impl Iterator<Item = DVec3> {
+    let steps = |c: f64| {
+        let c = c as f32;
+        [f32_step(c, false), c, f32_step(c, true)].map(f64::from)
+    };
+    let [xs, ys, zs] = [steps(p.x), steps(p.y), steps(p.z)];
+    (0..27)
+        .filter(|&i| i != 13)
+        .map(move |i| DVec3::new(xs[i / 9], ys[(i / 3) % 3], zs[i % 3]))
+}
+
+/// Moves one vertex of NLD edge `e` (its ends, then its apexes) to the first neighbouring
+/// `f32` position where `e` and every edge of the vertex's faces are locally Delaunay and none
+/// of its faces is degenerate. Whether one was moved.
+fn nudge_for(mesh: &mut Mesh, e: EdgeId) -> bool {
+    let [i, j] = mesh.edge_vertices(e);
+    let [k, g] = mesh.opposite_vertices(e);
+    for v in [Some(i), Some(j), k, g].into_iter().flatten() {
+        let home = mesh.position(v);
+        for p in neighbours(home) {
+            mesh.set_position(v, p);
+            if !edge_is_nld(mesh, e) && star_is_sound(mesh, v) {
+                return true;
+            }
+        }
+        mesh.set_position(v, home);
+    }
+    false
+}
+
+/// Whether every face at `v` is proper and every edge of those faces locally Delaunay: the
+/// edges whose opposite angles a move of `v` changes.
+fn star_is_sound(mesh: &Mesh, v: VertexId) -> bool {
+    mesh.vertex_faces(v).all(|f| {
+        let [a, b, c] = mesh.face_positions(f);
+        !mesh.is_degenerate_triangle(a, b, c)
+            && mesh
+                .face_halfedges(f)
+                .iter()
+                .all(|h| !edge_is_nld(mesh, h.edge()))
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::IndexedMesh;
+
+    /// A flat 6 x 6 grid of unit squares, each split by a diagonal whose opposite angles sum
+    /// to exactly pi (a cocircular quad); its coordinates are integers, exact in `f32`.
+    fn cocircular_grid() -> Mesh {
+        let grid = crate::generate::height_field(6, 6, [6.0, 6.0], 0.0, |_, _| 0.0);
+        Mesh::from_indexed(&grid).expect("grid builds")
+    }
+
+    #[test]
+    fn rounding_keeps_a_cocircular_grid_delaunay() {
+        // The grid moved to positions whose f32 rounding is uneven: every diagonal is a
+        // cocircular quad's, so the rounding alone turns some of them NLD.
+        let mut found = false;
+        for shift in 0..64 {
+            let mut mesh = cocircular_grid();
+            // Turned in its plane and tilted, so that every coordinate of every vertex rounds
+            // differently.
+            let offset = DVec3::new(1.0 + 0.013 * shift as f64, 7.3, -2.1);
+            let (s, c) = (0.3f64 + 0.01 * shift as f64).sin_cos();
+            for v in mesh.vertices().collect::<Vec<_>>() {
+                let q = mesh.position(v);
+                let turned = DVec3::new(c * q.x - s * q.y, s * q.x + c * q.y, 0.0);
+                let p = DVec3::new(turned.x, turned.y * 0.8, turned.y * 0.6) + offset;
+                mesh.set_position(v, p);
+            }
+            assert_eq!(
+                mesh.edges().filter(|&e| edge_is_nld(&mesh, e)).count(),
+                0,
+                "the f64 grid is Delaunay"
+            );
+            let mut plain = mesh.clone();
+            for v in plain.vertices().collect::<Vec<_>>() {
+                let p = plain.position(v).to_array().map(|c| c as f32 as f64);
+                plain.set_position(v, v3(p));
+            }
+            let broken = plain.edges().filter(|&e| edge_is_nld(&plain, e)).count();
+            let out = round_to_f32(&mut mesh);
+            assert_eq!(out.nld_left, 0, "shift {shift}: {out:?}");
+            let after = mesh.edges().filter(|&e| edge_is_nld(&mesh, e)).count();
+            assert_eq!(after, 0);
+            mesh.validate().expect("valid");
+            for v in mesh.vertices() {
+                let p = mesh.position(v);
+                assert!(p.to_array().iter().all(|&c| c == c as f32 as f64), "{p}");
+            }
+            if broken > 0 {
+                found = true;
+                assert!(
+                    out.nudged + out.flipped > 0,
+                    "shift {shift}: {broken} broken, none mended"
+                );
+            }
+        }
+        assert!(found, "no shift made the rounding break a diagonal");
+    }
+
+    #[test]
+    fn a_step_is_the_next_f32() {
+        for c in [1.0f32, -1.0, 0.3, -7.25e-3, 1e30, 0.0] {
+            let (up, down) = (f32_step(c, true), f32_step(c, false));
+            assert!(down < c && c < up, "{c}");
+            // Nothing in between: the midpoints round to one of the ends.
+            for (a, b) in [(down, c), (c, up)] {
+                let mid = (f64::from(a) + f64::from(b)) / 2.0;
+                assert!(mid as f32 == a || mid as f32 == b);
+            }
+        }
+    }
+
+    #[test]
+    fn a_mesh_already_in_single_precision_is_left_as_it_is() {
+        let mut mesh = cocircular_grid();
+        let before: IndexedMesh = mesh.to_indexed();
+        let out = round_to_f32(&mut mesh);
+        assert_eq!(out, F32Rounding::default());
+        assert_eq!(mesh.to_indexed().positions, before.positions);
+    }
+}
