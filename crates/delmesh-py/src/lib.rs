@@ -143,7 +143,15 @@ fn write_mesh(
     overwrite: bool,
     binary: bool,
 ) -> PyResult<()> {
-    let mesh = mesh_from_arrays(&v, &f)?;
+    let mut mesh = mesh_from_arrays(&v, &f)?;
+    if binary && io::Format::from_path(&path) == Some(io::Format::Stl) {
+        // Single precision: the edges the rounding tips NLD are mended (a mesh that does not
+        // build, e.g. a non-manifold one, is written as it is).
+        if let Ok(mut built) = Mesh::from_indexed(&mesh) {
+            delaunay::round_to_f32(&mut built);
+            mesh = built.to_indexed();
+        }
+    }
     let options = WriteOptions {
         overwrite,
         binary,

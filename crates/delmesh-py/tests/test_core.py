@@ -110,6 +110,25 @@ def test_generate_and_round_trip_every_format(tmp_path):
         assert m2["nld_edges"] == m["nld_edges"]
 
 
+def test_binary_stl_keeps_a_delaunay_mesh_delaunay(tmp_path):
+    # The construction of bunny.off is Delaunay in float64; rounded to float32 as binary STL
+    # stores it, one edge tipped NLD before write_mesh mended it (docs/construction.md,
+    # "Single-precision output").
+    path = SHARED / "bunny.off"
+    if not path.is_file():
+        warnings.warn(f"SKIP: {path} absent")
+        pytest.skip(f"{path} absent")
+    V, F = delmesh.read_mesh(path)
+    V2, F2, info = delmesh.construct(V, F)
+    assert info["nld_after"] == 0
+    rounded = V2.astype(np.float32).astype(np.float64)
+    assert delmesh.metrics(rounded, F2)["nld_edges"] > 0, "the rounding alone tips an edge"
+    out = tmp_path / "bunny.stl"
+    delmesh.write_mesh(out, V2, F2)
+    V3, F3 = delmesh.read_mesh(out)
+    assert len(F3) == len(F2) and delmesh.metrics(V3, F3)["nld_edges"] == 0
+
+
 def test_write_refuses_existing_file_unless_overwrite(tmp_path):
     V, F = delmesh.generate("icosphere", faces=80)
     out = tmp_path / "s.off"

@@ -91,6 +91,9 @@ def write_mesh(
     """Writes ``(V, F)`` atomically; the extension picks the format.
 
     An existing file is refused unless ``overwrite``; ``binary`` applies to PLY and STL.
+    Binary STL stores float32: the edges its rounding would make non-locally-Delaunay are
+    mended first (a vertex moved by one float32 step, or a flat edge flipped), so a Delaunay
+    mesh is written Delaunay.
     """
     V, F = _mesh(V, F)
     _delmesh.write_mesh(os.fspath(path), V, F, overwrite, binary)

@@ -20,6 +20,7 @@
 
 use crate::geom::{is_nld, v3, DVec3};
 use crate::mesh::{EdgeId, Mesh, VertexId};
+use rustc_hash::FxHashSet as HashSet;
 
 use super::report::edge_angle_sum;
 
@@ -37,21 +38,40 @@ pub struct F32Rounding {
     pub nudged: usize,
     /// Edges between coplanar faces flipped where no such move helped.
     pub flipped: usize,
-    /// Interior edges still NLD after the rounding and the nudges (0 on every case measured).
+    /// Edges the rounding made NLD that stay NLD (0 on every case measured).
     pub nld_left: usize,
 }
 
-/// Rounds every vertex position of `mesh` to `f32` precision, nudging vertices by one `f32`
-/// step where the rounding made an edge NLD (see the [module docs](self)). A mesh that was not
-/// Delaunay gets its NLD edges counted in `nld_left` too, and nudged where one step helps.
+/// The edges that were NLD before the rounding, by their ends: left as they are.
+type Pairs = HashSet<(u32, u32)>;
+
+fn ends(mesh: &Mesh, e: EdgeId) -> (u32, u32) {
+    let [a, b] = mesh.edge_vertices(e);
+    (a.0.min(b.0), a.0.max(b.0))
+}
+
+/// Rounds every vertex position of `mesh` to `f32` precision and mends the edges the rounding
+/// made NLD: a vertex moved by one `f32` step, or a flat edge flipped (see the
+/// [module docs](self)). Edges that were NLD before are neither mended nor counted: a mesh that
+/// was not Delaunay keeps what it had.
 pub fn round_to_f32(mesh: &mut Mesh) -> F32Rounding {
+    let was: Pairs = mesh
+        .edges()
+        .filter(|&e| edge_is_nld(mesh, e))
+        .map(|e| ends(mesh, e))
+        .collect();
     let vertices: Vec<VertexId> = mesh.vertices().collect();
     for &v in &vertices {
         let p = mesh.position(v).to_array().map(|c| c as f32 as f64);
         mesh.set_position(v, v3(p));
     }
+    let tipped = |mesh: &Mesh| -> Vec<EdgeId> {
+        mesh.edges()
+            .filter(|&e| edge_is_nld(mesh, e) && !was.contains(&ends(mesh, e)))
+            .collect()
+    };
     let mut outcome = F32Rounding::default();
-    let mut nld: Vec<EdgeId> = mesh.edges().filter(|&e| edge_is_nld(mesh, e)).collect();
+    let mut nld = tipped(mesh);
     for _ in 0..PASSES {
         if nld.is_empty() {
             break;
@@ -60,13 +80,13 @@ pub fn round_to_f32(mesh: &mut Mesh) -> F32Rounding {
             if !edge_is_nld(mesh, e) {
                 continue;
             }
-            if nudge_for(mesh, e) {
+            if nudge_for(mesh, e, &was) {
                 outcome.nudged += 1;
             } else if is_flat(mesh, e) && mesh.flip(e).is_ok() {
                 outcome.flipped += 1;
             }
         }
-        nld = mesh.edges().filter(|&e| edge_is_nld(mesh, e)).collect();
+        nld = tipped(mesh);
     }
     outcome.nld_left = nld.len();
     outcome
@@ -115,16 +135,16 @@ fn neighbours(p: DVec3) -> impl Iterator<Item = DVec3> {
 }
 
 /// Moves one vertex of NLD edge `e` (its ends, then its apexes) to the first neighbouring
-/// `f32` position where `e` and every edge of the vertex's faces are locally Delaunay and none
-/// of its faces is degenerate. Whether one was moved.
-fn nudge_for(mesh: &mut Mesh, e: EdgeId) -> bool {
+/// `f32` position where `e` and every edge of the vertex's faces are locally Delaunay (but the
+/// ones in `was`) and none of its faces is degenerate. Whether one was moved.
+fn nudge_for(mesh: &mut Mesh, e: EdgeId, was: &Pairs) -> bool {
     let [i, j] = mesh.edge_vertices(e);
     let [k, g] = mesh.opposite_vertices(e);
     for v in [Some(i), Some(j), k, g].into_iter().flatten() {
         let home = mesh.position(v);
         for p in neighbours(home) {
             mesh.set_position(v, p);
-            if !edge_is_nld(mesh, e) && star_is_sound(mesh, v) {
+            if !edge_is_nld(mesh, e) && star_is_sound(mesh, v, was) {
                 return true;
             }
         }
@@ -133,16 +153,16 @@ fn nudge_for(mesh: &mut Mesh, e: EdgeId) -> bool {
     false
 }
 
-/// Whether every face at `v` is proper and every edge of those faces locally Delaunay: the
-/// edges whose opposite angles a move of `v` changes.
-fn star_is_sound(mesh: &Mesh, v: VertexId) -> bool {
+/// Whether every face at `v` is proper and every edge of those faces locally Delaunay (but
+/// the ones in `was`): the edges whose opposite angles a move of `v` changes.
+fn star_is_sound(mesh: &Mesh, v: VertexId, was: &Pairs) -> bool {
     mesh.vertex_faces(v).all(|f| {
         let [a, b, c] = mesh.face_positions(f);
         !mesh.is_degenerate_triangle(a, b, c)
-            && mesh
-                .face_halfedges(f)
-                .iter()
-                .all(|h| !edge_is_nld(mesh, h.edge()))
+            && mesh.face_halfedges(f).iter().all(|h| {
+                let e = h.edge();
+                !edge_is_nld(mesh, e) || was.contains(&ends(mesh, e))
+            })
     })
 }
 
@@ -158,6 +178,19 @@ mod tests {
         Mesh::from_indexed(&grid).expect("grid builds")
     }
 
+    /// Turns the grid in its plane and tilts it (by `shift`), so that every coordinate of every
+    /// vertex rounds differently.
+    fn place(mesh: &mut Mesh, shift: usize) {
+        let offset = DVec3::new(1.0 + 0.013 * shift as f64, 7.3, -2.1);
+        let (s, c) = (0.3f64 + 0.01 * shift as f64).sin_cos();
+        for v in mesh.vertices().collect::<Vec<_>>() {
+            let q = mesh.position(v);
+            let turned = DVec3::new(c * q.x - s * q.y, s * q.x + c * q.y, 0.0);
+            let p = DVec3::new(turned.x, turned.y * 0.8, turned.y * 0.6) + offset;
+            mesh.set_position(v, p);
+        }
+    }
+
     #[test]
     fn rounding_keeps_a_cocircular_grid_delaunay() {
         // The grid moved to positions whose f32 rounding is uneven: every diagonal is a
@@ -165,16 +198,7 @@ mod tests {
         let mut found = false;
         for shift in 0..64 {
             let mut mesh = cocircular_grid();
-            // Turned in its plane and tilted, so that every coordinate of every vertex rounds
-            // differently.
-            let offset = DVec3::new(1.0 + 0.013 * shift as f64, 7.3, -2.1);
-            let (s, c) = (0.3f64 + 0.01 * shift as f64).sin_cos();
-            for v in mesh.vertices().collect::<Vec<_>>() {
-                let q = mesh.position(v);
-                let turned = DVec3::new(c * q.x - s * q.y, s * q.x + c * q.y, 0.0);
-                let p = DVec3::new(turned.x, turned.y * 0.8, turned.y * 0.6) + offset;
-                mesh.set_position(v, p);
-            }
+            place(&mut mesh, shift);
             assert_eq!(
                 mesh.edges().filter(|&e| edge_is_nld(&mesh, e)).count(),
                 0,
@@ -217,6 +241,32 @@ mod tests {
                 assert!(mid as f32 == a || mid as f32 == b);
             }
         }
+    }
+
+    #[test]
+    fn edges_nld_before_the_rounding_are_left_alone() {
+        // One vertex of the grid moved off its square (an NLD edge in f64), then the grid
+        // placed so that the rounding tips other edges: those are mended, the NLD one is left.
+        let mut mesh = cocircular_grid();
+        let v = VertexId(2 * 7 + 3);
+        let p = mesh.position(v) + DVec3::new(0.25, 0.125, 0.0);
+        mesh.set_position(v, p);
+        place(&mut mesh, 0);
+        let nld = |mesh: &Mesh| -> Vec<(u32, u32)> {
+            let mut pairs: Vec<(u32, u32)> = mesh
+                .edges()
+                .filter(|&e| edge_is_nld(mesh, e))
+                .map(|e| ends(mesh, e))
+                .collect();
+            pairs.sort_unstable();
+            pairs
+        };
+        let before = nld(&mesh);
+        assert!(!before.is_empty(), "the moved vertex makes an NLD edge");
+        let out = round_to_f32(&mut mesh);
+        assert!(out.nudged + out.flipped > 0, "{out:?}");
+        assert_eq!(out.nld_left, 0, "{out:?}");
+        assert_eq!(nld(&mesh), before, "the NLD edges are the ones before");
     }
 
     #[test]

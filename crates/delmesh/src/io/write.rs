@@ -83,7 +83,8 @@ pub enum WriteError {
 ///
 /// Text formats print floats in shortest round-trip form, so reading back gives the same
 /// `f64`s; binary PLY stores `f64` (exact); binary STL stores `f32` (exact only for values that
-/// are `f32`s).
+/// are `f32`s): its rounding can make a cocircular edge of a Delaunay mesh NLD, which
+/// [`crate::delaunay::round_to_f32`], run on the mesh first, mends.
 ///
 /// The data goes to a temporary file in `path`'s directory, which is renamed over `path` only
 /// once complete; on any failure the temporary file is removed and `path` is untouched.

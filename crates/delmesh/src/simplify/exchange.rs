@@ -76,8 +76,10 @@
 //! face at the old face's shortest edge has twice its smallest angle (5.7 -> 11.4 degrees in
 //! the unit test). A fan's slivers are left alone: every exchange there re-evaluates the
 //! centre's thousands of neighbours. The caller measures the output exactly before and after
-//! the lift and undoes it when the Hausdorff distance grew, or `delta_r` rose above both its
-//! value before and [`LIFT_DELTA_R`] (measured in docs/simplification.md, "The angle lift").
+//! the lift and undoes it when the Hausdorff distance grew, `delta_r` rose above both its
+//! value before and [`LIFT_DELTA_R`], or the output is above the shape bound (the fit's and
+//! the relaxation's undos, which may follow, restore positions the lift's faces were never
+//! checked under); measured in docs/simplification.md, "The angle lift".
 //!
 //! # Performance
 //! A measurement builds a [`SurfaceDistance`] of the output (`O(m log m)`) and runs one exact
