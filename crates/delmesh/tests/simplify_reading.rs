@@ -145,6 +145,44 @@ fn the_shape_bound_is_respected() {
     assert_eq!(nld(&bounded), 0);
 }
 
+/// The shape bound holds on the exact measurement, not only on the per-face estimate: a
+/// generated perturbed torus (not Delaunay: the run inserts vertices) at 50% under 0.2% of
+/// the diagonal came out at 0.28% before runs again were added; now the run starts again from
+/// the input with the estimate's bound lowered until the measured distance is within it.
+#[test]
+fn the_shape_bound_holds_on_the_measured_distance() {
+    let input = delmesh::generate::generate(
+        delmesh::generate::Kind::PerturbedTorus,
+        &delmesh::generate::GenerateOptions {
+            faces: 2000,
+            ..Default::default()
+        },
+    );
+    let h = 0.002;
+    let mut mesh = build(&input);
+    let o = SimplifyOptions {
+        max_hausdorff_rel: Some(h),
+        check_invariants: true,
+        ..opts(Target::Ratio(0.5))
+    };
+    let r = simplify(&mut mesh, &o).expect("runs");
+    assert!(
+        r.bound_retries > 0,
+        "the first run was within the bound: {}",
+        r.summary()
+    );
+    assert!(!r.above_bound && r.hausdorff_rel <= h, "{}", r.summary());
+    // The report's distance is the output's.
+    let c = delmesh::metrics::compare(&mesh.to_indexed(), &input, &Default::default());
+    assert!(
+        c.hausdorff_rel <= h * 1.05,
+        "measured again {}",
+        c.hausdorff_rel
+    );
+    mesh.validate().expect("valid");
+    assert_eq!(nld(&mesh), 0);
+}
+
 #[test]
 fn bad_options_are_refused() {
     let mut mesh: Mesh = build(&octahedron());

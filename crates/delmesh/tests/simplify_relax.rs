@@ -100,7 +100,9 @@ fn relaxation_raises_the_smallest_angle_of_bunny_at_20_percent() {
 /// the end is above it even after the fit is undone, so the relaxation is undone too, and the
 /// output is bit-identical to the run with neither the relaxation nor the fit. On this torus
 /// the run stops short (the bound refuses every remaining removal) and its removals and
-/// insertions alone already end about 0.0015 of the diagonal from the input.
+/// insertions alone end about 0.0015 of the diagonal from the input; the run then starts again
+/// with a tighter estimate (`bound_retries`), whose own bound is out of reach in the same way,
+/// and ends within `h`.
 #[test]
 fn a_broken_bound_undoes_the_relaxation_bit_for_bit() {
     let input = generated(Kind::PerturbedTorus, 2000);
@@ -110,7 +112,8 @@ fn a_broken_bound_undoes_the_relaxation_bit_for_bit() {
     assert_eq!(r.relax_moved, 0, "undone: nothing counts as moved");
     // (`relax_reverted` is only set when the pass had moved vertices; here they do not raise
     // the smallest angle, which sits on a triangle the pass cannot reach.)
-    assert!(r.hausdorff_rel > h, "the bound must be out of reach: {r:?}");
+    assert!(r.bound_retries > 0, "the first run's bound must be out of reach: {r:?}");
+    assert!(r.hausdorff_rel <= h, "{r:?}");
     // Undone: the smallest angle is the removals' one again.
     assert_eq!(r.min_angle_after_deg, r.relax_min_angle_before_deg);
     let mut plain = build(&input);

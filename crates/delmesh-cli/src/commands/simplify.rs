@@ -29,7 +29,9 @@ pub struct SimplifyArgs {
     #[arg(long)]
     ratio: Option<f64>,
     /// Refuse removals that would move the surface further than this fraction of the
-    /// bounding-box diagonal from the input (finite, >= 0; default: no bound).
+    /// bounding-box diagonal from the input (finite, >= 0; default: no bound). The distance is
+    /// measured exactly at the end; above the bound, the run starts again from the input with
+    /// a tighter estimate (up to 3 times; a warning if it is still above).
     #[arg(long, value_name = "H")]
     max_hausdorff: Option<f64>,
     /// Lock vertices on edges whose dihedral angle exceeds this many degrees, in (0, 180)
@@ -144,6 +146,15 @@ pub fn run(args: SimplifyArgs) -> Result<ExitCode, Error> {
             report.vertices_out,
             report.target,
             report.stopped_short.as_deref().unwrap_or("no reason given")
+        );
+    }
+    if report.above_bound {
+        eprintln!(
+            "delmesh: warning: {}: the output is {:.3e} of the diagonal from the input, above \
+             --max-hausdorff, after {} runs",
+            args.input_path.display(),
+            report.hausdorff_rel,
+            report.bound_retries + 1
         );
     }
     Ok(ExitCode::SUCCESS)

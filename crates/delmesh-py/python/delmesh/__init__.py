@@ -254,7 +254,10 @@ def simplify(
     Delaunay mesh (the paper's Algorithm 2); returns ``(V, F, info)``.
 
     ``max_hausdorff`` bounds how far the surface may move (fraction of the bounding-box
-    diagonal); ``feature_angle`` (degrees) locks vertices on sharper edges. ``info["reached"]``
+    diagonal; measured exactly at the end, and when above it the run starts again from the
+    input with a tighter estimate, ``info["bound_retries"]`` times, at most 3;
+    ``info["above_bound"]`` if it still is); ``feature_angle`` (degrees) locks vertices on
+    sharper edges. ``info["reached"]``
     says whether the target was met and ``info["stopped_short"]`` why not; ``info["trace"]`` has
     rows of (step, vertices, nld_edges). ``fit=False`` skips the vertex fitting that moves
     vertices off the input surface (``info["fit_moved"]`` counts the vertices it moved).

@@ -362,8 +362,38 @@ pub fn simplify_with_progress(
     progress: &mut dyn FnMut(Progress),
 ) -> Result<SimplifyReport, SimplifyError> {
     check_options(opts)?;
-    worker::run(mesh, opts, progress)
+    let Some(bound) = opts.max_hausdorff_rel else {
+        return worker::run(mesh, opts, progress);
+    };
+    // The shape bound's per-face estimate is not a proof: on non-Delaunay inputs (bunny.off,
+    // decimated-knight.off) the exact distance at the end came out up to 30% above it. Then
+    // the run starts again from the input with the estimate's bound lowered by the overshoot.
+    let input = mesh.clone();
+    let mut report = worker::run(mesh, opts, progress)?;
+    let mut estimate_bound = bound;
+    let mut time_ms = report.time_ms;
+    let mut retries = 0;
+    while report.hausdorff_rel > bound && estimate_bound > 0.0 && retries < BOUND_RETRIES {
+        estimate_bound *= BOUND_RETRY_MARGIN * bound / report.hausdorff_rel;
+        *mesh = input.clone();
+        let tighter = SimplifyOptions {
+            max_hausdorff_rel: Some(estimate_bound),
+            ..opts.clone()
+        };
+        report = worker::run(mesh, &tighter, progress)?;
+        time_ms += report.time_ms;
+        retries += 1;
+    }
+    report.time_ms = time_ms;
+    report.bound_retries = retries;
+    report.above_bound = report.hausdorff_rel > bound;
+    Ok(report)
 }
+
+/// The most runs again from the input when the exact distance ends above `max_hausdorff_rel`.
+pub const BOUND_RETRIES: usize = 3;
+/// Each run again lowers the estimate's bound by the overshoot and this factor.
+pub const BOUND_RETRY_MARGIN: f64 = 0.9;
 
 /// Checks the options alone, as [`simplify`] does first (front ends call it before reading a
 /// mesh).

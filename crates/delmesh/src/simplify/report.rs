@@ -142,6 +142,13 @@ pub struct SimplifyReport {
     pub angle_lifts: usize,
     /// Wall time of the angle lift, in milliseconds (part of `time_ms`).
     pub lift_ms: f64,
+    /// Runs made again from the input, with the shape bound's estimate lowered, because the
+    /// exact distance at the end was above `max_hausdorff_rel` (at most
+    /// [`super::BOUND_RETRIES`]; `time_ms` counts every run). This report is the last run's.
+    pub bound_retries: usize,
+    /// Whether `hausdorff_rel` is still above `max_hausdorff_rel` after the runs again (the
+    /// Delaunay property's insertions alone can move the surface that far).
+    pub above_bound: bool,
     /// Vertices moved off their input position by the vertex fitting
     /// ([`super::SimplifyOptions::fit_vertices`]); 0 without it or when it was undone.
     pub fit_moved: usize,
@@ -190,6 +197,13 @@ impl SimplifyReport {
         if let Some(why) = &self.stopped_short {
             s.push_str("; stopped short: ");
             s.push_str(why);
+        }
+        if self.above_bound {
+            s.push_str(&format!(
+                "; above the shape bound: Hausdorff {:.3e} of the diagonal after {} runs",
+                self.hausdorff_rel,
+                self.bound_retries + 1
+            ));
         }
         s
     }

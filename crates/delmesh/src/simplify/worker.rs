@@ -1887,8 +1887,18 @@ impl Worker<'_> {
                     continue;
                 }
             };
-            let err = err + ins.deviation;
             let s = ins.vertex;
+            // A collapsed apex's other faces are now `s`'s, with their own estimates: the
+            // insertion's faces carry the largest of those too, plus the move.
+            let err = if self.h_abs.is_finite() {
+                self.mesh
+                    .vertex_faces(s)
+                    .map(|f| self.face_err.get(f.index()).copied().unwrap_or(0.0))
+                    .fold(err, f64::max)
+                    + ins.deviation
+            } else {
+                err + ins.deviation
+            };
             if ins.outcome == InsertOutcome::CollapsedBoth {
                 // One apex died: forget its pairs.
                 let dead: Vec<u32> = [k, g]
@@ -2843,6 +2853,8 @@ pub(super) fn run(
         exchange_ms: exchange.ms,
         angle_lifts: lift.exchanges,
         lift_ms: lift.ms,
+        bound_retries: 0,
+        above_bound: false,
         fit_moved: fit.moved,
         fit_ms: fit.ms,
         fit_reverted: fit.reverted,
