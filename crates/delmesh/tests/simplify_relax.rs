@@ -112,7 +112,10 @@ fn a_broken_bound_undoes_the_relaxation_bit_for_bit() {
     assert_eq!(r.relax_moved, 0, "undone: nothing counts as moved");
     // (`relax_reverted` is only set when the pass had moved vertices; here they do not raise
     // the smallest angle, which sits on a triangle the pass cannot reach.)
-    assert!(r.bound_retries > 0, "the first run's bound must be out of reach: {r:?}");
+    assert!(
+        r.bound_retries > 0,
+        "the first run's bound must be out of reach: {r:?}"
+    );
     assert!(r.hausdorff_rel <= h, "{r:?}");
     // Undone: the smallest angle is the removals' one again.
     assert_eq!(r.min_angle_after_deg, r.relax_min_angle_before_deg);

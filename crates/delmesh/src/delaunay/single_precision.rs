@@ -9,10 +9,12 @@
 //! construction, 50% and 20%) came out Delaunay.
 //!
 //! [`round_to_f32`] rounds every position to the nearest `f32`; then, for each edge the rounding
-//! made NLD, it moves one of the edge's four vertices to a neighbouring `f32` position (one
-//! unit in the last place up or down in each coordinate: 26 candidates per vertex) where that
-//! edge and every edge of the moved vertex's faces are locally Delaunay, no face of it
-//! degenerate. Where no such move exists and the edge's two faces are coplanar within
+//! made NLD, it moves one of the edge's four vertices to a nearby `f32` position (nearest
+//! first: one unit in the last place up or down per coordinate, then two, up to
+//! [`MAX_STEPS`]) where that edge and every edge of the moved vertex's faces are locally
+//! Delaunay, no face of it degenerate. One step mended the cases above; the construction of
+//! camelhead.off with `--no-flip` (2 edges) and `--delta 0` (1), whose tens of thousands of
+//! insertions leave edges short enough for the rounding to matter more, needed more. Where no such move exists and the edge's two faces are coplanar within
 //! [`FLAT_RAD`], it flips the edge instead: the surface is the same up to that tilt. A flip
 //! elsewhere would change the surface, so a curved edge that no move mends is left NLD and
 //! counted. Passes repeat while edges are left (at most [`PASSES`]): a flip or a move can
@@ -24,6 +26,8 @@ use rustc_hash::FxHashSet as HashSet;
 
 use super::report::edge_angle_sum;
 
+/// The most `f32` steps per coordinate a vertex is moved to mend an edge.
+pub const MAX_STEPS: i32 = 4;
 /// Passes over the edges left NLD.
 pub const PASSES: usize = 8;
 /// The largest angle between the normals of an NLD edge's two faces for which it is flipped
@@ -34,7 +38,8 @@ pub const FLAT_RAD: f64 = 1e-6;
 /// What [`round_to_f32`] did.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct F32Rounding {
-    /// Vertices moved one `f32` step beyond their rounding to restore a locally Delaunay edge.
+    /// Vertices moved a few `f32` steps beyond their rounding to restore a locally Delaunay
+    /// edge.
     pub nudged: usize,
     /// Edges between coplanar faces flipped where no such move helped.
     pub flipped: usize,
@@ -122,33 +127,45 @@ fn f32_step(c: f32, up: bool) -> f32 {
     f32::from_bits(if (c > 0.0) == up { bits + 1 } else { bits - 1 })
 }
 
-/// The `f32` positions one step from `p` in one to three coordinates.
-fn neighbours(p: DVec3) -> impl Iterator<Item = DVec3> {
-    let steps = |c: f64| {
-        let c = c as f32;
-        [f32_step(c, false), c, f32_step(c, true)].map(f64::from)
-    };
-    let [xs, ys, zs] = [steps(p.x), steps(p.y), steps(p.z)];
-    (0..27)
-        .filter(|&i| i != 13)
-        .map(move |i| DVec3::new(xs[i / 9], ys[(i / 3) % 3], zs[i % 3]))
+/// `c` moved by `k` `f32` steps, up for `k > 0`.
+fn f32_steps(c: f32, k: i32) -> f32 {
+    (0..k.unsigned_abs()).fold(c, |x, _| f32_step(x, k > 0))
 }
 
-/// Moves one vertex of NLD edge `e` (its ends, then its apexes) to the first neighbouring
-/// `f32` position where `e` and every edge of the vertex's faces are locally Delaunay (but the
-/// ones in `was`) and none of its faces is degenerate. Whether one was moved.
+/// The `f32` positions `r` steps from `p` (the largest coordinate offset `r` steps; every
+/// offset from `-r` to `r` in the others).
+fn shell(p: DVec3, r: i32) -> impl Iterator<Item = DVec3> {
+    let p = p.to_array().map(|c| c as f32);
+    let side = -r..=r;
+    side.clone()
+        .flat_map(move |i| side.clone().map(move |j| (i, j)))
+        .flat_map(move |(i, j)| (-r..=r).map(move |k| [i, j, k]))
+        .filter(move |o| o.iter().any(|c| c.abs() == r))
+        .map(move |o| {
+            let q: [f64; 3] = std::array::from_fn(|a| f64::from(f32_steps(p[a], o[a])));
+            v3(q)
+        })
+}
+
+/// Moves one vertex of NLD edge `e` (its ends, then its apexes) to the nearest `f32` position
+/// found, at most [`MAX_STEPS`] steps away per coordinate, where `e` and every edge of the
+/// vertex's faces are locally Delaunay (but the ones in `was`) and none of its faces is
+/// degenerate. Whether one was moved.
 fn nudge_for(mesh: &mut Mesh, e: EdgeId, was: &Pairs) -> bool {
     let [i, j] = mesh.edge_vertices(e);
     let [k, g] = mesh.opposite_vertices(e);
-    for v in [Some(i), Some(j), k, g].into_iter().flatten() {
-        let home = mesh.position(v);
-        for p in neighbours(home) {
-            mesh.set_position(v, p);
-            if !edge_is_nld(mesh, e) && star_is_sound(mesh, v, was) {
-                return true;
+    let corners: Vec<VertexId> = [Some(i), Some(j), k, g].into_iter().flatten().collect();
+    for r in 1..=MAX_STEPS {
+        for &v in &corners {
+            let home = mesh.position(v);
+            for p in shell(home, r) {
+                mesh.set_position(v, p);
+                if !edge_is_nld(mesh, e) && star_is_sound(mesh, v, was) {
+                    return true;
+                }
             }
+            mesh.set_position(v, home);
         }
-        mesh.set_position(v, home);
     }
     false
 }
