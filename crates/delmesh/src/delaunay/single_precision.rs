@@ -20,11 +20,11 @@
 //! counted. Passes repeat while edges are left (at most [`PASSES`]): a flip or a move can
 //! tip a neighbouring edge, as on a grid of cocircular squares, where every edge is at pi.
 
-use crate::geom::{is_nld, v3, DVec3};
+use crate::geom::{v3, DVec3};
 use crate::mesh::{EdgeId, Mesh, VertexId};
 use rustc_hash::FxHashSet as HashSet;
 
-use super::report::edge_angle_sum;
+use super::report::nld_sum;
 
 /// The most `f32` steps per coordinate a vertex is moved to mend an edge.
 pub const MAX_STEPS: i32 = 4;
@@ -113,7 +113,7 @@ fn is_flat(mesh: &Mesh, e: EdgeId) -> bool {
 
 /// Whether interior edge `e` is NLD by the metrics' test.
 fn edge_is_nld(mesh: &Mesh, e: EdgeId) -> bool {
-    edge_angle_sum(mesh, e).is_some_and(is_nld)
+    nld_sum(mesh, e).is_some()
 }
 
 /// The next `f32` above (`up`) or below `c`, for a finite `c` (`f32::next_up` needs a newer
