@@ -100,33 +100,35 @@ fn relaxation_raises_the_smallest_angle_of_bunny_at_20_percent() {
 /// the end is above it even after the fit is undone, so the relaxation is undone too, and the
 /// output is bit-identical to the run with neither the relaxation nor the fit. On this torus
 /// the run stops short (the bound refuses every remaining removal) and its removals and
-/// insertions alone end about 0.0015 of the diagonal from the input; the run then starts again
-/// with a tighter estimate (`bound_retries`), whose own bound is out of reach in the same way,
-/// and ends within `h`.
+/// insertions alone already end about 0.0015 of the diagonal from the input. (Without
+/// `bound_retries: 0` the run would start again with a tighter estimate for the removals and
+/// end within `h`: `the_shape_bound_holds_on_the_measured_distance`.)
 #[test]
 fn a_broken_bound_undoes_the_relaxation_bit_for_bit() {
     let input = generated(Kind::PerturbedTorus, 2000);
     let h = 0.001;
-    let (mesh, r) = run(&input, 0.5, true, Some(h));
+    let once = SimplifyOptions {
+        target: Target::Ratio(0.5),
+        max_hausdorff_rel: Some(h),
+        trace_every: 0,
+        bound_retries: 0,
+        ..Default::default()
+    };
+    let mut mesh = build(&input);
+    let r = simplify(&mut mesh, &once).expect("simplify");
     assert!(r.relax_reverted && r.fit_reverted, "{r:?}");
     assert_eq!(r.relax_moved, 0, "undone: nothing counts as moved");
     // (`relax_reverted` is only set when the pass had moved vertices; here they do not raise
     // the smallest angle, which sits on a triangle the pass cannot reach.)
-    assert!(
-        r.bound_retries > 0,
-        "the first run's bound must be out of reach: {r:?}"
-    );
-    assert!(r.hausdorff_rel <= h, "{r:?}");
+    assert!(r.hausdorff_rel > h, "the bound must be out of reach: {r:?}");
+    assert!(r.above_bound && r.bound_retries == 0, "{r:?}");
     // Undone: the smallest angle is the removals' one again.
     assert_eq!(r.min_angle_after_deg, r.relax_min_angle_before_deg);
     let mut plain = build(&input);
     let opts = SimplifyOptions {
-        target: Target::Ratio(0.5),
         relax_angles: false,
         fit_vertices: false,
-        max_hausdorff_rel: Some(h),
-        trace_every: 0,
-        ..Default::default()
+        ..once
     };
     let r0 = simplify(&mut plain, &opts).expect("simplify");
     let (a, b) = (mesh.to_indexed(), plain.to_indexed());

@@ -276,6 +276,11 @@ pub struct SimplifyOptions {
     /// [`SPLIT_ABOVE_VERTICES`]); see `split_piece_vertices`. A tuning and testing knob.
     #[doc(hidden)]
     pub split_above_vertices: usize,
+    /// The most runs again when the exact distance ends above `max_hausdorff_rel` (default
+    /// [`BOUND_RETRIES`]; 0: the first run's output, above the bound or not). A testing knob:
+    /// the fit's and the relaxation's undo paths are seen on a run that ends above the bound.
+    #[doc(hidden)]
+    pub bound_retries: usize,
 }
 
 impl Default for SimplifyOptions {
@@ -294,6 +299,7 @@ impl Default for SimplifyOptions {
             exchange_vertices: true,
             split_piece_vertices: SPLIT_PIECE_VERTICES,
             split_above_vertices: SPLIT_ABOVE_VERTICES,
+            bound_retries: BOUND_RETRIES,
         }
     }
 }
@@ -363,24 +369,21 @@ pub fn simplify_with_progress(
 ) -> Result<SimplifyReport, SimplifyError> {
     check_options(opts)?;
     let Some(bound) = opts.max_hausdorff_rel else {
-        return worker::run(mesh, opts, progress);
+        return worker::run(mesh, opts, None, progress);
     };
     // The shape bound's per-face estimate is not a proof: on non-Delaunay inputs (bunny.off,
     // decimated-knight.off) the exact distance at the end came out up to 30% above it. Then
-    // the run starts again from the input with the estimate's bound lowered by the overshoot.
+    // the run starts again from the input with the removals' estimate held to a bound lowered
+    // by the overshoot; the fit, the relaxation and the exchanges are still judged by `bound`.
     let input = mesh.clone();
-    let mut report = worker::run(mesh, opts, progress)?;
-    let mut estimate_bound = bound;
+    let mut report = worker::run(mesh, opts, None, progress)?;
+    let mut removal_bound = bound;
     let mut time_ms = report.time_ms;
     let mut retries = 0;
-    while report.hausdorff_rel > bound && estimate_bound > 0.0 && retries < BOUND_RETRIES {
-        estimate_bound *= BOUND_RETRY_MARGIN * bound / report.hausdorff_rel;
+    while report.hausdorff_rel > bound && removal_bound > 0.0 && retries < opts.bound_retries {
+        removal_bound *= BOUND_RETRY_MARGIN * bound / report.hausdorff_rel;
         *mesh = input.clone();
-        let tighter = SimplifyOptions {
-            max_hausdorff_rel: Some(estimate_bound),
-            ..opts.clone()
-        };
-        report = worker::run(mesh, &tighter, progress)?;
+        report = worker::run(mesh, opts, Some(removal_bound), progress)?;
         time_ms += report.time_ms;
         retries += 1;
     }
@@ -390,7 +393,8 @@ pub fn simplify_with_progress(
     Ok(report)
 }
 
-/// The most runs again from the input when the exact distance ends above `max_hausdorff_rel`.
+/// The most runs again from the input when the exact distance ends above `max_hausdorff_rel`
+/// (the default of [`SimplifyOptions::bound_retries`]).
 pub const BOUND_RETRIES: usize = 3;
 /// Each run again lowers the estimate's bound by the overshoot and this factor.
 pub const BOUND_RETRY_MARGIN: f64 = 0.9;

@@ -2570,9 +2570,16 @@ struct Shape {
 pub(super) fn run(
     mesh: &mut Mesh,
     opts: &SimplifyOptions,
+    removal_bound: Option<f64>,
     progress: &mut dyn FnMut(Progress),
 ) -> Result<SimplifyReport, SimplifyError> {
     let t0 = Instant::now();
+    // The removals' estimate may run under a tighter bound than the one the exact measurement
+    // at the end is held to (a run again, see `super::simplify_with_progress`).
+    let removal_opts = SimplifyOptions {
+        max_hausdorff_rel: removal_bound.or(opts.max_hausdorff_rel),
+        ..opts.clone()
+    };
     let input = mesh.to_indexed();
     let vertices_in = mesh.n_vertices();
     let target = opts.target.count(vertices_in);
@@ -2605,7 +2612,7 @@ pub(super) fn run(
         let t_pieces = Instant::now();
         if let Some(done) = super::split::remove_in_pieces(
             mesh,
-            opts,
+            &removal_opts,
             scales,
             target,
             features.as_ref(),
@@ -2626,7 +2633,7 @@ pub(super) fn run(
             };
             push_trace_row(&mut trace, row, target, progress);
         }
-        let mut w = Worker::new(mesh, opts, scales, features, nld_init, Vec::new());
+        let mut w = Worker::new(mesh, &removal_opts, scales, features, nld_init, Vec::new());
         w.counts.add(&piece_counters);
         w.evaluate_all();
         let limits = LoopLimits::new(target, vertices_in, nld_before, false);
