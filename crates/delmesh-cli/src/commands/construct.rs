@@ -5,12 +5,11 @@ use std::process::ExitCode;
 
 use clap::Args;
 use delmesh::delaunay::{self, ConstructOptions, Delta};
-use delmesh::io;
 use delmesh::mesh::Mesh;
 use delmesh::Error;
 
 use super::outputs::{persist_all, Outputs};
-use super::{delaunay_output, load, progress_bar, stage_json, InputArgs, OutputArgs};
+use super::{load, progress_bar, stage_delaunay, stage_json, InputArgs, OutputArgs};
 
 /// Make every interior edge locally Delaunay, keeping the topology and the shape.
 #[derive(Debug, Args)]
@@ -77,12 +76,7 @@ pub fn run(args: ConstructArgs) -> Result<ExitCode, Error> {
         bar.tick();
     })?;
     bar.finish_and_clear();
-    let written = delaunay_output(&mut mesh, &args.output.output, !args.output.ascii);
-    let mut staged = vec![io::stage_mesh(
-        &args.output.output,
-        &written,
-        &outputs.options(!args.output.ascii),
-    )?];
+    let mut staged = vec![stage_delaunay(&mut mesh, &args.output, &outputs)?];
     if let Some(path) = &args.json {
         staged.push(stage_json(path, &report, &outputs.options(false))?);
     }

@@ -260,6 +260,20 @@ pub(crate) fn delaunay_output(
     mesh.to_indexed()
 }
 
+/// Stages the Delaunay mesh of a run as its `-o` output ([`delaunay_output`]).
+pub(crate) fn stage_delaunay(
+    mesh: &mut delmesh::mesh::Mesh,
+    output: &OutputArgs,
+    outputs: &Outputs,
+) -> Result<io::Staged, Error> {
+    let written = delaunay_output(mesh, &output.output, !output.ascii);
+    Ok(io::stage_mesh(
+        &output.output,
+        &written,
+        &outputs.options(!output.ascii),
+    )?)
+}
+
 /// Writes a mesh atomically, never over one of the inputs.
 pub(crate) fn save(mesh: &IndexedMesh, output: &OutputArgs, inputs: &[&Path]) -> Result<(), Error> {
     let options = WriteOptions {

@@ -11,7 +11,7 @@ use delmesh::simplify::{self, SimplifyError, SimplifyOptions, Target};
 use delmesh::Error;
 
 use super::outputs::{persist_all, Outputs};
-use super::{delaunay_output, load, progress_bar, stage_json, InputArgs, OutputArgs};
+use super::{load, progress_bar, stage_delaunay, stage_json, InputArgs, OutputArgs};
 
 /// Remove vertices down to a target count, cheapest volume first, keeping the mesh Delaunay.
 #[derive(Debug, Args)]
@@ -118,12 +118,7 @@ pub fn run(args: SimplifyArgs) -> Result<ExitCode, Error> {
     })?;
     bar.finish_and_clear();
     let text = outputs.options(false);
-    let written = delaunay_output(&mut mesh, &args.output.output, !args.output.ascii);
-    let mut staged = vec![io::stage_mesh(
-        &args.output.output,
-        &written,
-        &outputs.options(!args.output.ascii),
-    )?];
+    let mut staged = vec![stage_delaunay(&mut mesh, &args.output, &outputs)?];
     if let Some(path) = &args.trace {
         staged.push(io::stage(path, &text, |w| {
             writeln!(w, "step,vertices,nld_edges")?;
