@@ -14,8 +14,9 @@
 //! [`MAX_STEPS`]) where that edge and every edge of the moved vertex's faces are locally
 //! Delaunay, no face of it degenerate. One step mended the cases above; the construction of
 //! camelhead.off with `--no-flip` (2 edges) and `--delta 0` (1), whose tens of thousands of
-//! insertions leave edges short enough for the rounding to matter more, needed more. Where no such move exists and the edge's two faces are coplanar within
-//! [`FLAT_RAD`], it flips the edge instead: the surface is the same up to that tilt. A flip
+//! insertions leave edges short enough for the rounding to matter more, needed more. Where no
+//! such move exists and the edge's two faces are coplanar within [`FLAT_RAD`], it flips the
+//! edge instead: the surface is the same up to that tilt. A flip
 //! elsewhere would change the surface, so a curved edge that no move mends is left NLD and
 //! counted. Passes repeat while edges are left (at most [`PASSES`]): a flip or a move can
 //! tip a neighbouring edge, as on a grid of cocircular squares, where every edge is at pi.
@@ -56,7 +57,7 @@ fn ends(mesh: &Mesh, e: EdgeId) -> (u32, u32) {
 }
 
 /// Rounds every vertex position of `mesh` to `f32` precision and mends the edges the rounding
-/// made NLD: a vertex moved by one `f32` step, or a flat edge flipped (see the
+/// made NLD: a vertex moved by a few `f32` steps, or a flat edge flipped (see the
 /// [module docs](self)). Edges that were NLD before are neither mended nor counted: a mesh that
 /// was not Delaunay keeps what it had.
 pub fn round_to_f32(mesh: &mut Mesh) -> F32Rounding {

@@ -929,8 +929,6 @@ pub const LIFT_WALK: usize = 32;
 pub(super) struct LiftOutcome {
     /// Exchanges kept (each one insertion and one removal).
     pub exchanges: usize,
-    /// Rounds tried.
-    pub rounds: usize,
     /// Time of the step.
     pub ms: f64,
     /// The mesh and the collapse count before the step, when exchanges were kept: the
@@ -1034,23 +1032,20 @@ pub(super) fn lift_angles(
         |faces: &[(f64, [VertexId; 3])]| (faces.first().map_or(floor, |x| x.0), faces.len());
     let better = |a: (f64, usize), b: (f64, usize)| a.0 > b.0 || (a.0 == b.0 && a.1 < b.1);
     let mut faces = sharp_faces(w.mesh, floor);
-    let start_progress = progress(&faces);
     // More faces below the floor than the rounds can take (the walls of a 1M-face CAD
     // cylinder have 50k slivers): the smallest angle could not rise.
-    if start_progress.1 == 0 || start_progress.1 > LIFT_ROUNDS * MAX_SPOTS {
+    if faces.is_empty() || faces.len() > LIFT_ROUNDS * MAX_SPOTS {
         outcome.ms = t0.elapsed().as_secs_f64() * 1e3;
         return Ok(outcome);
     }
     let n0 = w.mesh.n_vertices();
     let mut now = measure(w.mesh, input, input_dist);
-    let mut at = start_progress;
     let mut start = Some(snapshot(w));
     for round in 0..LIFT_ROUNDS {
-        let k = at.1.min(MAX_SPOTS);
+        let k = faces.len().min(MAX_SPOTS);
         if k == 0 {
             break;
         }
-        outcome.rounds += 1;
         let before_round = (round > 0).then(|| snapshot(w));
         // New faces must be at least as good as every face the round leaves alone, and need
         // not be better than the floor.
@@ -1066,25 +1061,19 @@ pub(super) fn lift_angles(
             .filter_map(|x| circumcentre_spot(w, input, input_dist, x.1, snap))
             .collect();
         let made = exchange_round(w, &spots, &probe, step)?;
-        let next = (made > 0 && w.mesh.n_vertices() == n0).then(|| {
-            (
-                measure(w.mesh, input, input_dist),
-                sharp_faces(w.mesh, floor),
-            )
-        });
+        // The angles first: they are a scan, the distance a measurement.
+        let next = (made > 0 && w.mesh.n_vertices() == n0)
+            .then(|| sharp_faces(w.mesh, floor))
+            .filter(|f| better(progress(f), progress(&faces)))
+            .map(|f| (measure(w.mesh, input, input_dist), f))
+            .filter(|(m, _)| m.max <= now.max.max(on_input));
         match next {
-            Some((m, f))
-                if m.max <= now.max.max(on_input) && {
-                    let p = progress(&f);
-                    p.0 >= at.0 && better(p, at)
-                } =>
-            {
+            Some((m, f)) => {
                 outcome.exchanges += made;
-                at = progress(&f);
                 faces = f;
                 now = m;
             }
-            _ => {
+            None => {
                 if let Some(s) = before_round.or_else(|| start.take()) {
                     restore(w, s);
                 }
