@@ -158,8 +158,8 @@ struct Spot {
 /// The corner of input triangle `t` nearest to `q` other than the points `taken` (the output
 /// face's corners: a vertex put there would make a degenerate face): exchanges put vertices
 /// only at input positions, so that without the fit and the relaxation every output vertex is
-/// an input vertex.
-fn nearest_corner(input: &IndexedMesh, t: u32, q: DVec3, taken: &[DVec3]) -> DVec3 {
+/// an input vertex. `None` when every corner is taken: such a spot is not used.
+fn nearest_corner(input: &IndexedMesh, t: u32, q: DVec3, taken: &[DVec3]) -> Option<DVec3> {
     input.triangles[t as usize]
         .iter()
         .map(|&i| v3(input.positions[i as usize]))
@@ -169,7 +169,6 @@ fn nearest_corner(input: &IndexedMesh, t: u32, q: DVec3, taken: &[DVec3]) -> DVe
                 .length_squared()
                 .total_cmp(&(*b - q).length_squared())
         })
-        .unwrap_or(q)
 }
 
 /// One measurement of the output against the input.
@@ -236,7 +235,7 @@ fn measure(mesh: &Mesh, input: &IndexedMesh, input_dist: &SurfaceDistance) -> Me
         .zip(measured.par_iter())
         .map(|(&x, &m)| m.then(|| input_dist.closest_point(v3(x))).flatten())
         .collect();
-    let to_in: Vec<(f64, DVec3, usize, usize)> = (0..out.triangles.len())
+    let to_in: Vec<(f64, Option<DVec3>, usize, usize)> = (0..out.triangles.len())
         .into_par_iter()
         .step_by(out_stride)
         .filter_map(|t| {
@@ -258,7 +257,7 @@ fn measure(mesh: &Mesh, input: &IndexedMesh, input_dist: &SurfaceDistance) -> Me
             // answer, ties included); the faces are strided at 1M faces, so the first sample
             // of a face starts fresh (a climb from a far start costs more than a fresh query).
             // The corners' answers are the fresh ones too, computed once above.
-            let mut far: Option<(f64, DVec3, usize, usize)> = None;
+            let mut far: Option<(f64, Option<DVec3>, usize, usize)> = None;
             let mut prev = u32::MAX;
             for (k, &x) in samples.iter().enumerate() {
                 let answer = match k {
@@ -315,15 +314,19 @@ fn measure(mesh: &Mesh, input: &IndexedMesh, input_dist: &SurfaceDistance) -> Me
             to_in
                 .iter()
                 .filter(|x| x.0 >= floor && x.0 > 0.0)
-                .map(|&(d, q, t, k)| Spot {
-                    d,
-                    target: q,
-                    face: faces[t],
-                    // Samples 1..=3 are the midpoints of edges (0, 1), (1, 2), (2, 0).
-                    edge: (1..=3)
-                        .contains(&k)
-                        .then(|| [faces[t][k - 1], faces[t][k % 3]]),
-                    at: None,
+                // A spot with no free input corner would put a vertex off the input's
+                // vertices: left to the other spots.
+                .filter_map(|&(d, q, t, k)| {
+                    Some(Spot {
+                        d,
+                        target: q?,
+                        face: faces[t],
+                        // Samples 1..=3 are the midpoints of edges (0, 1), (1, 2), (2, 0).
+                        edge: (1..=3)
+                            .contains(&k)
+                            .then(|| [faces[t][k - 1], faces[t][k % 3]]),
+                        at: None,
+                    })
                 }),
         )
         .collect();
@@ -993,11 +996,7 @@ fn circumcentre_spot(
     // lifted nothing) and is only taken where the output must keep input positions.
     let target = if snap {
         // None when every corner of the input triangle is a corner of the face.
-        let c = nearest_corner(input, t, q, &p);
-        input.triangles[t as usize]
-            .iter()
-            .any(|&i| v3(input.positions[i as usize]) == c)
-            .then_some(c)?
+        nearest_corner(input, t, q, &p)?
     } else {
         q
     };
@@ -1171,12 +1170,15 @@ mod tests {
             .iter()
             .position(|t| t.contains(&3))
             .expect("vertex 3 is used") as u32;
-        let c = nearest_corner(&sphere, t, q, &[]);
+        let c = nearest_corner(&sphere, t, q, &[]).expect("a free corner");
         assert!(sphere.positions.iter().any(|&p| v3(p) == c));
         // A taken corner (an output vertex already there) is passed over.
-        let other = nearest_corner(&sphere, t, q, &[c]);
+        let other = nearest_corner(&sphere, t, q, &[c]).expect("a free corner");
         assert_ne!(other, c);
         assert!(sphere.positions.iter().any(|&p| v3(p) == other));
+        // With every corner taken there is no input vertex to use.
+        let all = sphere.triangles[t as usize].map(|i| v3(sphere.positions[i as usize]));
+        assert_eq!(nearest_corner(&sphere, t, q, &all), None);
     }
 
     /// A flat `n x n` grid of squares (each split into two triangles) over `[0, 10]^2`.
