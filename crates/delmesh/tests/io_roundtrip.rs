@@ -211,12 +211,11 @@ fn write_refusals_leave_no_temporary_file() {
         "{e}"
     );
 
-    // The rename fails after the temporary file is written (the target is a directory): the
-    // temporary file must be gone.
+    // A directory as the target: refused before a temporary file is made.
     let as_dir = dir.path().join("adir.obj");
     std::fs::create_dir(&as_dir).expect("mkdir");
-    let e = write_mesh(&as_dir, &m, &opts(true)).expect_err("rename onto a directory");
-    assert!(matches!(e, WriteError::Io { .. }), "{e}");
+    let e = write_mesh(&as_dir, &m, &opts(true)).expect_err("a directory");
+    assert!(matches!(e, WriteError::Invalid { .. }), "{e}");
     std::fs::remove_dir(&as_dir).expect("rmdir");
 
     assert_eq!(
@@ -300,4 +299,45 @@ fn a_staged_file_lands_only_when_persisted() {
         &dir.path().join(".").join("m.off"),
         &mesh_path
     ));
+}
+
+#[test]
+fn a_directory_is_refused_before_any_work_and_a_symlink_stays_a_link() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let sub = dir.path().join("r.json");
+    std::fs::create_dir(&sub).expect("mkdir");
+    let keep = WriteOptions::default(); // no overwrite
+    // Refused by the checks a command makes before its work, with overwrite too.
+    for o in [opts(true), keep.clone()] {
+        let e = delmesh::io::check_target(&sub, &o).expect_err("a directory");
+        assert!(e.to_string().contains("is a directory"), "{e}");
+    }
+    #[cfg(unix)]
+    {
+        // Written through: the link stays, its target gets the new contents.
+        let target = dir.path().join("target.off");
+        std::fs::write(&target, b"old").expect("write");
+        let link = dir.path().join("link.off");
+        std::os::unix::fs::symlink(&target, &link).expect("symlink");
+        let e = write_mesh(&link, &awkward(), &keep).expect_err("exists");
+        assert!(matches!(e, WriteError::Exists { .. }), "{e}");
+        write_mesh(&link, &awkward(), &opts(true)).unwrap_or_else(|e| panic!("{e}"));
+        assert!(link.symlink_metadata().expect("link").file_type().is_symlink());
+        assert_eq!(read_soup(&target).expect("reads").positions, awkward().positions);
+        // A link to nothing is refused rather than replaced.
+        let dangling = dir.path().join("dangling.off");
+        std::os::unix::fs::symlink(dir.path().join("missing.off"), &dangling).expect("symlink");
+        let e = write_mesh(&dangling, &awkward(), &opts(true)).expect_err("dangling");
+        assert!(e.to_string().contains("missing file"), "{e}");
+        // A device is written in place, without overwrite, and stays a device.
+        let null = std::path::Path::new("/dev/null");
+        if null.exists() {
+            delmesh::io::write_atomic(null, &keep, |w| {
+                use std::io::Write;
+                w.write_all(b"{}\n")
+            })
+            .unwrap_or_else(|e| panic!("{e}"));
+            assert!(!null.metadata().expect("null").is_file());
+        }
+    }
 }

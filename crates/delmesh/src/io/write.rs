@@ -224,30 +224,80 @@ pub fn same_target(a: &Path, b: &Path) -> bool {
 }
 
 /// The checks [`write_atomic`] makes before writing, for a caller that wants them before its
-/// work: `path` is not protected, does not exist unless `opts.overwrite`, and its directory
-/// exists.
+/// work: `path` is not protected, is not a directory, does not exist as a file unless
+/// `opts.overwrite`, and its directory exists. A device or pipe, or anything under `/dev`
+/// (`/dev/stdout`), is written in place and replaces no document, so it needs no `overwrite`.
 ///
 /// # Errors
-/// [`WriteError::Protected`], [`WriteError::Exists`] or [`WriteError::NoDirectory`].
+/// [`WriteError::Protected`], [`WriteError::Exists`], [`WriteError::NoDirectory`], or
+/// [`WriteError::Invalid`] for a directory or a symbolic link to nothing.
 pub fn check_target(path: &Path, opts: &WriteOptions) -> Result<(), WriteError> {
     if opts.protected.iter().any(|p| same_target(p, path)) {
         return Err(WriteError::Protected {
             path: path.to_path_buf(),
         });
     }
-    if !opts.overwrite && path.symlink_metadata().is_ok() {
-        return Err(WriteError::Exists {
-            path: path.to_path_buf(),
-        });
+    match destination(path)? {
+        Destination::File(_) if !opts.overwrite && path.symlink_metadata().is_ok() => {
+            Err(WriteError::Exists {
+                path: path.to_path_buf(),
+            })
+        }
+        Destination::File(dest) => {
+            let dir = directory(&dest);
+            if dir.is_dir() {
+                Ok(())
+            } else {
+                Err(WriteError::NoDirectory {
+                    path: path.to_path_buf(),
+                    dir: dir.to_path_buf(),
+                })
+            }
+        }
+        Destination::Special(_) => Ok(()),
     }
-    let dir = directory(path);
-    if !dir.is_dir() {
-        return Err(WriteError::NoDirectory {
-            path: path.to_path_buf(),
-            dir: dir.to_path_buf(),
-        });
+}
+
+/// Where writing a path lands.
+enum Destination {
+    /// A regular file, existing or not: replaced by a rename. A symbolic link's target, so
+    /// that the link stays a link.
+    File(PathBuf),
+    /// A device, a pipe or a path under `/dev`: written in place, since it cannot be renamed
+    /// over.
+    Special(PathBuf),
+}
+
+fn destination(path: &Path) -> Result<Destination, WriteError> {
+    let invalid = |problem: &str| WriteError::Invalid {
+        path: path.to_path_buf(),
+        problem: problem.into(),
+    };
+    // `/dev/stdout` may lead (through `/proc`) to a regular file the shell opened: a rename
+    // would leave the shell's file empty, so whatever `/dev` holds is written in place.
+    if path.starts_with("/dev") {
+        return Ok(Destination::Special(path.to_path_buf()));
     }
-    Ok(())
+    let Ok(link) = path.symlink_metadata() else {
+        return Ok(Destination::File(path.to_path_buf()));
+    };
+    let meta = if link.file_type().is_symlink() {
+        // Followed: `/dev/stdout` links to a pipe or terminal through `/proc`.
+        path.metadata()
+            .map_err(|_| invalid("is a symbolic link to a missing file"))?
+    } else {
+        link
+    };
+    if meta.is_dir() {
+        Err(invalid("is a directory, not a file"))
+    } else if meta.is_file() {
+        let dest = path
+            .canonicalize()
+            .map_err(|e| invalid(&format!("cannot be resolved: {e}")))?;
+        Ok(Destination::File(dest))
+    } else {
+        Ok(Destination::Special(path.to_path_buf()))
+    }
 }
 
 /// The directory `path` goes into (`.` for a bare file name).
@@ -275,12 +325,22 @@ pub fn write_atomic(
 
 /// A complete file in a temporary sibling of its target, synced, not yet in place: made by
 /// [`stage`] or [`stage_mesh`], put in place by [`Staged::persist`]; dropped, it removes the
-/// temporary file and leaves the target untouched.
+/// temporary file and leaves the target untouched. (A device or pipe target is staged in an
+/// anonymous temporary file and copied into it by `persist`.)
 #[derive(Debug)]
 pub struct Staged {
-    tmp: NamedTempFile,
+    body: Body,
+    /// The path as given, for messages.
     path: PathBuf,
     overwrite: bool,
+}
+
+#[derive(Debug)]
+enum Body {
+    /// Renamed onto `dest`.
+    Sibling { tmp: NamedTempFile, dest: PathBuf },
+    /// Copied into the device or pipe `dest`.
+    Special { tmp: File, dest: PathBuf },
 }
 
 /// [`write_atomic`] up to the rename (see [`Staged`]).
@@ -297,25 +357,45 @@ pub fn stage(
         source,
     };
     check_target(path, opts)?;
-    // Dropping `tmp` on any early return deletes the temporary file.
-    let mut tmp = NamedTempFile::new_in(directory(path)).map_err(io)?;
+    // Dropping the temporary file on any early return deletes it.
+    let (mut tmp, special) = match destination(path)? {
+        Destination::File(dest) => (
+            Body::Sibling {
+                tmp: NamedTempFile::new_in(directory(&dest)).map_err(io)?,
+                dest,
+            },
+            false,
+        ),
+        Destination::Special(dest) => (
+            Body::Special {
+                tmp: tempfile::tempfile().map_err(io)?,
+                dest,
+            },
+            true,
+        ),
+    };
+    let file = match &mut tmp {
+        Body::Sibling { tmp, .. } => tmp.as_file_mut(),
+        Body::Special { tmp, .. } => tmp,
+    };
     {
-        let mut w = BufWriter::with_capacity(1 << 16, tmp.as_file_mut());
+        let mut w = BufWriter::with_capacity(1 << 16, &mut *file);
         body(&mut w).map_err(io)?;
         w.flush().map_err(io)?;
     }
-    #[cfg(unix)]
-    {
-        // NamedTempFile creates the file 0600; a mesh is an ordinary document.
-        use std::os::unix::fs::PermissionsExt;
-        tmp.as_file()
-            .set_permissions(std::fs::Permissions::from_mode(0o644))
-            .map_err(io)?;
+    if !special {
+        #[cfg(unix)]
+        {
+            // NamedTempFile creates the file 0600; a mesh is an ordinary document.
+            use std::os::unix::fs::PermissionsExt;
+            file.set_permissions(std::fs::Permissions::from_mode(0o644))
+                .map_err(io)?;
+        }
+        // Reach the disk before the rename, so a crash leaves the old file or the whole new one.
+        file.sync_all().map_err(io)?;
     }
-    // Reach the disk before the rename, so a crash leaves the old file or the whole new one.
-    tmp.as_file().sync_all().map_err(io)?;
     Ok(Staged {
-        tmp,
+        body: tmp,
         path: path.to_path_buf(),
         overwrite: opts.overwrite,
     })
@@ -333,20 +413,34 @@ impl Staged {
             path: path.clone(),
             source,
         };
-        let persisted = if self.overwrite {
-            self.tmp.persist(&path).map(drop)
-        } else {
-            // Also catches a file created between the check and now.
-            self.tmp.persist_noclobber(&path).map(drop)
-        };
-        persisted.map_err(|e| {
-            if e.error.kind() == std::io::ErrorKind::AlreadyExists {
-                WriteError::Exists { path: path.clone() }
-            } else {
-                io(e.error)
+        match self.body {
+            Body::Special { mut tmp, dest } => {
+                use std::io::{Seek, SeekFrom};
+                tmp.seek(SeekFrom::Start(0)).map_err(io)?;
+                let mut out = std::fs::OpenOptions::new()
+                    .write(true)
+                    .open(&dest)
+                    .map_err(io)?;
+                std::io::copy(&mut tmp, &mut out).map_err(io)?;
+                out.flush().map_err(io)
             }
-        })?;
-        sync_dir(directory(&path)).map_err(io)
+            Body::Sibling { tmp, dest } => {
+                let persisted = if self.overwrite {
+                    tmp.persist(&dest).map(drop)
+                } else {
+                    // Also catches a file created between the check and now.
+                    tmp.persist_noclobber(&dest).map(drop)
+                };
+                persisted.map_err(|e| {
+                    if e.error.kind() == std::io::ErrorKind::AlreadyExists {
+                        WriteError::Exists { path: path.clone() }
+                    } else {
+                        io(e.error)
+                    }
+                })?;
+                sync_dir(directory(&dest)).map_err(io)
+            }
+        }
     }
 }
 
