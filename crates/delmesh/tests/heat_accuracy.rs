@@ -383,3 +383,25 @@ fn scale_icosphere_8() {
     );
     assert!(e < 0.01 && e2 < 0.01, "{e} {e2}");
 }
+
+#[test]
+fn symmetric_vertices_get_equal_distances_on_a_tetrahedron() {
+    // The face opposite the source has equal heat at its corners: its gradient is rounding
+    // only, and must carry no direction (it used to be scaled to unit length: 0.43/1.05/0.64).
+    let tet = IndexedMesh {
+        positions: vec![[0.0; 3], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]],
+        triangles: vec![[0, 2, 1], [0, 1, 3], [0, 3, 2], [1, 2, 3]],
+    };
+    for boundary in [Boundary::Neumann, Boundary::Dirichlet, Boundary::Average] {
+        let opts = HeatOptions {
+            boundary,
+            ..HeatOptions::default()
+        };
+        let d = heat_distance(&tet, &[Source::Vertex(0)], &opts).expect("solve");
+        assert_eq!(d[0], 0.0);
+        for v in 2..4 {
+            assert!((d[v] - d[1]).abs() <= 1e-12 * d[1], "{boundary:?}: {d:?}");
+        }
+        assert!(d[1] > 0.5 && d[1] <= 1.0 + 1e-12, "{boundary:?}: {d:?}");
+    }
+}

@@ -619,14 +619,20 @@ impl HeatSolver {
                     .any(|&v| u[v as usize] < TINY_HEAT && !fixed_zero(v as usize))
         };
         let direction = |u: &[f64], t: &[u32; 3], g: &[DVec3; 3]| {
-            let grad = g[0] * u[t[0] as usize] + g[1] * u[t[1] as usize] + g[2] * u[t[2] as usize];
-            // Scale before squaring: |grad| of heat around 1e-160 would underflow in length().
-            let m = grad.abs().max_element();
-            // No gradient (a source-free component): no flow.
-            (m > 0.0 && m.is_finite()).then(|| {
-                let g = grad / m;
-                -g / g.length()
-            })
+            // Scaled by the largest heat first: heat around 1e-160 would underflow in length().
+            let s = t.iter().map(|&v| u[v as usize].abs()).fold(0.0, f64::max);
+            if !(s > 0.0 && s.is_finite()) {
+                // No heat (a source-free component): no flow.
+                return None;
+            }
+            let grad = g[0] * (u[t[0] as usize] / s)
+                + g[1] * (u[t[1] as usize] / s)
+                + g[2] * (u[t[2] as usize] / s);
+            // Equal heat at the three corners (a face opposite a source on a symmetric mesh)
+            // leaves only rounding in `grad`: no direction, rather than noise made unit length.
+            let noise = 64.0 * f64::EPSILON * g.iter().map(|x| x.length()).fold(0.0, f64::max);
+            let len = grad.length();
+            (len > noise && len.is_finite()).then(|| -grad / len)
         };
         let mut field: Vec<Option<DVec3>> = self
             .triangles
