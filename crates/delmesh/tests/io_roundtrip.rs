@@ -307,7 +307,7 @@ fn a_directory_is_refused_before_any_work_and_a_symlink_stays_a_link() {
     let sub = dir.path().join("r.json");
     std::fs::create_dir(&sub).expect("mkdir");
     let keep = WriteOptions::default(); // no overwrite
-    // Refused by the checks a command makes before its work, with overwrite too.
+                                        // Refused by the checks a command makes before its work, with overwrite too.
     for o in [opts(true), keep.clone()] {
         let e = delmesh::io::check_target(&sub, &o).expect_err("a directory");
         assert!(e.to_string().contains("is a directory"), "{e}");
@@ -322,8 +322,15 @@ fn a_directory_is_refused_before_any_work_and_a_symlink_stays_a_link() {
         let e = write_mesh(&link, &awkward(), &keep).expect_err("exists");
         assert!(matches!(e, WriteError::Exists { .. }), "{e}");
         write_mesh(&link, &awkward(), &opts(true)).unwrap_or_else(|e| panic!("{e}"));
-        assert!(link.symlink_metadata().expect("link").file_type().is_symlink());
-        assert_eq!(read_soup(&target).expect("reads").positions, awkward().positions);
+        assert!(link
+            .symlink_metadata()
+            .expect("link")
+            .file_type()
+            .is_symlink());
+        assert_eq!(
+            read_soup(&target).expect("reads").positions,
+            awkward().positions
+        );
         // A link to nothing is refused rather than replaced.
         let dangling = dir.path().join("dangling.off");
         std::os::unix::fs::symlink(dir.path().join("missing.off"), &dangling).expect("symlink");

@@ -183,6 +183,44 @@ fn the_shape_bound_holds_on_the_measured_distance() {
     assert_eq!(nld(&mesh), 0);
 }
 
+/// A perturbed UV sphere's pole fans under a tight bound: the loop's insertions fed on each
+/// other (35 031 vertices from 2 522, 4 105 NLD edges left). The construction's guarded flips
+/// and collapses converge there, so the input is made Delaunay first and that run kept.
+#[test]
+fn a_tight_bound_on_a_non_delaunay_input_still_gives_a_delaunay_output() {
+    let input = delmesh::generate::generate(
+        delmesh::generate::Kind::PerturbedUvSphere,
+        &delmesh::generate::GenerateOptions {
+            faces: 5000,
+            ..Default::default()
+        },
+    );
+    let h = 1e-4;
+    let mut mesh = build(&input);
+    let euler = mesh.euler_characteristic();
+    let o = SimplifyOptions {
+        max_hausdorff_rel: Some(h),
+        ..opts(Target::Ratio(0.5))
+    };
+    let r = simplify(&mut mesh, &o).expect("runs");
+    assert!(r.constructed_first, "{}", r.summary());
+    assert_eq!(r.nld_after, 0, "{}", r.summary());
+    assert_eq!(nld(&mesh), 0);
+    assert!(!r.reached && r.stopped_short.is_some(), "{}", r.summary());
+    // Bounded: the construction's few insertions, not a storm of them.
+    assert!(r.vertices_out < 3 * r.vertices_in, "{}", r.summary());
+    assert_eq!(r.vertices_in, input.positions.len());
+    assert!(!r.above_bound && r.hausdorff_rel <= h, "{}", r.summary());
+    let c = delmesh::metrics::compare(&mesh.to_indexed(), &input, &Default::default());
+    assert!(
+        c.hausdorff_rel <= h * 1.05,
+        "measured again {}",
+        c.hausdorff_rel
+    );
+    mesh.validate().expect("valid");
+    assert_eq!(mesh.euler_characteristic(), euler);
+}
+
 #[test]
 fn bad_options_are_refused() {
     let mut mesh: Mesh = build(&octahedron());

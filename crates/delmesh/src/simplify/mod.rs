@@ -89,7 +89,10 @@
 //! - **Shape bound (the requirement).** With `max_hausdorff_rel = H`, every face carries
 //!   an accumulated error estimate and a removal is refused when a new face's estimate would
 //!   exceed `H` times the input's bounding-box diagonal ([`bound`]). The exact symmetric
-//!   Hausdorff distance is measured at the end ([`crate::metrics::compare`]) and reported.
+//!   Hausdorff distance is measured at the end ([`crate::metrics::compare`]) and reported; a
+//!   run above `H` starts again with a tighter estimate, and a run on a non-Delaunay input that
+//!   leaves NLD edges or more vertices than the input is tried again on the input made
+//!   Delaunay by the construction first (under `H / 2`; [`SimplifyReport::constructed_first`]).
 //! - **Triangle quality (not in the paper; for the users' solvers).** A removal is also refused
 //!   when its patch has a triangle whose smallest angle is below both
 //!   [`SimplifyOptions::min_angle_deg`] (default 10 degrees) and the smallest angle already in
@@ -324,6 +327,10 @@ pub enum SimplifyError {
         /// What `validate` found.
         error: ValidationError,
     },
+    /// The construction run first under a shape bound failed (see
+    /// [`SimplifyReport::constructed_first`]).
+    #[error("making the input Delaunay first: {0}")]
+    Construct(#[from] crate::delaunay::ConstructError),
     /// `check_invariants` found the tracked NLD count wrong (a bug).
     #[error("tracked {tracked} NLD edges but {counted} are NLD")]
     NldMismatch {
@@ -371,6 +378,52 @@ pub fn simplify_with_progress(
     let Some(bound) = opts.max_hausdorff_rel else {
         return worker::run(mesh, opts, None, progress);
     };
+    let input = mesh.clone();
+    let report = bounded_run(mesh, opts, bound, progress)?;
+    // Under a tight bound the loop's insertions on a non-Delaunay input can feed on each other
+    // (a perturbed UV sphere's pole fans under 1e-4: 35 031 vertices from 2 522, 4 105 NLD
+    // edges left), where the construction's guarded flips and collapses converge. So when the
+    // direct run leaves NLD edges or more vertices than the input, the input is also made
+    // Delaunay first, and the better output kept.
+    let failed = report.nld_after > 0 || report.vertices_out > report.vertices_in;
+    if !(failed && report.nld_before > 0 && constructs_first_on_failure(opts)) {
+        return Ok(report);
+    }
+    let direct = std::mem::replace(mesh, input.clone());
+    match construct_first(mesh, &input, opts, bound, &report, progress)? {
+        Some(other)
+            if (other.nld_after, other.vertices_out) < (report.nld_after, report.vertices_out) =>
+        {
+            Ok(SimplifyReport {
+                time_ms: other.time_ms + report.time_ms,
+                ..other
+            })
+        }
+        other => {
+            *mesh = direct;
+            Ok(SimplifyReport {
+                time_ms: report.time_ms + other.map_or(0.0, |o| o.time_ms),
+                ..report
+            })
+        }
+    }
+}
+
+/// Whether a run that fails under `opts` is tried again on the input made Delaunay by the
+/// construction first: under a shape bound, without feature edges (the construction never moves
+/// a boundary vertex, but knows nothing of features).
+fn constructs_first_on_failure(opts: &SimplifyOptions) -> bool {
+    opts.max_hausdorff_rel.is_some() && opts.feature_angle_deg.is_none()
+}
+
+/// [`worker::run`] under the shape bound `bound`, run again from the input while the exact
+/// distance ends above it.
+fn bounded_run(
+    mesh: &mut Mesh,
+    opts: &SimplifyOptions,
+    bound: f64,
+    progress: &mut dyn FnMut(Progress),
+) -> Result<SimplifyReport, SimplifyError> {
     // The shape bound's per-face estimate is not a proof: on non-Delaunay inputs (bunny.off,
     // decimated-knight.off) the exact distance at the end came out up to 30% above it. Then
     // the run starts again from the input with the removals' estimate held to a bound lowered
@@ -391,6 +444,83 @@ pub fn simplify_with_progress(
     report.bound_retries = retries;
     report.above_bound = report.hausdorff_rel > bound;
     Ok(report)
+}
+
+/// The fraction of the shape bound the construction may spend making the input Delaunay
+/// before the simplification spends the rest ([`construct_first`]).
+pub const CONSTRUCT_FIRST_SHARE: f64 = 0.5;
+
+/// `mesh` (the input) made Delaunay by the construction under `CONSTRUCT_FIRST_SHARE` of
+/// `bound`, then simplified to the direct run's target under what is left of it, and measured
+/// against the input; `None` when the construction leaves NLD edges. The report speaks of
+/// the input: its counts, `nld_before`, and the construction's edits added to the run's.
+fn construct_first(
+    mesh: &mut Mesh,
+    input: &Mesh,
+    opts: &SimplifyOptions,
+    bound: f64,
+    direct: &SimplifyReport,
+    progress: &mut dyn FnMut(Progress),
+) -> Result<Option<SimplifyReport>, SimplifyError> {
+    let t0 = std::time::Instant::now();
+    let built = crate::delaunay::construct(
+        mesh,
+        &crate::delaunay::ConstructOptions {
+            max_hausdorff_rel: CONSTRUCT_FIRST_SHARE * bound,
+            check_invariants: opts.check_invariants,
+            ..Default::default()
+        },
+    )?;
+    if built.nld_after > 0 {
+        return Ok(None);
+    }
+    let (input_mesh, built_mesh) = (input.to_indexed(), mesh.to_indexed());
+    let diag_in = crate::metrics::compute(&input_mesh).bbox_diagonal;
+    let diag_built = crate::metrics::compute(&built_mesh).bbox_diagonal;
+    // The triangle inequality: within what is left, the output stays within `bound` of the
+    // input (up to the measurements' sampling, which the final one below checks).
+    let spent = built.hausdorff_rel.unwrap_or(CONSTRUCT_FIRST_SHARE * bound);
+    let rest = ((bound - spent) * diag_in / diag_built).max(0.0);
+    let construct_ms = t0.elapsed().as_secs_f64() * 1e3;
+    let run_opts = SimplifyOptions {
+        target: Target::Vertices(direct.target),
+        max_hausdorff_rel: Some(rest),
+        ..opts.clone()
+    };
+    let mut report = bounded_run(mesh, &run_opts, rest, progress)?;
+    let t1 = std::time::Instant::now();
+    let output = mesh.to_indexed();
+    let cmp = crate::metrics::compare(
+        &output,
+        &input_mesh,
+        &crate::metrics::CompareOptions::default(),
+    );
+    report.hausdorff_rel = cmp.hausdorff_rel;
+    report.delta_r = cmp.delta_r;
+    report.above_bound = cmp.hausdorff_rel > bound;
+    report.measure_ms += t1.elapsed().as_secs_f64() * 1e3;
+    report.time_ms += construct_ms;
+    report.vertices_in = direct.vertices_in;
+    report.nld_before = direct.nld_before;
+    report.min_angle_before_deg = direct.min_angle_before_deg;
+    report.insertions += built.insertions;
+    report.collapses += built.collapses;
+    report.flips += built.flips;
+    report.constructed_first = true;
+    // The run's own note counts from the constructed mesh; the user's input is the reference.
+    report.stopped_short = report.stopped_short.take().map(|why| {
+        let why = why
+            .split("; the output has more vertices than the input")
+            .next()
+            .unwrap_or_default()
+            .to_string();
+        if report.vertices_out > report.vertices_in {
+            format!("{why}; the output has more vertices than the input")
+        } else {
+            why
+        }
+    });
+    Ok(Some(report))
 }
 
 /// The most runs again from the input when the exact distance ends above `max_hausdorff_rel`

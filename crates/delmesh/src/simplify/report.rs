@@ -149,6 +149,12 @@ pub struct SimplifyReport {
     /// Whether `hausdorff_rel` is still above `max_hausdorff_rel` after the runs again (the
     /// Delaunay property's insertions alone can move the surface that far).
     pub above_bound: bool,
+    /// Whether the output comes from the input made Delaunay by the construction first (the
+    /// paper's Algorithm 1, under half the shape bound), then simplified under the rest: tried
+    /// under `max_hausdorff_rel` when the direct run left NLD edges or more vertices than the
+    /// input, and kept when it leaves fewer NLD edges, or as few and fewer vertices. The
+    /// counts (`insertions`, `collapses`, `flips`, `time_ms`) include the construction's.
+    pub constructed_first: bool,
     /// Vertices moved off their input position by the vertex fitting
     /// ([`super::SimplifyOptions::fit_vertices`]); 0 without it or when it was undone.
     pub fit_moved: usize,
@@ -194,6 +200,12 @@ impl SimplifyReport {
             self.nld_after,
             self.time_ms
         );
+        if self.constructed_first {
+            s.push_str(&format!(
+                "; the input was made Delaunay first ({} insertions, {} collapses and {} flips in all)",
+                self.insertions, self.collapses, self.flips
+            ));
+        }
         if let Some(why) = &self.stopped_short {
             s.push_str("; stopped short: ");
             s.push_str(why);

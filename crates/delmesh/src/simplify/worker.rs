@@ -1156,6 +1156,15 @@ impl Worker<'_> {
         worker_ctx!(self)
     }
 
+    /// Untracks the NLD edges that edits fixed (or removed) as a side effect.
+    fn drop_stale_nld(&mut self) {
+        let mesh: &Mesh = self.mesh;
+        self.nld.retain(|&(a, b)| {
+            mesh.find_halfedge_either(VertexId(a), VertexId(b))
+                .is_some_and(|h| edge_is_nld(mesh, h.edge()))
+        });
+    }
+
     /// The context, the mesh and the scratch of an evaluation, borrowed field by field: the
     /// scratch is used in place (moving it out and back with `mem::take` copied its 200 bytes
     /// twice per evaluation, a visible `memmove` in the profile).
@@ -2374,11 +2383,7 @@ pub(super) fn removal_loop(
             // Edits can fix tracked NLD edges as a side effect without untracking them. At the
             // target only NLD edges keep the loop going, so drop the stale ones: the loop then
             // stops as soon as the mesh is Delaunay, and the trace reports real counts.
-            let mesh: &Mesh = w.mesh;
-            w.nld.retain(|&(a, b)| {
-                mesh.find_halfedge_either(VertexId(a), VertexId(b))
-                    .is_some_and(|h| edge_is_nld(mesh, h.edge()))
-            });
+            w.drop_stale_nld();
         }
         if n <= target && w.nld.is_empty() {
             if w.check_invariants || recounts == 0 {
@@ -2636,7 +2641,15 @@ pub(super) fn run(
         let mut w = Worker::new(mesh, &removal_opts, scales, features, nld_init, Vec::new());
         w.counts.add(&piece_counters);
         w.evaluate_all();
-        let limits = LoopLimits::new(target, vertices_in, nld_before, false);
+        let mut limits = LoopLimits::new(target, vertices_in, nld_before, false);
+        if super::constructs_first_on_failure(opts) {
+            // A run whose insertions outgrow the input is run again from the constructed
+            // input: an insertion storm under the bound need not spend the full budget first.
+            limits = LoopLimits {
+                max_insertions: vertices_in + 4 * nld_before + 64,
+                ..limits
+            };
+        }
         let stopped_short = removal_loop(
             &mut w,
             &limits,
@@ -2717,6 +2730,8 @@ pub(super) fn run(
     let time_ms = t0.elapsed().as_secs_f64() * 1e3;
     let t1 = Instant::now();
     let nld_after = nld_pairs(w.mesh).len();
+    // A run stopped above the target (a budget) still tracks the edges its edits fixed.
+    w.drop_stale_nld();
     if opts.check_invariants && nld_after != w.nld.len() {
         return Err(SimplifyError::NldMismatch {
             tracked: w.nld.len(),
@@ -2862,6 +2877,7 @@ pub(super) fn run(
         lift_ms: lift.ms,
         bound_retries: 0,
         above_bound: false,
+        constructed_first: false,
         fit_moved: fit.moved,
         fit_ms: fit.ms,
         fit_reverted: fit.reverted,
