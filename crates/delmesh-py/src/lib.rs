@@ -45,6 +45,10 @@ create_exception!(
     "Faces that cannot form a manifold mesh."
 );
 
+/// The most samples a comparison takes: beyond it the comparison runs for minutes, outside
+/// the GIL, deaf to Ctrl-C. Checked by the Python layer with the other counts.
+const MAX_SAMPLES: usize = 100_000_000;
+
 type Arrays<'py> = (Bound<'py, PyArray2<f64>>, Bound<'py, PyArray2<i64>>);
 
 /// Maps a core error to the Python exception class a user would catch.
@@ -177,14 +181,6 @@ fn metrics_json(
         (None, None) => None,
         _ => return Err(MeshArrayError::new_err("ref must be a (V, F) pair")),
     };
-    // Beyond this the comparison runs for minutes, outside the GIL, deaf to Ctrl-C.
-    const MAX_SAMPLES: usize = 100_000_000;
-    if samples.is_some_and(|n| n > MAX_SAMPLES) {
-        return Err(DelmeshError::new_err(format!(
-            "samples must be at most {MAX_SAMPLES}, not {}",
-            samples.unwrap_or_default()
-        )));
-    }
     let defaults = CompareOptions::default();
     let options = CompareOptions {
         samples: samples.unwrap_or(defaults.samples),
@@ -462,6 +458,11 @@ fn _delmesh(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("MeshArrayError", py.get_type::<MeshArrayError>())?;
     m.add("MeshFileError", py.get_type::<MeshFileError>())?;
     m.add("NonManifoldError", py.get_type::<NonManifoldError>())?;
+    // The limits the Python layer checks counts against, from their one source.
+    m.add("MAX_FACES", generate::MAX_FACES)?;
+    m.add("MAX_SAMPLES", MAX_SAMPLES)?;
+    m.add("MAX_SIDE", render::MAX_SIDE)?;
+    m.add("MAX_PIXELS", render::MAX_PIXELS)?;
     m.add_function(wrap_pyfunction!(read_mesh, m)?)?;
     m.add_function(wrap_pyfunction!(write_mesh, m)?)?;
     m.add_function(wrap_pyfunction!(metrics_json, m)?)?;

@@ -59,6 +59,11 @@ def test_heat_rejects_bad_sources():
     solver = delmesh.HeatSolver(V, F)
     with pytest.raises(delmesh.MeshArrayError, match="source 0"):
         solver.distance([len(V)])
+    # Beyond int64: the range check comes before any conversion.
+    with pytest.raises(delmesh.MeshArrayError, match=f"^source 1: vertex 9223372036854775809 is outside 0..{len(V)}$"):
+        solver.distance(np.array([0, 2**63 + 1], dtype=np.uint64))
+    with pytest.raises(delmesh.MeshArrayError, match="source 0: vertex -1"):
+        solver.distance(-1)
     with pytest.raises(delmesh.DelmeshError, match="boundary"):
         delmesh.HeatSolver(V, F, boundary="sideways")
 

@@ -225,9 +225,29 @@ def test_unknown_generator_kind():
         (lambda V, F: delmesh.render(V, F, size=(-1, 5)), "size must be >= 0"),
         (lambda V, F: delmesh.render(V, F, isolines=True), "isolines must be a non-negative integer"),
         (lambda V, F: delmesh.simplify(V, F, target_vertices=2.5), "target_vertices must be a non-negative"),
+        # Beyond the Rust type (or the library's own limit): the binding would raise a bare
+        # OverflowError naming nothing.
+        (lambda V, F: delmesh.simplify(V, F, target_vertices=2**63), "^target_vertices must be at most 9223372036854775807, not 9223372036854775808$"),
+        (lambda V, F: delmesh.construct(V, F, max_insertions=2**64), "^max_insertions must be at most 4611686018427387903, not"),
+        (lambda V, F: delmesh.metrics(V, F, samples=2**64), "^samples must be at most 100000000, not"),
+        (lambda V, F: delmesh.metrics(V, F, seed=2**64), "^seed must be at most 18446744073709551615, not"),
+        (lambda V, F: delmesh.generate("torus", faces=2**64), "^faces must be at most 20000000, not"),
+        (lambda V, F: delmesh.generate("torus", faces=20_000_001), "^faces must be at most 20000000, not"),
+        (lambda V, F: delmesh.generate("perturbed-torus", seed=2**64), "^seed must be at most 18446744073709551615, not"),
+        (lambda V, F: delmesh.render(V, F, size=(2**32, 1)), "^size must be at most 16384, not 4294967296$"),
+        (lambda V, F: delmesh.render(V, F, isolines=2**64), "^isolines must be at most 67108864, not"),
     ],
 )
 def test_bad_counts_raise_delmesh_errors(call, message):
     V, F = delmesh.generate("icosphere", faces=80)
-    with pytest.raises(delmesh.DelmeshError, match=message):
+    with pytest.raises(delmesh.DelmeshError, match=message) as info:
         call(V, F)
+    assert isinstance(info.value, ValueError)
+
+
+def test_the_largest_counts_are_accepted():
+    V, F = delmesh.generate("icosphere", faces=80)
+    assert delmesh.metrics(V, F, ref=(V, F), seed=2**64 - 1)["hausdorff_rel"] < 1e-9
+    assert delmesh.generate("perturbed-icosphere", faces=80, seed=2**64 - 1)[1].shape == (80, 3)
+    _, _, info = delmesh.simplify(V, F, target_vertices=2**63 - 1)
+    assert not info["reached"]

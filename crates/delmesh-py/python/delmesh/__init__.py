@@ -34,7 +34,15 @@ __all__ = [
     "render",
 ]
 
-_INT64_MAX = np.iinfo(np.int64).max
+# The largest values the binding's Rust types (i64, u64, usize) hold.
+_INT64_MAX = int(np.iinfo(np.int64).max)
+_UINT64_MAX = int(np.iinfo(np.uint64).max)
+_USIZE_MAX = int(np.iinfo(np.uintp).max)
+# The core budgets 2 * max_insertions + 4 * #E edits in a usize, which must not wrap.
+_MAX_INSERTIONS = _USIZE_MAX // 4
+# More isolines than the largest picture has pixels cannot be told apart (and the legend's
+# tick count would overflow an i64 in the core).
+_MAX_ISOLINES = int(_delmesh.MAX_PIXELS)
 
 
 def _as_vertices(V: Any, name: str = "V") -> np.ndarray:
@@ -99,17 +107,21 @@ def write_mesh(
     _delmesh.write_mesh(os.fspath(path), V, F, overwrite, binary)
 
 
-def _count(name: str, value: Any) -> Optional[int]:
-    """``value`` as a non-negative ``int`` (``None`` stays ``None``); otherwise a
+def _count(name: str, value: Any, most: int) -> Optional[int]:
+    """``value`` as an ``int`` in ``0..=most`` (``None`` stays ``None``); otherwise a
     :class:`DelmeshError` naming ``name`` (the binding's own conversion would raise an
-    ``OverflowError`` or ``TypeError``, which ``except DelmeshError`` does not catch)."""
+    ``OverflowError`` or ``TypeError``, which ``except DelmeshError`` does not catch).
+    ``most`` is what the Rust type holds, or the library's own limit when lower."""
     if value is None:
         return None
     if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, np.integer)):
         raise DelmeshError(f"{name} must be a non-negative integer, not {value!r}")
+    value = int(value)
     if value < 0:
         raise DelmeshError(f"{name} must be >= 0, not {value}")
-    return int(value)
+    if value > most:
+        raise DelmeshError(f"{name} must be at most {most}, not {value}")
+    return value
 
 
 def _pair(name: str, value: Any) -> Tuple[Any, Any]:
@@ -133,7 +145,8 @@ def metrics(
     Returns the same dictionary as ``delmesh inspect --json`` (keys: docs/metrics.md).
     """
     V, F = _mesh(V, F)
-    samples, seed = _count("samples", samples), _count("seed", seed)
+    samples = _count("samples", samples, int(_delmesh.MAX_SAMPLES))
+    seed = _count("seed", seed, _UINT64_MAX)
     if ref is None:
         return json.loads(_delmesh.metrics_json(V, F, None, None, samples, seed))
     try:
@@ -148,8 +161,15 @@ def generate(
     kind: str, faces: Optional[int] = None, seed: Optional[int] = None, perturb: Optional[float] = None
 ) -> Tuple[np.ndarray, np.ndarray]:
     """Generates a test mesh: ``icosphere``, ``uv-sphere``, ``torus``, ``perturbed-icosphere``,
-    ``perturbed-uv-sphere``, ``perturbed-torus``, ``cad-cylinder`` or ``cad-box-with-hole``."""
-    return _delmesh.generate_mesh(kind, _count("faces", faces), _count("seed", seed), perturb)
+    ``perturbed-uv-sphere``, ``perturbed-torus``, ``cad-cylinder`` or ``cad-box-with-hole``.
+
+    At most 20 000 000 ``faces``."""
+    return _delmesh.generate_mesh(
+        kind,
+        _count("faces", faces, int(_delmesh.MAX_FACES)),
+        _count("seed", seed, _UINT64_MAX),
+        perturb,
+    )
 
 
 def construct(
@@ -171,7 +191,12 @@ def construct(
     """
     V, F = _mesh(V, F)
     (V2, F2), report = _delmesh.construct(
-        V, F, delta, delta_factor, _count("max_insertions", max_insertions), flip_coplanar,
+        V,
+        F,
+        delta,
+        delta_factor,
+        _count("max_insertions", max_insertions, _MAX_INSERTIONS),
+        flip_coplanar,
         max_hausdorff,
     )
     return V2, F2, json.loads(report)
@@ -187,6 +212,7 @@ class HeatSolver:
 
     def __init__(self, V: Any, F: Any, t_coef: float = 1.0, boundary: str = "average"):
         V, F = _mesh(V, F)
+        self._n_vertices = len(V)
         self._solver = _delmesh.HeatSolver(V, F, t_coef, boundary)
 
     def distance(self, sources: Any) -> np.ndarray:
@@ -196,7 +222,12 @@ class HeatSolver:
         if s.dtype.kind not in "iu":
             # 1.5 or True would otherwise be taken as vertex 1.
             raise DelmeshError(f"sources must be integer vertex indices, not {s.dtype}")
-        return self._solver.distance([int(i) for i in s])
+        # Here, before the binding's int64 conversion could overflow on a huge uint64.
+        bad = (s < 0) | (s >= self._n_vertices)
+        if bad.any():
+            i = int(np.argmax(bad))
+            raise MeshArrayError(f"source {i}: vertex {s[i]} is outside 0..{self._n_vertices}")
+        return self._solver.distance(s.tolist())
 
 
 def heat_distance(V: Any, F: Any, sources: Any, t_coef: float = 1.0, boundary: str = "average") -> np.ndarray:
@@ -227,10 +258,10 @@ def render(
         scalar = np.ascontiguousarray(scalar, dtype=np.float64).ravel()
         if len(scalar) != len(V):
             raise MeshArrayError(f"scalar has {len(scalar)} values for {len(V)} vertices")
-    width, height = (_count("size", x) for x in _pair("size", size))
+    width, height = (_count("size", x, int(_delmesh.MAX_SIDE)) for x in _pair("size", size))
     azimuth, elevation = (float(x) for x in _pair("view", view))
     rgb, width, height = _delmesh.render_rgb(
-        V, F, width, height, azimuth, elevation, scalar, _count("isolines", isolines),
+        V, F, width, height, azimuth, elevation, scalar, _count("isolines", isolines, _MAX_ISOLINES),
         wireframe, highlight_nld, smooth, title,
         None if path is None else os.fspath(path), overwrite,
     )
@@ -277,7 +308,7 @@ def simplify(
     (V2, F2), report = _delmesh.simplify(
         V,
         F,
-        _count("target_vertices", target_vertices),
+        _count("target_vertices", target_vertices, _INT64_MAX),
         ratio,
         max_hausdorff,
         feature_angle,
