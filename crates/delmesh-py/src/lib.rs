@@ -4,7 +4,7 @@
 
 use std::path::PathBuf;
 
-use delmesh::delaunay::{self, ConstructOptions, Delta};
+use delmesh::delaunay::{self, ConstructError, ConstructOptions, Delta};
 use delmesh::generate::{self, GenerateOptions, Kind};
 use delmesh::heat::{Boundary, HeatOptions, HeatSolver, Source};
 use delmesh::io::{self, WriteOptions};
@@ -236,6 +236,19 @@ fn construct<'py>(
     max_hausdorff: Option<f64>,
 ) -> PyResult<(Arrays<'py>, String)> {
     let indexed = mesh_from_arrays(&v, &f)?;
+    // Checked here, in this function's terms: the library names its own fields and reports
+    // the delta a factor resolves to.
+    for (keyword, value) in [
+        ("delta", delta),
+        ("delta_factor", delta_factor),
+        ("max_hausdorff", max_hausdorff),
+    ] {
+        if let Some(x) = value.filter(|x| !(x.is_finite() && *x >= 0.0)) {
+            return Err(DelmeshError::new_err(format!(
+                "{keyword}: {x:?} is not a finite number >= 0"
+            )));
+        }
+    }
     let delta = match (delta, delta_factor) {
         (Some(_), Some(_)) => {
             return Err(DelmeshError::new_err(
@@ -261,7 +274,20 @@ fn construct<'py>(
             let report = delaunay::construct(&mut mesh, &options)?;
             Ok((mesh.to_indexed(), report))
         })
-        .map_err(to_py)?;
+        .map_err(|err| match (&err, options.delta) {
+            // A finite factor can still overflow once multiplied by the mesh's length.
+            (
+                delmesh::Error::Construct(ConstructError::InvalidOption {
+                    name: "delta",
+                    value,
+                    ..
+                }),
+                Delta::Factor(k),
+            ) => DelmeshError::new_err(format!(
+                "delta_factor: {k:?} gives delta = {value:?}, not a finite length >= 0"
+            )),
+            _ => to_py(err),
+        })?;
     Ok((arrays_from_mesh(py, &out)?, to_json(&report)?))
 }
 

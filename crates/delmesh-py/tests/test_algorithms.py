@@ -41,6 +41,29 @@ def test_construct_rejects_both_delta_forms():
         delmesh.construct(V, F, delta=0.1, delta_factor=2.0)
 
 
+@pytest.mark.parametrize(
+    "options, message",
+    [
+        ({"max_hausdorff": -1}, r"^max_hausdorff: -1.0 is not a finite number >= 0$"),
+        ({"max_hausdorff": float("inf")}, r"^max_hausdorff: inf is not"),
+        ({"delta": -0.5}, r"^delta: -0.5 is not a finite number >= 0$"),
+        ({"delta_factor": -1}, r"^delta_factor: -1.0 is not a finite number >= 0$"),
+        ({"delta_factor": float("nan")}, r"^delta_factor: NaN is not"),
+    ],
+)
+def test_bad_construct_options_are_named_by_their_keyword(options, message):
+    V, F = delmesh.generate("icosphere", faces=80)
+    with pytest.raises(delmesh.DelmeshError, match=message) as info:
+        delmesh.construct(V, F, **options)
+    assert isinstance(info.value, ValueError)
+
+
+def test_construct_names_delta_factor_when_the_delta_it_gives_overflows():
+    V, F = delmesh.generate("icosphere", faces=80)
+    with pytest.raises(delmesh.DelmeshError, match=r"^delta_factor: 1e300 gives delta = inf"):
+        delmesh.construct(V * 1e10, F, delta_factor=1e300)
+
+
 def test_heat_distance_is_close_to_the_exact_sphere_geodesic():
     V, F = delmesh.generate("icosphere", faces=5000)
     solver = delmesh.HeatSolver(V, F)
