@@ -6,7 +6,7 @@ use std::path::PathBuf;
 
 use delmesh::delaunay::{self, ConstructError, ConstructOptions, Delta};
 use delmesh::generate::{self, GenerateOptions, Kind};
-use delmesh::heat::{Boundary, HeatOptions, HeatSolver, Source};
+use delmesh::heat::{Boundary, HeatError, HeatOptions, HeatSolver, Source, T_COEF_RANGE};
 use delmesh::io::{self, WriteOptions};
 use delmesh::mesh::{BuildError, Mesh};
 use delmesh::metrics::{CompareOptions, Report};
@@ -407,7 +407,16 @@ impl PyHeatSolver {
         };
         let solver = py
             .detach(|| HeatSolver::new(&mesh, &options))
-            .map_err(|e| to_py(e.into()))?;
+            .map_err(|e| match e {
+                // The library's Display spells 1e-300 out in 300 digits.
+                HeatError::InvalidTimeCoefficient { t_coef } => {
+                    let (lo, hi) = T_COEF_RANGE;
+                    DelmeshError::new_err(format!(
+                        "t_coef must be in [{lo:e}, {hi:e}], not {t_coef:?}"
+                    ))
+                }
+                other => to_py(other.into()),
+            })?;
         Ok(Self { solver })
     }
 

@@ -87,8 +87,20 @@ def test_heat_rejects_bad_sources():
         solver.distance(np.array([0, 2**63 + 1], dtype=np.uint64))
     with pytest.raises(delmesh.MeshArrayError, match="source 0: vertex -1"):
         solver.distance(-1)
+    with pytest.raises(delmesh.DelmeshError, match="^sources is empty: give at least one vertex index$"):
+        solver.distance([])
+    with pytest.raises(delmesh.DelmeshError, match=r"^sources must be a vertex index or a 1-D sequence of them, not shape \(2, 2\)$"):
+        solver.distance(np.array([[0, 1], [2, 3]]))
     with pytest.raises(delmesh.DelmeshError, match="boundary"):
         delmesh.HeatSolver(V, F, boundary="sideways")
+
+
+def test_heat_t_coef_out_of_range_is_one_short_line():
+    V, F = delmesh.generate("icosphere", faces=80)
+    with pytest.raises(delmesh.DelmeshError, match=r"^t_coef must be in \[1e-4, 1e4\], not 1e-300$"):
+        delmesh.HeatSolver(V, F, t_coef=1e-300)
+    with pytest.raises(delmesh.DelmeshError, match=r"not 1e300$"):
+        delmesh.heat_distance(V, F, 0, t_coef=1e300)
 
 
 def test_render_returns_an_image_with_red_exactly_when_nld(tmp_path):

@@ -218,7 +218,16 @@ class HeatSolver:
     def distance(self, sources: Any) -> np.ndarray:
         """Distance from the nearest source vertex (an index or a sequence of them), per vertex;
         ``inf`` on components that hold no source."""
-        s = np.atleast_1d(np.asarray(sources))
+        shape_error = "sources must be a vertex index or a 1-D sequence of them"
+        try:
+            s = np.asarray(sources)
+        except ValueError:  # a ragged sequence
+            raise DelmeshError(shape_error) from None
+        if s.ndim > 1:
+            raise DelmeshError(f"{shape_error}, not shape {s.shape}")
+        s = np.atleast_1d(s)
+        if s.size == 0:
+            raise DelmeshError("sources is empty: give at least one vertex index")
         if s.dtype.kind not in "iu":
             # 1.5 or True would otherwise be taken as vertex 1.
             raise DelmeshError(f"sources must be integer vertex indices, not {s.dtype}")
