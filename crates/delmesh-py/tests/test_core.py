@@ -203,8 +203,11 @@ def test_non_manifold_file_needs_repair(tmp_path):
     # Three triangles on the edge (0, 1).
     path = tmp_path / "fin.off"
     path.write_text("OFF\n5 3 0\n0 0 0\n1 0 0\n0 1 0\n0 -1 0\n0 0 1\n3 0 1 2\n3 1 0 3\n3 0 1 4\n")
-    with pytest.raises(delmesh.NonManifoldError, match="non-manifold"):
+    with pytest.raises(delmesh.NonManifoldError, match="non-manifold") as info:
         delmesh.read_mesh(path)
+    # The hint names the keyword, not the command line's --repair.
+    assert "pass repair=True to drop the extra faces" in str(info.value)
+    assert "--repair" not in str(info.value)
     V, F = delmesh.read_mesh(path, repair=True)
     assert len(F) == 2
 

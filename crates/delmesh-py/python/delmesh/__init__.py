@@ -89,7 +89,11 @@ def read_mesh(path: "os.PathLike[str] | str", repair: bool = False) -> Tuple[np.
     oriented consistently and outward). With ``repair=True`` a non-manifold input is made
     manifold instead of raising :class:`NonManifoldError`.
     """
-    (V, F), _report = _delmesh.read_mesh(os.fspath(path), repair)
+    try:
+        (V, F), _report = _delmesh.read_mesh(os.fspath(path), repair)
+    except NonManifoldError as err:
+        # The library's hint names the command line's flag.
+        raise NonManifoldError(str(err).replace("use --repair to", "pass repair=True to")) from None
     return V, F
 
 
