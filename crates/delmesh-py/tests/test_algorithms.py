@@ -130,6 +130,40 @@ def test_simplify_reaches_the_target_and_stays_delaunay():
         delmesh.simplify(V, F)
 
 
+@pytest.mark.parametrize(
+    "call, message",
+    [
+        (lambda V, F: delmesh.simplify(V, F, ratio=True), "^ratio must be a real number, not True$"),
+        (lambda V, F: delmesh.simplify(V, F, ratio=0.5, min_angle=np.bool_(True)), "^min_angle must be a real number"),
+        (lambda V, F: delmesh.simplify(V, F, ratio=0.5, max_hausdorff=False), "^max_hausdorff must be a real number"),
+        (lambda V, F: delmesh.simplify(V, F, ratio=0.5, feature_angle="30"), "^feature_angle must be a real number, not '30'$"),
+        (lambda V, F: delmesh.construct(V, F, delta=True), "^delta must be a real number"),
+        (lambda V, F: delmesh.construct(V, F, delta_factor=True), "^delta_factor must be a real number"),
+        (lambda V, F: delmesh.construct(V, F, max_hausdorff=True), "^max_hausdorff must be a real number"),
+        (lambda V, F: delmesh.generate("perturbed-torus", perturb=True), "^perturb must be a real number"),
+        (lambda V, F: delmesh.HeatSolver(V, F, t_coef=True), "^t_coef must be a real number"),
+        (lambda V, F: delmesh.render(V, F, view=(True, 0.0)), "^view must be a real number"),
+    ],
+)
+def test_bools_are_not_numbers(call, message):
+    V, F = delmesh.generate("icosphere", faces=80)
+    with pytest.raises(delmesh.DelmeshError, match=message):
+        call(V, F)
+
+
+def test_simplify_flags_must_be_bools():
+    V, F = delmesh.generate("icosphere", faces=80)
+    for flag in ["fit", "relax", "lock_boundary", "exchange"]:
+        with pytest.raises(TypeError, match=flag):
+            delmesh.simplify(V, F, ratio=0.5, **{flag: "no"})
+        with pytest.raises(TypeError, match=flag):
+            delmesh.simplify(V, F, ratio=0.5, **{flag: 0})
+    _, _, info = delmesh.simplify(V, F, ratio=0.5, fit=np.bool_(False))
+    assert info["fit_moved"] == 0
+    # Numbers of numpy's kinds are still numbers.
+    delmesh.simplify(V, F, ratio=np.float32(0.5), min_angle=np.int64(5))
+
+
 def test_simplify_fit_and_relax_false_keep_input_positions():
     V, F = delmesh.generate("perturbed-icosphere", faces=2000, seed=5)
     V2, _, info = delmesh.simplify(V, F, ratio=0.3, fit=False, relax=False)

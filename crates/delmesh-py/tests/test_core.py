@@ -167,6 +167,8 @@ def test_reference_comparison_of_a_mesh_with_itself():
         (np.array([[0, 0, 0], [1, 0, 0], [0, np.inf, 0]]), [[0, 1, 2]], "row 2"),
         (np.array([["a", "b", "c"]] * 3), [[0, 1, 2]], "real numbers"),
         (np.zeros((3, 3)), np.array([[0, 1, 2**63 + 5]], dtype=np.uint64), "row 0"),
+        (np.zeros((3, 3), dtype="m8[s]"), [[0, 1, 2]], "real numbers, not dtype timedelta64"),
+        (np.zeros((3, 3)), np.array([[0, 1, 2]], dtype="m8[s]"), "integer dtype, not timedelta64"),
     ],
 )
 def test_bad_arrays_raise_value_errors_naming_the_row(V, F, message):

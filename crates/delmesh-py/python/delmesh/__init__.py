@@ -10,6 +10,7 @@ a manifold mesh :class:`NonManifoldError`; all are subclasses of :class:`Delmesh
 from __future__ import annotations
 
 import json
+import numbers
 import os
 from typing import Any, Optional, Tuple
 
@@ -49,7 +50,8 @@ def _as_vertices(V: Any, name: str = "V") -> np.ndarray:
     V = np.asarray(V)
     if V.ndim != 2 or V.shape[1] != 3:
         raise MeshArrayError(f"{name} must have shape (#V, 3), not {V.shape}")
-    if not (np.issubdtype(V.dtype, np.floating) or np.issubdtype(V.dtype, np.integer)):
+    # By kind: numpy counts timedelta64 as an integer type.
+    if V.dtype.kind not in "iuf":
         raise MeshArrayError(f"{name} must be real numbers, not dtype {V.dtype}")
     V = np.ascontiguousarray(V, dtype=np.float64)
     bad = ~np.isfinite(V).all(axis=1)
@@ -63,7 +65,7 @@ def _as_faces(F: Any, n_vertices: int, name: str = "F") -> np.ndarray:
     F = np.asarray(F)
     if F.ndim != 2 or F.shape[1] != 3:
         raise MeshArrayError(f"{name} must have shape (#F, 3), not {F.shape}")
-    if not np.issubdtype(F.dtype, np.integer):
+    if F.dtype.kind not in "iu":
         raise MeshArrayError(f"{name} must have an integer dtype, not {F.dtype}")
     if F.size:
         # Check the range before casting, so that huge unsigned values cannot wrap around.
@@ -128,6 +130,16 @@ def _count(name: str, value: Any, most: int) -> Optional[int]:
     return value
 
 
+def _real(name: str, value: Any) -> Optional[float]:
+    """``value`` as a ``float`` (``None`` stays ``None``); otherwise a :class:`DelmeshError`
+    naming ``name``. Bools are refused: the binding would take ``True`` as 1.0."""
+    if value is None:
+        return None
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, numbers.Real):
+        raise DelmeshError(f"{name} must be a real number, not {value!r}")
+    return float(value)
+
+
 def _pair(name: str, value: Any) -> Tuple[Any, Any]:
     """``value`` as a pair, or a :class:`DelmeshError` naming ``name``."""
     try:
@@ -172,7 +184,7 @@ def generate(
         kind,
         _count("faces", faces, int(_delmesh.MAX_FACES)),
         _count("seed", seed, _UINT64_MAX),
-        perturb,
+        _real("perturb", perturb),
     )
 
 
@@ -197,11 +209,11 @@ def construct(
     (V2, F2), report = _delmesh.construct(
         V,
         F,
-        delta,
-        delta_factor,
+        _real("delta", delta),
+        _real("delta_factor", delta_factor),
         _count("max_insertions", max_insertions, _MAX_INSERTIONS),
         flip_coplanar,
-        max_hausdorff,
+        _real("max_hausdorff", max_hausdorff),
     )
     return V2, F2, json.loads(report)
 
@@ -217,7 +229,7 @@ class HeatSolver:
     def __init__(self, V: Any, F: Any, t_coef: float = 1.0, boundary: str = "average"):
         V, F = _mesh(V, F)
         self._n_vertices = len(V)
-        self._solver = _delmesh.HeatSolver(V, F, t_coef, boundary)
+        self._solver = _delmesh.HeatSolver(V, F, _real("t_coef", t_coef), boundary)
 
     def distance(self, sources: Any) -> np.ndarray:
         """Distance from the nearest source vertex (an index or a sequence of them), per vertex;
@@ -272,7 +284,7 @@ def render(
         if len(scalar) != len(V):
             raise MeshArrayError(f"scalar has {len(scalar)} values for {len(V)} vertices")
     width, height = (_count("size", x, int(_delmesh.MAX_SIDE)) for x in _pair("size", size))
-    azimuth, elevation = (float(x) for x in _pair("view", view))
+    azimuth, elevation = (_real("view", x) for x in _pair("view", view))
     rgb, width, height = _delmesh.render_rgb(
         V, F, width, height, azimuth, elevation, scalar, _count("isolines", isolines, _MAX_ISOLINES),
         wireframe, highlight_nld, smooth, title,
@@ -322,13 +334,14 @@ def simplify(
         V,
         F,
         _count("target_vertices", target_vertices, _INT64_MAX),
-        ratio,
-        max_hausdorff,
-        feature_angle,
-        bool(fit),
-        float(min_angle),
-        bool(relax),
-        bool(lock_boundary),
-        bool(exchange),
+        _real("ratio", ratio),
+        _real("max_hausdorff", max_hausdorff),
+        _real("feature_angle", feature_angle),
+        # Not bool(): "no" would turn the fit on; the binding takes only bools.
+        fit,
+        _real("min_angle", min_angle),
+        relax,
+        lock_boundary,
+        exchange,
     )
     return V2, F2, json.loads(report)
