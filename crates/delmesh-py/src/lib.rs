@@ -5,6 +5,7 @@
 use std::path::PathBuf;
 
 use delmesh::delaunay::{self, ConstructError, ConstructOptions, Delta};
+use delmesh::error::IndexError;
 use delmesh::generate::{self, GenerateOptions, Kind};
 use delmesh::heat::{Boundary, HeatError, HeatOptions, HeatSolver, Source, T_COEF_RANGE};
 use delmesh::io::{self, WriteOptions};
@@ -219,6 +220,14 @@ fn generate_mesh<'py>(
         perturb,
     };
     let mesh = py.detach(|| generate::generate(kind, &options));
+    // The noise is a fraction of the edge length with no upper bound (as for `generate
+    // --perturb`): a mesh that every other function would refuse is refused here.
+    if let Err(IndexError::OutOfScale { largest, .. }) = mesh.check_scale() {
+        return Err(DelmeshError::new_err(format!(
+            "perturb {perturb:?} moves vertices beyond the |coordinate| <= 1e30 delmesh accepts \
+             (largest {largest:.3e}); use a smaller perturb"
+        )));
+    }
     arrays_from_mesh(py, &mesh)
 }
 

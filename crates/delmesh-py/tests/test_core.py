@@ -214,6 +214,16 @@ def test_non_manifold_file_needs_repair(tmp_path):
     assert len(F) == 2
 
 
+def test_generate_refuses_a_perturbation_beyond_the_coordinate_range():
+    # The noise is a fraction of the edge length, unbounded (as for `generate --perturb`); a
+    # mesh that every other function would refuse is refused here, naming perturb.
+    with pytest.raises(delmesh.DelmeshError, match="^perturb 1e300 moves vertices beyond") as info:
+        delmesh.generate("perturbed-torus", faces=500, perturb=1e300)
+    assert isinstance(info.value, ValueError)
+    V, F = delmesh.generate("perturbed-torus", faces=500, perturb=1e20)
+    assert delmesh.metrics(V, F)["faces"] == len(F)
+
+
 def test_unknown_generator_kind():
     with pytest.raises(delmesh.DelmeshError, match="unknown mesh kind"):
         delmesh.generate("teapot")

@@ -179,7 +179,8 @@ def generate(
     """Generates a test mesh: ``icosphere``, ``uv-sphere``, ``torus``, ``perturbed-icosphere``,
     ``perturbed-uv-sphere``, ``perturbed-torus``, ``cad-cylinder`` or ``cad-box-with-hole``.
 
-    At most 20 000 000 ``faces``."""
+    At most 20 000 000 ``faces``; a ``perturb`` that moves vertices beyond ``|coordinate|
+    <= 1e30`` is refused."""
     return _delmesh.generate_mesh(
         kind,
         _count("faces", faces, int(_delmesh.MAX_FACES)),
