@@ -138,6 +138,17 @@ def test_write_refuses_existing_file_unless_overwrite(tmp_path):
     delmesh.write_mesh(out, V, F, overwrite=True)
 
 
+def test_write_refuses_a_mesh_without_faces(tmp_path):
+    # No reader accepts the empty file such a mesh would make.
+    for ext in ["obj", "off", "ply", "stl"]:
+        out = tmp_path / f"empty.{ext}"
+        with pytest.raises(delmesh.MeshArrayError, match=f"empty.{ext}: F has no faces"):
+            delmesh.write_mesh(out, np.zeros((0, 3)), np.zeros((0, 3), np.int64))
+        with pytest.raises(delmesh.MeshArrayError, match="F has no faces"):
+            delmesh.write_mesh(out, np.eye(3), np.zeros((0, 3), np.int64))
+        assert not out.exists()
+
+
 def test_any_integer_dtype_for_faces():
     V, F = delmesh.generate("icosphere", faces=80)
     expected = delmesh.metrics(V, F)["nld_edges"]

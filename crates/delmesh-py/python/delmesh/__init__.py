@@ -107,9 +107,11 @@ def write_mesh(
     An existing file is refused unless ``overwrite``; ``binary`` applies to PLY and STL.
     Binary STL stores float32: the edges its rounding would make non-locally-Delaunay are
     mended first (a vertex moved by one float32 step, or a flat edge flipped), so a Delaunay
-    mesh is written Delaunay.
+    mesh is written Delaunay. A mesh with no faces is refused: no reader accepts the file.
     """
     V, F = _mesh(V, F)
+    if len(F) == 0:
+        raise MeshArrayError(f"{os.fsdecode(path)}: F has no faces; a mesh file needs at least one")
     _delmesh.write_mesh(os.fspath(path), V, F, overwrite, binary)
 
 
