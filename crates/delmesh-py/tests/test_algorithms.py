@@ -120,6 +120,16 @@ def test_render_returns_an_image_with_red_exactly_when_nld(tmp_path):
         delmesh.render(V, F, scalar=np.zeros(3))
 
 
+def test_render_writes_only_png_names(tmp_path):
+    V, F = delmesh.generate("icosphere", faces=80)
+    for name in ["r.jpg", "r.obj", "r", "r.png.txt"]:
+        with pytest.raises(delmesh.MeshFileError, match=f"{name}: the picture is PNG: name it .png$"):
+            delmesh.render(V, F, tmp_path / name, size=(16, 16))
+        assert not (tmp_path / name).exists()
+    delmesh.render(V, F, tmp_path / "r.PNG", size=(16, 16))
+    assert (tmp_path / "r.PNG").read_bytes()[:4] == b"\x89PNG"
+
+
 def test_simplify_reaches_the_target_and_stays_delaunay():
     V, F = delmesh.generate("perturbed-icosphere", faces=2000, seed=5)
     V2, F2, info = delmesh.simplify(V, F, ratio=0.5)

@@ -279,9 +279,13 @@ def render(
     overwrite: bool = False,
 ) -> np.ndarray:
     """Draws ``(V, F)`` in software and returns the picture as a ``(height, width, 3)`` uint8
-    array; with ``path`` also writes it as PNG. ``scalar`` (one value per vertex) is drawn with
-    viridis and a legend, ``isolines`` of it in black, NLD edges in pure red."""
+    array; with ``path`` (which must end in ``.png``) also writes it as PNG. ``scalar`` (one
+    value per vertex) is drawn with viridis and a legend, ``isolines`` of it in black, NLD
+    edges in pure red."""
     V, F = _mesh(V, F)
+    if path is not None and not os.fsdecode(path).lower().endswith(".png"):
+        # As `delmesh render` says: another name would hide what the file holds.
+        raise MeshFileError(f"{os.fsdecode(path)}: the picture is PNG: name it .png")
     if scalar is not None:
         scalar = np.ascontiguousarray(scalar, dtype=np.float64).ravel()
         if len(scalar) != len(V):
