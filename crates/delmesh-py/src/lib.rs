@@ -4,9 +4,10 @@
 
 use std::path::PathBuf;
 
-use delmesh::delaunay::{self, ConstructOptions, Delta};
+use delmesh::delaunay::{self, ConstructError, ConstructOptions, Delta};
+use delmesh::error::IndexError;
 use delmesh::generate::{self, GenerateOptions, Kind};
-use delmesh::heat::{Boundary, HeatOptions, HeatSolver, Source};
+use delmesh::heat::{Boundary, HeatError, HeatOptions, HeatSolver, Source, T_COEF_RANGE};
 use delmesh::io::{self, WriteOptions};
 use delmesh::mesh::{BuildError, Mesh};
 use delmesh::metrics::{CompareOptions, Report};
@@ -44,6 +45,10 @@ create_exception!(
     DelmeshError,
     "Faces that cannot form a manifold mesh."
 );
+
+/// The most samples a comparison takes: beyond it the comparison runs for minutes, outside
+/// the GIL, deaf to Ctrl-C. Checked by the Python layer with the other counts.
+const MAX_SAMPLES: usize = 100_000_000;
 
 type Arrays<'py> = (Bound<'py, PyArray2<f64>>, Bound<'py, PyArray2<i64>>);
 
@@ -177,14 +182,6 @@ fn metrics_json(
         (None, None) => None,
         _ => return Err(MeshArrayError::new_err("ref must be a (V, F) pair")),
     };
-    // Beyond this the comparison runs for minutes, outside the GIL, deaf to Ctrl-C.
-    const MAX_SAMPLES: usize = 100_000_000;
-    if samples.is_some_and(|n| n > MAX_SAMPLES) {
-        return Err(DelmeshError::new_err(format!(
-            "samples must be at most {MAX_SAMPLES}, not {}",
-            samples.unwrap_or_default()
-        )));
-    }
     let defaults = CompareOptions::default();
     let options = CompareOptions {
         samples: samples.unwrap_or(defaults.samples),
@@ -223,6 +220,14 @@ fn generate_mesh<'py>(
         perturb,
     };
     let mesh = py.detach(|| generate::generate(kind, &options));
+    // The noise is a fraction of the edge length with no upper bound (as for `generate
+    // --perturb`): a mesh that every other function would refuse is refused here.
+    if let Err(IndexError::OutOfScale { largest, .. }) = mesh.check_scale() {
+        return Err(DelmeshError::new_err(format!(
+            "perturb {perturb:?} moves vertices beyond the |coordinate| <= 1e30 delmesh accepts \
+             (largest {largest:.3e}); use a smaller perturb"
+        )));
+    }
     arrays_from_mesh(py, &mesh)
 }
 
@@ -240,6 +245,19 @@ fn construct<'py>(
     max_hausdorff: Option<f64>,
 ) -> PyResult<(Arrays<'py>, String)> {
     let indexed = mesh_from_arrays(&v, &f)?;
+    // Checked here, in this function's terms: the library names its own fields and reports
+    // the delta a factor resolves to.
+    for (keyword, value) in [
+        ("delta", delta),
+        ("delta_factor", delta_factor),
+        ("max_hausdorff", max_hausdorff),
+    ] {
+        if let Some(x) = value.filter(|x| !(x.is_finite() && *x >= 0.0)) {
+            return Err(DelmeshError::new_err(format!(
+                "{keyword}: {x:?} is not a finite number >= 0"
+            )));
+        }
+    }
     let delta = match (delta, delta_factor) {
         (Some(_), Some(_)) => {
             return Err(DelmeshError::new_err(
@@ -265,7 +283,20 @@ fn construct<'py>(
             let report = delaunay::construct(&mut mesh, &options)?;
             Ok((mesh.to_indexed(), report))
         })
-        .map_err(to_py)?;
+        .map_err(|err| match (&err, options.delta) {
+            // A finite factor can still overflow once multiplied by the mesh's length.
+            (
+                delmesh::Error::Construct(ConstructError::InvalidOption {
+                    name: "delta",
+                    value,
+                    ..
+                }),
+                Delta::Factor(k),
+            ) => DelmeshError::new_err(format!(
+                "delta_factor: {k:?} gives delta = {value:?}, not a finite length >= 0"
+            )),
+            _ => to_py(err),
+        })?;
     Ok((arrays_from_mesh(py, &out)?, to_json(&report)?))
 }
 
@@ -385,7 +416,16 @@ impl PyHeatSolver {
         };
         let solver = py
             .detach(|| HeatSolver::new(&mesh, &options))
-            .map_err(|e| to_py(e.into()))?;
+            .map_err(|e| match e {
+                // The library's Display spells 1e-300 out in 300 digits.
+                HeatError::InvalidTimeCoefficient { t_coef } => {
+                    let (lo, hi) = T_COEF_RANGE;
+                    DelmeshError::new_err(format!(
+                        "t_coef must be in [{lo:e}, {hi:e}], not {t_coef:?}"
+                    ))
+                }
+                other => to_py(other.into()),
+            })?;
         Ok(Self { solver })
     }
 
@@ -462,6 +502,11 @@ fn _delmesh(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("MeshArrayError", py.get_type::<MeshArrayError>())?;
     m.add("MeshFileError", py.get_type::<MeshFileError>())?;
     m.add("NonManifoldError", py.get_type::<NonManifoldError>())?;
+    // The limits the Python layer checks counts against, from their one source.
+    m.add("MAX_FACES", generate::MAX_FACES)?;
+    m.add("MAX_SAMPLES", MAX_SAMPLES)?;
+    m.add("MAX_SIDE", render::MAX_SIDE)?;
+    m.add("MAX_PIXELS", render::MAX_PIXELS)?;
     m.add_function(wrap_pyfunction!(read_mesh, m)?)?;
     m.add_function(wrap_pyfunction!(write_mesh, m)?)?;
     m.add_function(wrap_pyfunction!(metrics_json, m)?)?;

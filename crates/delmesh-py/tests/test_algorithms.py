@@ -41,6 +41,29 @@ def test_construct_rejects_both_delta_forms():
         delmesh.construct(V, F, delta=0.1, delta_factor=2.0)
 
 
+@pytest.mark.parametrize(
+    "options, message",
+    [
+        ({"max_hausdorff": -1}, r"^max_hausdorff: -1.0 is not a finite number >= 0$"),
+        ({"max_hausdorff": float("inf")}, r"^max_hausdorff: inf is not"),
+        ({"delta": -0.5}, r"^delta: -0.5 is not a finite number >= 0$"),
+        ({"delta_factor": -1}, r"^delta_factor: -1.0 is not a finite number >= 0$"),
+        ({"delta_factor": float("nan")}, r"^delta_factor: NaN is not"),
+    ],
+)
+def test_bad_construct_options_are_named_by_their_keyword(options, message):
+    V, F = delmesh.generate("icosphere", faces=80)
+    with pytest.raises(delmesh.DelmeshError, match=message) as info:
+        delmesh.construct(V, F, **options)
+    assert isinstance(info.value, ValueError)
+
+
+def test_construct_names_delta_factor_when_the_delta_it_gives_overflows():
+    V, F = delmesh.generate("icosphere", faces=80)
+    with pytest.raises(delmesh.DelmeshError, match=r"^delta_factor: 1e300 gives delta = inf"):
+        delmesh.construct(V * 1e10, F, delta_factor=1e300)
+
+
 def test_heat_distance_is_close_to_the_exact_sphere_geodesic():
     V, F = delmesh.generate("icosphere", faces=5000)
     solver = delmesh.HeatSolver(V, F)
@@ -59,8 +82,25 @@ def test_heat_rejects_bad_sources():
     solver = delmesh.HeatSolver(V, F)
     with pytest.raises(delmesh.MeshArrayError, match="source 0"):
         solver.distance([len(V)])
+    # Beyond int64: the range check comes before any conversion.
+    with pytest.raises(delmesh.MeshArrayError, match=f"^source 1: vertex 9223372036854775809 is outside 0..{len(V)}$"):
+        solver.distance(np.array([0, 2**63 + 1], dtype=np.uint64))
+    with pytest.raises(delmesh.MeshArrayError, match="source 0: vertex -1"):
+        solver.distance(-1)
+    with pytest.raises(delmesh.DelmeshError, match="^sources is empty: give at least one vertex index$"):
+        solver.distance([])
+    with pytest.raises(delmesh.DelmeshError, match=r"^sources must be a vertex index or a 1-D sequence of them, not shape \(2, 2\)$"):
+        solver.distance(np.array([[0, 1], [2, 3]]))
     with pytest.raises(delmesh.DelmeshError, match="boundary"):
         delmesh.HeatSolver(V, F, boundary="sideways")
+
+
+def test_heat_t_coef_out_of_range_is_one_short_line():
+    V, F = delmesh.generate("icosphere", faces=80)
+    with pytest.raises(delmesh.DelmeshError, match=r"^t_coef must be in \[1e-4, 1e4\], not 1e-300$"):
+        delmesh.HeatSolver(V, F, t_coef=1e-300)
+    with pytest.raises(delmesh.DelmeshError, match=r"not 1e300$"):
+        delmesh.heat_distance(V, F, 0, t_coef=1e300)
 
 
 def test_render_returns_an_image_with_red_exactly_when_nld(tmp_path):
@@ -80,6 +120,16 @@ def test_render_returns_an_image_with_red_exactly_when_nld(tmp_path):
         delmesh.render(V, F, scalar=np.zeros(3))
 
 
+def test_render_writes_only_png_names(tmp_path):
+    V, F = delmesh.generate("icosphere", faces=80)
+    for name in ["r.jpg", "r.obj", "r", "r.png.txt"]:
+        with pytest.raises(delmesh.MeshFileError, match=f"{name}: the picture is PNG: name it .png$"):
+            delmesh.render(V, F, tmp_path / name, size=(16, 16))
+        assert not (tmp_path / name).exists()
+    delmesh.render(V, F, tmp_path / "r.PNG", size=(16, 16))
+    assert (tmp_path / "r.PNG").read_bytes()[:4] == b"\x89PNG"
+
+
 def test_simplify_reaches_the_target_and_stays_delaunay():
     V, F = delmesh.generate("perturbed-icosphere", faces=2000, seed=5)
     V2, F2, info = delmesh.simplify(V, F, ratio=0.5)
@@ -88,6 +138,40 @@ def test_simplify_reaches_the_target_and_stays_delaunay():
     assert m["nld_edges"] == 0 and m["euler_characteristic"] == 2
     with pytest.raises(delmesh.DelmeshError):
         delmesh.simplify(V, F)
+
+
+@pytest.mark.parametrize(
+    "call, message",
+    [
+        (lambda V, F: delmesh.simplify(V, F, ratio=True), "^ratio must be a real number, not True$"),
+        (lambda V, F: delmesh.simplify(V, F, ratio=0.5, min_angle=np.bool_(True)), "^min_angle must be a real number"),
+        (lambda V, F: delmesh.simplify(V, F, ratio=0.5, max_hausdorff=False), "^max_hausdorff must be a real number"),
+        (lambda V, F: delmesh.simplify(V, F, ratio=0.5, feature_angle="30"), "^feature_angle must be a real number, not '30'$"),
+        (lambda V, F: delmesh.construct(V, F, delta=True), "^delta must be a real number"),
+        (lambda V, F: delmesh.construct(V, F, delta_factor=True), "^delta_factor must be a real number"),
+        (lambda V, F: delmesh.construct(V, F, max_hausdorff=True), "^max_hausdorff must be a real number"),
+        (lambda V, F: delmesh.generate("perturbed-torus", perturb=True), "^perturb must be a real number"),
+        (lambda V, F: delmesh.HeatSolver(V, F, t_coef=True), "^t_coef must be a real number"),
+        (lambda V, F: delmesh.render(V, F, view=(True, 0.0)), "^view must be a real number"),
+    ],
+)
+def test_bools_are_not_numbers(call, message):
+    V, F = delmesh.generate("icosphere", faces=80)
+    with pytest.raises(delmesh.DelmeshError, match=message):
+        call(V, F)
+
+
+def test_simplify_flags_must_be_bools():
+    V, F = delmesh.generate("icosphere", faces=80)
+    for flag in ["fit", "relax", "lock_boundary", "exchange"]:
+        with pytest.raises(TypeError, match=flag):
+            delmesh.simplify(V, F, ratio=0.5, **{flag: "no"})
+        with pytest.raises(TypeError, match=flag):
+            delmesh.simplify(V, F, ratio=0.5, **{flag: 0})
+    _, _, info = delmesh.simplify(V, F, ratio=0.5, fit=np.bool_(False))
+    assert info["fit_moved"] == 0
+    # Numbers of numpy's kinds are still numbers.
+    delmesh.simplify(V, F, ratio=np.float32(0.5), min_angle=np.int64(5))
 
 
 def test_simplify_fit_and_relax_false_keep_input_positions():

@@ -138,6 +138,17 @@ def test_write_refuses_existing_file_unless_overwrite(tmp_path):
     delmesh.write_mesh(out, V, F, overwrite=True)
 
 
+def test_write_refuses_a_mesh_without_faces(tmp_path):
+    # No reader accepts the empty file such a mesh would make.
+    for ext in ["obj", "off", "ply", "stl"]:
+        out = tmp_path / f"empty.{ext}"
+        with pytest.raises(delmesh.MeshArrayError, match=f"empty.{ext}: F has no faces"):
+            delmesh.write_mesh(out, np.zeros((0, 3)), np.zeros((0, 3), np.int64))
+        with pytest.raises(delmesh.MeshArrayError, match="F has no faces"):
+            delmesh.write_mesh(out, np.eye(3), np.zeros((0, 3), np.int64))
+        assert not out.exists()
+
+
 def test_any_integer_dtype_for_faces():
     V, F = delmesh.generate("icosphere", faces=80)
     expected = delmesh.metrics(V, F)["nld_edges"]
@@ -167,6 +178,8 @@ def test_reference_comparison_of_a_mesh_with_itself():
         (np.array([[0, 0, 0], [1, 0, 0], [0, np.inf, 0]]), [[0, 1, 2]], "row 2"),
         (np.array([["a", "b", "c"]] * 3), [[0, 1, 2]], "real numbers"),
         (np.zeros((3, 3)), np.array([[0, 1, 2**63 + 5]], dtype=np.uint64), "row 0"),
+        (np.zeros((3, 3), dtype="m8[s]"), [[0, 1, 2]], "real numbers, not dtype timedelta64"),
+        (np.zeros((3, 3)), np.array([[0, 1, 2]], dtype="m8[s]"), "integer dtype, not timedelta64"),
     ],
 )
 def test_bad_arrays_raise_value_errors_naming_the_row(V, F, message):
@@ -203,10 +216,23 @@ def test_non_manifold_file_needs_repair(tmp_path):
     # Three triangles on the edge (0, 1).
     path = tmp_path / "fin.off"
     path.write_text("OFF\n5 3 0\n0 0 0\n1 0 0\n0 1 0\n0 -1 0\n0 0 1\n3 0 1 2\n3 1 0 3\n3 0 1 4\n")
-    with pytest.raises(delmesh.NonManifoldError, match="non-manifold"):
+    with pytest.raises(delmesh.NonManifoldError, match="non-manifold") as info:
         delmesh.read_mesh(path)
+    # The hint names the keyword, not the command line's --repair.
+    assert "pass repair=True to drop the extra faces" in str(info.value)
+    assert "--repair" not in str(info.value)
     V, F = delmesh.read_mesh(path, repair=True)
     assert len(F) == 2
+
+
+def test_generate_refuses_a_perturbation_beyond_the_coordinate_range():
+    # The noise is a fraction of the edge length, unbounded (as for `generate --perturb`); a
+    # mesh that every other function would refuse is refused here, naming perturb.
+    with pytest.raises(delmesh.DelmeshError, match="^perturb 1e300 moves vertices beyond") as info:
+        delmesh.generate("perturbed-torus", faces=500, perturb=1e300)
+    assert isinstance(info.value, ValueError)
+    V, F = delmesh.generate("perturbed-torus", faces=500, perturb=1e20)
+    assert delmesh.metrics(V, F)["faces"] == len(F)
 
 
 def test_unknown_generator_kind():
@@ -225,9 +251,29 @@ def test_unknown_generator_kind():
         (lambda V, F: delmesh.render(V, F, size=(-1, 5)), "size must be >= 0"),
         (lambda V, F: delmesh.render(V, F, isolines=True), "isolines must be a non-negative integer"),
         (lambda V, F: delmesh.simplify(V, F, target_vertices=2.5), "target_vertices must be a non-negative"),
+        # Beyond the Rust type (or the library's own limit): the binding would raise a bare
+        # OverflowError naming nothing.
+        (lambda V, F: delmesh.simplify(V, F, target_vertices=2**63), "^target_vertices must be at most 9223372036854775807, not 9223372036854775808$"),
+        (lambda V, F: delmesh.construct(V, F, max_insertions=2**64), "^max_insertions must be at most 4611686018427387903, not"),
+        (lambda V, F: delmesh.metrics(V, F, samples=2**64), "^samples must be at most 100000000, not"),
+        (lambda V, F: delmesh.metrics(V, F, seed=2**64), "^seed must be at most 18446744073709551615, not"),
+        (lambda V, F: delmesh.generate("torus", faces=2**64), "^faces must be at most 20000000, not"),
+        (lambda V, F: delmesh.generate("torus", faces=20_000_001), "^faces must be at most 20000000, not"),
+        (lambda V, F: delmesh.generate("perturbed-torus", seed=2**64), "^seed must be at most 18446744073709551615, not"),
+        (lambda V, F: delmesh.render(V, F, size=(2**32, 1)), "^size must be at most 16384, not 4294967296$"),
+        (lambda V, F: delmesh.render(V, F, isolines=2**64), "^isolines must be at most 67108864, not"),
     ],
 )
 def test_bad_counts_raise_delmesh_errors(call, message):
     V, F = delmesh.generate("icosphere", faces=80)
-    with pytest.raises(delmesh.DelmeshError, match=message):
+    with pytest.raises(delmesh.DelmeshError, match=message) as info:
         call(V, F)
+    assert isinstance(info.value, ValueError)
+
+
+def test_the_largest_counts_are_accepted():
+    V, F = delmesh.generate("icosphere", faces=80)
+    assert delmesh.metrics(V, F, ref=(V, F), seed=2**64 - 1)["hausdorff_rel"] < 1e-9
+    assert delmesh.generate("perturbed-icosphere", faces=80, seed=2**64 - 1)[1].shape == (80, 3)
+    _, _, info = delmesh.simplify(V, F, target_vertices=2**63 - 1)
+    assert not info["reached"]

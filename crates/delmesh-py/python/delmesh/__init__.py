@@ -10,6 +10,7 @@ a manifold mesh :class:`NonManifoldError`; all are subclasses of :class:`Delmesh
 from __future__ import annotations
 
 import json
+import numbers
 import os
 from typing import Any, Optional, Tuple
 
@@ -34,14 +35,23 @@ __all__ = [
     "render",
 ]
 
-_INT64_MAX = np.iinfo(np.int64).max
+# The largest values the binding's Rust types (i64, u64, usize) hold.
+_INT64_MAX = int(np.iinfo(np.int64).max)
+_UINT64_MAX = int(np.iinfo(np.uint64).max)
+_USIZE_MAX = int(np.iinfo(np.uintp).max)
+# The core budgets 2 * max_insertions + 4 * #E edits in a usize, which must not wrap.
+_MAX_INSERTIONS = _USIZE_MAX // 4
+# More isolines than the largest picture has pixels cannot be told apart (and the legend's
+# tick count would overflow an i64 in the core).
+_MAX_ISOLINES = int(_delmesh.MAX_PIXELS)
 
 
 def _as_vertices(V: Any, name: str = "V") -> np.ndarray:
     V = np.asarray(V)
     if V.ndim != 2 or V.shape[1] != 3:
         raise MeshArrayError(f"{name} must have shape (#V, 3), not {V.shape}")
-    if not (np.issubdtype(V.dtype, np.floating) or np.issubdtype(V.dtype, np.integer)):
+    # By kind: numpy counts timedelta64 as an integer type.
+    if V.dtype.kind not in "iuf":
         raise MeshArrayError(f"{name} must be real numbers, not dtype {V.dtype}")
     V = np.ascontiguousarray(V, dtype=np.float64)
     bad = ~np.isfinite(V).all(axis=1)
@@ -55,7 +65,7 @@ def _as_faces(F: Any, n_vertices: int, name: str = "F") -> np.ndarray:
     F = np.asarray(F)
     if F.ndim != 2 or F.shape[1] != 3:
         raise MeshArrayError(f"{name} must have shape (#F, 3), not {F.shape}")
-    if not np.issubdtype(F.dtype, np.integer):
+    if F.dtype.kind not in "iu":
         raise MeshArrayError(f"{name} must have an integer dtype, not {F.dtype}")
     if F.size:
         # Check the range before casting, so that huge unsigned values cannot wrap around.
@@ -81,7 +91,11 @@ def read_mesh(path: "os.PathLike[str] | str", repair: bool = False) -> Tuple[np.
     oriented consistently and outward). With ``repair=True`` a non-manifold input is made
     manifold instead of raising :class:`NonManifoldError`.
     """
-    (V, F), _report = _delmesh.read_mesh(os.fspath(path), repair)
+    try:
+        (V, F), _report = _delmesh.read_mesh(os.fspath(path), repair)
+    except NonManifoldError as err:
+        # The library's hint names the command line's flag.
+        raise NonManifoldError(str(err).replace("use --repair to", "pass repair=True to")) from None
     return V, F
 
 
@@ -93,23 +107,39 @@ def write_mesh(
     An existing file is refused unless ``overwrite``; ``binary`` applies to PLY and STL.
     Binary STL stores float32: the edges its rounding would make non-locally-Delaunay are
     mended first (a vertex moved by one float32 step, or a flat edge flipped), so a Delaunay
-    mesh is written Delaunay.
+    mesh is written Delaunay. A mesh with no faces is refused: no reader accepts the file.
     """
     V, F = _mesh(V, F)
+    if len(F) == 0:
+        raise MeshArrayError(f"{os.fsdecode(path)}: F has no faces; a mesh file needs at least one")
     _delmesh.write_mesh(os.fspath(path), V, F, overwrite, binary)
 
 
-def _count(name: str, value: Any) -> Optional[int]:
-    """``value`` as a non-negative ``int`` (``None`` stays ``None``); otherwise a
+def _count(name: str, value: Any, most: int) -> Optional[int]:
+    """``value`` as an ``int`` in ``0..=most`` (``None`` stays ``None``); otherwise a
     :class:`DelmeshError` naming ``name`` (the binding's own conversion would raise an
-    ``OverflowError`` or ``TypeError``, which ``except DelmeshError`` does not catch)."""
+    ``OverflowError`` or ``TypeError``, which ``except DelmeshError`` does not catch).
+    ``most`` is what the Rust type holds, or the library's own limit when lower."""
     if value is None:
         return None
     if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, np.integer)):
         raise DelmeshError(f"{name} must be a non-negative integer, not {value!r}")
+    value = int(value)
     if value < 0:
         raise DelmeshError(f"{name} must be >= 0, not {value}")
-    return int(value)
+    if value > most:
+        raise DelmeshError(f"{name} must be at most {most}, not {value}")
+    return value
+
+
+def _real(name: str, value: Any) -> Optional[float]:
+    """``value`` as a ``float`` (``None`` stays ``None``); otherwise a :class:`DelmeshError`
+    naming ``name``. Bools are refused: the binding would take ``True`` as 1.0."""
+    if value is None:
+        return None
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, numbers.Real):
+        raise DelmeshError(f"{name} must be a real number, not {value!r}")
+    return float(value)
 
 
 def _pair(name: str, value: Any) -> Tuple[Any, Any]:
@@ -133,7 +163,8 @@ def metrics(
     Returns the same dictionary as ``delmesh inspect --json`` (keys: docs/metrics.md).
     """
     V, F = _mesh(V, F)
-    samples, seed = _count("samples", samples), _count("seed", seed)
+    samples = _count("samples", samples, int(_delmesh.MAX_SAMPLES))
+    seed = _count("seed", seed, _UINT64_MAX)
     if ref is None:
         return json.loads(_delmesh.metrics_json(V, F, None, None, samples, seed))
     try:
@@ -148,8 +179,16 @@ def generate(
     kind: str, faces: Optional[int] = None, seed: Optional[int] = None, perturb: Optional[float] = None
 ) -> Tuple[np.ndarray, np.ndarray]:
     """Generates a test mesh: ``icosphere``, ``uv-sphere``, ``torus``, ``perturbed-icosphere``,
-    ``perturbed-uv-sphere``, ``perturbed-torus``, ``cad-cylinder`` or ``cad-box-with-hole``."""
-    return _delmesh.generate_mesh(kind, _count("faces", faces), _count("seed", seed), perturb)
+    ``perturbed-uv-sphere``, ``perturbed-torus``, ``cad-cylinder`` or ``cad-box-with-hole``.
+
+    At most 20 000 000 ``faces``; a ``perturb`` that moves vertices beyond ``|coordinate|
+    <= 1e30`` is refused."""
+    return _delmesh.generate_mesh(
+        kind,
+        _count("faces", faces, int(_delmesh.MAX_FACES)),
+        _count("seed", seed, _UINT64_MAX),
+        _real("perturb", perturb),
+    )
 
 
 def construct(
@@ -171,8 +210,13 @@ def construct(
     """
     V, F = _mesh(V, F)
     (V2, F2), report = _delmesh.construct(
-        V, F, delta, delta_factor, _count("max_insertions", max_insertions), flip_coplanar,
-        max_hausdorff,
+        V,
+        F,
+        _real("delta", delta),
+        _real("delta_factor", delta_factor),
+        _count("max_insertions", max_insertions, _MAX_INSERTIONS),
+        flip_coplanar,
+        _real("max_hausdorff", max_hausdorff),
     )
     return V2, F2, json.loads(report)
 
@@ -187,16 +231,31 @@ class HeatSolver:
 
     def __init__(self, V: Any, F: Any, t_coef: float = 1.0, boundary: str = "average"):
         V, F = _mesh(V, F)
-        self._solver = _delmesh.HeatSolver(V, F, t_coef, boundary)
+        self._n_vertices = len(V)
+        self._solver = _delmesh.HeatSolver(V, F, _real("t_coef", t_coef), boundary)
 
     def distance(self, sources: Any) -> np.ndarray:
         """Distance from the nearest source vertex (an index or a sequence of them), per vertex;
         ``inf`` on components that hold no source."""
-        s = np.atleast_1d(np.asarray(sources))
+        shape_error = "sources must be a vertex index or a 1-D sequence of them"
+        try:
+            s = np.asarray(sources)
+        except ValueError:  # a ragged sequence
+            raise DelmeshError(shape_error) from None
+        if s.ndim > 1:
+            raise DelmeshError(f"{shape_error}, not shape {s.shape}")
+        s = np.atleast_1d(s)
+        if s.size == 0:
+            raise DelmeshError("sources is empty: give at least one vertex index")
         if s.dtype.kind not in "iu":
             # 1.5 or True would otherwise be taken as vertex 1.
             raise DelmeshError(f"sources must be integer vertex indices, not {s.dtype}")
-        return self._solver.distance([int(i) for i in s])
+        # Here, before the binding's int64 conversion could overflow on a huge uint64.
+        bad = (s < 0) | (s >= self._n_vertices)
+        if bad.any():
+            i = int(np.argmax(bad))
+            raise MeshArrayError(f"source {i}: vertex {s[i]} is outside 0..{self._n_vertices}")
+        return self._solver.distance(s.tolist())
 
 
 def heat_distance(V: Any, F: Any, sources: Any, t_coef: float = 1.0, boundary: str = "average") -> np.ndarray:
@@ -220,17 +279,21 @@ def render(
     overwrite: bool = False,
 ) -> np.ndarray:
     """Draws ``(V, F)`` in software and returns the picture as a ``(height, width, 3)`` uint8
-    array; with ``path`` also writes it as PNG. ``scalar`` (one value per vertex) is drawn with
-    viridis and a legend, ``isolines`` of it in black, NLD edges in pure red."""
+    array; with ``path`` (which must end in ``.png``) also writes it as PNG. ``scalar`` (one
+    value per vertex) is drawn with viridis and a legend, ``isolines`` of it in black, NLD
+    edges in pure red."""
     V, F = _mesh(V, F)
+    if path is not None and not os.fsdecode(path).lower().endswith(".png"):
+        # As `delmesh render` says: another name would hide what the file holds.
+        raise MeshFileError(f"{os.fsdecode(path)}: the picture is PNG: name it .png")
     if scalar is not None:
         scalar = np.ascontiguousarray(scalar, dtype=np.float64).ravel()
         if len(scalar) != len(V):
             raise MeshArrayError(f"scalar has {len(scalar)} values for {len(V)} vertices")
-    width, height = (_count("size", x) for x in _pair("size", size))
-    azimuth, elevation = (float(x) for x in _pair("view", view))
+    width, height = (_count("size", x, int(_delmesh.MAX_SIDE)) for x in _pair("size", size))
+    azimuth, elevation = (_real("view", x) for x in _pair("view", view))
     rgb, width, height = _delmesh.render_rgb(
-        V, F, width, height, azimuth, elevation, scalar, _count("isolines", isolines),
+        V, F, width, height, azimuth, elevation, scalar, _count("isolines", isolines, _MAX_ISOLINES),
         wireframe, highlight_nld, smooth, title,
         None if path is None else os.fspath(path), overwrite,
     )
@@ -277,14 +340,15 @@ def simplify(
     (V2, F2), report = _delmesh.simplify(
         V,
         F,
-        _count("target_vertices", target_vertices),
-        ratio,
-        max_hausdorff,
-        feature_angle,
-        bool(fit),
-        float(min_angle),
-        bool(relax),
-        bool(lock_boundary),
-        bool(exchange),
+        _count("target_vertices", target_vertices, _INT64_MAX),
+        _real("ratio", ratio),
+        _real("max_hausdorff", max_hausdorff),
+        _real("feature_angle", feature_angle),
+        # Not bool(): "no" would turn the fit on; the binding takes only bools.
+        fit,
+        _real("min_angle", min_angle),
+        relax,
+        lock_boundary,
+        exchange,
     )
     return V2, F2, json.loads(report)
