@@ -1,7 +1,8 @@
 //! The `delmesh` command: a thin front end over the `delmesh` library.
 //!
 //! Every failure is one line on standard error naming the file and the problem, and a non-zero
-//! exit status: 1 for bad input or a failed job, 2 for bad arguments (clap's own convention).
+//! exit status: 1 for bad input or a failed job, 2 for bad arguments (clap's own convention,
+//! also for values out of range that the commands check themselves).
 
 mod commands;
 
@@ -21,7 +22,12 @@ fn main() -> ExitCode {
         Ok(code) => code,
         Err(err) => {
             eprintln!("delmesh: {}", message(&err));
-            ExitCode::FAILURE
+            // A message that starts with an option names an argument out of range: the same
+            // status as the ones clap refuses.
+            match &err {
+                Error::Usage(m) if m.starts_with("--") => ExitCode::from(2),
+                _ => ExitCode::FAILURE,
+            }
         }
     }
 }

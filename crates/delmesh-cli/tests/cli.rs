@@ -163,12 +163,12 @@ fn bad_inputs_give_one_line_and_a_non_zero_exit() {
             "big.off",
         ])
         .assert()
-        .code(1)
+        .code(2)
         .stderr(predicate::str::contains("at most 20000000"));
     delmesh()
         .args(["demo", "--faces", "1000000000"])
         .assert()
-        .code(1)
+        .code(2)
         .stderr(predicate::str::contains("at most 2000000"));
 }
 
@@ -261,7 +261,8 @@ fn every_output_is_checked_before_the_run_and_none_is_left_on_failure() {
 fn argument_errors_are_one_line_in_the_commands_terms() {
     let dir = tempfile::tempdir().expect("tempdir");
     let input = generated(dir.path(), "icosphere", 80, "in.off");
-    // (arguments after `simplify in.off -o out.off`, exit code, what the line says)
+    // (arguments after `simplify in.off -o out.off`, exit code, what the line says); values
+    // out of range are bad arguments too (2), as the README says.
     let cases: [(&[&str], i32, &str); 5] = [
         (&[], 2, "--ratio"),
         (
@@ -269,15 +270,15 @@ fn argument_errors_are_one_line_in_the_commands_terms() {
             2,
             "cannot be used with",
         ),
-        (&["--ratio", "-1"], 1, "--ratio: -1 is not in [0, 1]"),
+        (&["--ratio", "-1"], 2, "--ratio: -1 is not in [0, 1]"),
         (
             &["--ratio", "0.5", "--feature-angle", "-10"],
-            1,
+            2,
             "--feature-angle: -10",
         ),
         (
             &["--ratio", "0.5", "--max-hausdorff", "-1"],
-            1,
+            2,
             "--max-hausdorff",
         ),
     ];
@@ -389,7 +390,13 @@ fn heat_options_and_unreachable_vertices_are_told_in_one_line() {
     };
     let one_line = |out: &std::process::Output, says: &str| {
         let stderr = String::from_utf8_lossy(&out.stderr);
-        assert_eq!(out.status.code(), Some(1), "{stderr}");
+        // 2 for an argument out of range (the line starts with it), 1 for the file's problems.
+        let code = if stderr.starts_with("delmesh: --") {
+            2
+        } else {
+            1
+        };
+        assert_eq!(out.status.code(), Some(code), "{stderr}");
         assert_eq!(stderr.trim_end().lines().count(), 1, "{stderr}");
         assert!(stderr.contains(says), "{stderr}");
     };
@@ -707,4 +714,52 @@ fn binary_stl_outputs_stay_delaunay() {
             .success()
             .stdout(predicate::str::contains("NLD edges: 0 "));
     }
+}
+
+/// Found by a sweep of the command line: a directory as `--json` was noticed only after the
+/// mesh had been put in place; a heat error under `render --compare` named no file; a size of
+/// 0 exited 1 like a bad file.
+#[test]
+fn a_directory_output_is_refused_first_and_render_names_the_bad_mesh() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let input = generated(dir.path(), "icosphere", 200, "in.off");
+    fs::create_dir(dir.path().join("r.json")).expect("mkdir");
+    let out = dir.path().join("out.off");
+    delmesh()
+        .arg("simplify")
+        .arg(&input)
+        .arg("-o")
+        .arg(&out)
+        .args(["--ratio", "0.5", "--force", "--json"])
+        .arg(dir.path().join("r.json"))
+        .assert()
+        .code(1)
+        .stderr(predicate::str::contains("r.json: is a directory"));
+    assert!(!out.exists(), "no output of a failed run");
+    // A tetrahedron with a zero-area triangle, drawn beside a good mesh with heat.
+    let bad = dir.path().join("flat.off");
+    fs::write(
+        &bad,
+        "OFF\n5 6 0\n0 0 0\n1 0 0\n0 1 0\n0 0 1\n0.5 0.5 0\n3 0 2 4\n3 0 4 1\n3 0 1 3\n3 0 3 2\n3 1 2 3\n3 1 4 2\n",
+    )
+    .expect("write");
+    delmesh()
+        .arg("render")
+        .arg(&input)
+        .arg("--compare")
+        .arg(&bad)
+        .args(["--heat-source", "0", "-o"])
+        .arg(dir.path().join("p.png"))
+        .assert()
+        .code(1)
+        .stderr(predicate::str::contains("flat.off: triangle"));
+    delmesh()
+        .arg("render")
+        .arg(&input)
+        .args(["--size", "0,10", "-o"])
+        .arg(dir.path().join("p.png"))
+        .assert()
+        .code(2)
+        .stderr(predicate::str::starts_with("delmesh: --size 0,10"));
+    assert!(!dir.path().join("p.png").exists());
 }

@@ -152,6 +152,8 @@ fn write_mesh(
     if binary && io::Format::from_path(&path) == Some(io::Format::Stl) {
         // Single precision: the edges the rounding tips NLD are mended (a mesh that does not
         // build, e.g. a non-manifold one, is written as it is).
+        // Before the rounding, which would make a clash look like the mesh's own.
+        io::check_single_precision(&path, &mesh).map_err(|e| to_py(e.into()))?;
         if let Ok(mut built) = Mesh::from_indexed(&mesh) {
             delaunay::round_to_f32(&mut built);
             mesh = built.to_indexed();

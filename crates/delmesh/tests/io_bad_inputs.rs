@@ -219,6 +219,49 @@ fn specific_locations() {
     assert_eq!(loc("stl_bin_nan.stl"), Location::Byte(84 + 24));
 }
 
+/// Data a reader would otherwise drop without a word: faces beyond an OFF header's count (the
+/// mesh came back open), and words after an OBJ vertex's numbers.
+#[test]
+fn data_beyond_what_a_file_declares_is_an_error() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let cases: [(&str, &str, &str, usize); 3] = [
+        (
+            "fewer.off",
+            "OFF\n4 3 0\n0 0 0\n1 0 0\n0 1 0\n0 0 1\n3 0 2 1\n3 0 1 3\n3 0 3 2\n3 1 2 3\n",
+            "more data after the 3 faces",
+            10,
+        ),
+        (
+            "junk.obj",
+            "v 0 0 0 abc\nv 1 0 0\nv 0 1 0\nf 1 2 3\n",
+            "found \"abc\"",
+            1,
+        ),
+        // A comment or blank lines after the last face are fine; a w and colours are too.
+        (
+            "ok.off",
+            "OFF\n3 1 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n\n# end\n",
+            "",
+            0,
+        ),
+    ];
+    for (name, text, says, line) in cases {
+        let path = dir.path().join(name);
+        std::fs::write(&path, text).expect("write");
+        match read_soup(&path) {
+            Err(e) => {
+                assert!(!says.is_empty(), "{name}: {e}");
+                assert!(e.to_string().contains(says), "{name}: {e}");
+                assert_eq!(e.location, Location::Line(line), "{name}");
+            }
+            Ok(_) => assert!(says.is_empty(), "{name} was accepted"),
+        }
+    }
+    let path = dir.path().join("colours.obj");
+    std::fs::write(&path, "v 0 0 0 1 0.5 0.5 0.5\nv 1 0 0\nv 0 1 0\nf 1 2 3\n").expect("write");
+    assert_eq!(read_soup(&path).expect("w and colours").positions.len(), 3);
+}
+
 /// Every prefix and many one-byte corruptions of small valid files: never a panic, and what
 /// parses keeps the readers' promises.
 #[test]

@@ -348,3 +348,40 @@ fn a_directory_is_refused_before_any_work_and_a_symlink_stays_a_link() {
         }
     }
 }
+
+#[test]
+fn binary_stl_refuses_vertices_that_single_precision_would_merge() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    // A small tetrahedron far from the origin: 1e-4 apart at 1e4, below f32's 1e-3 spacing.
+    let far = |d: f64| {
+        IndexedMesh::new(
+            vec![
+                [1e4, 1e4, 1e4],
+                [1e4 + d, 1e4, 1e4],
+                [1e4, 1e4 + 1.0, 1e4],
+                [1e4, 1e4, 1e4 + 1.0],
+            ],
+            vec![[0, 2, 1], [0, 1, 3], [0, 3, 2], [1, 2, 3]],
+        )
+        .expect("valid mesh")
+    };
+    let path = dir.path().join("far.stl");
+    let e = write_mesh(&path, &far(1e-4), &opts(true)).expect_err("merged in f32");
+    assert!(
+        matches!(e, WriteError::Invalid { .. }) && e.to_string().contains("vertices 0 and 1"),
+        "{e}"
+    );
+    assert!(entries(dir.path()).is_empty(), "nothing written");
+    // ASCII STL keeps every digit; a spacing f32 holds passes. (Read back welded, as a soup.)
+    let distinct = |p: &std::path::Path| {
+        let soup = read(p);
+        let mut v: Vec<[u64; 3]> = soup.positions.iter().map(|q| q.map(f64::to_bits)).collect();
+        v.sort_unstable();
+        v.dedup();
+        v.len()
+    };
+    write_mesh(&path, &far(1e-4), &opts(false)).unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!(distinct(&path), 4);
+    write_mesh(&path, &far(0.5), &opts(true)).unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!(distinct(&path), 4);
+}

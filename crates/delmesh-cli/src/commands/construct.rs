@@ -49,6 +49,16 @@ pub struct ConstructArgs {
 const PARTIAL: u8 = 3;
 
 pub fn run(args: ConstructArgs) -> Result<ExitCode, Error> {
+    for (flag, value) in [
+        ("--delta", args.delta),
+        ("--delta-factor", args.delta_factor),
+    ] {
+        if let Some(v) = value.filter(|v| !(v.is_finite() && *v >= 0.0)) {
+            return Err(Error::Usage(format!(
+                "{flag} {v}: must be a finite number >= 0"
+            )));
+        }
+    }
     let mut outputs = Outputs::new(args.output.force, &[&args.input_path]);
     outputs.plan_mesh(&args.output.output)?;
     if let Some(path) = &args.json {

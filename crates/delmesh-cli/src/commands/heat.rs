@@ -122,10 +122,12 @@ pub fn run(args: HeatArgs) -> Result<ExitCode, Error> {
         String::new()
     };
     println!(
-        "{}: distance from {} source(s) over {} vertices, max {max:.6}{note}",
+        // Six significant digits at any scale (a mesh may be 1e-29 or 1e29 across).
+        "{}: distance from {} source(s) over {} vertices, max {}{note}",
         args.output.display(),
         sources.len(),
-        distance.len()
+        distance.len(),
+        significant(max)
     );
     Ok(ExitCode::SUCCESS)
 }
@@ -178,4 +180,16 @@ fn write_distance(
         })?,
     }
     Ok(())
+}
+
+/// `x` with six significant digits: fixed-point between 1e-4 and 1e6, exponent outside.
+fn significant(x: f64) -> String {
+    if x == 0.0 {
+        "0".into()
+    } else if (1e-4..1e6).contains(&x.abs()) {
+        let digits = (5 - x.abs().log10().floor() as i32).clamp(0, 9) as usize;
+        format!("{x:.digits$}")
+    } else {
+        format!("{x:.5e}")
+    }
 }

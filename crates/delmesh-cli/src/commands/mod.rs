@@ -245,8 +245,10 @@ pub(crate) fn delaunay_output(
     mesh: &mut delmesh::mesh::Mesh,
     path: &Path,
     binary: bool,
-) -> IndexedMesh {
+) -> Result<IndexedMesh, Error> {
     if binary && io::Format::from_path(path) == Some(io::Format::Stl) {
+        // Before the rounding, which would make the clash look like the mesh's own.
+        io::check_single_precision(path, &mesh.to_indexed())?;
         let rounding = delmesh::delaunay::round_to_f32(mesh);
         if rounding.nld_left > 0 {
             eprintln!(
@@ -257,7 +259,7 @@ pub(crate) fn delaunay_output(
             );
         }
     }
-    mesh.to_indexed()
+    Ok(mesh.to_indexed())
 }
 
 /// Stages the Delaunay mesh of a run as its `-o` output ([`delaunay_output`]).
@@ -266,7 +268,7 @@ pub(crate) fn stage_delaunay(
     output: &OutputArgs,
     outputs: &Outputs,
 ) -> Result<io::Staged, Error> {
-    let written = delaunay_output(mesh, &output.output, !output.ascii);
+    let written = delaunay_output(mesh, &output.output, !output.ascii)?;
     Ok(io::stage_mesh(
         &output.output,
         &written,

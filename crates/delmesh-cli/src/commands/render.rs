@@ -75,6 +75,17 @@ pub fn run(args: RenderArgs) -> Result<ExitCode, Error> {
             args.output.display()
         )));
     }
+    let (w, h) = args.size;
+    if !(1..=render::MAX_SIDE).contains(&w)
+        || !(1..=render::MAX_SIDE).contains(&h)
+        || u64::from(w) * u64::from(h) > render::MAX_PIXELS
+    {
+        return Err(Error::Usage(format!(
+            "--size {w},{h}: each side must be 1..={} and the picture at most {} pixels",
+            render::MAX_SIDE,
+            render::MAX_PIXELS
+        )));
+    }
     let mut inputs: Vec<&Path> = vec![&args.input_path];
     inputs.extend(args.compare.iter().map(PathBuf::as_path));
     inputs.extend(args.scalar.iter().map(PathBuf::as_path));
@@ -99,15 +110,20 @@ pub fn run(args: RenderArgs) -> Result<ExitCode, Error> {
     };
     let mut panels = Vec::with_capacity(meshes.len());
     for (i, (path, mesh)) in meshes.iter().enumerate() {
+        // Heat errors name the mesh they are about: with --compare there are several.
+        let in_file = |e: Error| Error::Usage(format!("{}: {e}", path.display()));
         let scalar = match source_point {
-            Some((v, p)) => Some(heat_scalar(
-                mesh,
-                if i == 0 {
-                    Source::Vertex(v)
-                } else {
-                    Source::nearest_point(mesh, p)?
-                },
-            )?),
+            Some((v, p)) => Some(
+                heat_scalar(
+                    mesh,
+                    if i == 0 {
+                        Source::Vertex(v)
+                    } else {
+                        Source::nearest_point(mesh, p).map_err(|e| in_file(e.into()))?
+                    },
+                )
+                .map_err(in_file)?,
+            ),
             None if i == 0 => file_scalar.clone(),
             None => None,
         };

@@ -319,7 +319,9 @@ def simplify(
     ``max_hausdorff`` bounds how far the surface may move (fraction of the bounding-box
     diagonal; measured exactly at the end, and when above it the run starts again from the
     input with a tighter estimate, ``info["bound_retries"]`` times, at most 3;
-    ``info["above_bound"]`` if it still is); ``feature_angle`` (degrees) locks vertices on
+    ``info["above_bound"]`` if it still is; on a non-Delaunay input whose run leaves NLD edges
+    or more vertices than the input, the input made Delaunay first is tried too and the better
+    kept, ``info["constructed_first"]``); ``feature_angle`` (degrees) locks vertices on
     sharper edges. ``info["reached"]``
     says whether the target was met and ``info["stopped_short"]`` why not; ``info["trace"]`` has
     rows of (step, vertices, nld_edges). ``fit=False`` skips the vertex fitting that moves

@@ -805,7 +805,9 @@ pub(super) fn run(
     }
     let split_floor = (1e-3 * l_min).max(1e-9 * diag);
     let max_insertions = opts.max_insertions.unwrap_or(8 * vertices_in + 1000);
-    let max_edits = 2 * max_insertions + 4 * mesh.n_edges();
+    let max_edits = max_insertions
+        .saturating_mul(2)
+        .saturating_add(4 * mesh.n_edges());
     let input_sin_min = mesh
         .faces()
         .map(|f| {

@@ -80,7 +80,10 @@ fn statement(st: &mut State, line: &[u8], line_no: usize) -> PResult<()> {
                 };
                 *c = parse_f64(tok, loc, ["x", "y", "z"][axis])?;
             }
-            // Extra w or colour values are ignored.
+            // A w or colour values may follow, and are ignored; anything else is an error.
+            for tok in toks {
+                parse_f64(tok, loc, "vertex w or colour")?;
+            }
             push_position(&mut st.soup, p, loc)
         }
         b"f" => {

@@ -143,6 +143,16 @@ pub(crate) fn parse(data: &[u8]) -> PResult<Soup> {
         }
         push_face(&mut soup, &face, loc)?;
     }
+    // More data than the header announces: a count is wrong, and faces would be lost unsaid.
+    if let Some((n, l)) = content(&mut lines) {
+        return fail(
+            Location::Line(n),
+            format!(
+                "more data after the {nf} faces the header announces: {}",
+                snippet(l)
+            ),
+        );
+    }
     Ok(soup)
 }
 

@@ -112,6 +112,9 @@ pub fn stage_mesh(
         path: path.to_path_buf(),
     })?;
     check_mesh(path, mesh)?;
+    if format == Format::Stl && opts.binary {
+        check_single_precision(path, mesh)?;
+    }
     stage(path, opts, |w| match format {
         Format::Obj => obj::write(w, mesh),
         Format::Off => off::write(w, mesh),
@@ -190,6 +193,43 @@ pub(super) fn write_ascii_rows(
     }
     for t in &mesh.triangles {
         writeln!(w, "3 {} {} {}", t[0], t[1], t[2])?;
+    }
+    Ok(())
+}
+
+/// Binary STL keeps `f32` positions, and a reader welds equal ones: refuses a mesh two of
+/// whose vertices (used by faces) lie apart but round to the same `f32` point (a small part far
+/// from the origin), which would come back with fewer vertices and broken faces. Vertices that
+/// already coincide are the mesh's own and pass. Run it before any rounding.
+///
+/// # Errors
+/// [`WriteError::Invalid`] naming both vertices and the other formats.
+pub fn check_single_precision(path: &Path, mesh: &IndexedMesh) -> Result<(), WriteError> {
+    let mut used = vec![false; mesh.positions.len()];
+    for t in &mesh.triangles {
+        for &v in t {
+            if let Some(u) = used.get_mut(v as usize) {
+                *u = true;
+            }
+        }
+    }
+    // `+ 0.0` makes -0.0 and 0.0 one key, as a reader compares them.
+    let key = |p: &[f64; 3]| p.map(|c| ((c as f32) + 0.0).to_bits());
+    let mut seen: std::collections::HashMap<[u32; 3], usize> = Default::default();
+    for (v, p) in mesh.positions.iter().enumerate().filter(|&(v, _)| used[v]) {
+        let first = *seen.entry(key(p)).or_insert(v);
+        if first != v && mesh.positions[first] != *p {
+            let q = p.map(|c| c as f32);
+            return Err(WriteError::Invalid {
+                path: path.to_path_buf(),
+                problem: format!(
+                    "binary STL stores single precision: vertices {first} and {v} would both \
+                     be ({}, {}, {}) and merge on reading; write .ply, .off or .obj (or ASCII \
+                     STL), or move the mesh nearer the origin",
+                    q[0], q[1], q[2]
+                ),
+            });
+        }
     }
     Ok(())
 }

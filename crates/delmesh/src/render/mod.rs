@@ -626,7 +626,7 @@ pub fn render(mesh: &IndexedMesh, opts: &RenderOptions) -> Result<Image, RenderE
         canvas.fill_rect(bx - 1, top + bar_h, bar_w + 2, 1, INK);
         canvas.fill_rect(bx - 1, top - 1, 1, bar_h + 2, INK);
         canvas.fill_rect(bx + bar_w, top - 1, 1, bar_h + 2, INK);
-        if opts.isolines > 0 && hi > lo && (opts.isolines as i64) * 3 < bar_h {
+        if opts.isolines > 0 && hi > lo && (opts.isolines as u128) * 3 < bar_h.max(0) as u128 {
             for k in 1..=opts.isolines {
                 let u = k as f64 / (opts.isolines as f64 + 1.0);
                 let yy = top + ((1.0 - u) * (bar_h - 1) as f64).round() as i64;

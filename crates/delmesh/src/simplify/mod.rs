@@ -433,7 +433,8 @@ fn bounded_run(
     let mut removal_bound = bound;
     let mut time_ms = report.time_ms;
     let mut retries = 0;
-    while report.hausdorff_rel > bound && removal_bound > 0.0 && retries < opts.bound_retries {
+    while above(report.hausdorff_rel, bound) && removal_bound > 0.0 && retries < opts.bound_retries
+    {
         removal_bound *= BOUND_RETRY_MARGIN * bound / report.hausdorff_rel;
         *mesh = input.clone();
         report = worker::run(mesh, opts, Some(removal_bound), progress)?;
@@ -442,8 +443,14 @@ fn bounded_run(
     }
     report.time_ms = time_ms;
     report.bound_retries = retries;
-    report.above_bound = report.hausdorff_rel > bound;
+    report.above_bound = above(report.hausdorff_rel, bound);
     Ok(report)
+}
+
+/// Whether a measured distance (fraction of the diagonal) is above the shape bound by more than
+/// rounding: an output equal to its input measures about 1e-16 (`--max-hausdorff 0`).
+fn above(hausdorff_rel: f64, bound: f64) -> bool {
+    hausdorff_rel > bound + 1e-12
 }
 
 /// The fraction of the shape bound the construction may spend making the input Delaunay
@@ -497,7 +504,7 @@ fn construct_first(
     );
     report.hausdorff_rel = cmp.hausdorff_rel;
     report.delta_r = cmp.delta_r;
-    report.above_bound = cmp.hausdorff_rel > bound;
+    report.above_bound = above(cmp.hausdorff_rel, bound);
     report.measure_ms += t1.elapsed().as_secs_f64() * 1e3;
     report.time_ms += construct_ms;
     report.vertices_in = direct.vertices_in;
