@@ -327,3 +327,28 @@ fn progress_names_each_phase_in_order() {
         );
     }
 }
+
+/// A target above a non-Delaunay input's count: the report gives the user's count, not the one
+/// after the insertions that made the mesh Delaunay (it said "the input has 424 vertices" of a
+/// 362-vertex input).
+#[test]
+fn a_target_above_the_input_names_the_inputs_count() {
+    let m = generated(delmesh::generate::Kind::PerturbedIcosphere, 800);
+    let mut mesh = build(&m);
+    let r = simplify(
+        &mut mesh,
+        &SimplifyOptions {
+            target: Target::Vertices(1_000_000),
+            check_invariants: true,
+            ..Default::default()
+        },
+    )
+    .expect("runs");
+    let why = r.stopped_short.clone().expect("stopped short");
+    assert!(r.insertions > 0, "{}", r.summary());
+    assert!(
+        why.starts_with(&format!("the input has {} vertices", m.positions.len())),
+        "{why}"
+    );
+    assert_eq!(r.nld_after, 0, "{}", r.summary());
+}

@@ -2242,6 +2242,8 @@ pub(super) struct LoopLimits {
     pub(super) max_steps: usize,
     /// Insertions allowed (counted over the whole run).
     pub(super) max_insertions: usize,
+    /// The vertices the loop's mesh started with (for the report's words).
+    pub(super) initial: usize,
     /// A piece of a split run: stop as soon as the count is at the target, Delaunay or not,
     /// and stop when blocked or when the next removal would break the soft quality floor,
     /// instead of lowering or breaking the floor (the whole mesh's loop afterwards does all).
@@ -2257,6 +2259,7 @@ impl LoopLimits {
             target,
             max_steps: 40 * (n + 2 * max_insertions) + 1024,
             max_insertions,
+            initial: n,
             piece,
         }
     }
@@ -2344,6 +2347,7 @@ pub(super) fn removal_loop(
         target,
         max_steps,
         max_insertions,
+        initial,
         ..
     } = *limits;
     let mut recounts = 0;
@@ -2415,9 +2419,16 @@ pub(super) fn removal_loop(
                 }
             }
             break if n < target {
-                Some(format!(
-                    "the input has {n} vertices, fewer than the target {target}"
-                ))
+                // `n` counts the insertions that made the mesh Delaunay: the input is the
+                // user's count.
+                Some(if n == initial {
+                    format!("the input has {n} vertices, fewer than the target {target}")
+                } else {
+                    format!(
+                        "the input has {initial} vertices, fewer than the target {target} ({n} \
+                         after the insertions that made it Delaunay)"
+                    )
+                })
             } else {
                 None
             };
