@@ -180,3 +180,26 @@ fn format_from_path() {
     assert_eq!(Format::from_path(Path::new("x.off.gz")), None);
     assert_eq!(Format::from_path(Path::new("off")), None);
 }
+
+/// Files from Windows editors (a UTF-8 byte-order mark) and from classic Mac OS (lines ending in
+/// a lone CR) read like any other: the mark was refused, and a CR-only OBJ came out as one line.
+#[test]
+fn byte_order_marks_and_lone_carriage_returns_are_read() {
+    let bom = |text: &str| [&b"\xEF\xBB\xBF"[..], text.as_bytes()].concat();
+    let off = "OFF\n3 1 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n";
+    let obj = "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n";
+    let ply = "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\nproperty float z\nelement face 1\nproperty list uchar int vertex_indices\nend_header\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n";
+    let stl = "solid t\nfacet normal 0 0 1\nouter loop\nvertex 0 0 0\nvertex 1 0 0\nvertex 0 1 0\nendloop\nendfacet\nendsolid t\n";
+    for (text, format) in [
+        (off, Format::Off),
+        (obj, Format::Obj),
+        (ply, Format::Ply),
+        (stl, Format::Stl),
+    ] {
+        for bytes in [bom(text), text.replace('\n', "\r").into_bytes()] {
+            let s = read(&bytes, format);
+            assert_eq!((s.positions.len(), s.n_faces()), (3, 1), "{format}");
+            assert_eq!(s.positions[1], [1.0, 0.0, 0.0], "{format}");
+        }
+    }
+}

@@ -28,6 +28,9 @@
 //! - Text formats must be UTF-8 (checked once, up front); binary garbage is reported with the
 //!   line where it starts.
 //! - Counts and indices must fit in `u32` (the soup's index type).
+//! - Text lines end in LF, CRLF or a lone CR, and a leading UTF-8 byte-order mark is skipped
+//!   (files from Windows editors and classic Mac OS). Data beyond what an OFF header announces,
+//!   and words after an OBJ vertex's numbers, are errors rather than silently dropped.
 //!
 //! # Why hand-written parsers
 //!

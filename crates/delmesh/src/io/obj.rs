@@ -22,6 +22,8 @@ struct State {
 }
 
 pub(crate) fn parse(data: &[u8]) -> PResult<Soup> {
+    // Text editors on Windows may start the file with a UTF-8 byte-order mark.
+    let data = data.strip_prefix(b"\xEF\xBB\xBF").unwrap_or(data);
     check_utf8(data)?;
     let mut st = State {
         soup: Soup::new(),

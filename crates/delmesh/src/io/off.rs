@@ -34,6 +34,8 @@ fn is_off_keyword(tok: &[u8]) -> bool {
 }
 
 pub(crate) fn parse(data: &[u8]) -> PResult<Soup> {
+    // Text editors on Windows may start the file with a UTF-8 byte-order mark.
+    let data = data.strip_prefix(b"\xEF\xBB\xBF").unwrap_or(data);
     check_utf8(data)?;
     let mut lines = Lines::new(data);
     let Some((header_line, header)) = content(&mut lines) else {

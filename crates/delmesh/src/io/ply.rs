@@ -351,6 +351,8 @@ fn parse_header(data: &[u8]) -> PResult<Header> {
 }
 
 pub(crate) fn parse(data: &[u8]) -> PResult<Soup> {
+    // Text editors on Windows may start the file with a UTF-8 byte-order mark.
+    let data = data.strip_prefix(b"\xEF\xBB\xBF").unwrap_or(data);
     let header = parse_header(data)?;
     match header.encoding {
         Encoding::Ascii => {

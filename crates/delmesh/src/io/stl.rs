@@ -22,6 +22,8 @@ pub(crate) fn parse(data: &[u8]) -> PResult<Soup> {
             return parse_binary(data, n as usize);
         }
     }
+    // Text editors on Windows may start an ascii file with a UTF-8 byte-order mark.
+    let data = data.strip_prefix(b"\xEF\xBB\xBF").unwrap_or(data);
     let starts_solid = data
         .trim_ascii_start()
         .get(..5)

@@ -65,13 +65,12 @@ impl<'a> Iterator for Lines<'a> {
             return None;
         }
         let rest = &self.data[self.pos..];
-        let (mut line, advance) = match rest.iter().position(|&b| b == b'\n') {
+        // Lines end in LF, CRLF or a lone CR (classic Mac OS files).
+        let (line, advance) = match rest.iter().position(|&b| b == b'\n' || b == b'\r') {
+            Some(i) if rest[i] == b'\r' && rest.get(i + 1) == Some(&b'\n') => (&rest[..i], i + 2),
             Some(i) => (&rest[..i], i + 1),
             None => (rest, rest.len()),
         };
-        if let [head @ .., b'\r'] = line {
-            line = head;
-        }
         self.pos += advance;
         self.line += 1;
         Some((self.line, line))
@@ -180,7 +179,8 @@ impl<'a> Cursor<'a> {
             if !b.is_ascii_whitespace() {
                 break;
             }
-            if b == b'\n' {
+            // A line ends in LF, CRLF or a lone CR, as for [`Lines`].
+            if b == b'\n' || (b == b'\r' && self.data.get(self.pos + 1) != Some(&b'\n')) {
                 self.line += 1;
             }
             self.pos += 1;
@@ -200,9 +200,11 @@ impl<'a> Cursor<'a> {
 
     /// Skips to the start of the next line.
     pub(crate) fn skip_line(&mut self) {
-        match self.data[self.pos..].iter().position(|&b| b == b'\n') {
+        let rest = &self.data[self.pos..];
+        match rest.iter().position(|&b| b == b'\n' || b == b'\r') {
             Some(i) => {
-                self.pos += i + 1;
+                let crlf = rest[i] == b'\r' && rest.get(i + 1) == Some(&b'\n');
+                self.pos += i + 1 + usize::from(crlf);
                 self.line += 1;
             }
             None => self.pos = self.data.len(),
