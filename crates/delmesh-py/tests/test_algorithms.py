@@ -288,6 +288,18 @@ def test_simplify_relax_raises_the_smallest_angle():
     assert delmesh.metrics(V2, F2)["min_angle_deg"] > delmesh.metrics(V1, F1)["min_angle_deg"]
 
 
+def test_simplify_under_a_tight_bound_stays_delaunay_on_a_non_delaunay_input():
+    # Found by a sweep: 35 031 vertices from 2 522 and 4 105 NLD edges left, before the run on
+    # the input made Delaunay first (info["constructed_first"]).
+    V, F = delmesh.generate("perturbed-uv-sphere", faces=5000)
+    V2, F2, info = delmesh.simplify(V, F, ratio=0.5, max_hausdorff=1e-4)
+    assert info["constructed_first"] is True
+    assert info["nld_after"] == 0 and delmesh.metrics(V2, F2)["nld_edges"] == 0
+    assert len(V2) < 3 * len(V)
+    assert not info["above_bound"]
+    assert delmesh.metrics(V2, F2, ref=(V, F))["hausdorff_rel"] <= 1.05e-4
+
+
 def test_simplify_stops_short_on_a_tetrahedron():
     V = np.array([[1, 1, 1], [1, -1, -1], [-1, 1, -1], [-1, -1, 1]], dtype=float)
     F = np.array([[0, 1, 2], [0, 3, 1], [0, 2, 3], [1, 3, 2]])

@@ -167,3 +167,43 @@ fn a_locked_mesh_that_grows_to_become_delaunay_says_so() {
     );
     mesh.validate().expect("valid");
 }
+
+/// Under a tight bound the knight's run is tried again on the input made Delaunay first; with a
+/// feature angle that construction pins the feature vertices and is kept only if every corner
+/// is still one: the output keeps every input corner where it was.
+#[test]
+fn a_construction_first_run_keeps_every_feature_corner() {
+    let Some(dir) = shared_meshes() else {
+        return;
+    };
+    let path = dir.join("decimated-knight.off");
+    if !path.exists() {
+        eprintln!("SKIP: {} absent", path.display());
+        return;
+    }
+    let angle = 40.0;
+    let mut mesh = build(&read_shared(&path));
+    let input_corners = corners(&sharp_edges(&mesh, angle), &mesh);
+    assert!(input_corners.len() > 100);
+    let opts = SimplifyOptions {
+        target: Target::Ratio(0.5),
+        feature_angle_deg: Some(angle),
+        max_hausdorff_rel: Some(1e-4),
+        check_invariants: true,
+        ..Default::default()
+    };
+    let r = simplify(&mut mesh, &opts).expect("runs");
+    assert!(r.constructed_first, "{}", r.summary());
+    assert_eq!(r.nld_after, 0, "{}", r.summary());
+    assert!(!r.above_bound, "{}", r.summary());
+    let out: std::collections::HashSet<[u64; 3]> = mesh
+        .vertices()
+        .map(|v| mesh.position(v).to_array().map(f64::to_bits))
+        .collect();
+    let lost = input_corners
+        .iter()
+        .filter(|p| !out.contains(&p.to_array().map(f64::to_bits)))
+        .count();
+    assert_eq!(lost, 0, "{lost} corners lost: {}", r.summary());
+    mesh.validate().expect("valid");
+}

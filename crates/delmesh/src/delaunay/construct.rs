@@ -834,6 +834,15 @@ pub(super) fn run(
     let mut queue = EdgeQueue::from_entries(mesh.edge_capacity(), initial);
     let mut track = Track::new(mesh.vertex_capacity());
     track.all_shells = opts.always_shells;
+    // A pinned vertex counts as moved to the limit: no collapse takes it.
+    let mut pinned = vec![false; mesh.vertex_capacity()];
+    for &v in &opts.pinned {
+        track.set_moves(v, MAX_MOVES);
+        if let Some(p) = pinned.get_mut(v.index()) {
+            *p = true;
+        }
+    }
+    let is_pinned = |v: VertexId| pinned.get(v.index()).copied().unwrap_or(false);
     let (mut insertions, mut collapses, mut flips, mut pops) = (0usize, 0usize, 0usize, 0usize);
     let (mut stuck, mut guard_refusals) = (0usize, 0usize);
     let mut stopped_short = None;
@@ -886,7 +895,7 @@ pub(super) fn run(
             // the input surface (measured: the input's distance to sample points of the new
             // triangles) and of the old pair. `near` is the measured move of an allowed flip.
             let mut near = None;
-            if near_flips {
+            if near_flips && !(is_pinned(vs[0]) && is_pinned(vs[1])) {
                 if let Some(dev) = flip_deviation(&q) {
                     // The accumulated bound first (no query); only where it is exceeded is the
                     // input surface measured (the hierarchy is built on the first such flip).

@@ -255,6 +255,10 @@ pub struct ConstructOptions {
     /// module docs, "Sliver pass"). Only with `delta > 0`. Default on. Counted in
     /// [`ConstructReport::sliver_collapses`].
     pub collapse_slivers: bool,
+    /// Vertices that must keep their place: no collapse moves or merges them, and no
+    /// near-coplanar flip takes an edge between two of them (a caller's feature lines; the
+    /// simplifier's construction-first run, docs/simplification.md). Default none.
+    pub pinned: Vec<crate::mesh::VertexId>,
 }
 
 impl Default for ConstructOptions {
@@ -270,6 +274,7 @@ impl Default for ConstructOptions {
             always_shells: false,
             flip_near_coplanar: true,
             collapse_slivers: true,
+            pinned: Vec::new(),
         }
     }
 }

@@ -180,7 +180,7 @@ pub use split::{SPLIT_ABOVE_VERTICES, SPLIT_PIECE_VERTICES};
 
 pub use report::{Phase, Progress, SimplifyReport, TraceRow};
 
-use crate::mesh::{Mesh, ValidationError};
+use crate::mesh::{Mesh, ValidationError, VertexId};
 use serde::Serialize;
 
 /// How far to simplify.
@@ -410,10 +410,33 @@ pub fn simplify_with_progress(
 }
 
 /// Whether a run that fails under `opts` is tried again on the input made Delaunay by the
-/// construction first: under a shape bound, without feature edges (the construction never moves
-/// a boundary vertex, but knows nothing of features).
-fn constructs_first_on_failure(opts: &SimplifyOptions) -> bool {
-    opts.max_hausdorff_rel.is_some() && opts.feature_angle_deg.is_none()
+/// construction first: under a shape bound (see [`construct_first`]).
+pub(crate) fn constructs_first_on_failure(opts: &SimplifyOptions) -> bool {
+    opts.max_hausdorff_rel.is_some()
+}
+
+/// Under `opts`, the direct run's insertions are budgeted low (a failure is run again from the
+/// constructed input): not with features, whose construction-first run is kept only when it
+/// keeps every feature ([`construct_first`]), so the direct run is often the answer.
+pub(crate) fn budgets_for_a_retry(opts: &SimplifyOptions) -> bool {
+    constructs_first_on_failure(opts) && opts.feature_angle_deg.is_none()
+}
+
+/// The feature vertices of `mesh` at `deg` by position: `true` for a corner (1 or 3+ feature
+/// edges), `false` for a vertex inside a feature line (2), as the removals lock them.
+fn feature_vertices(mesh: &Mesh, deg: f64) -> rustc_hash::FxHashMap<[u64; 3], bool> {
+    let mut count: rustc_hash::FxHashMap<u32, usize> = Default::default();
+    for (a, b) in worker::feature_pairs(mesh, deg) {
+        *count.entry(a).or_default() += 1;
+        *count.entry(b).or_default() += 1;
+    }
+    count
+        .into_iter()
+        .map(|(v, n)| {
+            let p = mesh.position(VertexId(v)).to_array().map(f64::to_bits);
+            (p, n != 2)
+        })
+        .collect()
 }
 
 /// [`worker::run`] under the shape bound `bound`, run again from the input while the exact
@@ -470,16 +493,45 @@ fn construct_first(
     progress: &mut dyn FnMut(Progress),
 ) -> Result<Option<SimplifyReport>, SimplifyError> {
     let t0 = std::time::Instant::now();
+    // The construction never moves a boundary vertex, but knows nothing of feature edges: their
+    // vertices are pinned (no collapse moves them, no near-coplanar flip takes an edge between
+    // two of them), so every feature line stays, split at most.
+    let pinned: Vec<VertexId> = opts
+        .feature_angle_deg
+        .map(|deg| {
+            let mut v: Vec<VertexId> = worker::feature_pairs(input, deg)
+                .iter()
+                .flat_map(|&(a, b)| [VertexId(a), VertexId(b)])
+                .collect();
+            v.sort_unstable_by_key(|x| x.0);
+            v.dedup();
+            v
+        })
+        .unwrap_or_default();
+    *mesh = input.clone();
     let built = crate::delaunay::construct(
         mesh,
         &crate::delaunay::ConstructOptions {
             max_hausdorff_rel: CONSTRUCT_FIRST_SHARE * bound,
             check_invariants: opts.check_invariants,
+            pinned,
             ..Default::default()
         },
     )?;
     if built.nld_after > 0 {
         return Ok(None);
+    }
+    // The removals find the features again on the constructed mesh, where flips and collapses
+    // near a feature line change its faces: every input corner must still be a corner there,
+    // every feature vertex still a feature vertex.
+    if let Some(deg) = opts.feature_angle_deg {
+        let now = feature_vertices(mesh, deg);
+        let kept = feature_vertices(input, deg)
+            .iter()
+            .all(|(p, &corner)| now.get(p).is_some_and(|&c| c || !corner));
+        if !kept {
+            return Ok(None);
+        }
     }
     let (input_mesh, built_mesh) = (input.to_indexed(), mesh.to_indexed());
     let diag_in = crate::metrics::compute(&input_mesh).bbox_diagonal;

@@ -2653,7 +2653,7 @@ pub(super) fn run(
         w.counts.add(&piece_counters);
         w.evaluate_all();
         let mut limits = LoopLimits::new(target, vertices_in, nld_before, false);
-        if super::constructs_first_on_failure(opts) {
+        if super::budgets_for_a_retry(opts) {
             // A run whose insertions outgrow the input is run again from the constructed
             // input: an insertion storm under the bound need not spend the full budget first.
             limits = LoopLimits {
