@@ -173,16 +173,11 @@ fn a_locked_mesh_that_grows_to_become_delaunay_says_so() {
 /// is still one: the output keeps every input corner where it was.
 #[test]
 fn a_construction_first_run_keeps_every_feature_corner() {
-    let Some(dir) = shared_meshes() else {
+    let Some(knight) = shared_mesh("decimated-knight.off") else {
         return;
     };
-    let path = dir.join("decimated-knight.off");
-    if !path.exists() {
-        eprintln!("SKIP: {} absent", path.display());
-        return;
-    }
     let angle = 40.0;
-    let mut mesh = build(&read_shared(&path));
+    let mut mesh = build(&knight);
     let input_corners = corners(&sharp_edges(&mesh, angle), &mesh);
     assert!(input_corners.len() > 100);
     let opts = SimplifyOptions {

@@ -171,16 +171,27 @@ fn the_shape_bound_holds_on_the_measured_distance() {
         "the first run was within the bound: {}",
         r.summary()
     );
+    assert_within_the_bound(&mesh, &input, &r, h);
+}
+
+/// The report is within `h`, the output measured again is (up to the sampling), and the
+/// output is valid and Delaunay.
+fn assert_within_the_bound(
+    mesh: &Mesh,
+    input: &delmesh::IndexedMesh,
+    r: &delmesh::simplify::SimplifyReport,
+    h: f64,
+) {
     assert!(!r.above_bound && r.hausdorff_rel <= h, "{}", r.summary());
     // The report's distance is the output's.
-    let c = delmesh::metrics::compare(&mesh.to_indexed(), &input, &Default::default());
+    let c = delmesh::metrics::compare(&mesh.to_indexed(), input, &Default::default());
     assert!(
         c.hausdorff_rel <= h * 1.05,
         "measured again {}",
         c.hausdorff_rel
     );
     mesh.validate().expect("valid");
-    assert_eq!(nld(&mesh), 0);
+    assert_eq!(nld(mesh), 0);
 }
 
 /// A perturbed UV sphere's pole fans under a tight bound: the loop's insertions fed on each
@@ -210,14 +221,7 @@ fn a_tight_bound_on_a_non_delaunay_input_still_gives_a_delaunay_output() {
     // Bounded: the construction's few insertions, not a storm of them.
     assert!(r.vertices_out < 3 * r.vertices_in, "{}", r.summary());
     assert_eq!(r.vertices_in, input.positions.len());
-    assert!(!r.above_bound && r.hausdorff_rel <= h, "{}", r.summary());
-    let c = delmesh::metrics::compare(&mesh.to_indexed(), &input, &Default::default());
-    assert!(
-        c.hausdorff_rel <= h * 1.05,
-        "measured again {}",
-        c.hausdorff_rel
-    );
-    mesh.validate().expect("valid");
+    assert_within_the_bound(&mesh, &input, &r, h);
     assert_eq!(mesh.euler_characteristic(), euler);
 }
 

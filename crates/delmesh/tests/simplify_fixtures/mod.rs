@@ -75,6 +75,17 @@ pub fn read_shared(path: &std::path::Path) -> IndexedMesh {
     mesh
 }
 
+/// The shared mesh `name`, or `None` with a visible SKIP line when it (or the directory) is
+/// absent.
+pub fn shared_mesh(name: &str) -> Option<IndexedMesh> {
+    let path = shared_meshes()?.join(name);
+    if !path.exists() {
+        eprintln!("SKIP: {} absent", path.display());
+        return None;
+    }
+    Some(read_shared(&path))
+}
+
 /// The NLD edges of a mesh, recounted by the metrics module.
 pub fn nld(m: &Mesh) -> usize {
     delmesh::metrics::compute(&m.to_indexed()).nld_edges
