@@ -375,6 +375,26 @@ pub fn simplify_with_progress(
     progress: &mut dyn FnMut(Progress),
 ) -> Result<SimplifyReport, SimplifyError> {
     check_options(opts)?;
+    let mut report = run_bounded_or_not(mesh, opts, progress)?;
+    // Growing is the surprise a user needs explained: the Delaunay property comes first.
+    if report.vertices_out > report.vertices_in {
+        if let Some(why) = &mut report.stopped_short {
+            why.push_str(&format!(
+                "; the output has more vertices than the input: making it Delaunay took {} \
+                 insertions where only {} removals passed",
+                report.insertions, report.collapses
+            ));
+        }
+    }
+    Ok(report)
+}
+
+/// [`simplify_with_progress`] up to the report's words.
+fn run_bounded_or_not(
+    mesh: &mut Mesh,
+    opts: &SimplifyOptions,
+    progress: &mut dyn FnMut(Progress),
+) -> Result<SimplifyReport, SimplifyError> {
     let Some(bound) = opts.max_hausdorff_rel else {
         return worker::run(mesh, opts, None, progress);
     };
@@ -566,19 +586,6 @@ fn construct_first(
     report.collapses += built.collapses;
     report.flips += built.flips;
     report.constructed_first = true;
-    // The run's own note counts from the constructed mesh; the user's input is the reference.
-    report.stopped_short = report.stopped_short.take().map(|why| {
-        let why = why
-            .split("; the output has more vertices than the input")
-            .next()
-            .unwrap_or_default()
-            .to_string();
-        if report.vertices_out > report.vertices_in {
-            format!("{why}; the output has more vertices than the input")
-        } else {
-            why
-        }
-    });
     Ok(Some(report))
 }
 

@@ -2843,18 +2843,6 @@ pub(super) fn run(
     let min_angle_after_deg = min_angle_deg(w.mesh);
     w.locked = w.count_locked();
     let reached = stopped_short.is_none() && vertices_out == target && nld_after == 0;
-    // Growing is the surprise a user needs explained: the Delaunay property comes first.
-    let stopped_short = stopped_short.map(|why| {
-        if vertices_out > vertices_in {
-            format!(
-                "{why}; the output has more vertices than the input: making it Delaunay took \
-                 {} insertions where only {} removals passed",
-                w.counts.insertions, w.counts.collapses
-            )
-        } else {
-            why
-        }
-    });
     Ok(SimplifyReport {
         vertices_in,
         vertices_out,
