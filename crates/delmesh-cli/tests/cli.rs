@@ -763,3 +763,40 @@ fn a_directory_output_is_refused_first_and_render_names_the_bad_mesh() {
         .stderr(predicate::str::starts_with("delmesh: --size 0,10"));
     assert!(!dir.path().join("p.png").exists());
 }
+
+/// A UV sphere's quads are all cocircular: binary STL's rounding tips more edges NLD than the
+/// mend can fix. The report counts them, since the file is what the user gets, and
+/// `construct` exits 3 as for any partial result (it said 0 NLD and exited 0).
+#[test]
+fn binary_stl_edges_left_nld_are_counted_and_partial() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let input = generated(dir.path(), "uv-sphere", 20000, "uv.off");
+    let (out, json) = (dir.path().join("uv.stl"), dir.path().join("r.json"));
+    let run = delmesh()
+        .arg("construct")
+        .arg(&input)
+        .arg("-o")
+        .arg(&out)
+        .arg("--json")
+        .arg(&json)
+        .output()
+        .expect("runs");
+    let report: serde_json::Value =
+        serde_json::from_str(&fs::read_to_string(&json).expect("report")).expect("json");
+    let in_report = report["nld_after"].as_u64().expect("nld_after");
+    let inspected = delmesh()
+        .arg("inspect")
+        .arg(&out)
+        .arg("--json")
+        .output()
+        .expect("runs");
+    assert!(inspected.status.success());
+    let metrics: serde_json::Value =
+        serde_json::from_slice(&inspected.stdout).expect("json on stdout");
+    assert_eq!(Some(in_report), metrics["nld_edges"].as_u64());
+    if in_report > 0 {
+        assert_eq!(run.status.code(), Some(3));
+    } else {
+        assert!(run.status.success());
+    }
+}

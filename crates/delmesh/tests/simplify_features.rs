@@ -202,3 +202,39 @@ fn a_construction_first_run_keeps_every_feature_corner() {
     assert_eq!(lost, 0, "{lost} corners lost: {}", r.summary());
     mesh.validate().expect("valid");
 }
+
+/// The perturbed UV sphere under a tight bound with a feature angle: the direct run's
+/// insertions storm (36 243 vertices, 2 872 NLD edges left), and the construction first used to
+/// be refused, its re-measured pole slivers losing corners. The input's lines are now carried
+/// through it. (No invariant checks after every edit: the storm's 35 000 edits would each
+/// validate a 36 000-vertex mesh; the output is validated.)
+#[test]
+fn feature_lines_survive_the_construction_first_run_on_a_perturbed_uv_sphere() {
+    let input = generated(delmesh::generate::Kind::PerturbedUvSphere, 5000);
+    let angle = 60.0;
+    let mut mesh = build(&input);
+    let input_corners = corners(&sharp_edges(&mesh, angle), &mesh);
+    assert!(!input_corners.is_empty());
+    let r = simplify(
+        &mut mesh,
+        &SimplifyOptions {
+            target: Target::Ratio(0.5),
+            feature_angle_deg: Some(angle),
+            max_hausdorff_rel: Some(1e-4),
+            ..Default::default()
+        },
+    )
+    .expect("runs");
+    assert!(r.constructed_first, "{}", r.summary());
+    assert_eq!(r.nld_after, 0, "{}", r.summary());
+    assert_eq!(nld(&mesh), 0);
+    assert!(r.vertices_out < 3 * r.vertices_in, "{}", r.summary());
+    let out: std::collections::HashSet<[u64; 3]> = mesh
+        .vertices()
+        .map(|v| mesh.position(v).to_array().map(f64::to_bits))
+        .collect();
+    assert!(input_corners
+        .iter()
+        .all(|p| out.contains(&p.to_array().map(f64::to_bits))));
+    mesh.validate().expect("valid");
+}

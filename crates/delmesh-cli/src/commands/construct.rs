@@ -86,7 +86,10 @@ pub fn run(args: ConstructArgs) -> Result<ExitCode, Error> {
         bar.tick();
     })?;
     bar.finish_and_clear();
-    let mut staged = vec![stage_delaunay(&mut mesh, &args.output, &outputs)?];
+    let (mesh_file, nld_left) = stage_delaunay(&mut mesh, &args.output, &outputs)?;
+    let mut report = report;
+    report.nld_after += nld_left;
+    let mut staged = vec![mesh_file];
     if let Some(path) = &args.json {
         staged.push(stage_json(path, &report, &outputs.options(false))?);
     }

@@ -68,7 +68,7 @@ pub fn run(args: DemoArgs) -> Result<ExitCode, Error> {
             ..WriteOptions::default()
         };
         // A copy: the demo goes on with the mesh in full precision.
-        let written = super::delaunay_output(&mut mesh.clone(), path, options.binary)?;
+        let (written, _) = super::delaunay_output(&mut mesh.clone(), path, options.binary)?;
         io::write_mesh(path, &written, &options)?;
     }
     let target = Target::Vertices(input.positions.len() / 2);

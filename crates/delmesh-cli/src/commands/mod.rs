@@ -240,40 +240,42 @@ impl Numbering {
 /// Delaunay `mesh` as it is written to `path`: binary STL stores `f32` coordinates, and their
 /// rounding can tip a cocircular edge NLD, so for it the positions are rounded here and the
 /// edges mended ([`delmesh::delaunay::round_to_f32`]); a warning names the file when an edge
-/// stays NLD.
+/// stays NLD. Also returns how many the rounding left NLD (0 for other formats).
 pub(crate) fn delaunay_output(
     mesh: &mut delmesh::mesh::Mesh,
     path: &Path,
     binary: bool,
-) -> Result<IndexedMesh, Error> {
+) -> Result<(IndexedMesh, usize), Error> {
+    let mut nld_left = 0;
     if binary && io::Format::from_path(path) == Some(io::Format::Stl) {
         // Before the rounding, which would make the clash look like the mesh's own.
         io::check_single_precision(path, &mesh.to_indexed())?;
-        let rounding = delmesh::delaunay::round_to_f32(mesh);
-        if rounding.nld_left > 0 {
+        nld_left = delmesh::delaunay::round_to_f32(mesh).nld_left;
+        if nld_left > 0 {
             eprintln!(
                 "warning: {}: {} edges are not locally Delaunay in single precision (binary \
                  STL); .ply, .off, .obj or --ascii keep every digit",
                 path.display(),
-                rounding.nld_left
+                nld_left
             );
         }
     }
-    Ok(mesh.to_indexed())
+    Ok((mesh.to_indexed(), nld_left))
 }
 
-/// Stages the Delaunay mesh of a run as its `-o` output ([`delaunay_output`]).
+/// Stages the Delaunay mesh of a run as its `-o` output ([`delaunay_output`]), with the count
+/// of edges its single precision left NLD: the run's report counts them, since the file is
+/// what the user gets.
 pub(crate) fn stage_delaunay(
     mesh: &mut delmesh::mesh::Mesh,
     output: &OutputArgs,
     outputs: &Outputs,
-) -> Result<io::Staged, Error> {
-    let written = delaunay_output(mesh, &output.output, !output.ascii)?;
-    Ok(io::stage_mesh(
-        &output.output,
-        &written,
-        &outputs.options(!output.ascii),
-    )?)
+) -> Result<(io::Staged, usize), Error> {
+    let (written, nld_left) = delaunay_output(mesh, &output.output, !output.ascii)?;
+    Ok((
+        io::stage_mesh(&output.output, &written, &outputs.options(!output.ascii))?,
+        nld_left,
+    ))
 }
 
 /// Writes a mesh atomically, never over one of the inputs.

@@ -118,7 +118,11 @@ pub fn run(args: SimplifyArgs) -> Result<ExitCode, Error> {
     })?;
     bar.finish_and_clear();
     let text = outputs.options(false);
-    let mut staged = vec![stage_delaunay(&mut mesh, &args.output, &outputs)?];
+    let (mesh_file, nld_left) = stage_delaunay(&mut mesh, &args.output, &outputs)?;
+    let mut report = report;
+    report.nld_after += nld_left;
+    report.reached &= nld_left == 0;
+    let mut staged = vec![mesh_file];
     if let Some(path) = &args.trace {
         staged.push(io::stage(path, &text, |w| {
             writeln!(w, "step,vertices,nld_edges")?;

@@ -842,7 +842,7 @@ pub(super) fn run(
             *p = true;
         }
     }
-    let is_pinned = |v: VertexId| pinned.get(v.index()).copied().unwrap_or(false);
+    let is_pinned = |pinned: &[bool], v: VertexId| pinned.get(v.index()).copied().unwrap_or(false);
     let (mut insertions, mut collapses, mut flips, mut pops) = (0usize, 0usize, 0usize, 0usize);
     let (mut stuck, mut guard_refusals) = (0usize, 0usize);
     let mut stopped_short = None;
@@ -895,7 +895,7 @@ pub(super) fn run(
             // the input surface (measured: the input's distance to sample points of the new
             // triangles) and of the old pair. `near` is the measured move of an allowed flip.
             let mut near = None;
-            if near_flips && !(is_pinned(vs[0]) && is_pinned(vs[1])) {
+            if near_flips && !(is_pinned(&pinned, vs[0]) && is_pinned(&pinned, vs[1])) {
                 if let Some(dev) = flip_deviation(&q) {
                     // The accumulated bound first (no query); only where it is exceeded is the
                     // input surface measured (the hierarchy is built on the first such flip).
@@ -977,8 +977,19 @@ pub(super) fn run(
                 stopped_short = Some(format!("insertion budget of {max_insertions} reached"));
                 break;
             }
+            let ends = mesh.edge_vertices(e);
             match insert_core(mesh, e, &params, angle_target, &mut track) {
                 Ok(done) => {
+                    // A vertex put on an edge between two pinned vertices (a feature line)
+                    // is pinned too, so that the line stays a chain of edges.
+                    if ends.iter().all(|&v| is_pinned(&pinned, v)) {
+                        let v = done.vertex;
+                        if v.index() >= pinned.len() {
+                            pinned.resize(v.index() + 1, false);
+                        }
+                        pinned[v.index()] = true;
+                        track.set_moves(v, MAX_MOVES);
+                    }
                     guard_refusals += done.refused;
                     match done.outcome {
                         InsertOutcome::Split => insertions += 1,

@@ -255,9 +255,11 @@ pub struct ConstructOptions {
     /// module docs, "Sliver pass"). Only with `delta > 0`. Default on. Counted in
     /// [`ConstructReport::sliver_collapses`].
     pub collapse_slivers: bool,
-    /// Vertices that must keep their place: no collapse moves or merges them, and no
-    /// near-coplanar flip takes an edge between two of them (a caller's feature lines; the
-    /// simplifier's construction-first run, docs/simplification.md). Default none.
+    /// Vertices that must keep their place: no collapse moves or merges them, no near-coplanar
+    /// flip takes an edge between two of them, and a vertex put on an edge between two of them
+    /// is pinned too, so a line through pinned vertices stays a chain of edges (a caller's
+    /// feature lines; the simplifier's construction-first run, docs/simplification.md).
+    /// Default none.
     pub pinned: Vec<crate::mesh::VertexId>,
 }
 

@@ -180,6 +180,7 @@ pub use split::{SPLIT_ABOVE_VERTICES, SPLIT_PIECE_VERTICES};
 
 pub use report::{Phase, Progress, SimplifyReport, TraceRow};
 
+use crate::geom::DVec3;
 use crate::mesh::{Mesh, ValidationError, VertexId};
 use serde::Serialize;
 
@@ -284,6 +285,11 @@ pub struct SimplifyOptions {
     /// the fit's and the relaxation's undo paths are seen on a run that ends above the bound.
     #[doc(hidden)]
     pub bound_retries: usize,
+    /// Feature edges added to those `feature_angle_deg` finds, as vertex pairs of the mesh
+    /// simplified: the input's feature lines carried through the construction-first run
+    /// ([`construct_first`]), where the angle measured again may miss some. Default none.
+    #[doc(hidden)]
+    pub feature_edges: Vec<(u32, u32)>,
 }
 
 impl Default for SimplifyOptions {
@@ -303,6 +309,7 @@ impl Default for SimplifyOptions {
             split_piece_vertices: SPLIT_PIECE_VERTICES,
             split_above_vertices: SPLIT_ABOVE_VERTICES,
             bound_retries: BOUND_RETRIES,
+            feature_edges: Vec::new(),
         }
     }
 }
@@ -436,27 +443,10 @@ pub(crate) fn constructs_first_on_failure(opts: &SimplifyOptions) -> bool {
 }
 
 /// Under `opts`, the direct run's insertions are budgeted low (a failure is run again from the
-/// constructed input): not with features, whose construction-first run is kept only when it
-/// keeps every feature ([`construct_first`]), so the direct run is often the answer.
+/// constructed input): not with features, whose construction-first run is refused when it
+/// breaks a feature line ([`construct_first`]), so the direct run may be the answer.
 pub(crate) fn budgets_for_a_retry(opts: &SimplifyOptions) -> bool {
     constructs_first_on_failure(opts) && opts.feature_angle_deg.is_none()
-}
-
-/// The feature vertices of `mesh` at `deg` by position: `true` for a corner (1 or 3+ feature
-/// edges), `false` for a vertex inside a feature line (2), as the removals lock them.
-fn feature_vertices(mesh: &Mesh, deg: f64) -> rustc_hash::FxHashMap<[u64; 3], bool> {
-    let mut count: rustc_hash::FxHashMap<u32, usize> = Default::default();
-    for (a, b) in worker::feature_pairs(mesh, deg) {
-        *count.entry(a).or_default() += 1;
-        *count.entry(b).or_default() += 1;
-    }
-    count
-        .into_iter()
-        .map(|(v, n)| {
-            let p = mesh.position(VertexId(v)).to_array().map(f64::to_bits);
-            (p, n != 2)
-        })
-        .collect()
 }
 
 /// [`worker::run`] under the shape bound `bound`, run again from the input while the exact
@@ -514,8 +504,8 @@ fn construct_first(
 ) -> Result<Option<SimplifyReport>, SimplifyError> {
     let t0 = std::time::Instant::now();
     // The construction never moves a boundary vertex, but knows nothing of feature edges: their
-    // vertices are pinned (no collapse moves them, no near-coplanar flip takes an edge between
-    // two of them), so every feature line stays, split at most.
+    // vertices are pinned (`ConstructOptions::pinned`), so every feature line stays, split at
+    // most.
     let pinned: Vec<VertexId> = opts
         .feature_angle_deg
         .map(|deg| {
@@ -541,16 +531,19 @@ fn construct_first(
     if built.nld_after > 0 {
         return Ok(None);
     }
-    // The removals find the features again on the constructed mesh, where flips and collapses
-    // near a feature line change its faces: every input corner must still be a corner there,
-    // every feature vertex still a feature vertex.
+    // The removals would find the features again on the constructed mesh, where flips and
+    // collapses beside a feature line change its faces' normals: the input's lines are carried
+    // over instead, as the chains of edges along each input feature edge (split at most), and
+    // a line no chain follows any more refuses the run.
+    let mut feature_edges = Vec::new();
     if let Some(deg) = opts.feature_angle_deg {
-        let now = feature_vertices(mesh, deg);
-        let kept = feature_vertices(input, deg)
+        let segments: Vec<[DVec3; 2]> = worker::feature_pairs(input, deg)
             .iter()
-            .all(|(p, &corner)| now.get(p).is_some_and(|&c| c || !corner));
-        if !kept {
-            return Ok(None);
+            .map(|&(a, b)| [input.position(VertexId(a)), input.position(VertexId(b))])
+            .collect();
+        match worker::edges_along(mesh, &segments) {
+            Some(edges) => feature_edges = edges,
+            None => return Ok(None),
         }
     }
     let (input_mesh, built_mesh) = (input.to_indexed(), mesh.to_indexed());
@@ -564,6 +557,7 @@ fn construct_first(
     let run_opts = SimplifyOptions {
         target: Target::Vertices(direct.target),
         max_hausdorff_rel: Some(rest),
+        feature_edges,
         ..opts.clone()
     };
     let mut report = bounded_run(mesh, &run_opts, rest, progress)?;

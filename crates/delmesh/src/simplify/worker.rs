@@ -2060,6 +2060,40 @@ pub(super) fn feature_pairs(mesh: &Mesh, deg: f64) -> HashSet<(u32, u32)> {
         .collect()
 }
 
+/// The edges of `mesh` along each segment (an edge of another mesh, here the input): the chain
+/// from the vertex at one end to the vertex at the other through vertices on the segment, in
+/// order. `None` when an end is not a vertex of `mesh` or the chain breaks.
+pub(super) fn edges_along(mesh: &Mesh, segments: &[[DVec3; 2]]) -> Option<Vec<(u32, u32)>> {
+    let at: HashMap<[u64; 3], VertexId> = mesh
+        .vertices()
+        .map(|v| (mesh.position(v).to_array().map(f64::to_bits), v))
+        .collect();
+    let find = |p: DVec3| at.get(&p.to_array().map(f64::to_bits)).copied();
+    let mut edges = Vec::new();
+    for &[a, b] in segments {
+        let (mut cur, end) = (find(a)?, find(b)?);
+        let d = b - a;
+        let len2 = d.length_squared();
+        // Split points are interpolated on the segment: on it up to rounding.
+        let tol = 1e-9 * len2.sqrt();
+        let param = |p: DVec3| (p - a).dot(d) / len2;
+        while cur != end {
+            let t = param(mesh.position(cur));
+            let next = mesh
+                .one_ring(cur)
+                .filter(|&w| {
+                    let p = mesh.position(w);
+                    let s = param(p);
+                    s > t && s <= 1.0 + 1e-12 && (a + s * d - p).length() <= tol
+                })
+                .min_by(|&u, &w| param(mesh.position(u)).total_cmp(&param(mesh.position(w))))?;
+            edges.push(pair(cur, next));
+            cur = next;
+        }
+    }
+    Some(edges)
+}
+
 /// The scales of the whole input that a worker's thresholds derive from: the same for a
 /// piece of a split run as for the whole mesh.
 #[derive(Clone, Copy, Debug)]
@@ -2604,7 +2638,11 @@ pub(super) fn run(
     let min_angle_before_deg = min_angle_deg(mesh);
     let mut nld_init = nld_pairs(mesh);
     let nld_before = nld_init.len();
-    let mut features = opts.feature_angle_deg.map(|deg| feature_pairs(mesh, deg));
+    let mut features = opts.feature_angle_deg.map(|deg| {
+        let mut found = feature_pairs(mesh, deg);
+        found.extend(opts.feature_edges.iter().copied());
+        found
+    });
     let h_abs = opts.max_hausdorff_rel.map_or(f64::INFINITY, |h| h * diag);
     let mut trace = vec![TraceRow {
         step: 0,
