@@ -796,6 +796,8 @@ fn binary_stl_edges_left_nld_are_counted_and_partial() {
     assert_eq!(Some(in_report), metrics["nld_edges"].as_u64());
     if in_report > 0 {
         assert_eq!(run.status.code(), Some(3));
+        let why = report["stopped_short"].as_str().expect("a reason");
+        assert!(why.contains("single precision"), "{why}");
     } else {
         assert!(run.status.success());
     }

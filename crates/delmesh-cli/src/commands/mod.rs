@@ -263,6 +263,11 @@ pub(crate) fn delaunay_output(
     Ok((mesh.to_indexed(), nld_left))
 }
 
+/// Why a report counts edges that the single precision of binary STL left NLD.
+pub(crate) fn single_precision_note(nld_left: usize) -> String {
+    format!("binary STL's single precision left {nld_left} edges NLD (.ply, .off, .obj or --ascii keep them Delaunay)")
+}
+
 /// Stages the Delaunay mesh of a run as its `-o` output ([`delaunay_output`]), with the count
 /// of edges its single precision left NLD: the run's report counts them, since the file is
 /// what the user gets.

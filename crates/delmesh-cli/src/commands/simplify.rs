@@ -122,6 +122,13 @@ pub fn run(args: SimplifyArgs) -> Result<ExitCode, Error> {
     let mut report = report;
     report.nld_after += nld_left;
     report.reached &= nld_left == 0;
+    if nld_left > 0 {
+        let note = super::single_precision_note(nld_left);
+        report.stopped_short = Some(match report.stopped_short.take() {
+            Some(why) => format!("{why}; {note}"),
+            None => note,
+        });
+    }
     let mut staged = vec![mesh_file];
     if let Some(path) = &args.trace {
         staged.push(io::stage(path, &text, |w| {
@@ -138,14 +145,21 @@ pub fn run(args: SimplifyArgs) -> Result<ExitCode, Error> {
     persist_all(staged)?;
     println!("{}", report.summary());
     if !report.reached {
-        // Stopping short is an answer, not a failure: the output is valid and Delaunay.
-        eprintln!(
-            "delmesh: warning: {}: stopped at {} vertices, short of the target {}: {}",
-            args.input_path.display(),
-            report.vertices_out,
-            report.target,
-            report.stopped_short.as_deref().unwrap_or("no reason given")
-        );
+        // Stopping short is an answer, not a failure: the output is valid (and Delaunay but
+        // for what the note says).
+        let why = report.stopped_short.as_deref().unwrap_or("no reason given");
+        let path = args.input_path.display();
+        if report.vertices_out == report.target {
+            eprintln!(
+                "delmesh: warning: {path}: the target of {} vertices is reached, but {why}",
+                report.target
+            );
+        } else {
+            eprintln!(
+                "delmesh: warning: {path}: stopped at {} vertices, short of the target {}: {why}",
+                report.vertices_out, report.target
+            );
+        }
     }
     if report.above_bound {
         eprintln!(
