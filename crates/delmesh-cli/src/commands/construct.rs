@@ -89,13 +89,7 @@ pub fn run(args: ConstructArgs) -> Result<ExitCode, Error> {
     let (mesh_file, nld_left) = stage_delaunay(&mut mesh, &args.output, &outputs)?;
     let mut report = report;
     report.nld_after += nld_left;
-    if nld_left > 0 {
-        let note = super::single_precision_note(nld_left);
-        report.stopped_short = Some(match report.stopped_short.take() {
-            Some(why) => format!("{why}; {note}"),
-            None => note,
-        });
-    }
+    super::note_single_precision(&mut report.stopped_short, nld_left);
     let mut staged = vec![mesh_file];
     if let Some(path) = &args.json {
         staged.push(stage_json(path, &report, &outputs.options(false))?);

@@ -263,9 +263,20 @@ pub(crate) fn delaunay_output(
     Ok((mesh.to_indexed(), nld_left))
 }
 
-/// Why a report counts edges that the single precision of binary STL left NLD.
-pub(crate) fn single_precision_note(nld_left: usize) -> String {
-    format!("binary STL's single precision left {nld_left} edges NLD (.ply, .off, .obj or --ascii keep them Delaunay)")
+/// Adds to a report's `stopped_short` why it counts `nld_left` edges that the single
+/// precision of binary STL left NLD (nothing when there are none).
+pub(crate) fn note_single_precision(stopped_short: &mut Option<String>, nld_left: usize) {
+    if nld_left == 0 {
+        return;
+    }
+    let note = format!(
+        "binary STL's single precision left {nld_left} edges NLD (.ply, .off, .obj or --ascii \
+         keep them Delaunay)"
+    );
+    *stopped_short = Some(match stopped_short.take() {
+        Some(why) => format!("{why}; {note}"),
+        None => note,
+    });
 }
 
 /// Stages the Delaunay mesh of a run as its `-o` output ([`delaunay_output`]), with the count

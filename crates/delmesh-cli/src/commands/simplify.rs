@@ -122,13 +122,7 @@ pub fn run(args: SimplifyArgs) -> Result<ExitCode, Error> {
     let mut report = report;
     report.nld_after += nld_left;
     report.reached &= nld_left == 0;
-    if nld_left > 0 {
-        let note = super::single_precision_note(nld_left);
-        report.stopped_short = Some(match report.stopped_short.take() {
-            Some(why) => format!("{why}; {note}"),
-            None => note,
-        });
-    }
+    super::note_single_precision(&mut report.stopped_short, nld_left);
     let mut staged = vec![mesh_file];
     if let Some(path) = &args.trace {
         staged.push(io::stage(path, &text, |w| {
