@@ -290,6 +290,11 @@ pub struct SimplifyOptions {
     /// ([`construct_first`]), where the angle measured again may miss some. Default none.
     #[doc(hidden)]
     pub feature_edges: Vec<(u32, u32)>,
+    /// Under a shape bound the insertions are budgeted low (a storm is then run again on the
+    /// input made Delaunay first); `true` gives the full budget, for the direct run again when
+    /// that fails too. Default `false`.
+    #[doc(hidden)]
+    pub full_insertion_budget: bool,
 }
 
 impl Default for SimplifyOptions {
@@ -310,6 +315,7 @@ impl Default for SimplifyOptions {
             split_above_vertices: SPLIT_ABOVE_VERTICES,
             bound_retries: BOUND_RETRIES,
             feature_edges: Vec::new(),
+            full_insertion_budget: false,
         }
     }
 }
@@ -416,20 +422,43 @@ fn run_bounded_or_not(
     if !(failed && report.nld_before > 0 && constructs_first_on_failure(opts)) {
         return Ok(report);
     }
+    let better = |a: &SimplifyReport, b: &SimplifyReport| {
+        (a.nld_after, a.vertices_out) < (b.nld_after, b.vertices_out)
+    };
     let direct = std::mem::replace(mesh, input.clone());
-    match construct_first(mesh, &input, opts, bound, &report, progress)? {
-        Some(other)
-            if (other.nld_after, other.vertices_out) < (report.nld_after, report.vertices_out) =>
-        {
-            Ok(SimplifyReport {
-                time_ms: other.time_ms + report.time_ms,
-                ..other
-            })
+    let other = construct_first(mesh, &input, opts, bound, &report, progress)?;
+    let spent = report.time_ms + other.as_ref().map_or(0.0, |o| o.time_ms);
+    match other {
+        Some(other) if better(&other, &report) => Ok(SimplifyReport {
+            time_ms: spent,
+            ..other
+        }),
+        _ if report.nld_after > 0 && !opts.full_insertion_budget => {
+            // Neither is Delaunay: the direct run again with the full budget, as before the
+            // construction-first run existed.
+            *mesh = input.clone();
+            let full = SimplifyOptions {
+                full_insertion_budget: true,
+                ..opts.clone()
+            };
+            let again = bounded_run(mesh, &full, bound, progress)?;
+            if better(&again, &report) {
+                Ok(SimplifyReport {
+                    time_ms: spent + again.time_ms,
+                    ..again
+                })
+            } else {
+                *mesh = direct;
+                Ok(SimplifyReport {
+                    time_ms: spent + again.time_ms,
+                    ..report
+                })
+            }
         }
-        other => {
+        _ => {
             *mesh = direct;
             Ok(SimplifyReport {
-                time_ms: report.time_ms + other.map_or(0.0, |o| o.time_ms),
+                time_ms: spent,
                 ..report
             })
         }
@@ -442,11 +471,10 @@ pub(crate) fn constructs_first_on_failure(opts: &SimplifyOptions) -> bool {
     opts.max_hausdorff_rel.is_some()
 }
 
-/// Under `opts`, the direct run's insertions are budgeted low (a failure is run again from the
-/// constructed input): not with features, whose construction-first run is refused when it
-/// breaks a feature line ([`construct_first`]), so the direct run may be the answer.
+/// Under `opts`, the direct run's insertions are budgeted low: a failure is run again from the
+/// constructed input, and with the full budget when that fails too.
 pub(crate) fn budgets_for_a_retry(opts: &SimplifyOptions) -> bool {
-    constructs_first_on_failure(opts) && opts.feature_angle_deg.is_none()
+    constructs_first_on_failure(opts) && !opts.full_insertion_budget
 }
 
 /// [`worker::run`] under the shape bound `bound`, run again from the input while the exact
