@@ -64,6 +64,9 @@ mod shared_support;
 #[allow(unused_imports)]
 // not every test binary that includes the fixtures reads shared meshes
 pub use shared_support::meshes_dir as shared_meshes;
+/// The shared mesh `name`, or `None` (after printing a SKIP line) when absent.
+#[allow(unused_imports)]
+pub use shared_support::shared as shared_mesh;
 
 /// Reads a shared mesh as the CLI does ([`delmesh::read_mesh`] with the default repair: STL
 /// corners welded, polygons triangulated, degenerate and repeated faces dropped), so that the
@@ -73,17 +76,6 @@ pub fn read_shared(path: &std::path::Path) -> IndexedMesh {
     let (mesh, _) =
         delmesh::read_mesh(path, &options).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
     mesh
-}
-
-/// The shared mesh `name`, or `None` with a visible SKIP line when it (or the directory) is
-/// absent.
-pub fn shared_mesh(name: &str) -> Option<IndexedMesh> {
-    let path = shared_meshes()?.join(name);
-    if !path.exists() {
-        eprintln!("SKIP: {} absent", path.display());
-        return None;
-    }
-    Some(read_shared(&path))
 }
 
 /// The NLD edges of a mesh, recounted by the metrics module.
