@@ -272,6 +272,11 @@ pub fn same_target(a: &Path, b: &Path) -> bool {
 /// [`WriteError::Protected`], [`WriteError::Exists`], [`WriteError::NoDirectory`], or
 /// [`WriteError::Invalid`] for a directory or a symbolic link to nothing.
 pub fn check_target(path: &Path, opts: &WriteOptions) -> Result<(), WriteError> {
+    checked_destination(path, opts).map(drop)
+}
+
+/// [`check_target`], and where the write lands.
+fn checked_destination(path: &Path, opts: &WriteOptions) -> Result<Destination, WriteError> {
     if opts.protected.iter().any(|p| same_target(p, path)) {
         return Err(WriteError::Protected {
             path: path.to_path_buf(),
@@ -283,18 +288,11 @@ pub fn check_target(path: &Path, opts: &WriteOptions) -> Result<(), WriteError> 
                 path: path.to_path_buf(),
             })
         }
-        Destination::File(dest) => {
-            let dir = directory(&dest);
-            if dir.is_dir() {
-                Ok(())
-            } else {
-                Err(WriteError::NoDirectory {
-                    path: path.to_path_buf(),
-                    dir: dir.to_path_buf(),
-                })
-            }
-        }
-        Destination::Special(_) => Ok(()),
+        Destination::File(dest) if !directory(&dest).is_dir() => Err(WriteError::NoDirectory {
+            path: path.to_path_buf(),
+            dir: directory(&dest).to_path_buf(),
+        }),
+        found => Ok(found),
     }
 }
 
@@ -396,24 +394,18 @@ pub fn stage(
         path: path.to_path_buf(),
         source,
     };
-    check_target(path, opts)?;
     // Dropping the temporary file on any early return deletes it.
-    let (mut tmp, special) = match destination(path)? {
-        Destination::File(dest) => (
-            Body::Sibling {
-                tmp: NamedTempFile::new_in(directory(&dest)).map_err(io)?,
-                dest,
-            },
-            false,
-        ),
-        Destination::Special(dest) => (
-            Body::Special {
-                tmp: tempfile::tempfile().map_err(io)?,
-                dest,
-            },
-            true,
-        ),
+    let mut tmp = match checked_destination(path, opts)? {
+        Destination::File(dest) => Body::Sibling {
+            tmp: NamedTempFile::new_in(directory(&dest)).map_err(io)?,
+            dest,
+        },
+        Destination::Special(dest) => Body::Special {
+            tmp: tempfile::tempfile().map_err(io)?,
+            dest,
+        },
     };
+    let special = matches!(tmp, Body::Special { .. });
     let file = match &mut tmp {
         Body::Sibling { tmp, .. } => tmp.as_file_mut(),
         Body::Special { tmp, .. } => tmp,

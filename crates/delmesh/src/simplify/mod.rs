@@ -412,7 +412,7 @@ fn run_bounded_or_not(
         return worker::run(mesh, opts, None, progress);
     };
     let input = mesh.clone();
-    let report = bounded_run(mesh, opts, bound, progress)?;
+    let report = bounded_run(mesh, &input, opts, bound, progress)?;
     // Under a tight bound the loop's insertions on a non-Delaunay input can feed on each other
     // (a perturbed UV sphere's pole fans under 1e-4: 35 031 vertices from 2 522, 4 105 NLD
     // edges left), where the construction's guarded flips and collapses converge. So when the
@@ -441,7 +441,7 @@ fn run_bounded_or_not(
                 full_insertion_budget: true,
                 ..opts.clone()
             };
-            let again = bounded_run(mesh, &full, bound, progress)?;
+            let again = bounded_run(mesh, &input, &full, bound, progress)?;
             if better(&again, &report) {
                 Ok(SimplifyReport {
                     time_ms: spent + again.time_ms,
@@ -477,10 +477,11 @@ pub(crate) fn budgets_for_a_retry(opts: &SimplifyOptions) -> bool {
     constructs_first_on_failure(opts) && !opts.full_insertion_budget
 }
 
-/// [`worker::run`] under the shape bound `bound`, run again from the input while the exact
-/// distance ends above it.
+/// [`worker::run`] on `mesh` (a copy of `input`) under the shape bound `bound`, run again from
+/// `input` while the exact distance ends above it.
 fn bounded_run(
     mesh: &mut Mesh,
+    input: &Mesh,
     opts: &SimplifyOptions,
     bound: f64,
     progress: &mut dyn FnMut(Progress),
@@ -489,7 +490,6 @@ fn bounded_run(
     // decimated-knight.off) the exact distance at the end came out up to 30% above it. Then
     // the run starts again from the input with the removals' estimate held to a bound lowered
     // by the overshoot; the fit, the relaxation and the exchanges are still judged by `bound`.
-    let input = mesh.clone();
     let mut report = worker::run(mesh, opts, None, progress)?;
     let mut removal_bound = bound;
     let mut time_ms = report.time_ms;
@@ -518,7 +518,7 @@ fn above(hausdorff_rel: f64, bound: f64) -> bool {
 /// before the simplification spends the rest ([`construct_first`]).
 pub const CONSTRUCT_FIRST_SHARE: f64 = 0.5;
 
-/// `mesh` (the input) made Delaunay by the construction under `CONSTRUCT_FIRST_SHARE` of
+/// `mesh` (a copy of `input`) made Delaunay by the construction under `CONSTRUCT_FIRST_SHARE` of
 /// `bound`, then simplified to the direct run's target under what is left of it, and measured
 /// against the input; `None` when the construction leaves NLD edges. The report speaks of
 /// the input: its counts, `nld_before`, and the construction's edits added to the run's.
@@ -546,7 +546,6 @@ fn construct_first(
             v
         })
         .unwrap_or_default();
-    *mesh = input.clone();
     let built = crate::delaunay::construct(
         mesh,
         &crate::delaunay::ConstructOptions {
@@ -574,9 +573,8 @@ fn construct_first(
             None => return Ok(None),
         }
     }
-    let (input_mesh, built_mesh) = (input.to_indexed(), mesh.to_indexed());
-    let diag_in = crate::metrics::compute(&input_mesh).bbox_diagonal;
-    let diag_built = crate::metrics::compute(&built_mesh).bbox_diagonal;
+    let diag_in = input.bounding_box_diagonal();
+    let diag_built = mesh.bounding_box_diagonal();
     // The triangle inequality: within what is left, the output stays within `bound` of the
     // input (up to the measurements' sampling, which the final one below checks).
     let spent = built.hausdorff_rel.unwrap_or(CONSTRUCT_FIRST_SHARE * bound);
@@ -588,12 +586,12 @@ fn construct_first(
         feature_edges,
         ..opts.clone()
     };
-    let mut report = bounded_run(mesh, &run_opts, rest, progress)?;
+    let built_mesh_copy = mesh.clone();
+    let mut report = bounded_run(mesh, &built_mesh_copy, &run_opts, rest, progress)?;
     let t1 = std::time::Instant::now();
-    let output = mesh.to_indexed();
     let cmp = crate::metrics::compare(
-        &output,
-        &input_mesh,
+        &mesh.to_indexed(),
+        &input.to_indexed(),
         &crate::metrics::CompareOptions::default(),
     );
     report.hausdorff_rel = cmp.hausdorff_rel;
