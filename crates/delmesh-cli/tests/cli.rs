@@ -202,6 +202,41 @@ fn a_huge_mesh_file_is_refused_in_one_line() {
 }
 
 #[test]
+fn a_mesh_without_area_is_refused_in_one_line_naming_the_file() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let path = dir.path().join("line.off");
+    fs::write(
+        &path,
+        "OFF\n4 2 0\n0 0 0\n1 0 0\n2 0 0\n3 0 0\n3 0 1 2\n3 1 3 2\n",
+    )
+    .expect("write");
+    for args in [
+        &["construct", "-o", "x.off"][..],
+        &["simplify", "--ratio", "0.5", "-o", "x.off"],
+    ] {
+        let out = delmesh()
+            .args(&args[..1])
+            .arg(&path)
+            .args(&args[1..])
+            .current_dir(dir.path())
+            .output()
+            .expect("runs");
+        assert_eq!(out.status.code(), Some(1), "{args:?}");
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        let error: Vec<_> = stderr
+            .lines()
+            .filter(|l| l.starts_with("delmesh:"))
+            .collect();
+        assert_eq!(error.len(), 1, "{stderr}");
+        assert!(
+            error[0].contains("line.off") && error[0].contains("no area"),
+            "{stderr}"
+        );
+    }
+    assert!(!dir.path().join("x.off").exists());
+}
+
+#[test]
 fn every_output_is_checked_before_the_run_and_none_is_left_on_failure() {
     let dir = tempfile::tempdir().expect("tempdir");
     let input = generated(dir.path(), "icosphere", 320, "in.off");

@@ -56,9 +56,10 @@ type Arrays<'py> = (Bound<'py, PyArray2<f64>>, Bound<'py, PyArray2<i64>>);
 fn to_py(err: delmesh::Error) -> PyErr {
     use delmesh::Error as E;
     match &err {
-        E::Index(_) | E::Build(BuildError::OutOfScale(_)) => {
-            MeshArrayError::new_err(err.to_string())
-        }
+        E::Index(_)
+        | E::Build(BuildError::OutOfScale(_))
+        | E::Construct(ConstructError::NoArea { .. })
+        | E::Simplify(SimplifyError::NoArea { .. }) => MeshArrayError::new_err(err.to_string()),
         E::Read(_) | E::Write(_) | E::ArraysInFile { .. } => {
             MeshFileError::new_err(err.to_string())
         }

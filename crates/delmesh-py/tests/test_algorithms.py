@@ -35,6 +35,15 @@ def test_construct_with_delta_zero_keeps_every_input_vertex():
     assert all(tuple(p) in kept for p in V)
 
 
+def test_a_mesh_without_area_raises_a_mesh_array_error():
+    V = np.array([[0, 0, 0], [1, 0, 0], [2, 0, 0], [3, 0, 0]], dtype=float)
+    F = np.array([[0, 1, 2], [1, 3, 2]])
+    with pytest.raises(delmesh.MeshArrayError, match="no area"):
+        delmesh.construct(V, F)
+    with pytest.raises(delmesh.MeshArrayError, match="no area"):
+        delmesh.simplify(V, F, ratio=0.5)
+
+
 def test_construct_rejects_both_delta_forms():
     V, F = delmesh.generate("icosphere", faces=80)
     with pytest.raises(delmesh.DelmeshError):

@@ -338,6 +338,52 @@ fn a_too_small_budget_stops_short_and_says_so() {
     m.validate().expect("valid mesh");
 }
 
+/// Faces that all lie on a line have no surface to make Delaunay: an error, not an output
+/// that looks done (it used to come back unchanged with 0 NLD edges). One face with area
+/// among degenerate ones is a surface, and runs.
+#[test]
+fn a_mesh_without_area_is_refused_by_construct_and_simplify() {
+    let line = || {
+        mesh_of(
+            vec![
+                [0.0, 0.0, 0.0],
+                [1.0, 0.0, 0.0],
+                [2.0, 0.0, 0.0],
+                [3.0, 0.0, 0.0],
+            ],
+            vec![[0, 1, 2], [1, 3, 2]],
+        )
+    };
+    let mut m = line();
+    assert!(!m.has_area());
+    match construct(&mut m, &exact_opts()) {
+        Err(e @ delmesh::delaunay::ConstructError::NoArea { faces: 2 }) => {
+            assert!(e.to_string().contains("no area"), "{e}")
+        }
+        other => panic!("expected NoArea, got {other:?}"),
+    }
+    let mut m = line();
+    let opts = delmesh::simplify::SimplifyOptions {
+        target: delmesh::simplify::Target::Ratio(0.5),
+        ..Default::default()
+    };
+    assert!(matches!(
+        delmesh::simplify::simplify(&mut m, &opts),
+        Err(delmesh::simplify::SimplifyError::NoArea { faces: 2 })
+    ));
+    let mut with_area = mesh_of(
+        vec![
+            [0.0, 0.0, 0.0],
+            [1.0, 0.0, 0.0],
+            [2.0, 0.0, 0.0],
+            [0.0, 1.0, 0.0],
+        ],
+        vec![[0, 1, 2], [0, 3, 1]],
+    );
+    assert!(with_area.has_area());
+    construct(&mut with_area, &exact_opts()).expect("a surface with a degenerate face runs");
+}
+
 /// Jittered grids with a nearly collinear triangle folded over in the plane (min angle 0.04
 /// degrees): with no collapses and no flips, splitting alone may refine towards the fold
 /// without end. The split floor and the insertion budget stop it: it terminates, says why if

@@ -4,7 +4,7 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 use clap::Args;
-use delmesh::delaunay::{self, ConstructOptions, Delta};
+use delmesh::delaunay::{self, ConstructError, ConstructOptions, Delta};
 use delmesh::mesh::Mesh;
 use delmesh::Error;
 
@@ -84,6 +84,11 @@ pub fn run(args: ConstructArgs) -> Result<ExitCode, Error> {
             p.pops, p.queue_len, p.vertices
         ));
         bar.tick();
+    })
+    .map_err(|e| match e {
+        ConstructError::InvalidOption { .. } => Error::from(e),
+        // The rest are about this file's mesh.
+        _ => Error::Usage(format!("{}: {e}", args.input_path.display())),
     })?;
     bar.finish_and_clear();
     let (mesh_file, nld_left) = stage_delaunay(&mut mesh, &args.output, &outputs)?;

@@ -115,6 +115,11 @@ pub fn run(args: SimplifyArgs) -> Result<ExitCode, Error> {
             p.phase, p.vertices, p.target, p.nld_edges
         ));
         bar.tick();
+    })
+    .map_err(|e| match e {
+        SimplifyError::BadOption { .. } => flag_error(e),
+        // The rest are about this file's mesh.
+        _ => Error::Usage(format!("{}: {e}", args.input_path.display())),
     })?;
     bar.finish_and_clear();
     let text = outputs.options(false);

@@ -783,6 +783,11 @@ pub(super) fn run(
     if opts.check_invariants {
         mesh.validate().map_err(ConstructError::InvalidInput)?;
     }
+    if !mesh.has_area() {
+        return Err(ConstructError::NoArea {
+            faces: mesh.n_faces(),
+        });
+    }
     let input = mesh.to_indexed();
     let before = stats(mesh);
     let (vertices_in, faces_in) = (mesh.n_vertices(), mesh.n_faces());

@@ -298,6 +298,14 @@ pub enum ConstructError {
     /// The input mesh failed validation before the construction started.
     #[error("input mesh is invalid: {0}")]
     InvalidInput(ValidationError),
+    /// Every face of the input is degenerate ([`Mesh::has_area`]): there is no surface.
+    #[error(
+        "the mesh has no area: all {faces} faces are degenerate (corners on a line or repeated)"
+    )]
+    NoArea {
+        /// How many faces it has.
+        faces: usize,
+    },
     /// The mesh failed validation after an edit (`check_invariants`): a bug, reported with the
     /// number of edits done so far.
     #[error("mesh invalid after edit {edit}: {source}")]
@@ -322,6 +330,7 @@ pub enum ConstructError {
 ///
 /// # Errors
 /// [`ConstructError::InvalidOption`] for a negative or non-finite delta or guard bound;
+/// [`ConstructError::NoArea`] when every face is degenerate;
 /// [`ConstructError::InvalidInput`] / [`ConstructError::Invariant`] when `check_invariants` is
 /// on and validation fails. A bound being hit is reported in the report, not as an error.
 ///

@@ -221,6 +221,12 @@ impl Mesh {
         self.is_degenerate_triangle(self.position(a), self.position(b), self.position(c))
     }
 
+    /// Whether some live face is not degenerate: a mesh without one has no surface to make
+    /// Delaunay or to simplify (its faces lie on a line or a point).
+    pub fn has_area(&self) -> bool {
+        self.faces().any(|f| !self.is_degenerate_face(f))
+    }
+
     // ---- halfedge navigation ---------------------------------------------------------------
 
     /// The next halfedge around `h`'s face (or boundary loop).

@@ -332,6 +332,14 @@ pub enum SimplifyError {
         /// What is wrong.
         reason: String,
     },
+    /// Every face of the input is degenerate ([`Mesh::has_area`]): there is no surface.
+    #[error(
+        "the mesh has no area: all {faces} faces are degenerate (corners on a line or repeated)"
+    )]
+    NoArea {
+        /// How many faces it has.
+        faces: usize,
+    },
     /// `check_invariants` found a broken mesh after an edit (a bug).
     #[error("mesh invalid after step {step}: {error}")]
     Invariant {
@@ -358,7 +366,8 @@ pub enum SimplifyError {
 /// see the [module docs](self) for the algorithm and every reading of the paper it makes.
 ///
 /// # Errors
-/// [`SimplifyError::BadOption`] for out-of-range options, and the invariant errors when
+/// [`SimplifyError::BadOption`] for out-of-range options, [`SimplifyError::NoArea`] when every
+/// face is degenerate, and the invariant errors when
 /// `check_invariants` catches a bug. Not reaching the target is reported, not an error.
 ///
 /// # Example
@@ -388,6 +397,11 @@ pub fn simplify_with_progress(
     progress: &mut dyn FnMut(Progress),
 ) -> Result<SimplifyReport, SimplifyError> {
     check_options(opts)?;
+    if !mesh.has_area() {
+        return Err(SimplifyError::NoArea {
+            faces: mesh.n_faces(),
+        });
+    }
     let mut report = run_bounded_or_not(mesh, opts, progress)?;
     // Growing is the surprise a user needs explained: the Delaunay property comes first.
     if report.vertices_out > report.vertices_in {
