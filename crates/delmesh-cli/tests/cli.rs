@@ -799,17 +799,13 @@ fn a_directory_output_is_refused_first_and_render_names_the_bad_mesh() {
     assert!(!dir.path().join("p.png").exists());
 }
 
-/// A UV sphere's quads are all cocircular: binary STL's rounding tips more edges NLD than the
-/// mend can fix. The report counts them, since the file is what the user gets, and
-/// `construct` exits 3 as for any partial result (it said 0 NLD and exited 0).
-#[test]
-fn binary_stl_edges_left_nld_are_counted_and_partial() {
-    let dir = tempfile::tempdir().expect("tempdir");
-    let input = generated(dir.path(), "uv-sphere", 20000, "uv.off");
-    let (out, json) = (dir.path().join("uv.stl"), dir.path().join("r.json"));
+/// `construct IN -o OUT.stl --json R`: the exit code, the report, and the NLD edges that
+/// `inspect` counts in the written file.
+fn construct_to_binary_stl(dir: &Path, input: &Path) -> (Option<i32>, serde_json::Value, u64) {
+    let (out, json) = (dir.join("out.stl"), dir.join("r.json"));
     let run = delmesh()
         .arg("construct")
-        .arg(&input)
+        .arg(input)
         .arg("-o")
         .arg(&out)
         .arg("--json")
@@ -818,7 +814,6 @@ fn binary_stl_edges_left_nld_are_counted_and_partial() {
         .expect("runs");
     let report: serde_json::Value =
         serde_json::from_str(&fs::read_to_string(&json).expect("report")).expect("json");
-    let in_report = report["nld_after"].as_u64().expect("nld_after");
     let inspected = delmesh()
         .arg("inspect")
         .arg(&out)
@@ -828,12 +823,46 @@ fn binary_stl_edges_left_nld_are_counted_and_partial() {
     assert!(inspected.status.success());
     let metrics: serde_json::Value =
         serde_json::from_slice(&inspected.stdout).expect("json on stdout");
-    assert_eq!(Some(in_report), metrics["nld_edges"].as_u64());
-    if in_report > 0 {
-        assert_eq!(run.status.code(), Some(3));
-        let why = report["stopped_short"].as_str().expect("a reason");
-        assert!(why.contains("single precision"), "{why}");
-    } else {
-        assert!(run.status.success());
+    let in_file = metrics["nld_edges"].as_u64().expect("nld_edges");
+    (run.status.code(), report, in_file)
+}
+
+/// A UV sphere's quads are all cocircular, and after the rounding the edges between them
+/// are tilted by 1e-6 rad, too much for the flat-face flip: 131 edges were left NLD. Flipped
+/// within the rounding's own distance, none is.
+#[test]
+fn binary_stl_keeps_a_uv_sphere_delaunay() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let input = generated(dir.path(), "uv-sphere", 20000, "uv.off");
+    let (code, report, in_file) = construct_to_binary_stl(dir.path(), &input);
+    assert_eq!((code, in_file), (Some(0), 0), "{report}");
+    assert_eq!(report["nld_after"].as_u64(), Some(0));
+}
+
+/// A CAD fan on a flat disk whose rim points near the fan's apex are 1e-6 rad apart: single
+/// precision puts them on a line, and no flip or nudge mends the edge that then has a
+/// straight angle. The report counts it, since the file is what the user gets, and
+/// `construct` exits 3 as for any partial result (it said 0 NLD and exited 0).
+#[test]
+fn binary_stl_edges_left_nld_are_counted_and_partial() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let angles: Vec<f64> = (0..6)
+        .map(|k| f64::from(k) * 1e-6)
+        .chain((1..21).map(|k| f64::from(k) * 0.3))
+        .collect();
+    let mut text = format!("OFF\n{} {} 0\n", angles.len(), angles.len() - 2);
+    for t in &angles {
+        text.push_str(&format!("{:?} {:?} 0\n", t.cos(), t.sin()));
     }
+    for i in 1..angles.len() - 1 {
+        text.push_str(&format!("3 0 {i} {}\n", i + 1));
+    }
+    let input = dir.path().join("fan.off");
+    fs::write(&input, text).expect("write");
+    let (code, report, in_file) = construct_to_binary_stl(dir.path(), &input);
+    assert!(in_file > 0, "the fan was mended: pick a finer one");
+    assert_eq!(report["nld_after"].as_u64(), Some(in_file));
+    assert_eq!(code, Some(3));
+    let why = report["stopped_short"].as_str().expect("a reason");
+    assert!(why.contains("single precision"), "{why}");
 }

@@ -8,18 +8,34 @@
 //! 50% and 20% under `--max-hausdorff 0.001` (1 each); every other run of the 13 meshes (the
 //! construction, 50% and 20%) came out Delaunay.
 //!
-//! [`round_to_f32`] rounds every position to the nearest `f32`; then, for each edge the rounding
-//! made NLD, it moves one of the edge's four vertices to a nearby `f32` position (nearest
-//! first: one unit in the last place up or down per coordinate, then two, up to
-//! [`MAX_STEPS`]) where that edge and every edge of the moved vertex's faces are locally
-//! Delaunay, no face of it degenerate. One step mended the cases above; the construction of
-//! camelhead.off with `--no-flip` (2 edges) and `--delta 0` (1), whose tens of thousands of
-//! insertions leave edges short enough for the rounding to matter more, needed more. Where no
-//! such move exists and the edge's two faces are coplanar within [`FLAT_RAD`], it flips the
-//! edge instead: the surface is the same up to that tilt. A flip
-//! elsewhere would change the surface, so a curved edge that no move mends is left NLD and
-//! counted. Passes repeat while edges are left (at most [`PASSES`]): a flip or a move can
-//! tip a neighbouring edge, as on a grid of cocircular squares, where every edge is at pi.
+//! [`round_to_f32`] rounds every position to the nearest `f32`; then it works through the edges
+//! the rounding made NLD, as Lawson's flips do, with a worklist:
+//! - an edge whose two faces are coplanar within [`FLAT_RAD`], or whose flip moves the surface
+//!   no further than the rounding itself may have (the quad's two diagonals within
+//!   [`ROUNDING_GAP_ULPS`] `f32` steps of each other), is flipped, and the four edges around
+//!   its quad are checked again;
+//! - any other is mended by moving one of its four vertices to a nearby `f32` position
+//!   (nearest first: one unit in the last place up or down per coordinate, then two, up to
+//!   [`MAX_STEPS`]) where that edge and every edge of the moved vertex's faces are locally
+//!   Delaunay, no face of it degenerate, so that no other edge is tipped.
+//!
+//! Moves of one step mended the shared-mesh cases above (when moves came before flips); the construction of camelhead.off with
+//! `--no-flip` (2 edges) and `--delta 0` (1), whose tens of thousands of insertions leave edges
+//! short enough for the rounding to matter more, needed more. A flip elsewhere would change the
+//! surface, so a curved edge that no move mends is left NLD and counted.
+//!
+//! The flip within the rounding is for the grids of cocircular quads on curved surfaces: a UV
+//! sphere's or torus's quads, a CAD cylinder's side. After the rounding their edges are tilted
+//! by 1e-6 to 2e-6 rad, above [`FLAT_RAD`], and a flip moves the surface by less than an `f32`
+//! step. With only the flat flip and eight passes over the NLD edges, the 20 000-face UV sphere's
+//! construction kept 131 edges NLD and the generated CAD cylinders 2 to 475 (45 runs of five
+//! generators at 2 000 to 100 000 faces, `construct` and `simplify` to 50% and 20%); now none
+//! does, the files within 0.0000% of the `f64` outputs. Flat faces are flipped before a move is
+//! tried, since moves are searched at up to 2 900 positions per edge: on the 1M-face CAD cylinder
+//! (fans of 0.0003-degree slivers on its caps) the rounding took 150 s before and about 4 s now,
+//! 600 000 flips, and leaves 1 468 edges NLD instead of 10 923, at the fans' apexes, where
+//! single precision puts rim points on a line (degenerate or folded faces, which neither a flip
+//! nor a move of four steps mends).
 
 use crate::geom::{v3, DVec3};
 use crate::mesh::{EdgeId, Mesh, VertexId};
@@ -29,12 +45,17 @@ use super::report::nld_sum;
 
 /// The most `f32` steps per coordinate a vertex is moved to mend an edge.
 pub const MAX_STEPS: i32 = 4;
-/// Passes over the edges left NLD.
-pub const PASSES: usize = 8;
+/// The most flips per edge of the mesh: Lawson's flips end on a flat face, but a curved grid
+/// of cocircular quads is only nearly flat, so the budget makes sure the mend ends.
+pub const FLIPS_PER_EDGE: usize = 8;
 /// The largest angle between the normals of an NLD edge's two faces for which it is flipped
 /// (radians): the flip then moves the surface by at most about `FLAT_RAD / 4` of the edge's
 /// length, a few `f32` steps.
 pub const FLAT_RAD: f64 = 1e-6;
+/// The largest distance between the two diagonals of an NLD edge's quad, in `f32` steps of
+/// its largest coordinate, for which the edge is flipped ([`flip_is_within_rounding`]): the
+/// rounding moved each vertex by up to half a step per coordinate.
+pub const ROUNDING_GAP_ULPS: f64 = 2.0;
 
 /// What [`round_to_f32`] did.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
@@ -42,9 +63,9 @@ pub struct F32Rounding {
     /// Vertices moved a few `f32` steps beyond their rounding to restore a locally Delaunay
     /// edge.
     pub nudged: usize,
-    /// Edges between coplanar faces flipped where no such move helped.
+    /// Edges flipped: their faces coplanar, or the flip within the rounding's distance.
     pub flipped: usize,
-    /// Edges the rounding made NLD that stay NLD (0 on every case measured).
+    /// Edges the rounding made NLD that stay NLD.
     pub nld_left: usize,
 }
 
@@ -77,24 +98,40 @@ pub fn round_to_f32(mesh: &mut Mesh) -> F32Rounding {
             .collect()
     };
     let mut outcome = F32Rounding::default();
-    let mut nld = tipped(mesh);
-    for _ in 0..PASSES {
-        if nld.is_empty() {
-            break;
-        }
-        for &e in &nld {
-            if !edge_is_nld(mesh, e) {
-                continue;
-            }
-            if nudge_for(mesh, e, &was) {
-                outcome.nudged += 1;
-            } else if is_flat(mesh, e) && mesh.flip(e).is_ok() {
-                outcome.flipped += 1;
-            }
-        }
-        nld = tipped(mesh);
+    // A worklist, as in Lawson's flips: a nudge leaves every edge of the moved vertex's faces
+    // locally Delaunay, so only a flip can tip others, the four around its quad.
+    let mut work = tipped(mesh);
+    let mut queued = vec![false; mesh.edge_capacity()];
+    for &e in &work {
+        queued[e.index()] = true;
     }
-    outcome.nld_left = nld.len();
+    let budget = FLIPS_PER_EDGE * mesh.n_edges();
+    while let Some(e) = work.pop() {
+        queued[e.index()] = false;
+        if !edge_is_nld(mesh, e) || was.contains(&ends(mesh, e)) {
+            continue;
+        }
+        // A flat edge is flipped first: the surface stays where the rounding put it.
+        if outcome.flipped < budget
+            && (is_flat(mesh, e) || flip_is_within_rounding(mesh, e))
+            && mesh.flip(e).is_ok()
+        {
+            outcome.flipped += 1;
+            let h = e.halfedge(0);
+            for around in [h, h.twin()] {
+                for side in [mesh.next(around), mesh.prev(around)] {
+                    let f = side.edge();
+                    if !queued[f.index()] {
+                        queued[f.index()] = true;
+                        work.push(f);
+                    }
+                }
+            }
+        } else if nudge_for(mesh, e, &was) {
+            outcome.nudged += 1;
+        }
+    }
+    outcome.nld_left = tipped(mesh).len();
     outcome
 }
 
@@ -110,6 +147,30 @@ fn is_flat(mesh: &Mesh, e: EdgeId) -> bool {
     };
     let (n, m) = (normal(f), normal(g));
     n != DVec3::ZERO && m != DVec3::ZERO && n.cross(m).length() <= FLAT_RAD && n.dot(m) > 0.0
+}
+
+/// Whether flipping interior edge `e` moves the surface by no more than the rounding itself
+/// may have: the two diagonals of its quad pass within [`ROUNDING_GAP_ULPS`] `f32` steps of the
+/// quad's largest coordinate of each other, and its faces are not folded. A curved grid of
+/// cocircular quads (a UV sphere's, a cylinder's) has edges tilted by 1e-6 to 2e-6 rad after
+/// the rounding, above [`FLAT_RAD`], whose flip moves the surface by less than one step.
+fn flip_is_within_rounding(mesh: &Mesh, e: EdgeId) -> bool {
+    let [i, j] = mesh.edge_vertices(e);
+    let [Some(k), Some(g)] = mesh.opposite_vertices(e) else {
+        return false;
+    };
+    let [pi, pj, pk, pg] = [i, j, k, g].map(|v| mesh.position(v));
+    let folded = crate::geom::doubled_area_vector(pi, pj, pk)
+        .dot(crate::geom::doubled_area_vector(pj, pi, pg))
+        <= 0.0;
+    let across = (pj - pi).cross(pg - pk);
+    let scale = [pi, pj, pk, pg]
+        .iter()
+        .map(|p| p.abs().max_element())
+        .fold(0.0, f64::max);
+    let step = f64::from(f32_step(scale as f32, true)) - f64::from(scale as f32);
+    let gap = (pk - pi).dot(across).abs();
+    !folded && across.length() > 0.0 && gap <= ROUNDING_GAP_ULPS * step * across.length()
 }
 
 /// Whether interior edge `e` is NLD by the metrics' test.
@@ -285,6 +346,28 @@ mod tests {
         assert!(out.nudged + out.flipped > 0, "{out:?}");
         assert_eq!(out.nld_left, 0, "{out:?}");
         assert_eq!(nld(&mesh), before, "the NLD edges are the ones before");
+    }
+
+    /// A UV sphere's quads are cocircular and curved: after the rounding the edges between
+    /// them are tilted by 1e-6 to 2e-6 rad, beyond [`FLAT_RAD`]; they are flipped within the
+    /// rounding's distance, and the surface stays within it.
+    #[test]
+    fn rounding_keeps_a_uv_sphere_delaunay_within_its_own_distance() {
+        let sphere = crate::generate::uv_sphere(96, 48);
+        let mut mesh = Mesh::from_indexed(&sphere).expect("sphere builds");
+        assert_eq!(mesh.edges().filter(|&e| edge_is_nld(&mesh, e)).count(), 0);
+        let out = round_to_f32(&mut mesh);
+        assert_eq!(out.nld_left, 0, "{out:?}");
+        assert_eq!(mesh.edges().filter(|&e| edge_is_nld(&mesh, e)).count(), 0);
+        assert!(
+            out.flipped > 0,
+            "{out:?}: no edge needed the flip within the rounding"
+        );
+        mesh.validate().expect("valid");
+        // Every face's corners stay on the unit sphere to f32 precision.
+        for v in mesh.vertices() {
+            assert!((mesh.position(v).length() - 1.0).abs() < 4.0 * f64::from(f32::EPSILON));
+        }
     }
 
     #[test]
