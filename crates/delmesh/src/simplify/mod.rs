@@ -332,7 +332,8 @@ pub enum SimplifyError {
         /// What is wrong.
         reason: String,
     },
-    /// Every face of the input is degenerate ([`Mesh::has_area`]): there is no surface.
+    /// The input has faces and every one is degenerate ([`Mesh::has_area`]): there is no
+    /// surface. (A mesh without faces has nothing to do and runs.)
     #[error(
         "the mesh has no area: all {faces} faces are degenerate (corners on a line or repeated)"
     )]
@@ -397,7 +398,7 @@ pub fn simplify_with_progress(
     progress: &mut dyn FnMut(Progress),
 ) -> Result<SimplifyReport, SimplifyError> {
     check_options(opts)?;
-    if !mesh.has_area() {
+    if mesh.n_faces() > 0 && !mesh.has_area() {
         return Err(SimplifyError::NoArea {
             faces: mesh.n_faces(),
         });
