@@ -595,6 +595,70 @@ fn construct_heat_and_render_chain() {
         .code(1);
 }
 
+/// With --compare, --scalar is given once per mesh (a single one colours the first only).
+#[test]
+fn render_compare_takes_a_scalar_per_mesh() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let sphere = generated(dir.path(), "uv-sphere", 600, "sphere.off");
+    let torus = generated(dir.path(), "torus", 600, "torus.off");
+    for (mesh, csv) in [(&sphere, "sphere.csv"), (&torus, "torus.csv")] {
+        delmesh()
+            .arg("heat")
+            .arg(mesh)
+            .args(["--source", "0", "-o", csv])
+            .current_dir(dir.path())
+            .assert()
+            .success();
+    }
+    let render = |scalars: &[&str], png: &str| {
+        let mut cmd = delmesh();
+        cmd.current_dir(dir.path())
+            .args(["render", "sphere.off", "--compare", "torus.off"]);
+        for s in scalars {
+            cmd.args(["--scalar", s]);
+        }
+        cmd.args(["--size", "120,120", "-o", png])
+            .output()
+            .expect("runs")
+    };
+    assert!(render(&["sphere.csv"], "one.png").status.success());
+    assert!(render(&["sphere.csv", "torus.csv"], "two.png")
+        .status
+        .success());
+    let (one, two) = (
+        fs::read(dir.path().join("one.png")).expect("png"),
+        fs::read(dir.path().join("two.png")).expect("png"),
+    );
+    assert_ne!(one, two, "the torus's scalar changed nothing");
+    // Each file is checked against its own mesh, and the count against the meshes.
+    let swapped = render(&["torus.csv", "sphere.csv"], "x.png");
+    assert_eq!(swapped.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&swapped.stderr).contains("torus.csv"));
+    let mut cmd = delmesh();
+    let three = cmd
+        .current_dir(dir.path())
+        .args([
+            "render",
+            "sphere.off",
+            "--compare",
+            "torus.off",
+            "torus.off",
+        ])
+        .args([
+            "--scalar",
+            "sphere.csv",
+            "--scalar",
+            "torus.csv",
+            "-o",
+            "y.png",
+        ])
+        .output()
+        .expect("runs");
+    assert_eq!(three.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&three.stderr).contains("2 files for 3 meshes"));
+    assert!(!dir.path().join("x.png").exists() && !dir.path().join("y.png").exists());
+}
+
 #[test]
 fn simplify_meets_the_target_and_writes_trace_and_report() {
     let dir = tempfile::tempdir().expect("tempdir");

@@ -26,9 +26,11 @@ pub struct RenderArgs {
     #[arg(long)]
     force: bool,
     /// A per-vertex scalar to colour by: a CSV with one value per vertex in its last column
-    /// (as written by `delmesh heat -o distance.csv`), a header line allowed.
-    #[arg(long, conflicts_with = "heat_source")]
-    scalar: Option<PathBuf>,
+    /// (as written by `delmesh heat -o distance.csv`), a header line allowed. With --compare,
+    /// give one per mesh in order (the first mesh, then each compared one); a single one
+    /// colours the first mesh only.
+    #[arg(long, value_name = "CSV", conflicts_with = "heat_source")]
+    scalar: Vec<PathBuf>,
     /// Colour by the heat-method distance from this vertex (on --compare meshes: from the
     /// surface point nearest to this vertex's position).
     #[arg(long, value_name = "VERTEX")]
@@ -95,10 +97,19 @@ pub fn run(args: RenderArgs) -> Result<ExitCode, Error> {
     for path in &args.compare {
         meshes.push((path.clone(), load(path, &args.input)?));
     }
-    let file_scalar = match &args.scalar {
-        Some(path) => Some(read_scalar_csv(path, meshes[0].1.positions.len())?),
-        None => None,
-    };
+    if args.scalar.len() > 1 && args.scalar.len() != meshes.len() {
+        return Err(Error::Usage(format!(
+            "--scalar: {} files for {} meshes; give one per mesh, or one for the first",
+            args.scalar.len(),
+            meshes.len()
+        )));
+    }
+    let file_scalars = args
+        .scalar
+        .iter()
+        .zip(&meshes)
+        .map(|(path, (_, mesh))| read_scalar_csv(path, mesh.positions.len()))
+        .collect::<Result<Vec<_>, _>>()?;
     // The source is a vertex of the file: the repair may have renumbered them.
     let source_point = match args.heat_source {
         Some(v) => {
@@ -124,8 +135,7 @@ pub fn run(args: RenderArgs) -> Result<ExitCode, Error> {
                 )
                 .map_err(in_file)?,
             ),
-            None if i == 0 => file_scalar.clone(),
-            None => None,
+            None => file_scalars.get(i).cloned(),
         };
         let options = RenderOptions {
             size: args.size,

@@ -37,7 +37,7 @@ use crate::geom::{is_nld, opposite_angle_sum, v3, DVec3};
 use crate::io::{WriteError, WriteOptions};
 use crate::IndexedMesh;
 pub use colormap::viridis;
-use text::{format_value, text_width, Canvas};
+use text::{fitted, format_value, text_width, Canvas};
 
 /// The largest image side accepted.
 pub const MAX_SIDE: u32 = 16_384;
@@ -606,8 +606,9 @@ pub fn render(mesh: &IndexedMesh, opts: &RenderOptions) -> Result<Image, RenderE
     }
 
     if let Some(title) = &opts.title {
-        let x = (i64::from(width) - text_width(title, ts)) / 2;
-        canvas.text(x.max(2), 4, title, ts, INK);
+        let title = fitted(title, ts, width);
+        let x = (i64::from(width) - text_width(&title, ts)) / 2;
+        canvas.text(x.max(2), 4, &title, ts, INK);
     }
 
     if let (Some((lo, hi)), Some((lo_s, hi_s))) = (range, labels) {
@@ -741,8 +742,9 @@ pub fn render_compare(
             canvas.fill_rect(x0, 0, 1, i64::from(img.height), [170, 170, 170]);
         }
         if let Some(c) = caption {
-            let tx = x0 + (i64::from(img.width) - text_width(c, ts)) / 2;
-            canvas.text(tx.max(x0 + 2), i64::from(max_h) + 4, c, ts, INK);
+            let c = fitted(c, ts, img.width);
+            let tx = x0 + (i64::from(img.width) - text_width(&c, ts)) / 2;
+            canvas.text(tx.max(x0 + 2), i64::from(max_h) + 4, &c, ts, INK);
         }
         x0 += i64::from(img.width);
     }

@@ -63,6 +63,33 @@ pub(crate) fn text_width(s: &str, scale: u32) -> i64 {
     s.chars().count() as i64 * 8 * i64::from(scale.max(1))
 }
 
+/// `s` as drawn within `width` pixels at `scale` with 2 pixels of margin each side: whole
+/// when it fits; otherwise shortened with `..` before its first `: ` (a caption's file name),
+/// so what follows (the counts) stays whole, or in its middle when even that does not fit.
+/// (A title wider than its image ran off the edge, and a caption into its neighbour's.)
+pub(crate) fn fitted(s: &str, scale: u32, width: u32) -> String {
+    let glyph = 8 * u64::from(scale.max(1));
+    let room = (u64::from(width).saturating_sub(4) / glyph) as usize;
+    let chars: Vec<char> = s.chars().collect();
+    if chars.len() <= room {
+        return s.to_string();
+    }
+    if room <= 2 {
+        return chars[..room].iter().collect();
+    }
+    let kept = room - 2;
+    let named = s
+        .find(": ")
+        .map(|at| s[at..].chars().count())
+        .filter(|&rest| rest < kept);
+    let tail = named.unwrap_or(kept / 2);
+    let head = kept - tail;
+    let mut out: String = chars[..head].iter().collect();
+    out.push_str("..");
+    out.extend(&chars[chars.len() - tail..]);
+    out
+}
+
 /// A short label for a legend value: up to 4 significant digits, scientific when far from 1.
 pub(crate) fn format_value(v: f64) -> String {
     let a = v.abs();
@@ -73,5 +100,24 @@ pub(crate) fn format_value(v: f64) -> String {
     } else {
         let digits = (3 - a.log10().floor() as i32).clamp(0, 4) as usize;
         format!("{v:.digits$}")
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_long_caption_keeps_its_start_and_end_within_the_width() {
+        let caption = "uv-sphere-2000.off: 1014 verts";
+        assert_eq!(fitted(caption, 1, 400), caption);
+        // 200 pixels hold 24 glyphs of 8 pixels within the margins.
+        let short = fitted(caption, 1, 200);
+        assert_eq!(short, "uv-sphere-..: 1014 verts");
+        assert!(text_width(&short, 1) <= 196);
+        assert!(text_width(&fitted(caption, 2, 200), 2) <= 196);
+        assert_eq!(fitted(caption, 1, 100), "uv-sp..verts");
+        assert_eq!(fitted(caption, 1, 20), "uv");
+        assert_eq!(fitted(caption, 1, 0), "");
     }
 }
