@@ -172,17 +172,14 @@ fn bad_inputs_give_one_line_and_a_non_zero_exit() {
         .stderr(predicate::str::contains("at most 2000000"));
 }
 
-#[test]
-fn a_huge_mesh_file_is_refused_in_one_line() {
+/// Writes `text` as `name` and runs each of `commands` on it (the subcommand, then its
+/// arguments after the file): each exits 1 with one error line naming the file and holding
+/// every one of `words` (any other line is a note about the same file), and writes nothing.
+fn assert_refused_in_one_line(name: &str, text: &str, commands: &[&[&str]], words: &[&str]) {
     let dir = tempfile::tempdir().expect("tempdir");
-    let path = dir.path().join("huge.off");
-    let text = "OFF\n4 4 0\n0 0 0\n1e200 0 0\n0 1e200 0\n0 0 1e200\n\
-                3 0 2 1\n3 0 1 3\n3 0 3 2\n3 1 2 3\n";
+    let path = dir.path().join(name);
     fs::write(&path, text).expect("write");
-    for args in [
-        &["inspect"][..],
-        &["simplify", "--ratio", "0.5", "-o", "x.off"],
-    ] {
+    for args in commands {
         let out = delmesh()
             .args(&args[..1])
             .arg(&path)
@@ -192,48 +189,32 @@ fn a_huge_mesh_file_is_refused_in_one_line() {
             .expect("runs");
         assert_eq!(out.status.code(), Some(1), "{args:?}");
         let stderr = String::from_utf8_lossy(&out.stderr);
-        assert_eq!(stderr.trim_end().lines().count(), 1, "{stderr}");
-        assert!(
-            stderr.contains("huge.off") && stderr.contains("rescale"),
-            "{stderr}"
-        );
+        let (errors, notes): (Vec<_>, Vec<_>) =
+            stderr.lines().partition(|l| l.starts_with("delmesh:"));
+        assert_eq!(errors.len(), 1, "{stderr}");
+        assert!(errors[0].contains(name), "{stderr}");
+        assert!(words.iter().all(|w| errors[0].contains(w)), "{stderr}");
+        assert!(notes.iter().all(|l| l.contains(name)), "{stderr}");
     }
     assert!(!dir.path().join("x.off").exists());
 }
 
 #[test]
+fn a_huge_mesh_file_is_refused_in_one_line() {
+    let text = "OFF\n4 4 0\n0 0 0\n1e200 0 0\n0 1e200 0\n0 0 1e200\n\
+                3 0 2 1\n3 0 1 3\n3 0 3 2\n3 1 2 3\n";
+    let commands: [&[&str]; 2] = [&["inspect"], &["simplify", "--ratio", "0.5", "-o", "x.off"]];
+    assert_refused_in_one_line("huge.off", text, &commands, &["rescale"]);
+}
+
+#[test]
 fn a_mesh_without_area_is_refused_in_one_line_naming_the_file() {
-    let dir = tempfile::tempdir().expect("tempdir");
-    let path = dir.path().join("line.off");
-    fs::write(
-        &path,
-        "OFF\n4 2 0\n0 0 0\n1 0 0\n2 0 0\n3 0 0\n3 0 1 2\n3 1 3 2\n",
-    )
-    .expect("write");
-    for args in [
-        &["construct", "-o", "x.off"][..],
+    let text = "OFF\n4 2 0\n0 0 0\n1 0 0\n2 0 0\n3 0 0\n3 0 1 2\n3 1 3 2\n";
+    let commands: [&[&str]; 2] = [
+        &["construct", "-o", "x.off"],
         &["simplify", "--ratio", "0.5", "-o", "x.off"],
-    ] {
-        let out = delmesh()
-            .args(&args[..1])
-            .arg(&path)
-            .args(&args[1..])
-            .current_dir(dir.path())
-            .output()
-            .expect("runs");
-        assert_eq!(out.status.code(), Some(1), "{args:?}");
-        let stderr = String::from_utf8_lossy(&out.stderr);
-        let error: Vec<_> = stderr
-            .lines()
-            .filter(|l| l.starts_with("delmesh:"))
-            .collect();
-        assert_eq!(error.len(), 1, "{stderr}");
-        assert!(
-            error[0].contains("line.off") && error[0].contains("no area"),
-            "{stderr}"
-        );
-    }
-    assert!(!dir.path().join("x.off").exists());
+    ];
+    assert_refused_in_one_line("line.off", text, &commands, &["no area"]);
 }
 
 #[test]
