@@ -447,7 +447,7 @@ impl PyHeatSolver {
 }
 
 #[pyfunction]
-#[pyo3(signature = (v, f, width=800, height=800, azimuth=30.0, elevation=20.0, scalar=None, isolines=0, wireframe=false, highlight_nld=false, smooth=false, title=None, path=None, overwrite=false))]
+#[pyo3(signature = (v, f, width=800, height=800, azimuth=30.0, elevation=20.0, scalar=None, scalar_range=None, isolines=0, wireframe=false, highlight_nld=false, smooth=false, title=None, path=None, overwrite=false))]
 #[allow(clippy::too_many_arguments)]
 fn render_rgb<'py>(
     py: Python<'py>,
@@ -458,6 +458,7 @@ fn render_rgb<'py>(
     azimuth: f64,
     elevation: f64,
     scalar: Option<PyReadonlyArray1<'py, f64>>,
+    scalar_range: Option<(f64, f64)>,
     isolines: usize,
     wireframe: bool,
     highlight_nld: bool,
@@ -479,6 +480,7 @@ fn render_rgb<'py>(
         size: (width, height),
         view: (azimuth, elevation),
         scalar,
+        scalar_range,
         isolines,
         wireframe,
         highlight_nld,

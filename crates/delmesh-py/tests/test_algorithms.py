@@ -139,6 +139,19 @@ def test_render_writes_only_png_names(tmp_path):
     assert (tmp_path / "r.PNG").read_bytes()[:4] == b"\x89PNG"
 
 
+def test_render_scalar_range_is_the_legend_of_comparable_pictures():
+    V, F = delmesh.generate("icosphere", faces=1280)
+    d = delmesh.heat_distance(V, F, [0])
+    own = delmesh.render(V, F, size=(120, 120), scalar=d, isolines=6)
+    same = delmesh.render(V, F, size=(120, 120), scalar=d, scalar_range=(d.min(), d.max()), isolines=6)
+    assert (own == same).all()
+    wide = delmesh.render(V, F, size=(120, 120), scalar=d, scalar_range=(0.0, 3 * d.max()), isolines=6)
+    assert not (own == wide).all()
+    for bad in [(1.0, 0.0), (0.0, float("nan")), (None, 1.0), 5.0]:
+        with pytest.raises(delmesh.DelmeshError, match="scalar_range"):
+            delmesh.render(V, F, size=(16, 16), scalar=d, scalar_range=bad)
+
+
 def test_simplify_reaches_the_target_and_stays_delaunay():
     V, F = delmesh.generate("perturbed-icosphere", faces=2000, seed=5)
     V2, F2, info = delmesh.simplify(V, F, ratio=0.5)

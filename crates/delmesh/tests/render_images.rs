@@ -123,6 +123,41 @@ fn isolines_grow_with_their_number() {
     }
 }
 
+/// A fixed scalar range puts the isolines at its levels: its own min and max give the same
+/// picture as none; twice the max leaves the upper half of the levels off the surface; a
+/// bad range is refused.
+#[test]
+fn a_scalar_range_fixes_the_legend_and_the_isolines() {
+    let mesh = icosphere(4, 1.0);
+    let d = heat_distance(&mesh, &[Source::Vertex(0)], &HeatOptions::default()).expect("heat");
+    let (lo, hi) = delmesh::render::finite_range(&d).expect("finite values");
+    let draw = |scalar_range| {
+        render(
+            &mesh,
+            &RenderOptions {
+                size: (300, 300),
+                view: (0.0, 0.0),
+                scalar: Some(d.clone()),
+                scalar_range,
+                isolines: 9,
+                smooth: true,
+                ..RenderOptions::default()
+            },
+        )
+    };
+    let own = draw(None).expect("render");
+    assert_eq!(draw(Some((lo, hi))).expect("render").rgb, own.rgb);
+    let wide = draw(Some((lo, 2.0 * hi))).expect("render");
+    let (runs_own, runs_wide) = (dark_runs_in_row(&own, 150), dark_runs_in_row(&wide, 150));
+    assert!(runs_wide < runs_own, "{runs_wide} >= {runs_own}");
+    for bad in [(1.0, 0.0), (f64::NAN, 1.0), (0.0, f64::INFINITY)] {
+        assert!(matches!(
+            draw(Some(bad)),
+            Err(RenderError::InvalidScalarRange { .. })
+        ));
+    }
+}
+
 #[test]
 fn the_same_input_gives_the_same_bytes() {
     let (mesh, _) = flip_edges(&icosphere(3, 1.0), 20);

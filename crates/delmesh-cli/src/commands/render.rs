@@ -141,6 +141,7 @@ pub fn run(args: RenderArgs) -> Result<ExitCode, Error> {
             size: args.size,
             view: args.view,
             scalar,
+            scalar_range: None,
             isolines: args.isolines,
             wireframe: args.wireframe,
             highlight_nld: args.highlight_nld,
@@ -155,6 +156,14 @@ pub fn run(args: RenderArgs) -> Result<ExitCode, Error> {
             metrics.nld_edges
         );
         panels.push((mesh, options, caption));
+    }
+    // One legend for all panels, so that a colour and an isoline mean one value in each.
+    let shared = panels
+        .iter()
+        .filter_map(|(_, o, _)| o.scalar.as_deref().and_then(render::finite_range))
+        .reduce(|(a, b), (c, d)| (a.min(c), b.max(d)));
+    for (_, options, _) in &mut panels {
+        options.scalar_range = shared;
     }
     let image = if panels.len() == 1 {
         let (mesh, mut options, caption) = panels.remove(0);

@@ -271,6 +271,7 @@ def render(
     size: Tuple[int, int] = (800, 800),
     view: Tuple[float, float] = (30.0, 20.0),
     scalar: Any = None,
+    scalar_range: Optional[Tuple[float, float]] = None,
     isolines: int = 0,
     wireframe: bool = False,
     highlight_nld: bool = False,
@@ -281,7 +282,8 @@ def render(
     """Draws ``(V, F)`` in software and returns the picture as a ``(height, width, 3)`` uint8
     array; with ``path`` (which must end in ``.png``) also writes it as PNG. ``scalar`` (one
     value per vertex) is drawn with viridis and a legend, ``isolines`` of it in black, NLD
-    edges in pure red."""
+    edges in pure red. ``scalar_range=(lo, hi)`` fixes the values the legend's ends stand for
+    (default: the scalar's finite min and max): give pictures to be compared the same one."""
     V, F = _mesh(V, F)
     if path is not None and not os.fsdecode(path).lower().endswith(".png"):
         # As `delmesh render` says: another name would hide what the file holds.
@@ -290,10 +292,16 @@ def render(
         scalar = np.ascontiguousarray(scalar, dtype=np.float64).ravel()
         if len(scalar) != len(V):
             raise MeshArrayError(f"scalar has {len(scalar)} values for {len(V)} vertices")
+    if scalar_range is not None:
+        lo, hi = (_real("scalar_range", x) for x in _pair("scalar_range", scalar_range))
+        if lo is None or hi is None or not (np.isfinite(lo) and np.isfinite(hi) and lo <= hi):
+            raise DelmeshError(f"scalar_range must be two finite values lo <= hi, not {scalar_range!r}")
+        scalar_range = (lo, hi)
     width, height = (_count("size", x, int(_delmesh.MAX_SIDE)) for x in _pair("size", size))
     azimuth, elevation = (_real("view", x) for x in _pair("view", view))
     rgb, width, height = _delmesh.render_rgb(
-        V, F, width, height, azimuth, elevation, scalar, _count("isolines", isolines, _MAX_ISOLINES),
+        V, F, width, height, azimuth, elevation, scalar, scalar_range,
+        _count("isolines", isolines, _MAX_ISOLINES),
         wireframe, highlight_nld, smooth, title,
         None if path is None else os.fspath(path), overwrite,
     )

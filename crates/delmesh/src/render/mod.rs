@@ -64,7 +64,13 @@ pub struct RenderOptions {
     /// (e.g. the infinite distance of a component without a source) are drawn grey and left out
     /// of the colour range.
     pub scalar: Option<Vec<f64>>,
-    /// How many isolines of the scalar to draw, evenly spaced strictly between its min and max.
+    /// The scalar values the colour legend's ends stand for, `(lo, hi)`: values beyond are
+    /// drawn in the end colours. `None`: the scalar's own finite minimum and maximum. Give
+    /// pictures to be compared one range, so that a colour and an isoline mean one value in
+    /// all of them.
+    pub scalar_range: Option<(f64, f64)>,
+    /// How many isolines of the scalar to draw, evenly spaced strictly between the ends of its
+    /// range.
     pub isolines: usize,
     /// Whether to draw every visible edge.
     pub wireframe: bool,
@@ -83,6 +89,7 @@ impl Default for RenderOptions {
             size: (800, 800),
             view: (30.0, 20.0),
             scalar: None,
+            scalar_range: None,
             isolines: 0,
             wireframe: false,
             highlight_nld: false,
@@ -124,6 +131,14 @@ pub enum RenderError {
         azimuth: f64,
         /// Elevation in degrees.
         elevation: f64,
+    },
+    /// The scalar range is not two finite values, the first at most the second.
+    #[error("scalar range ({lo}, {hi}) must be two finite values with lo <= hi")]
+    InvalidScalarRange {
+        /// Its low end.
+        lo: f64,
+        /// Its high end.
+        hi: f64,
     },
     /// `render_compare` was given no panel.
     #[error("no panel to compare")]
@@ -255,6 +270,11 @@ fn check_mesh(mesh: &IndexedMesh, opts: &RenderOptions) -> Result<(), RenderErro
             elevation: opts.view.1,
         });
     }
+    if let Some((lo, hi)) = opts.scalar_range {
+        if !(lo.is_finite() && hi.is_finite() && lo <= hi) {
+            return Err(RenderError::InvalidScalarRange { lo, hi });
+        }
+    }
     if mesh.triangles.is_empty() {
         return Err(RenderError::EmptyMesh);
     }
@@ -269,6 +289,17 @@ fn check_mesh(mesh: &IndexedMesh, opts: &RenderOptions) -> Result<(), RenderErro
         }
     }
     Ok(())
+}
+
+/// The smallest and largest finite value of `values`; `None` without one.
+pub fn finite_range(values: &[f64]) -> Option<(f64, f64)> {
+    let (lo, hi) = values
+        .iter()
+        .filter(|x| x.is_finite())
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &x| {
+            (a.min(x), b.max(x))
+        });
+    (lo <= hi).then_some((lo, hi))
 }
 
 /// The text scale for an image of this size: glyphs 8 px below 600 px, 16 px from there.
@@ -329,7 +360,7 @@ struct Frame {
 /// # Errors
 /// [`RenderError::InvalidSize`], [`RenderError::InvalidView`], [`RenderError::EmptyMesh`],
 /// [`RenderError::Input`] (bad arrays),
-/// [`RenderError::ScalarLength`].
+/// [`RenderError::ScalarLength`], [`RenderError::InvalidScalarRange`].
 ///
 /// # Performance
 /// O(V + F + pixels covered); rasterization is sequential (for determinism), shading runs
@@ -342,16 +373,10 @@ pub fn render(mesh: &IndexedMesh, opts: &RenderOptions) -> Result<Image, RenderE
     let ts = text_scale(width, height);
     let mut canvas = Canvas::new(width, height, BACKGROUND);
 
-    // Scalar range over finite values.
-    let range = opts.scalar.as_ref().and_then(|s| {
-        let (lo, hi) = s
-            .iter()
-            .filter(|x| x.is_finite())
-            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &x| {
-                (a.min(x), b.max(x))
-            });
-        (lo <= hi).then_some((lo, hi))
-    });
+    let range = opts
+        .scalar
+        .as_ref()
+        .and_then(|s| opts.scalar_range.or_else(|| finite_range(s)));
 
     // Layout: title strip on top, legend strip on the right.
     let title_h = if opts.title.is_some() { 8 * ts + 8 } else { 0 };
