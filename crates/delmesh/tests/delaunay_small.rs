@@ -384,6 +384,23 @@ fn a_mesh_without_area_is_refused_by_construct_and_simplify() {
     construct(&mut with_area, &exact_opts()).expect("a surface with a degenerate face runs");
 }
 
+/// A pinned id that is no vertex is an error (`u32::MAX` aborted the process: the tracking
+/// arrays grew to it).
+#[test]
+fn a_pinned_id_beyond_the_mesh_is_refused() {
+    let mut m = Mesh::from_indexed(&delmesh::generate::icosphere(1)).expect("valid");
+    for id in [u32::MAX, 1_000_000, m.n_vertices() as u32] {
+        let opts = ConstructOptions {
+            pinned: vec![delmesh::mesh::VertexId(0), delmesh::mesh::VertexId(id)],
+            ..exact_opts()
+        };
+        assert!(matches!(
+            construct(&mut m, &opts),
+            Err(delmesh::delaunay::ConstructError::PinnedNotAVertex(v)) if v == id
+        ));
+    }
+}
+
 /// Jittered grids with a nearly collinear triangle folded over in the plane (min angle 0.04
 /// degrees): with no collapses and no flips, splitting alone may refine towards the fold
 /// without end. The split floor and the insertion budget stop it: it terminates, says why if

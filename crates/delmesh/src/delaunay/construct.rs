@@ -780,6 +780,9 @@ pub(super) fn run(
             why: "must be finite and >= 0",
         });
     }
+    if let Some(&v) = opts.pinned.iter().find(|&&v| !mesh.is_live_vertex(v)) {
+        return Err(ConstructError::PinnedNotAVertex(v.0));
+    }
     if opts.check_invariants {
         mesh.validate().map_err(ConstructError::InvalidInput)?;
     }

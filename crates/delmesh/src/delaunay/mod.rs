@@ -295,6 +295,9 @@ pub enum ConstructError {
         /// What it must be.
         why: &'static str,
     },
+    /// A vertex of [`ConstructOptions::pinned`] is not a live vertex of the mesh.
+    #[error("pinned vertex {0} is not a vertex of the mesh")]
+    PinnedNotAVertex(u32),
     /// The input mesh failed validation before the construction started.
     #[error("input mesh is invalid: {0}")]
     InvalidInput(ValidationError),
