@@ -44,6 +44,15 @@ def test_a_mesh_without_area_raises_a_mesh_array_error():
         delmesh.simplify(V, F, ratio=0.5)
 
 
+def test_a_pillow_is_refused_not_corrupted():
+    # Two faces on one vertex triple: construct and simplify returned a non-manifold mesh.
+    V = np.array([[0, 0, 0], [2, 0, 0], [1, 0.3, 0]], dtype=float)
+    F = np.array([[0, 1, 2], [0, 2, 1]])
+    for run in (lambda: delmesh.construct(V, F), lambda: delmesh.simplify(V, F, ratio=0.5)):
+        with pytest.raises(delmesh.NonManifoldError, match="same three vertices"):
+            run()
+
+
 def test_construct_rejects_both_delta_forms():
     V, F = delmesh.generate("icosphere", faces=80)
     with pytest.raises(delmesh.DelmeshError):

@@ -215,14 +215,26 @@ fn build_errors_name_the_bad_element() {
         .is_ok_and(|m| m.n_vertices() == 0 && m.validate().is_ok()));
 }
 
+/// A pillow (two faces on one vertex triple, glued along all three edges) is a closed
+/// component with no volume that every split or collapse broke into duplicate edges (found
+/// by a fuzz sweep: construct and simplify returned invalid meshes): refused, alone or beside
+/// another component.
 #[test]
 fn single_triangle_and_pillow() {
     let m = build(&soup(3, vec![[0, 1, 2]]));
     check(&m);
     assert_eq!(topo(&m), (3, 3, 1, 1, 1));
-    let p = build(&soup(3, vec![[0, 1, 2], [0, 2, 1]]));
-    check(&p);
-    assert_eq!(topo(&p), (3, 3, 2, 2, 0));
+    assert_eq!(
+        Mesh::from_indexed(&soup(3, vec![[0, 1, 2], [0, 2, 1]])).err(),
+        Some(BuildError::DoubledFace { faces: [0, 1] })
+    );
+    let mut two = soup(7, vec![[3, 4, 5], [3, 5, 6], [3, 6, 4], [4, 6, 5]]);
+    two.triangles.extend([[0, 1, 2], [0, 2, 1]]);
+    two.positions[6][2] = 1.0;
+    assert_eq!(
+        Mesh::from_indexed(&two).err(),
+        Some(BuildError::DoubledFace { faces: [4, 5] })
+    );
 }
 
 #[test]

@@ -165,6 +165,21 @@ impl Mesh {
             f_halfedge[f] = hs[0];
         }
         drop(corner_he);
+        // Two faces on one vertex triple, glued along all three edges: a closed component
+        // with no volume, which every edit (a split, a collapse) breaks into duplicate edges.
+        for (f, &h) in f_halfedge.iter().enumerate() {
+            let h = h as usize;
+            let twin_face = |h: usize| he_face[h ^ 1];
+            let g = twin_face(h);
+            if g != INVALID
+                && g == twin_face(he_next[h] as usize)
+                && g == twin_face(he_prev[h] as usize)
+            {
+                return Err(BuildError::DoubledFace {
+                    faces: [f, g as usize],
+                });
+            }
+        }
 
         // Faceless twins of boundary edges; each vertex may leave through at most one.
         let mut boundary_out = vec![INVALID; nv];

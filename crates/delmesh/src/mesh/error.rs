@@ -53,6 +53,13 @@ pub enum BuildError {
         /// The vertex.
         vertex: u32,
     },
+    /// Two faces on the same three vertices, glued along all their edges: a closed component
+    /// of two faces, with no volume (the soup repair drops the second as a duplicate).
+    #[error("faces {faces:?} lie on the same three vertices (a closed two-face component)")]
+    DoubledFace {
+        /// The two faces.
+        faces: [usize; 2],
+    },
     /// A vertex is used by no triangle.
     #[error("vertex {vertex} is used by no face")]
     UnreferencedVertex {
