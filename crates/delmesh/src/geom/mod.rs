@@ -19,7 +19,10 @@ pub fn v3(p: [f64; 3]) -> DVec3 {
 /// The angle between two vectors, in [0, pi]; 0 when either is zero.
 #[inline]
 pub fn angle_between(a: DVec3, b: DVec3) -> f64 {
-    a.cross(b).length().atan2(a.dot(b))
+    // `+ 0.0` turns a dot product of -0.0 (a zero vector against one with a negative
+    // component) into +0.0: atan2(0, -0.0) is pi, which counted an edge whose apex
+    // coincides with an end as NLD.
+    a.cross(b).length().atan2(a.dot(b) + 0.0)
 }
 
 /// The interior angle at `apex` of the triangle (`apex`, `b`, `c`).
@@ -113,20 +116,47 @@ pub fn closest_point_on_segment(p: DVec3, a: DVec3, b: DVec3) -> DVec3 {
 ///
 /// Well-shaped triangles take Ericson's Voronoi-region method (Real-Time Collision Detection,
 /// 5.1.5). Its region tests divide by `|ab x ac|^2`, which cancels for slivers, so a triangle
-/// whose corner at `a` has `sin^2 <= 1e-8` (every nearly degenerate triangle has) is handled
-/// by projecting on its plane and testing the projection against each edge with the explicit
-/// normal, else taking the nearest point of the three edges. Degenerate triangles (segments,
-/// points) thus get their exact nearest point, and the answer is finite for finite input.
+/// whose smallest angle has `sin^2 <= 1e-8` (the angle between its two longest sides: a test
+/// of the angle at `a` alone let needles with a short edge at `a` through, 2.6e4 off on an
+/// edge of 1.1e6, or NaN) is handled by projecting on its plane and testing the projection
+/// against each edge with the explicit normal, else taking the nearest point of the three
+/// edges. Degenerate triangles (segments, points) thus get their exact nearest point, and the
+/// answer is finite for finite input.
 #[inline]
 pub fn closest_point_on_triangle(p: DVec3, a: DVec3, b: DVec3, c: DVec3) -> DVec3 {
-    let (ab, ac) = (b - a, c - a);
-    let n = ab.cross(ac);
-    let n2 = n.length_squared();
-    if n2 > 1e-8 * ab.length_squared() * ac.length_squared() {
-        closest_point_ericson(p, a, b, c)
+    let (ab2, bc2, ca2) = (
+        (b - a).length_squared(),
+        (c - b).length_squared(),
+        (a - c).length_squared(),
+    );
+    // The normal from the corner opposite the longest side (between the two shortest): from
+    // a needle's sharp corner, two nearly parallel long sides cancel in the cross product and
+    // tilt the normal (a point on the needle projected 0.09 away on sides of 1).
+    let corner = if ab2 >= bc2 && ab2 >= ca2 {
+        c
+    } else if bc2 >= ca2 {
+        a
     } else {
-        closest_point_sliver(p, a, b, c, n, n2)
+        b
+    };
+    let (u, w) = if corner == c {
+        (a - c, b - c)
+    } else if corner == a {
+        (b - a, c - a)
+    } else {
+        (c - b, a - b)
+    };
+    let n = u.cross(w);
+    let n2 = n.length_squared();
+    // The two longest sides' product: the largest of the three pairwise products.
+    let longest_two = (ab2 * bc2).max(bc2 * ca2).max(ca2 * ab2);
+    if n2 > 1e-8 * longest_two {
+        let q = closest_point_ericson(p, a, b, c);
+        if q.is_finite() {
+            return q;
+        }
     }
+    closest_point_sliver(p, [a, b, c], corner, n, n2)
 }
 
 /// Ericson's region method; `a`, `b`, `c` must not be nearly collinear.
@@ -163,11 +193,18 @@ fn closest_point_ericson(p: DVec3, a: DVec3, b: DVec3, c: DVec3) -> DVec3 {
     a + ab * (vb / den) + ac * (vc / den)
 }
 
-/// The nearest point of a sliver or degenerate triangle with normal `n` (`n2 = |n|^2`).
+/// The nearest point of a sliver or degenerate triangle with normal `n` (`n2 = |n|^2`) taken
+/// at its corner `corner`.
 #[inline]
-fn closest_point_sliver(p: DVec3, a: DVec3, b: DVec3, c: DVec3, n: DVec3, n2: f64) -> DVec3 {
+fn closest_point_sliver(
+    p: DVec3,
+    [a, b, c]: [DVec3; 3],
+    corner: DVec3,
+    n: DVec3,
+    n2: f64,
+) -> DVec3 {
     if n2 > 0.0 {
-        let q = p - n * (n.dot(p - a) / n2);
+        let q = p - n * (n.dot(p - corner) / n2);
         let inside = (b - a).cross(q - a).dot(n) >= 0.0
             && (c - b).cross(q - b).dot(n) >= 0.0
             && (a - c).cross(q - c).dot(n) >= 0.0;
@@ -208,6 +245,52 @@ pub fn barycentric_in_triangle(p: DVec3, a: DVec3, b: DVec3, c: DVec3) -> Option
 mod tests {
     use super::*;
     use std::f64::consts::PI;
+
+    /// Needles whose tiny angle is not at the first corner went through the region method and
+    /// cancelled: a point on an edge came back 2.6e4 away on an edge of 1.1e6 (and NaN for a
+    /// corner 1e-16 from another). Found by a fuzz sweep.
+    #[test]
+    fn a_needle_in_any_corner_order_gives_the_point_itself_for_a_point_on_it() {
+        let needles = [
+            [
+                DVec3::new(0.0, 0.0, -1e-12),
+                DVec3::new(999999.0000009999, -499999.5, 6.123233995736766e-23),
+                DVec3::new(0.0, -9.999778782798785e-13, 6.123233995736766e-29),
+            ],
+            [
+                DVec3::ZERO,
+                DVec3::new(0.6, 0.48, 0.64),
+                DVec3::new(8e-17, -3.6e-17, -4.8e-17),
+            ],
+        ];
+        for [a, b, c] in needles {
+            for [x, y, z] in [[a, b, c], [b, c, a], [c, a, b]] {
+                for t in [0.0, 0.13, 0.5, 0.674_723_256, 0.99, 1.0] {
+                    let p = a + t * (b - a);
+                    let q = closest_point_on_triangle(p, x, y, z);
+                    let off = (q - p).length();
+                    assert!(
+                        off <= 1e-12 * (b - a).length(),
+                        "t {t}: {q} is {off} from {p}"
+                    );
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn the_angle_with_a_zero_vector_is_zero_whatever_the_signs() {
+        for b in [
+            DVec3::new(-1.0, -1.0, -0.5),
+            DVec3::X,
+            DVec3::new(0.0, -2.0, 0.0),
+        ] {
+            assert_eq!(angle_between(DVec3::ZERO, b), 0.0, "{b}");
+            assert_eq!(angle_between(b, DVec3::ZERO), 0.0, "{b}");
+            assert_eq!(angle_between(-DVec3::ZERO, b), 0.0, "{b}");
+        }
+        assert!((angle_between(DVec3::X, -DVec3::X) - PI).abs() < 1e-15);
+    }
 
     #[test]
     fn equilateral_triangle_has_unit_quality_and_sixty_degree_angles() {
