@@ -545,8 +545,12 @@ impl HeatSolver {
     ///
     /// # Errors
     /// [`HeatError::NoSources`], [`HeatError::VertexOutOfRange`],
-    /// [`HeatError::TriangleOutOfRange`], [`HeatError::BadBarycentric`], and
-    /// [`HeatError::SourceOnDirichletBoundary`] with [`Boundary::Dirichlet`].
+    /// [`HeatError::TriangleOutOfRange`], [`HeatError::BadBarycentric`],
+    /// [`HeatError::SourceOnDirichletBoundary`] with [`Boundary::Dirichlet`], and
+    /// [`HeatError::Factorization`] when the heat underflows far from the sources and the
+    /// longer time step's matrix `M + tL`, factored on first use, is not positive definite: a
+    /// mesh with negative cotan weights (NLD edges) can make it so (a fuzz sweep found a
+    /// 143-vertex mesh with 42 NLD edges); [`crate::delaunay::construct`] removes them.
     ///
     /// # Performance
     /// Two or three triangular solve pairs plus O(F) work, parallel over triangles.
