@@ -19,10 +19,11 @@
 //!   [`MAX_STEPS`]) where that edge and every edge of the moved vertex's faces are locally
 //!   Delaunay, no face of it degenerate, so that no other edge is tipped.
 //!
-//! Moves of one step mended the shared-mesh cases above (when moves came before flips); the construction of camelhead.off with
-//! `--no-flip` (2 edges) and `--delta 0` (1), whose tens of thousands of insertions leave edges
-//! short enough for the rounding to matter more, needed more. A flip elsewhere would change the
-//! surface, so a curved edge that no move mends is left NLD and counted.
+//! Moves of one step mended the shared-mesh cases above (when moves came before flips); the
+//! construction of camelhead.off with `--no-flip` (2 edges) and `--delta 0` (1), whose tens of
+//! thousands of insertions leave edges short enough for the rounding to matter more, needed
+//! more. A flip elsewhere would change the surface, so a curved edge that no move mends is
+//! left NLD and counted.
 //!
 //! The flip within the rounding is for the grids of cocircular quads on curved surfaces: a UV
 //! sphere's or torus's quads, a CAD cylinder's side. After the rounding their edges are tilted

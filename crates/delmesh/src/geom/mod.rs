@@ -132,21 +132,14 @@ pub fn closest_point_on_triangle(p: DVec3, a: DVec3, b: DVec3, c: DVec3) -> DVec
     // The normal from the corner opposite the longest side (between the two shortest): from
     // a needle's sharp corner, two nearly parallel long sides cancel in the cross product and
     // tilt the normal (a point on the needle projected 0.09 away on sides of 1).
-    let corner = if ab2 >= bc2 && ab2 >= ca2 {
-        c
+    let [corner, u, w] = if ab2 >= bc2 && ab2 >= ca2 {
+        [c, a, b]
     } else if bc2 >= ca2 {
-        a
+        [a, b, c]
     } else {
-        b
+        [b, c, a]
     };
-    let (u, w) = if corner == c {
-        (a - c, b - c)
-    } else if corner == a {
-        (b - a, c - a)
-    } else {
-        (c - b, a - b)
-    };
-    let n = u.cross(w);
+    let n = (u - corner).cross(w - corner);
     let n2 = n.length_squared();
     // The two longest sides' product: the largest of the three pairwise products.
     let longest_two = (ab2 * bc2).max(bc2 * ca2).max(ca2 * ab2);
