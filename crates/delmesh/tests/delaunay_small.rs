@@ -355,7 +355,7 @@ fn a_mesh_without_area_is_refused_by_construct_and_simplify() {
         )
     };
     let mut m = line();
-    assert!(!m.has_area());
+    assert!(m.is_all_degenerate());
     match construct(&mut m, &exact_opts()) {
         Err(e @ delmesh::delaunay::ConstructError::NoArea { faces: 2 }) => {
             assert!(e.to_string().contains("no area"), "{e}")
@@ -380,7 +380,7 @@ fn a_mesh_without_area_is_refused_by_construct_and_simplify() {
         ],
         vec![[0, 1, 2], [0, 3, 1]],
     );
-    assert!(with_area.has_area());
+    assert!(!with_area.is_all_degenerate());
     construct(&mut with_area, &exact_opts()).expect("a surface with a degenerate face runs");
 }
 

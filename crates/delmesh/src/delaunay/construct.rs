@@ -786,7 +786,7 @@ pub(super) fn run(
     if opts.check_invariants {
         mesh.validate().map_err(ConstructError::InvalidInput)?;
     }
-    if mesh.n_faces() > 0 && !mesh.has_area() {
+    if mesh.is_all_degenerate() {
         return Err(ConstructError::NoArea {
             faces: mesh.n_faces(),
         });

@@ -301,8 +301,8 @@ pub enum ConstructError {
     /// The input mesh failed validation before the construction started.
     #[error("input mesh is invalid: {0}")]
     InvalidInput(ValidationError),
-    /// The input has faces and every one is degenerate ([`Mesh::has_area`]): there is no
-    /// surface. (A mesh without faces has nothing to do and runs.)
+    /// The input has faces and every one is degenerate ([`Mesh::is_all_degenerate`]): there
+    /// is no surface. (A mesh without faces has nothing to do and runs.)
     #[error(
         "the mesh has no area: all {faces} faces are degenerate (corners on a line or repeated)"
     )]

@@ -167,9 +167,9 @@ impl Mesh {
         drop(corner_he);
         // Two faces on one vertex triple, glued along all three edges: a closed component
         // with no volume, which every edit (a split, a collapse) breaks into duplicate edges.
+        let twin_face = |h: usize| he_face[h ^ 1];
         for (f, &h) in f_halfedge.iter().enumerate() {
             let h = h as usize;
-            let twin_face = |h: usize| he_face[h ^ 1];
             let g = twin_face(h);
             if g != INVALID
                 && g == twin_face(he_next[h] as usize)

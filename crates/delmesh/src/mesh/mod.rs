@@ -221,10 +221,10 @@ impl Mesh {
         self.is_degenerate_triangle(self.position(a), self.position(b), self.position(c))
     }
 
-    /// Whether some live face is not degenerate: a mesh without one has no surface to make
-    /// Delaunay or to simplify (its faces lie on a line or a point).
-    pub fn has_area(&self) -> bool {
-        self.faces().any(|f| !self.is_degenerate_face(f))
+    /// Whether the mesh has faces and every one is degenerate: it has no surface to make
+    /// Delaunay or to simplify (its faces lie on a line or a point). False without faces.
+    pub fn is_all_degenerate(&self) -> bool {
+        self.n_faces() > 0 && self.faces().all(|f| self.is_degenerate_face(f))
     }
 
     // ---- halfedge navigation ---------------------------------------------------------------

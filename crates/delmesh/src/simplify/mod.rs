@@ -332,8 +332,8 @@ pub enum SimplifyError {
         /// What is wrong.
         reason: String,
     },
-    /// The input has faces and every one is degenerate ([`Mesh::has_area`]): there is no
-    /// surface. (A mesh without faces has nothing to do and runs.)
+    /// The input has faces and every one is degenerate ([`Mesh::is_all_degenerate`]): there
+    /// is no surface. (A mesh without faces has nothing to do and runs.)
     #[error(
         "the mesh has no area: all {faces} faces are degenerate (corners on a line or repeated)"
     )]
@@ -398,7 +398,7 @@ pub fn simplify_with_progress(
     progress: &mut dyn FnMut(Progress),
 ) -> Result<SimplifyReport, SimplifyError> {
     check_options(opts)?;
-    if mesh.n_faces() > 0 && !mesh.has_area() {
+    if mesh.is_all_degenerate() {
         return Err(SimplifyError::NoArea {
             faces: mesh.n_faces(),
         });
