@@ -6,6 +6,7 @@ use nld_support::count_nld;
 use delmesh::delaunay::{construct, ConstructOptions, Delta};
 use delmesh::geom::DVec3;
 use delmesh::mesh::Mesh;
+use delmesh::metrics::{compare, CompareOptions};
 use delmesh::IndexedMesh;
 use proptest::prelude::*;
 
@@ -427,6 +428,54 @@ fn folded_inputs_terminate_in_exact_mode() {
     let mut m = Mesh::from_indexed(&input).expect("valid");
     let r = construct(&mut m, &ConstructOptions::default()).expect("runs");
     assert!(r.is_complete(), "{}", r.summary());
+}
+
+/// A flat mesh folded over itself (triangles of both orientations in one plane, from a fuzz
+/// sweep). A collapse here keeps every triangle's own orientation and every new point on the
+/// old fan, yet covers less of the plane: the guard must also measure the old fan against the
+/// new one. Without that, construct moved this surface by 4% of its diagonal.
+#[test]
+fn a_folded_flat_fan_is_not_collapsed_past_the_guard() {
+    let input = IndexedMesh::new(
+        vec![
+            [0.2858301701599617, -0.8622995425938021, 0.0],
+            [-0.7414244277928363, 0.6668099784176634, 0.0],
+            [-0.50225723633136, 0.82078895520782, 0.0],
+            [-0.6086209406176083, 0.6267237694494422, 0.0],
+            [0.18092511847277012, -0.5054566633977221, 0.0],
+            [0.6851409742681187, 0.3524803720103657, 0.0],
+            [-0.7494955753730033, 0.4245726947407376, 0.0],
+            [-0.671900533711578, 0.21515287101338504, 0.0],
+            [-0.8765131981546351, 0.48217233799241127, 0.0],
+            [-0.8279196520346213, 0.5234270905522238, 0.0],
+        ],
+        vec![
+            [0, 1, 2],
+            [2, 3, 4],
+            [3, 5, 4],
+            [3, 6, 5],
+            [6, 0, 5],
+            [5, 0, 4],
+            [6, 7, 0],
+            [0, 2, 4],
+            [0, 8, 1],
+            [0, 9, 8],
+        ],
+    )
+    .expect("valid arrays");
+    let mut m = Mesh::from_indexed(&input).expect("valid mesh");
+    let opts = ConstructOptions {
+        check_invariants: true,
+        ..Default::default()
+    };
+    let r = construct(&mut m, &opts).expect("runs");
+    assert!(r.is_complete(), "{}", r.summary());
+    let moved = compare(&m.to_indexed(), &input, &CompareOptions::default()).hausdorff_rel;
+    assert!(
+        moved <= opts.max_hausdorff_rel,
+        "moved {moved:e}: {}",
+        r.summary()
+    );
 }
 
 #[test]

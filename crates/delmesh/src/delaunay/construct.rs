@@ -475,11 +475,12 @@ mod smallvec_ring {
 /// Estimates how far the surface moves when vertex `v` moves to `p` with its fan re-attached:
 /// old fan = faces of `v`; new fan = each old face `(v, a, b)` as `(p, a, b)`, minus the
 /// face `skip` and faces containing `drop` (they vanish), plus `extra_new` triangles; the old
-/// surface nearby is the old fan plus `extra_old`. Returns the
-/// larger of the old apex's distance to the new fan and the new triangles' centroids' and
-/// `p`-edge midpoints' distances to the old fan. `None` (refused) when a new triangle would turn
-/// over (its normal against the old one's), when the sine of a new triangle's smallest angle
-/// is below `min_angle`, or when the estimate exceeds `max_dev`.
+/// surface nearby is the old fan plus `extra_old`. Returns the largest distance of the old
+/// apex to the new fan, of the new triangles' centroids and apex-edge midpoints to the old
+/// fan, and, where the old fan folds, of the same points of the old triangles to the new fan.
+/// `None` (refused) when a new triangle would turn over (its normal against the old one's),
+/// when the sine of a new triangle's smallest angle is below `min_angle`, or when the
+/// estimate exceeds `max_dev`.
 #[allow(clippy::too_many_arguments)]
 fn fan_deviation(
     mesh: &Mesh,
@@ -548,6 +549,26 @@ fn fan_deviation(
         dev = dev.max(dist_to((t[0] + t[1] + t[2]) / 3.0, old));
         dev = dev.max(dist_to(0.5 * (t[0] + t[1]), old));
         dev = dev.max(dist_to(0.5 * (t[0] + t[2]), old));
+    }
+    // The other direction, the same samples of the old fan, where the old fan is not a
+    // height field over its mean normal (a triangle faces away from it: a fold, as in a flat
+    // mesh with triangles of both orientations). There the new fan can cover less of the old
+    // one, and only these samples see the part it no longer covers; elsewhere the samples
+    // above bound the move both ways.
+    let normal: DVec3 = old
+        .iter()
+        .map(|t| doubled_area_vector(t[0], t[1], t[2]))
+        .sum();
+    let folded = old
+        .iter()
+        .any(|t| doubled_area_vector(t[0], t[1], t[2]).dot(normal) <= 0.0);
+    for t in old.iter().filter(|_| folded) {
+        if dev.is_nan() || dev > max_dev {
+            return None;
+        }
+        dev = dev.max(dist_to((t[0] + t[1] + t[2]) / 3.0, new));
+        dev = dev.max(dist_to(0.5 * (t[0] + t[1]), new));
+        dev = dev.max(dist_to(0.5 * (t[0] + t[2]), new));
     }
     (dev <= max_dev).then_some(dev)
 }

@@ -144,8 +144,9 @@
 //! which on a fine curved mesh is far above 0.1% of the bounding-box diagonal. Every collapse
 //! therefore estimates the distance between the old and the new fan around the moved apex
 //! (the old apex to the new triangles, the new triangles' centroids and edge midpoints to the
-//! old ones) and adds the error already accumulated by the vertices involved (each vertex
-//! carries an upper estimate of how far the surface around it has moved). A collapse that
+//! old ones; where the old fan folds, also the old triangles' points to the new ones) and
+//! adds the error already accumulated by the vertices involved (each vertex carries an upper
+//! estimate of how far the surface around it has moved). A collapse that
 //! would push this beyond [`ConstructOptions::max_hausdorff_rel`] times the diagonal is
 //! refused and the edge is split instead (splits and coplanar flips do not move the surface;
 //! a near-coplanar flip records its measured distance to the input at its four vertices).
