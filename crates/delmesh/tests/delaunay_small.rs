@@ -426,7 +426,14 @@ fn folded_inputs_terminate_in_exact_mode() {
     let input = height_field(7, 3076, 0.427881755368582, 1.0);
     // The default options (coplanar flips, collapses) handle it.
     let mut m = Mesh::from_indexed(&input).expect("valid");
-    let r = construct(&mut m, &ConstructOptions::default()).expect("runs");
+    let r = construct(
+        &mut m,
+        &ConstructOptions {
+            check_invariants: true,
+            ..Default::default()
+        },
+    )
+    .expect("runs");
     assert!(r.is_complete(), "{}", r.summary());
 }
 

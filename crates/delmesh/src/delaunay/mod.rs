@@ -232,7 +232,8 @@ pub struct ConstructOptions {
     /// The angle (radians) between the two triangles' normals under which they count as
     /// coplanar. Default `1e-10`.
     pub coplanar_tolerance: f64,
-    /// Run `Mesh::validate` after every edit (slow: O(n) each). On in debug builds.
+    /// Run `Mesh::validate` after every edit (slow: O(n) each; for tests). Default off: debug
+    /// builds already check each edit's neighbourhood (`Mesh::validate_around`).
     pub check_invariants: bool,
     /// Measure the Hausdorff distance to the input for the report (O(n log n)). Default on.
     pub measure_hausdorff: bool,
@@ -272,7 +273,7 @@ impl Default for ConstructOptions {
             max_hausdorff_rel: 5e-4,
             flip_coplanar: true,
             coplanar_tolerance: COPLANAR_TOLERANCE,
-            check_invariants: cfg!(debug_assertions),
+            check_invariants: false,
             measure_hausdorff: true,
             always_shells: false,
             flip_near_coplanar: true,

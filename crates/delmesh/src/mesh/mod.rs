@@ -18,6 +18,14 @@
 //! liveness and return [`EditError::NotLive`]. Navigation functions (`next`, `tail`, ...)
 //! assume live ids (they are the hot path and do no checks beyond Rust's bounds checks).
 //!
+//! Invariants: in debug builds every edit (flip, split, collapse, triangle collapse, vertex
+//! removal) ends by checking what it can have broken, [`Mesh::validate_around`] on the
+//! vertices whose stars it changed, and that the Euler characteristic is unchanged; a failure
+//! is a bug and panics. That costs the edit's own order of work, so debug builds of large
+//! meshes stay usable. [`Mesh::validate`] checks the whole mesh in O(n) (what the local check
+//! cannot see: a second fan at a vertex, the live counts); the algorithms' `check_invariants`
+//! options run it after every edit, in the tests.
+//!
 //! Hand-written rather than taken from a crate: the algorithms need geometry-central's exact
 //! layout (implicit twins, tombstones, `can_*` checks paired with each edit), which no Rust mesh
 //! crate we know of offers with boundaries and checked edits.

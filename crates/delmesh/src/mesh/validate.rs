@@ -31,12 +31,6 @@ impl Mesh {
                 reason: "positions and vertex halfedges differ in length",
             });
         }
-        let he_err = |h: usize, reason| ValidationError::Halfedge {
-            halfedge: HalfedgeId(h as u32),
-            reason,
-        };
-        let v_live = |v: u32| (v as usize) < nv && self.v_halfedge[v as usize] != INVALID;
-        let h_live = |h: u32| (h as usize) < nh && self.he_next[h as usize] != INVALID;
 
         // Pass 1: per-halfedge local structure.
         let mut n_live_edges = 0usize;
@@ -62,40 +56,8 @@ impl Mesh {
             }
         }
         for h in 0..nh {
-            let n = self.he_next[h];
-            if n == INVALID {
-                continue;
-            }
-            let p = self.he_prev[h];
-            if !h_live(n) || !h_live(p) {
-                return Err(he_err(h, "next or prev is dead or out of range"));
-            }
-            if self.he_prev[n as usize] as usize != h || self.he_next[p as usize] as usize != h {
-                return Err(he_err(h, "next and prev are not inverse"));
-            }
-            let (t, hd) = (self.he_vertex[h], self.he_vertex[h ^ 1]);
-            if !v_live(t) {
-                return Err(he_err(h, "tail vertex is dead or out of range"));
-            }
-            if t == hd {
-                return Err(he_err(h, "tail equals head"));
-            }
-            if self.he_vertex[n as usize] != hd {
-                return Err(he_err(h, "next does not start at this halfedge's head"));
-            }
-            let f = self.he_face[h];
-            if f != INVALID {
-                if f as usize >= nf || self.f_halfedge[f as usize] == INVALID {
-                    return Err(he_err(h, "face is dead or out of range"));
-                }
-                if self.he_face[n as usize] != f {
-                    return Err(he_err(h, "next lies in another face"));
-                }
-                if self.he_next[n as usize] != p || n as usize == h {
-                    return Err(he_err(h, "face is not a triangle"));
-                }
-            } else if self.he_face[n as usize] != INVALID {
-                return Err(he_err(h, "boundary halfedge followed by a face halfedge"));
+            if self.he_next[h] != INVALID {
+                self.check_live_halfedge(h)?;
             }
         }
         let mut n_live_faces = 0usize;
@@ -105,7 +67,7 @@ impl Mesh {
                 continue;
             }
             n_live_faces += 1;
-            if !h_live(h) || self.he_face[h as usize] as usize != f {
+            if !self.h_live(h) || self.he_face[h as usize] as usize != f {
                 return Err(ValidationError::Face {
                     face: FaceId(f as u32),
                     reason: "its halfedge is dead or lies in another face",
@@ -144,7 +106,7 @@ impl Mesh {
             if !self.positions[v].is_finite() {
                 return Err(v_err("position is not finite"));
             }
-            if !h_live(start) || self.he_vertex[start as usize] as usize != v {
+            if !self.h_live(start) || self.he_vertex[start as usize] as usize != v {
                 return Err(v_err("vertex halfedge is dead or not outgoing"));
             }
             if bnd_count[v] > 1 {
@@ -191,6 +153,183 @@ impl Mesh {
                     what,
                     stored,
                     counted,
+                });
+            }
+        }
+        Ok(())
+    }
+
+    /// Whether `v` is a live vertex id.
+    fn v_live(&self, v: u32) -> bool {
+        (v as usize) < self.v_halfedge.len() && self.v_halfedge[v as usize] != INVALID
+    }
+
+    /// Whether `h` is a live halfedge id.
+    fn h_live(&self, h: u32) -> bool {
+        (h as usize) < self.he_next.len() && self.he_next[h as usize] != INVALID
+    }
+
+    /// The local structure of the live halfedge `h`: `next`/`prev` live and inverse, its
+    /// tail live and not its head, `next` starting at its head; a face's halfedge live in a
+    /// 3-cycle of its own face, whose halfedge lies in it; a boundary halfedge followed by a
+    /// boundary halfedge.
+    fn check_live_halfedge(&self, h: usize) -> Result<(), ValidationError> {
+        let he_err = |reason| ValidationError::Halfedge {
+            halfedge: HalfedgeId(h as u32),
+            reason,
+        };
+        let (n, p) = (self.he_next[h], self.he_prev[h]);
+        if !self.h_live(n) || !self.h_live(p) {
+            return Err(he_err("next or prev is dead or out of range"));
+        }
+        if self.he_prev[n as usize] as usize != h || self.he_next[p as usize] as usize != h {
+            return Err(he_err("next and prev are not inverse"));
+        }
+        let (t, hd) = (self.he_vertex[h], self.he_vertex[h ^ 1]);
+        if !self.v_live(t) {
+            return Err(he_err("tail vertex is dead or out of range"));
+        }
+        if t == hd {
+            return Err(he_err("tail equals head"));
+        }
+        if self.he_vertex[n as usize] != hd {
+            return Err(he_err("next does not start at this halfedge's head"));
+        }
+        let f = self.he_face[h];
+        if f != INVALID {
+            if f as usize >= self.f_halfedge.len() || self.f_halfedge[f as usize] == INVALID {
+                return Err(he_err("face is dead or out of range"));
+            }
+            let fh = self.f_halfedge[f as usize];
+            if !self.h_live(fh) || self.he_face[fh as usize] != f {
+                return Err(ValidationError::Face {
+                    face: FaceId(f),
+                    reason: "its halfedge is dead or lies in another face",
+                });
+            }
+            if self.he_face[n as usize] != f {
+                return Err(he_err("next lies in another face"));
+            }
+            if self.he_next[n as usize] != p || n as usize == h {
+                return Err(he_err("face is not a triangle"));
+            }
+        } else if self.he_face[n as usize] != INVALID {
+            return Err(he_err("boundary halfedge followed by a face halfedge"));
+        }
+        Ok(())
+    }
+
+    /// The halfedges of the live `faces` and their twins, checked as in [`Mesh::validate`].
+    #[cfg(debug_assertions)]
+    pub(crate) fn check_faces(&self, faces: &[FaceId]) -> Result<(), ValidationError> {
+        for &f in faces {
+            let h = self.f_halfedge.get(f.index()).copied().unwrap_or(INVALID);
+            if !self.h_live(h) || self.he_face[h as usize] != f.0 {
+                return Err(ValidationError::Face {
+                    face: f,
+                    reason: "its halfedge is dead or lies in another face",
+                });
+            }
+            let (n, p) = (self.he_next[h as usize], self.he_prev[h as usize]);
+            for x in [h, n, p] {
+                self.check_live_halfedge(x as usize)?;
+                if !self.h_live(x ^ 1) {
+                    return Err(ValidationError::Edge {
+                        edge: EdgeId(x / 2),
+                        reason: "one halfedge live and the other dead",
+                    });
+                }
+                self.check_live_halfedge(x as usize ^ 1)?;
+            }
+        }
+        Ok(())
+    }
+
+    /// The checks of [`Mesh::validate`] that an edit at `vertices` can break, in
+    /// O(sum of their valences, times log valence): each vertex live with a finite position;
+    /// its halfedge outgoing, and the boundary one if it has one; its rotation a closed fan of
+    /// live halfedges (both directions checked as in `validate`) with at most one boundary
+    /// halfedge, each edge with a face, and no two edges to the same neighbour. Run after
+    /// every edit in debug builds (it is what makes those checks affordable on large meshes).
+    /// Not seen from there: a second fan at one of the vertices, anything elsewhere, the
+    /// live counts; [`Mesh::validate`] checks those.
+    ///
+    /// # Errors
+    /// The first broken invariant, naming the element.
+    pub fn validate_around(&self, vertices: &[VertexId]) -> Result<(), ValidationError> {
+        self.check_rotations(vertices, usize::MAX)
+    }
+
+    /// [`Mesh::validate_around`] walking at most `walk` outgoing halfedges of each vertex
+    /// (from its own halfedge): what it sees is checked the same way, but a longer rotation is
+    /// not followed round to its start. The debug builds' edit checks use it, so that an edit
+    /// next to a vertex of valence 10 000 (a CAD fan's apex) does not cost a walk around it.
+    pub(crate) fn check_rotations(
+        &self,
+        vertices: &[VertexId],
+        walk: usize,
+    ) -> Result<(), ValidationError> {
+        let mut heads: Vec<u32> = Vec::new();
+        for &v in vertices {
+            let v_err = |reason| ValidationError::Vertex { vertex: v, reason };
+            if !self.v_live(v.0) {
+                return Err(v_err("not live"));
+            }
+            if !self.positions[v.index()].is_finite() {
+                return Err(v_err("position is not finite"));
+            }
+            let start = self.v_halfedge[v.index()];
+            if !self.h_live(start) || self.he_vertex[start as usize] != v.0 {
+                return Err(v_err("vertex halfedge is dead or not outgoing"));
+            }
+            heads.clear();
+            let (mut h, mut boundaries) = (start, 0usize);
+            loop {
+                for x in [h as usize, h as usize ^ 1] {
+                    if !self.h_live(x as u32) {
+                        return Err(ValidationError::Edge {
+                            edge: EdgeId(h / 2),
+                            reason: "one halfedge live and the other dead",
+                        });
+                    }
+                    self.check_live_halfedge(x)?;
+                }
+                if self.he_vertex[h as usize] != v.0 {
+                    return Err(v_err("its rotation leaves the vertex"));
+                }
+                if self.he_face[h as usize] == INVALID {
+                    if self.he_face[h as usize ^ 1] == INVALID {
+                        return Err(ValidationError::Edge {
+                            edge: EdgeId(h / 2),
+                            reason: "no face on either side",
+                        });
+                    }
+                    boundaries += 1;
+                }
+                heads.push(self.he_vertex[h as usize ^ 1]);
+                if heads.len() > self.he_next.len() {
+                    return Err(v_err("its rotation does not close"));
+                }
+                h = self.he_prev[h as usize] ^ 1;
+                if h == start || heads.len() >= walk {
+                    break;
+                }
+            }
+            if boundaries > 1 {
+                return Err(v_err(
+                    "several boundary loops pass through it (non-manifold)",
+                ));
+            }
+            if boundaries == 1 && self.he_face[start as usize] != INVALID {
+                return Err(v_err(
+                    "boundary vertex whose halfedge is not the boundary one",
+                ));
+            }
+            heads.sort_unstable();
+            if let Some(w) = heads.windows(2).find(|w| w[0] == w[1]) {
+                return Err(ValidationError::DuplicateEdge {
+                    a: v,
+                    b: VertexId(w[0]),
                 });
             }
         }
@@ -301,6 +440,53 @@ mod tests {
         let mut m = octahedron();
         m.v_halfedge[0] = INVALID;
         assert!(m.validate().is_err());
+    }
+
+    #[test]
+    fn the_local_check_finds_the_corruptions_at_its_vertices() {
+        let all: Vec<VertexId> = (0..6).map(VertexId).collect();
+        assert_eq!(octahedron().validate_around(&all), Ok(()));
+        let corruptions: [fn(&mut Mesh); 6] = [
+            |m| m.he_prev[3] = m.he_prev[4],
+            |m| m.he_vertex[5] = INVALID,
+            |m| m.he_face[0] = INVALID,
+            |m| m.positions[2].y = f64::INFINITY,
+            |m| m.v_halfedge[1] ^= 1,
+            |m| m.f_halfedge[3] = m.f_halfedge[4],
+        ];
+        for (i, corrupt) in corruptions.iter().enumerate() {
+            let mut m = octahedron();
+            corrupt(&mut m);
+            let (global, local) = (m.validate(), m.validate_around(&all));
+            assert!(
+                global.is_err() && local.is_err(),
+                "corruption {i}: {local:?}"
+            );
+        }
+        // Only its own neighbourhood: vertex 2's position is not vertex 0's business.
+        let mut m = octahedron();
+        m.positions[2].y = f64::INFINITY;
+        assert_eq!(m.validate_around(&[VertexId(0)]), Ok(()));
+        assert!(m.validate_around(&[VertexId(2)]).is_err());
+    }
+
+    #[cfg(debug_assertions)]
+    #[test]
+    #[should_panic(expected = "flip broke the mesh: face 3")]
+    fn an_edit_that_breaks_its_faces_panics_in_debug_builds() {
+        let mut m = octahedron();
+        m.f_halfedge[3] = m.f_halfedge[4];
+        let euler = m.euler_characteristic();
+        m.debug_check_edit("flip", &[VertexId(0)], &[super::super::FaceId(3)], euler);
+    }
+
+    #[cfg(debug_assertions)]
+    #[test]
+    #[should_panic(expected = "split changed the Euler characteristic")]
+    fn an_edit_that_changes_the_euler_characteristic_panics_in_debug_builds() {
+        let m = octahedron();
+        let euler = m.euler_characteristic();
+        m.debug_check_edit("split", &[VertexId(0)], &[], euler + 1);
     }
 
     #[test]

@@ -130,6 +130,12 @@ impl Mesh {
     /// The collapse itself; the caller has checked it.
     pub(crate) fn collapse_unchecked(&mut self, h: HalfedgeId, p: DVec3) -> VertexId {
         let t = h.twin();
+        // For the debug builds' check: the apexes of the two dying faces change stars too.
+        #[cfg(debug_assertions)]
+        let (euler, apexes) = (
+            self.euler_characteristic(),
+            [h, t].map(|x| self.face(x).map(|_| self.tail(self.prev(x)))),
+        );
         let (a, b) = (self.tail(h), self.head(h));
         let (f0, f1) = (self.face(h), self.face(t));
         // Halfedges leaving a that survive get b as their tail: collect them first.
@@ -186,6 +192,19 @@ impl Mesh {
             self.refresh_vertex_halfedge(b, s);
         }
         self.positions[b.index()] = p;
+        #[cfg(debug_assertions)]
+        {
+            // What changed: b's star where a's was (a's surviving halfedges), and the apexes'.
+            let survivors = out_a.iter().filter(|x| self.is_live_halfedge(**x));
+            let mut vertices: Vec<VertexId> = apexes.into_iter().flatten().collect();
+            vertices.push(b);
+            let mut faces = Vec::new();
+            for &x in survivors {
+                vertices.push(self.head(x));
+                faces.extend(self.face(x));
+            }
+            self.debug_check_edit("collapse", &vertices, &faces, euler);
+        }
         b
     }
 }

@@ -88,6 +88,8 @@ impl Mesh {
     /// As [`Mesh::can_flip_with`]; the mesh is unchanged on error.
     pub fn flip_with(&mut self, e: EdgeId, require_convex: bool) -> Result<(), EditError> {
         self.can_flip_with(e, require_convex)?;
+        #[cfg(debug_assertions)]
+        let euler = self.euler_characteristic();
         let h = e.halfedge(0);
         let t = h.twin();
         let (hn, hp) = (self.next(h), self.prev(h));
@@ -108,6 +110,8 @@ impl Mesh {
         if self.vertex_halfedge(b) == t {
             self.v_halfedge[b.index()] = hn.0;
         }
+        #[cfg(debug_assertions)]
+        self.debug_check_edit("flip", &[a, b, c, d], &[f0, f1], euler);
         Ok(())
     }
 }

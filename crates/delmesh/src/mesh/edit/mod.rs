@@ -11,6 +11,11 @@ use super::ids::INVALID;
 use super::{EdgeId, EditError, Element, FaceId, HalfedgeId, Mesh, VertexId};
 use crate::geom::DVec3;
 
+/// How many outgoing halfedges of a vertex the debug builds' edit check walks: whole stars of
+/// ordinary valence, a bounded piece of a fan's apex.
+#[cfg(debug_assertions)]
+const DEBUG_WALK: usize = 64;
+
 impl Mesh {
     pub(crate) fn check_vertex(&self, v: VertexId) -> Result<(), EditError> {
         if self.is_live_vertex(v) {
@@ -47,6 +52,32 @@ impl Mesh {
                 element: Element::Face(f),
             })
         }
+    }
+
+    /// The debug builds' check after every edit: the rotations of `vertices` (the ones whose
+    /// stars it changed, each walked for at most [`DEBUG_WALK`] halfedges) and the `faces` it
+    /// made or re-linked pass the checks of [`Mesh::validate_around`], and the Euler
+    /// characteristic is still `euler` (no edit changes it). A failure is a bug in the edit,
+    /// hence a panic. The cost is of the order of the edit's own.
+    #[cfg(debug_assertions)]
+    pub(crate) fn debug_check_edit(
+        &self,
+        edit: &str,
+        vertices: &[VertexId],
+        faces: &[FaceId],
+        euler: i64,
+    ) {
+        let checked = self
+            .check_rotations(vertices, DEBUG_WALK)
+            .and_then(|()| self.check_faces(faces));
+        if let Err(e) = checked {
+            panic!("{edit} broke the mesh: {e}");
+        }
+        assert_eq!(
+            self.euler_characteristic(),
+            euler,
+            "{edit} changed the Euler characteristic"
+        );
     }
 
     /// Marks a halfedge pair (an edge) dead.

@@ -220,6 +220,8 @@ impl Mesh {
         patch: &[[VertexId; 3]],
     ) -> Result<Vec<FaceId>, EditError> {
         let plan = self.plan_removal(v, patch)?;
+        #[cfg(debug_assertions)]
+        let euler = self.euler_characteristic();
         let k = plan.out.len();
         let open = plan.open;
         let ring: Vec<VertexId> = plan.out.iter().map(|&h| self.head(h)).collect();
@@ -298,6 +300,8 @@ impl Mesh {
             self.set_triangle(f, hs);
             new_faces.push(f);
         }
+        #[cfg(debug_assertions)]
+        self.debug_check_edit("vertex removal", &ring, &new_faces, euler);
         Ok(new_faces)
     }
 }

@@ -56,6 +56,8 @@ impl Mesh {
     pub fn split_edge(&mut self, e: EdgeId, t: f64) -> Result<VertexId, EditError> {
         self.check_edge(e)?;
         let p = self.split_point(e, t)?;
+        #[cfg(debug_assertions)]
+        let euler = self.euler_characteristic();
         let h0 = e.halfedge(0);
         let h1 = h0.twin();
         let b = self.tail(h1);
@@ -117,6 +119,20 @@ impl Mesh {
         };
         if self.v_halfedge[b.index()] == h1.0 {
             self.v_halfedge[b.index()] = bm.0;
+        }
+        #[cfg(debug_assertions)]
+        {
+            let a = self.tail(h0);
+            let vertices: Vec<VertexId> = [m, a, b]
+                .into_iter()
+                .chain(f0.map(|_| self.tail(self.prev(h0))))
+                .chain(f1.map(|_| self.tail(self.prev(h1))))
+                .collect();
+            let faces: Vec<super::super::FaceId> = [h0, h1, mb, bm]
+                .into_iter()
+                .filter_map(|x| self.face(x))
+                .collect();
+            self.debug_check_edit("split", &vertices, &faces, euler);
         }
         Ok(m)
     }
