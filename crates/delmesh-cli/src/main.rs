@@ -2,7 +2,9 @@
 //!
 //! Every failure is one line on standard error naming the file and the problem, and a non-zero
 //! exit status: 1 for bad input or a failed job, 2 for bad arguments (clap's own convention,
-//! also for values out of range that the commands check themselves).
+//! also for values out of range that the commands check themselves). Interrupted (Ctrl-C,
+//! SIGTERM, SIGHUP), it removes the temporary files of outputs not yet in place, says so in
+//! one line and exits with status 130.
 
 mod commands;
 
@@ -14,6 +16,14 @@ use delmesh::io::WriteError;
 use delmesh::Error;
 
 fn main() -> ExitCode {
+    // Without a handler the signal ends the process mid-write and leaves the temporary file of
+    // an output being staged next to it. If one cannot be set, the default behaviour stays.
+    let handled = ctrlc::set_handler(|| {
+        delmesh::io::remove_staged_temporaries();
+        eprintln!("delmesh: interrupted; outputs not yet in place were not written");
+        std::process::exit(130);
+    });
+    drop(handled);
     let cli = match commands::Cli::try_parse() {
         Ok(cli) => cli,
         Err(err) => return argument_error(err),

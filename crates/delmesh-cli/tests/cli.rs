@@ -273,6 +273,63 @@ fn every_output_is_checked_before_the_run_and_none_is_left_on_failure() {
     );
 }
 
+/// Ctrl-C while the outputs are being put in place: the mesh goes to a named pipe that nobody
+/// reads, so the run waits there with the report already staged as a temporary sibling. The
+/// interrupt must remove that file, say so in one line and exit with 130 (before the handler
+/// the `.tmp` file stayed).
+#[cfg(unix)]
+#[test]
+fn an_interrupted_run_leaves_no_temporary_file() {
+    use std::process::Stdio;
+    use std::time::{Duration, Instant};
+    let dir = tempfile::tempdir().expect("tempdir");
+    let input = generated(dir.path(), "icosphere", 320, "in.off");
+    let pipe = dir.path().join("mesh.ply");
+    let made = std::process::Command::new("mkfifo").arg(&pipe).status();
+    if !made.is_ok_and(|s| s.success()) {
+        eprintln!("SKIP: mkfifo is not available");
+        return;
+    }
+    let temporaries = || -> Vec<String> {
+        fs::read_dir(dir.path())
+            .expect("dir")
+            .map(|e| e.expect("entry").file_name().to_string_lossy().into_owned())
+            .filter(|n| n.starts_with(".tmp"))
+            .collect()
+    };
+    let child = std::process::Command::new(assert_cmd::cargo::cargo_bin("delmesh"))
+        .arg("construct")
+        .arg(&input)
+        .arg("-o")
+        .arg(&pipe)
+        .arg("--json")
+        .arg(dir.path().join("report.json"))
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("runs");
+    let start = Instant::now();
+    while temporaries().is_empty() {
+        assert!(
+            start.elapsed() < Duration::from_secs(60),
+            "the report was never staged"
+        );
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    let killed = std::process::Command::new("kill")
+        .args(["-INT", &child.id().to_string()])
+        .status()
+        .expect("kill runs");
+    assert!(killed.success());
+    let out = child.wait_with_output().expect("waits");
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(130), "{stderr}");
+    assert_eq!(stderr.trim_end().lines().count(), 1, "{stderr}");
+    assert!(stderr.contains("interrupted"), "{stderr}");
+    assert_eq!(temporaries(), Vec::<String>::new(), "temporary file left");
+    assert!(!dir.path().join("report.json").exists());
+}
+
 #[test]
 fn argument_errors_are_one_line_in_the_commands_terms() {
     let dir = tempfile::tempdir().expect("tempdir");

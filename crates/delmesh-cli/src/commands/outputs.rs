@@ -7,6 +7,8 @@
 //! complete into a temporary sibling) and only when every one is staged are they renamed into
 //! place, so a failure while writing leaves no output of the run behind. (A rename that fails
 //! after an earlier one succeeded, e.g. a file created meanwhile, leaves the earlier ones.)
+//! An interrupt removes the staged files not yet renamed (`main`'s handler); the ones already
+//! in place stay.
 
 use std::path::{Path, PathBuf};
 

@@ -76,8 +76,8 @@ use std::path::Path;
 use crate::soup::Soup;
 
 pub use write::{
-    check_single_precision, check_target, same_target, stage, stage_mesh, write_atomic, write_mesh,
-    write_ply_with_scalar, Staged, WriteError, WriteOptions,
+    check_single_precision, check_target, remove_staged_temporaries, same_target, stage,
+    stage_mesh, write_atomic, write_mesh, write_ply_with_scalar, Staged, WriteError, WriteOptions,
 };
 
 /// A mesh file format, chosen by file extension.

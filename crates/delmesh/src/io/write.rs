@@ -4,6 +4,8 @@ use std::fs::File;
 use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
 
+use std::sync::{Mutex, MutexGuard};
+
 use tempfile::NamedTempFile;
 
 use super::{obj, off, ply, stl, Format};
@@ -375,8 +377,12 @@ pub struct Staged {
 
 #[derive(Debug)]
 enum Body {
-    /// Renamed onto `dest`.
-    Sibling { tmp: NamedTempFile, dest: PathBuf },
+    /// Renamed onto `dest`. (`tmp` is dropped, removing the file, before `pending` is.)
+    Sibling {
+        tmp: NamedTempFile,
+        dest: PathBuf,
+        pending: Pending,
+    },
     /// Copied into the device or pipe `dest`.
     Special { tmp: File, dest: PathBuf },
 }
@@ -396,10 +402,11 @@ pub fn stage(
     };
     // Dropping the temporary file on any early return deletes it.
     let mut tmp = match checked_destination(path, opts)? {
-        Destination::File(dest) => Body::Sibling {
-            tmp: NamedTempFile::new_in(directory(&dest)).map_err(io)?,
-            dest,
-        },
+        Destination::File(dest) => {
+            let tmp = NamedTempFile::new_in(directory(&dest)).map_err(io)?;
+            let pending = Pending::new(tmp.path());
+            Body::Sibling { tmp, dest, pending }
+        }
         Destination::Special(dest) => Body::Special {
             tmp: tempfile::tempfile().map_err(io)?,
             dest,
@@ -456,7 +463,11 @@ impl Staged {
                 std::io::copy(&mut tmp, &mut out).map_err(io)?;
                 out.flush().map_err(io)
             }
-            Body::Sibling { tmp, dest } => {
+            Body::Sibling {
+                tmp,
+                dest,
+                pending: _pending,
+            } => {
                 let persisted = if self.overwrite {
                     tmp.persist(&dest).map(drop)
                 } else {
@@ -474,6 +485,49 @@ impl Staged {
             }
         }
     }
+}
+
+/// The temporary siblings staged and neither renamed into place nor dropped yet. A process
+/// ended by a signal runs no destructor, so a front end's signal handler removes them with
+/// [`remove_staged_temporaries`].
+static PENDING: Mutex<Vec<PathBuf>> = Mutex::new(Vec::new());
+
+fn pending_list() -> MutexGuard<'static, Vec<PathBuf>> {
+    // A panic elsewhere while the list was held leaves it usable: it is only paths.
+    PENDING
+        .lock()
+        .unwrap_or_else(|poisoned| poisoned.into_inner())
+}
+
+/// A temporary sibling's entry in [`PENDING`], for as long as the file may be left behind.
+#[derive(Debug)]
+struct Pending(PathBuf);
+
+impl Pending {
+    fn new(path: &Path) -> Self {
+        pending_list().push(path.to_path_buf());
+        Pending(path.to_path_buf())
+    }
+}
+
+impl Drop for Pending {
+    fn drop(&mut self) {
+        let mut list = pending_list();
+        if let Some(i) = list.iter().position(|p| *p == self.0) {
+            list.swap_remove(i);
+        }
+    }
+}
+
+/// Removes every temporary file that a write of this process has staged and not yet renamed
+/// into place or dropped; returns how many it removed. For a front end's signal handler
+/// (the command line's Ctrl-C), just before the process exits: an interrupted run then
+/// leaves no `.tmp` file next to its outputs. A file staged after it returns is not removed.
+pub fn remove_staged_temporaries() -> usize {
+    pending_list()
+        .iter()
+        .filter(|p| std::fs::remove_file(p).is_ok())
+        .count()
 }
 
 /// Makes the rename itself durable: on POSIX the new directory entry reaches the disk only when
