@@ -15,6 +15,14 @@ fn mesh_of(positions: Vec<[f64; 3]>, triangles: Vec<[u32; 3]>) -> Mesh {
     Mesh::from_indexed(&im).expect("valid mesh")
 }
 
+/// The default options, with the whole mesh validated after every edit.
+fn checked_defaults() -> ConstructOptions {
+    ConstructOptions {
+        check_invariants: true,
+        ..Default::default()
+    }
+}
+
 fn exact_opts() -> ConstructOptions {
     ConstructOptions {
         delta: Delta::Absolute(0.0),
@@ -78,14 +86,7 @@ fn the_default_options_keep_boundary_apexes_and_flip_coplanar_quads() {
     assert_eq!(r.nld_after, 0);
     // With coplanar flips (default) the quad is flipped instead: no vertex is added.
     let mut m = quad();
-    let r = construct(
-        &mut m,
-        &ConstructOptions {
-            check_invariants: true,
-            ..Default::default()
-        },
-    )
-    .expect("runs");
+    let r = construct(&mut m, &checked_defaults()).expect("runs");
     assert_eq!((r.insertions, r.collapses, r.flips), (0, 0, 1));
     assert_eq!(r.vertices_out, 4);
     assert_eq!(r.nld_after, 0);
@@ -426,14 +427,7 @@ fn folded_inputs_terminate_in_exact_mode() {
     let input = height_field(7, 3076, 0.427881755368582, 1.0);
     // The default options (coplanar flips, collapses) handle it.
     let mut m = Mesh::from_indexed(&input).expect("valid");
-    let r = construct(
-        &mut m,
-        &ConstructOptions {
-            check_invariants: true,
-            ..Default::default()
-        },
-    )
-    .expect("runs");
+    let r = construct(&mut m, &checked_defaults()).expect("runs");
     assert!(r.is_complete(), "{}", r.summary());
 }
 
@@ -471,10 +465,7 @@ fn a_folded_flat_fan_is_not_collapsed_past_the_guard() {
     )
     .expect("valid arrays");
     let mut m = Mesh::from_indexed(&input).expect("valid mesh");
-    let opts = ConstructOptions {
-        check_invariants: true,
-        ..Default::default()
-    };
+    let opts = checked_defaults();
     let r = construct(&mut m, &opts).expect("runs");
     assert!(r.is_complete(), "{}", r.summary());
     let moved = compare(&m.to_indexed(), &input, &CompareOptions::default()).hausdorff_rel;
@@ -517,7 +508,7 @@ proptest! {
         let input = height_field(n, seed, jitter, amp);
         let mut m = Mesh::from_indexed(&input).expect("valid");
         let (chi, loops) = (m.euler_characteristic(), m.n_boundary_loops());
-        let opts = ConstructOptions { check_invariants: true, ..Default::default() };
+        let opts = checked_defaults();
         let r = construct(&mut m, &opts).expect("runs");
         prop_assert!(r.is_complete(), "{}", r.summary());
         prop_assert_eq!(count_nld(&m.to_indexed()), 0);
