@@ -76,3 +76,61 @@ fn perturbed_sphere_shows_red_and_the_clean_one_does_not() {
     println!("{r} red pixels on the perturbed icosphere");
     assert!(r > 0);
 }
+
+/// A fuzz sweep's 10-vertex mesh (two near-coincident vertex triples, so slivers with negative
+/// cotan weights): `M + tL` is not positive definite. The error says what in the mesh causes
+/// it and what removes it, not only the factorization's pivot.
+#[test]
+fn an_indefinite_heat_matrix_names_the_negative_weights() {
+    let mesh = IndexedMesh::new(
+        vec![
+            [-0.7741264563979577, 0.5422622761724578, 0.3319798093955039],
+            [-0.5304112154929453, 0.3475300646294464, -0.7755111457350038],
+            [
+                0.8789123310694746,
+                0.009859545678049631,
+                -0.4800030077884971,
+            ],
+            [-0.7741264561542425, 0.5422622759777256, 0.331979808288013],
+            [
+                -0.5304112157366606,
+                0.34753006482417864,
+                -0.7755111446275128,
+            ],
+            [0.8789123296601511, 0.00985954601572015, -0.4800030080840052],
+            [-0.5304112140836218, 0.3475300642917759, -0.7755111454394956],
+            [0.4653825843577414, -0.27507770072282, 0.8433753904654946],
+            [-0.5304112154929453, 0.3475300646294464, -0.7755111457350038],
+            [
+                0.8789123310694746,
+                0.009859545678049631,
+                -0.4800030077884971,
+            ],
+        ],
+        vec![
+            [1, 0, 4],
+            [0, 3, 4],
+            [2, 3, 5],
+            [5, 3, 1],
+            [3, 2, 4],
+            [4, 2, 5],
+            [4, 5, 1],
+            [8, 6, 9],
+            [6, 7, 9],
+            [6, 8, 7],
+        ],
+    )
+    .expect("valid arrays");
+    let negative = cotan_laplacian(&mesh).expect("assembles").negative_weights;
+    assert!(negative > 0);
+    let err = match HeatSolver::new(&mesh, &HeatOptions::default()) {
+        Ok(_) => panic!("factored an indefinite matrix"),
+        Err(e) => e.to_string(),
+    };
+    assert!(err.contains("Cholesky factorization"), "{err}");
+    assert!(
+        err.contains(&format!("{negative} edges with negative cotan weights")),
+        "{err}"
+    );
+    assert!(err.contains("construct"), "{err}");
+}

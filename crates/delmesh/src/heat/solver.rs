@@ -199,6 +199,24 @@ fn factor(
     })
 }
 
+/// A factorization failure on a mesh with negative cotan weights says so: those (the NLD
+/// edges of a non-Delaunay mesh) are what can make `M + tL` indefinite, and
+/// [`crate::delaunay::construct`] removes them.
+fn name_negative_weights(e: HeatError, negative_weights: usize) -> HeatError {
+    match e {
+        HeatError::Factorization { matrix, reason } if negative_weights > 0 => {
+            HeatError::Factorization {
+                matrix,
+                reason: format!(
+                    "{reason}; the mesh has {negative_weights} edges with negative cotan \
+                     weights: it is not Delaunay (construct makes a mesh Delaunay)"
+                ),
+            }
+        }
+        e => e,
+    }
+}
+
 /// The scaled heat matrices' largest entry is about `2^HEAT_SCALE_LOG2` (see [`HeatFactor`]).
 const HEAT_SCALE_LOG2: f64 = 600.0;
 
@@ -369,9 +387,10 @@ impl HeatSolver {
             },
             || factor(&symbolic, pattern, &poisson_values, "Poisson (L + eps I)"),
         );
-        let heat_neumann = heat.0?;
-        let heat_dirichlet = heat.1.transpose()?;
-        let poisson = poisson?;
+        let named = |e| name_negative_weights(e, lap.negative_weights);
+        let heat_neumann = heat.0.map_err(named)?;
+        let heat_dirichlet = heat.1.transpose().map_err(named)?;
+        let poisson = poisson.map_err(named)?;
         let factored = start.elapsed();
 
         let (grads, areas): (Vec<[DVec3; 3]>, Vec<f64>) = mesh
@@ -463,6 +482,7 @@ impl HeatSolver {
             let t = self.t * 16f64.powi(level as i32);
             let values = heat_matrix(&self.lap, t, &self.is_isolated, None);
             HeatFactor::new(&self.symbolic, pattern, values, "long-step heat (M + tL)")
+                .map_err(|e| name_negative_weights(e, self.negative_weights))
         });
         llt.as_ref().map_err(Clone::clone)
     }
