@@ -3,7 +3,6 @@
 use std::fs::File;
 use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
-
 use std::sync::{Mutex, MutexGuard};
 
 use tempfile::NamedTempFile;
