@@ -476,6 +476,24 @@ fn a_folded_flat_fan_is_not_collapsed_past_the_guard() {
     );
 }
 
+/// A perturbed torus projected flat (folds everywhere): the collapses that moved it by 2.3e-3 of
+/// its diagonal was seen only by the points a quarter along its old spokes.
+#[test]
+fn a_flattened_torus_keeps_its_shape_within_the_goal() {
+    let mut input = delmesh::generate::perturb(&delmesh::generate::torus(1.0, 0.3, 12, 8), 0.3, 14);
+    let (c, s) = (9.8f64.cos(), 9.8f64.sin());
+    for p in input.positions.iter_mut() {
+        let d = p[0] * c + p[2] * s;
+        p[0] -= d * c;
+        p[2] -= d * s;
+    }
+    let mut m = Mesh::from_indexed(&input).expect("valid mesh");
+    let r = construct(&mut m, &checked_defaults()).expect("runs");
+    assert!(r.is_complete(), "{}", r.summary());
+    let moved = compare(&m.to_indexed(), &input, &CompareOptions::default()).hausdorff_rel;
+    assert!(moved <= 1e-3, "moved {moved:e}: {}", r.summary());
+}
+
 #[test]
 fn bad_options_are_errors_not_panics() {
     let mut m = Mesh::from_indexed(&height_field(3, 1, 0.2, 0.5)).expect("valid");

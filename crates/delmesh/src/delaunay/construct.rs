@@ -477,7 +477,8 @@ mod smallvec_ring {
 /// face `skip` and faces containing `drop` (they vanish), plus `extra_new` triangles; the old
 /// surface nearby is the old fan plus `extra_old`. Returns the largest distance of the old
 /// apex to the new fan, of the new triangles' centroids and apex-edge midpoints to the old
-/// fan, and, where the old fan folds, of the same points of the old triangles to the new fan.
+/// fan, and, where the old fan folds, of the old triangles' centroids and spoke points to the
+/// new fan.
 /// `None` (refused) when a new triangle would turn over (its normal against the old one's),
 /// when the sine of a new triangle's smallest angle is below `min_angle`, or when the
 /// estimate exceeds `max_dev`.
@@ -550,11 +551,12 @@ fn fan_deviation(
         dev = dev.max(dist_to(0.5 * (t[0] + t[1]), old));
         dev = dev.max(dist_to(0.5 * (t[0] + t[2]), old));
     }
-    // The other direction, the same samples of the old fan, where the old fan is not a
-    // height field over its mean normal (a triangle faces away from it: a fold, as in a flat
-    // mesh with triangles of both orientations). There the new fan can cover less of the old
-    // one, and only these samples see the part it no longer covers; elsewhere the samples
-    // above bound the move both ways.
+    // The other direction, where the old fan is not a height field over its mean normal (a
+    // triangle faces away from it: a fold, as in a flat mesh with triangles of both
+    // orientations). There the new fan can cover less of the old one, and only samples of the
+    // old triangles see the part it no longer covers: the centroids and the spokes' quarter
+    // points (their midpoints alone missed a fold's move of 2.4e-3 of the diagonal). Elsewhere
+    // the samples above bound the move both ways.
     let normal: DVec3 = old
         .iter()
         .map(|t| doubled_area_vector(t[0], t[1], t[2]))
@@ -567,8 +569,10 @@ fn fan_deviation(
             return None;
         }
         dev = dev.max(dist_to((t[0] + t[1] + t[2]) / 3.0, new));
-        dev = dev.max(dist_to(0.5 * (t[0] + t[1]), new));
-        dev = dev.max(dist_to(0.5 * (t[0] + t[2]), new));
+        for w in [0.25, 0.5, 0.75] {
+            dev = dev.max(dist_to(t[0].lerp(t[1], w), new));
+            dev = dev.max(dist_to(t[0].lerp(t[2], w), new));
+        }
     }
     (dev <= max_dev).then_some(dev)
 }
