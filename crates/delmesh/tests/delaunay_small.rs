@@ -477,7 +477,7 @@ fn a_folded_flat_fan_is_not_collapsed_past_the_guard() {
 }
 
 /// A perturbed torus projected flat (folds everywhere): the collapses that moved it by 2.3e-3 of
-/// its diagonal was seen only by the points a quarter along its old spokes.
+/// its diagonal were seen only by the points a quarter along their old spokes.
 #[test]
 fn a_flattened_torus_keeps_its_shape_within_the_goal() {
     let mut input = delmesh::generate::perturb(&delmesh::generate::torus(1.0, 0.3, 12, 8), 0.3, 14);
