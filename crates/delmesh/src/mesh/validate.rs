@@ -67,12 +67,7 @@ impl Mesh {
                 continue;
             }
             n_live_faces += 1;
-            if !self.h_live(h) || self.he_face[h as usize] as usize != f {
-                return Err(ValidationError::Face {
-                    face: FaceId(f as u32),
-                    reason: "its halfedge is dead or lies in another face",
-                });
-            }
+            self.check_face_halfedge(f as u32)?;
         }
 
         // Pass 2: vertices. Count outgoing (and outgoing boundary) halfedges, then check the
@@ -200,13 +195,7 @@ impl Mesh {
             if f as usize >= self.f_halfedge.len() || self.f_halfedge[f as usize] == INVALID {
                 return Err(he_err("face is dead or out of range"));
             }
-            let fh = self.f_halfedge[f as usize];
-            if !self.h_live(fh) || self.he_face[fh as usize] != f {
-                return Err(ValidationError::Face {
-                    face: FaceId(f),
-                    reason: "its halfedge is dead or lies in another face",
-                });
-            }
+            self.check_face_halfedge(f)?;
             if self.he_face[n as usize] != f {
                 return Err(he_err("next lies in another face"));
             }
@@ -223,24 +212,46 @@ impl Mesh {
     #[cfg(debug_assertions)]
     pub(crate) fn check_faces(&self, faces: &[FaceId]) -> Result<(), ValidationError> {
         for &f in faces {
-            let h = self.f_halfedge.get(f.index()).copied().unwrap_or(INVALID);
-            if !self.h_live(h) || self.he_face[h as usize] != f.0 {
+            if f.index() >= self.f_halfedge.len() {
                 return Err(ValidationError::Face {
                     face: f,
-                    reason: "its halfedge is dead or lies in another face",
+                    reason: "out of range",
                 });
             }
+            self.check_face_halfedge(f.0)?;
+            let h = self.f_halfedge[f.index()];
             let (n, p) = (self.he_next[h as usize], self.he_prev[h as usize]);
             for x in [h, n, p] {
-                self.check_live_halfedge(x as usize)?;
-                if !self.h_live(x ^ 1) {
-                    return Err(ValidationError::Edge {
-                        edge: EdgeId(x / 2),
-                        reason: "one halfedge live and the other dead",
-                    });
-                }
-                self.check_live_halfedge(x as usize ^ 1)?;
+                self.check_edge_halves(x)?;
             }
+        }
+        Ok(())
+    }
+
+    /// Face `f`'s halfedge is live and lies in `f`.
+    fn check_face_halfedge(&self, f: u32) -> Result<(), ValidationError> {
+        let h = self.f_halfedge[f as usize];
+        if self.h_live(h) && self.he_face[h as usize] == f {
+            Ok(())
+        } else {
+            Err(ValidationError::Face {
+                face: FaceId(f),
+                reason: "its halfedge is dead or lies in another face",
+            })
+        }
+    }
+
+    /// Both halfedges of `h`'s edge live, each with the structure of
+    /// [`Mesh::check_live_halfedge`].
+    fn check_edge_halves(&self, h: u32) -> Result<(), ValidationError> {
+        for x in [h, h ^ 1] {
+            if !self.h_live(x) {
+                return Err(ValidationError::Edge {
+                    edge: EdgeId(h / 2),
+                    reason: "one halfedge live and the other dead",
+                });
+            }
+            self.check_live_halfedge(x as usize)?;
         }
         Ok(())
     }
@@ -285,15 +296,7 @@ impl Mesh {
             heads.clear();
             let (mut h, mut boundaries) = (start, 0usize);
             loop {
-                for x in [h as usize, h as usize ^ 1] {
-                    if !self.h_live(x as u32) {
-                        return Err(ValidationError::Edge {
-                            edge: EdgeId(h / 2),
-                            reason: "one halfedge live and the other dead",
-                        });
-                    }
-                    self.check_live_halfedge(x)?;
-                }
+                self.check_edge_halves(h)?;
                 if self.he_vertex[h as usize] != v.0 {
                     return Err(v_err("its rotation leaves the vertex"));
                 }
