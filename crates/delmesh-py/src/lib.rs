@@ -2,7 +2,9 @@
 //! call the core, hand numpy arrays back. The Python package `delmesh` (python/delmesh) wraps
 //! these private functions with dtype coercion, docstrings and type stubs.
 
+use std::ops::ControlFlow;
 use std::path::PathBuf;
+use std::time::{Duration, Instant};
 
 use delmesh::delaunay::{self, ConstructError, ConstructOptions, Delta};
 use delmesh::error::IndexError;
@@ -12,7 +14,7 @@ use delmesh::io::{self, WriteOptions};
 use delmesh::mesh::{BuildError, Mesh};
 use delmesh::metrics::{CompareOptions, Report};
 use delmesh::render::{self, RenderError, RenderOptions};
-use delmesh::simplify::{SimplifyError, SimplifyOptions, Target};
+use delmesh::simplify::{simplify_with_progress, SimplifyError, SimplifyOptions, Target};
 use delmesh::soup::RepairOptions;
 use delmesh::IndexedMesh;
 use numpy::ndarray::Array2;
@@ -20,6 +22,7 @@ use numpy::{IntoPyArray, PyArray1, PyArray2, PyReadonlyArray1, PyReadonlyArray2}
 use pyo3::create_exception;
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
+use pyo3::types::PyDict;
 
 create_exception!(
     _delmesh,
@@ -51,6 +54,73 @@ create_exception!(
 const MAX_SAMPLES: usize = 100_000_000;
 
 type Arrays<'py> = (Bound<'py, PyArray2<f64>>, Bound<'py, PyArray2<i64>>);
+
+/// How often a long call made outside the GIL takes it back, to run Python's signal handlers
+/// (Ctrl-C raises `KeyboardInterrupt` there) and the caller's `progress` callable.
+const POLL: Duration = Duration::from_millis(100);
+
+/// The core's progress callback for a call made outside the GIL ([`POLL`]): an exception from
+/// a signal handler or from `progress` stops the run at the core's next report, and is what the
+/// call raises.
+struct Watch {
+    progress: Option<Py<PyAny>>,
+    last: Option<Instant>,
+    raised: Option<PyErr>,
+}
+
+impl Watch {
+    fn new(progress: Option<Py<PyAny>>) -> Self {
+        Self {
+            progress,
+            last: None,
+            raised: None,
+        }
+    }
+
+    /// One report of the core: `info` is what `progress` is called with; `urgent` (a new
+    /// phase) reports within [`POLL`] of the last one too.
+    fn poll(
+        &mut self,
+        urgent: bool,
+        info: impl FnOnce(Python<'_>) -> PyResult<Bound<'_, PyDict>>,
+    ) -> ControlFlow<()> {
+        if self.raised.is_some() {
+            return ControlFlow::Break(());
+        }
+        let now = Instant::now();
+        if !urgent && self.last.is_some_and(|t| now - t < POLL) {
+            return ControlFlow::Continue(());
+        }
+        self.last = Some(now);
+        let outcome = Python::attach(|py| {
+            py.check_signals()?;
+            if let Some(progress) = &self.progress {
+                progress.call1(py, (info(py)?,))?;
+            }
+            Ok::<(), PyErr>(())
+        });
+        match outcome {
+            Ok(()) => ControlFlow::Continue(()),
+            Err(e) => {
+                self.raised = Some(e);
+                ControlFlow::Break(())
+            }
+        }
+    }
+
+    /// The call's result, unless an exception stopped it (or came at its last report: a
+    /// Ctrl-C is honoured even when the run was about to end).
+    fn finish<T>(
+        self,
+        result: Result<T, delmesh::Error>,
+        to_py: impl FnOnce(delmesh::Error) -> PyErr,
+    ) -> PyResult<T> {
+        match self.raised {
+            Some(e) => Err(e),
+            None => result.map_err(to_py),
+        }
+    }
+}
 
 /// Maps a core error to the Python exception class a user would catch.
 fn to_py(err: delmesh::Error) -> PyErr {
@@ -235,7 +305,7 @@ fn generate_mesh<'py>(
 }
 
 #[pyfunction]
-#[pyo3(signature = (v, f, delta=None, delta_factor=None, max_insertions=None, flip_coplanar=true, max_hausdorff=None))]
+#[pyo3(signature = (v, f, delta=None, delta_factor=None, max_insertions=None, flip_coplanar=true, max_hausdorff=None, progress=None))]
 #[allow(clippy::too_many_arguments)]
 fn construct<'py>(
     py: Python<'py>,
@@ -246,6 +316,7 @@ fn construct<'py>(
     max_insertions: Option<usize>,
     flip_coplanar: bool,
     max_hausdorff: Option<f64>,
+    progress: Option<Py<PyAny>>,
 ) -> PyResult<(Arrays<'py>, String)> {
     let indexed = mesh_from_arrays(&v, &f)?;
     // Checked here, in this function's terms: the library names its own fields and reports
@@ -280,31 +351,39 @@ fn construct<'py>(
         check_invariants: false,
         ..defaults
     };
-    let (out, report) = py
-        .detach(|| -> Result<_, delmesh::Error> {
-            let mut mesh = Mesh::from_indexed(&indexed)?;
-            let report = delaunay::construct(&mut mesh, &options)?;
-            Ok((mesh.to_indexed(), report))
-        })
-        .map_err(|err| match (&err, options.delta) {
-            // A finite factor can still overflow once multiplied by the mesh's length.
-            (
-                delmesh::Error::Construct(ConstructError::InvalidOption {
-                    name: "delta",
-                    value,
-                    ..
-                }),
-                Delta::Factor(k),
-            ) => DelmeshError::new_err(format!(
-                "delta_factor: {k:?} gives delta = {value:?}, not a finite length >= 0"
-            )),
-            _ => to_py(err),
+    let mut watch = Watch::new(progress);
+    let result = py.detach(|| -> Result<_, delmesh::Error> {
+        let mut mesh = Mesh::from_indexed(&indexed)?;
+        let report = delaunay::construct_with_progress(&mut mesh, &options, &mut |p| {
+            watch.poll(false, |py| {
+                let info = PyDict::new(py);
+                info.set_item("pops", p.pops)?;
+                info.set_item("queue_len", p.queue_len)?;
+                info.set_item("vertices", p.vertices)?;
+                Ok(info)
+            })
         })?;
+        Ok((mesh.to_indexed(), report))
+    });
+    let (out, report) = watch.finish(result, |err| match (&err, options.delta) {
+        // A finite factor can still overflow once multiplied by the mesh's length.
+        (
+            delmesh::Error::Construct(ConstructError::InvalidOption {
+                name: "delta",
+                value,
+                ..
+            }),
+            Delta::Factor(k),
+        ) => DelmeshError::new_err(format!(
+            "delta_factor: {k:?} gives delta = {value:?}, not a finite length >= 0"
+        )),
+        _ => to_py(err),
+    })?;
     Ok((arrays_from_mesh(py, &out)?, to_json(&report)?))
 }
 
 #[pyfunction]
-#[pyo3(signature = (v, f, target_vertices=None, ratio=None, max_hausdorff=None, feature_angle=None, fit=true, min_angle=10.0, relax=true, lock_boundary=true, exchange=true))]
+#[pyo3(signature = (v, f, target_vertices=None, ratio=None, max_hausdorff=None, feature_angle=None, fit=true, min_angle=10.0, relax=true, lock_boundary=true, exchange=true, progress=None))]
 #[allow(clippy::too_many_arguments)]
 fn simplify<'py>(
     py: Python<'py>,
@@ -319,6 +398,7 @@ fn simplify<'py>(
     relax: bool,
     lock_boundary: bool,
     exchange: bool,
+    progress: Option<Py<PyAny>>,
 ) -> PyResult<(Arrays<'py>, String)> {
     let indexed = mesh_from_arrays(&v, &f)?;
     let target = match (target_vertices, ratio) {
@@ -357,13 +437,28 @@ fn simplify<'py>(
         }
         other => to_py(other.into()),
     })?;
-    let (out, report) = py
-        .detach(|| -> Result<_, delmesh::Error> {
-            let mut mesh = Mesh::from_indexed(&indexed)?;
-            let report = delmesh::simplify::simplify(&mut mesh, &options)?;
-            Ok((mesh.to_indexed(), report))
-        })
-        .map_err(to_py)?;
+    let mut watch = Watch::new(progress);
+    let mut phase = None;
+    let result = py.detach(|| -> Result<_, delmesh::Error> {
+        let mut mesh = Mesh::from_indexed(&indexed)?;
+        let report = simplify_with_progress(&mut mesh, &options, &mut |p| {
+            let urgent = phase.replace(p.phase) != Some(p.phase);
+            watch.poll(urgent, |py| {
+                let info = PyDict::new(py);
+                // The report's spelling of the phase ("removing", "fitting", ...).
+                let name = serde_json::to_value(p.phase)
+                    .map_err(|e| DelmeshError::new_err(e.to_string()))?;
+                info.set_item("phase", name.as_str())?;
+                info.set_item("step", p.step)?;
+                info.set_item("vertices", p.vertices)?;
+                info.set_item("target", p.target)?;
+                info.set_item("nld_edges", p.nld_edges)?;
+                Ok(info)
+            })
+        })?;
+        Ok((mesh.to_indexed(), report))
+    });
+    let (out, report) = watch.finish(result, to_py)?;
     Ok((arrays_from_mesh(py, &out)?, to_json(&report)?))
 }
 

@@ -351,3 +351,69 @@ def test_metrics_refuses_an_unbounded_sample_count():
     V, F = delmesh.generate("icosphere", faces=80)
     with pytest.raises(delmesh.DelmeshError, match="samples must be at most"):
         delmesh.metrics(V, F, ref=(V, F), samples=10**12)
+
+
+def test_simplify_reports_progress_through_each_phase():
+    V, F = delmesh.generate("perturbed-icosphere", faces=4000, seed=1)
+    seen = []
+    _, _, info = delmesh.simplify(V, F, ratio=0.3, progress=seen.append)
+    phases = [d["phase"] for d in seen]
+    assert phases[0] == "removing"
+    assert phases[-1] == "measuring"
+    # Each later phase is reported when it starts, in order.
+    later = [p for p in phases if p != "removing"]
+    assert later == ["relaxing", "fitting", "exchanging", "measuring"]
+    assert seen[-1]["vertices"] == info["vertices_out"] == seen[-1]["target"]
+    assert set(seen[0]) == {"phase", "step", "vertices", "target", "nld_edges"}
+
+
+def test_an_exception_in_progress_stops_the_run_and_propagates():
+    V, F = delmesh.generate("perturbed-icosphere", faces=40_000, seed=5)
+
+    class Stop(Exception):
+        pass
+
+    calls = []
+
+    def stop(info):
+        calls.append(info)
+        raise Stop("enough")
+
+    with pytest.raises(Stop, match="enough"):
+        delmesh.simplify(V, F, ratio=0.1, progress=stop)
+    # Its poles' needle fans take more than the 4096 queue pops between two reports.
+    V, F = delmesh.generate("perturbed-uv-sphere", faces=40_000, seed=5)
+    with pytest.raises(Stop, match="enough"):
+        delmesh.construct(V, F, progress=stop)
+    # One call each: the run stopped at the report that raised.
+    assert len(calls) == 2
+    assert set(calls[1]) == {"pops", "queue_len", "vertices"}
+    with pytest.raises(delmesh.DelmeshError, match="progress must be callable"):
+        delmesh.simplify(V, F, ratio=0.1, progress=3)
+
+
+_INTERRUPTED_RUN = """
+import os, signal, threading, delmesh
+V, F = delmesh.generate("perturbed-icosphere", faces=300_000, seed=1)
+seen = []
+threading.Timer(0.6, lambda: os.kill(os.getpid(), signal.SIGINT)).start()
+try:
+    delmesh.simplify(V, F, ratio=0.1, progress=seen.append)
+    print("finished", seen[-1]["phase"])
+except KeyboardInterrupt:
+    last = seen[-1]
+    print("interrupted", last["phase"], last["vertices"] > last["target"])
+"""
+
+
+def test_ctrl_c_interrupts_a_long_simplification():
+    """Ctrl-C raises KeyboardInterrupt during the removals, not after the whole run (the call
+    runs outside the GIL, and takes it back to run the signal handlers)."""
+    import subprocess
+    import sys
+
+    out = subprocess.run(
+        [sys.executable, "-c", _INTERRUPTED_RUN], capture_output=True, text=True, timeout=120
+    )
+    assert out.returncode == 0, out.stderr
+    assert out.stdout.split() == ["interrupted", "removing", "True"], out.stdout

@@ -7,6 +7,7 @@
 
 mod nld_support;
 use nld_support::count_nld;
+use std::ops::ControlFlow;
 
 mod shared_support;
 use shared_support::shared;
@@ -196,12 +197,42 @@ fn progress_is_reported_during_long_runs() {
         ..Default::default()
     };
     let mut seen: Vec<Progress> = Vec::new();
-    let r = construct_with_progress(&mut m, &opts, &mut |p| seen.push(p)).expect("runs");
+    let r = construct_with_progress(&mut m, &opts, &mut |p| {
+        seen.push(p);
+        ControlFlow::Continue(())
+    })
+    .expect("runs");
     assert!(r.is_complete(), "{}", r.summary());
     assert!(r.hausdorff_rel.is_none());
     assert_eq!(seen.len(), r.queue_pops / 4096, "{}", r.queue_pops);
     assert!(!seen.is_empty(), "{} pops", r.queue_pops);
     assert!(seen.windows(2).all(|w| w[0].pops < w[1].pops));
+}
+
+/// A callback that asks to stop ends the construction at that report with `Cancelled`, the
+/// mesh left valid part way.
+#[test]
+fn a_callback_that_asks_to_stop_cancels_the_construction() {
+    use delmesh::delaunay::{construct_with_progress, ConstructError};
+    let input = gen(Kind::PerturbedIcosphere, 40_000, 5);
+    let mut m = Mesh::from_indexed(&input).expect("valid");
+    let opts = ConstructOptions {
+        measure_hausdorff: false,
+        flip_near_coplanar: false,
+        ..Default::default()
+    };
+    let mut reports = 0;
+    let out = construct_with_progress(&mut m, &opts, &mut |_| {
+        reports += 1;
+        ControlFlow::Break(())
+    });
+    assert!(matches!(out, Err(ConstructError::Cancelled)), "{out:?}");
+    assert_eq!(reports, 1);
+    m.validate().expect("the mesh stays valid");
+    assert!(
+        delmesh::metrics::compute(&m.to_indexed()).nld_edges > 0,
+        "stopped part way"
+    );
 }
 
 /// The poles of a perturbed UV sphere are fans of needles around a high-valence vertex, where

@@ -3,6 +3,7 @@
 mod simplify_fixtures;
 use delmesh::simplify::{simplify, SimplifyOptions, SimplifyReport, Target};
 use simplify_fixtures::*;
+use std::ops::ControlFlow;
 
 fn run(name: &str, m: &delmesh::IndexedMesh, ratio: f64) {
     run_with(name, m, ratio, false);
@@ -301,8 +302,11 @@ fn progress_names_each_phase_in_order() {
             ..Default::default()
         };
         let mut seen = Vec::new();
-        let r =
-            simplify_with_progress(&mut mesh, &opts, &mut |p| seen.push(p)).expect("simplify runs");
+        let r = simplify_with_progress(&mut mesh, &opts, &mut |p| {
+            seen.push(p);
+            ControlFlow::Continue(())
+        })
+        .expect("simplify runs");
         let mut phases: Vec<Phase> = seen.iter().map(|p| p.phase).collect();
         assert!(phases.windows(2).all(|w| w[0] <= w[1]), "{phases:?}");
         let removing = phases.iter().filter(|&&p| p == Phase::Removing).count();
@@ -325,6 +329,54 @@ fn progress_names_each_phase_in_order() {
             (last.phase, last.vertices),
             (Phase::Measuring, r.vertices_out)
         );
+    }
+}
+
+/// A callback that asks to stop, during the removals (serial or in pieces) or at a later
+/// phase, ends the run with `Cancelled` at that report, and leaves a valid mesh.
+#[test]
+fn a_callback_that_asks_to_stop_cancels_the_run() {
+    use delmesh::simplify::{simplify_with_progress, Phase, SimplifyError};
+    let m = jitter(&uv_sphere(24, 48), 0.01, 3);
+    for (pieces, stop_at) in [
+        (false, Phase::Removing),
+        (true, Phase::Removing),
+        (false, Phase::Fitting),
+        (false, Phase::Measuring),
+    ] {
+        let mut mesh = build(&m);
+        let opts = SimplifyOptions {
+            target: Target::Ratio(0.2),
+            trace_every: 10,
+            check_invariants: true,
+            split_piece_vertices: if pieces { 300 } else { 0 },
+            split_above_vertices: 0,
+            ..Default::default()
+        };
+        if pieces {
+            let r = simplify(&mut build(&m), &opts).expect("runs");
+            assert!(r.pieces > 1, "{} pieces", r.pieces);
+        }
+        let (mut stopped, mut after) = (false, 0);
+        let out = simplify_with_progress(&mut mesh, &opts, &mut |p| {
+            if stopped {
+                after += 1;
+            } else if p.phase == stop_at && (stop_at != Phase::Removing || p.step >= 40) {
+                stopped = true;
+            }
+            if stopped {
+                ControlFlow::Break(())
+            } else {
+                ControlFlow::Continue(())
+            }
+        });
+        assert!(
+            matches!(out, Err(SimplifyError::Cancelled)),
+            "pieces {pieces}, stop at {stop_at:?}: {out:?}"
+        );
+        assert!(stopped);
+        assert_eq!(after, 0, "reports after the stop");
+        mesh.validate().expect("the mesh stays valid");
     }
 }
 

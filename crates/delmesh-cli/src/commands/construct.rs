@@ -1,5 +1,6 @@
 //! `delmesh construct`: the paper's Algorithm 1.
 
+use std::ops::ControlFlow;
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -84,6 +85,7 @@ pub fn run(args: ConstructArgs) -> Result<ExitCode, Error> {
             p.pops, p.queue_len, p.vertices
         ));
         bar.tick();
+        ControlFlow::Continue(())
     })
     .map_err(|e| match e {
         ConstructError::InvalidOption { .. } => Error::from(e),

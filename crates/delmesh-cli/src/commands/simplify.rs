@@ -1,6 +1,7 @@
 //! `delmesh simplify`: the paper's Algorithm 2.
 
 use std::io::Write;
+use std::ops::ControlFlow;
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -115,6 +116,7 @@ pub fn run(args: SimplifyArgs) -> Result<ExitCode, Error> {
             p.phase, p.vertices, p.target, p.nld_edges
         ));
         bar.tick();
+        ControlFlow::Continue(())
     })
     .map_err(|e| match e {
         SimplifyError::BadOption { .. } => flag_error(e),

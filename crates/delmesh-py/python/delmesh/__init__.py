@@ -12,7 +12,7 @@ from __future__ import annotations
 import json
 import numbers
 import os
-from typing import Any, Optional, Tuple
+from typing import Any, Callable, Optional, Tuple
 
 import numpy as np
 
@@ -142,6 +142,14 @@ def _real(name: str, value: Any) -> Optional[float]:
     return float(value)
 
 
+def _callable(name: str, value: Any) -> Any:
+    """``value`` if it is ``None`` or callable; otherwise a :class:`DelmeshError` naming
+    ``name`` now, not a ``TypeError`` at the run's first report."""
+    if value is not None and not callable(value):
+        raise DelmeshError(f"{name} must be callable (it is called with a dict), not {value!r}")
+    return value
+
+
 def _pair(name: str, value: Any) -> Tuple[Any, Any]:
     """``value`` as a pair, or a :class:`DelmeshError` naming ``name``."""
     try:
@@ -199,6 +207,7 @@ def construct(
     max_insertions: Optional[int] = None,
     flip_coplanar: bool = True,
     max_hausdorff: Optional[float] = None,
+    progress: Optional[Callable[[dict], Any]] = None,
 ) -> Tuple[np.ndarray, np.ndarray, dict]:
     """Makes ``(V, F)`` a Delaunay mesh (the paper's Algorithm 1); returns ``(V, F, info)``.
 
@@ -207,6 +216,8 @@ def construct(
     a multiple of ``l_min * sin(theta_min)`` instead. ``info`` is the construction report
     (``nld_before``, ``nld_after``, ``insertions``, ``collapses``, ``hausdorff_rel``, ...);
     ``info["stopped_short"]`` says why, if a bound stopped it before every edge was Delaunay.
+    ``progress``, if given, is called about every 0.1 s with a dict (``pops``, ``queue_len``,
+    ``vertices``); an exception it raises stops the run and propagates, as Ctrl-C does.
     """
     V, F = _mesh(V, F)
     (V2, F2), report = _delmesh.construct(
@@ -217,6 +228,7 @@ def construct(
         _count("max_insertions", max_insertions, _MAX_INSERTIONS),
         flip_coplanar,
         _real("max_hausdorff", max_hausdorff),
+        _callable("progress", progress),
     )
     return V2, F2, json.loads(report)
 
@@ -320,6 +332,7 @@ def simplify(
     relax: bool = True,
     lock_boundary: bool = True,
     exchange: bool = True,
+    progress: Optional[Callable[[dict], Any]] = None,
 ) -> Tuple[np.ndarray, np.ndarray, dict]:
     """Simplifies ``(V, F)`` to ``target_vertices`` (or ``ratio`` of its vertices) keeping it a
     Delaunay mesh (the paper's Algorithm 2); returns ``(V, F, info)``.
@@ -345,6 +358,12 @@ def simplify(
     inserts vertices where the output is farthest from the input and removes as many
     elsewhere (``info["exchanges"]`` counts them), and the angle lift that does the same at
     the circumcentres of triangles sharper than ``min_angle`` (``info["angle_lifts"]``).
+    ``progress``, if given, is called with a dict (``phase``: ``"removing"``, ``"relaxing"``,
+    ``"fitting"``, ``"exchanging"``, ``"measuring"``, or ``"constructing"`` when the input is
+    made Delaunay first; ``step``, ``vertices``, ``target``, ``nld_edges``) at each new phase
+    and about every 0.1 s while one runs; an exception it raises stops the run and propagates,
+    as Ctrl-C does (``KeyboardInterrupt``, within about 0.2 s during the removals; the phases
+    after them are not interrupted and take about a second per million input faces).
     """
     V, F = _mesh(V, F)
     (V2, F2), report = _delmesh.simplify(
@@ -360,5 +379,6 @@ def simplify(
         relax,
         lock_boundary,
         exchange,
+        _callable("progress", progress),
     )
     return V2, F2, json.loads(report)

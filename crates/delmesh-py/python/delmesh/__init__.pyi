@@ -1,5 +1,5 @@
 import os
-from typing import Any, Optional, Tuple
+from typing import Any, Callable, Optional, Tuple
 
 import numpy as np
 import numpy.typing as npt
@@ -34,6 +34,7 @@ def construct(
     max_insertions: Optional[int] = None,
     flip_coplanar: bool = True,
     max_hausdorff: Optional[float] = None,
+    progress: Optional[Callable[[dict[str, Any]], Any]] = None,
 ) -> Tuple[Vertices, Faces, dict[str, Any]]: ...
 
 class HeatSolver:
@@ -70,4 +71,5 @@ def simplify(
     relax: bool = True,
     lock_boundary: bool = True,
     exchange: bool = True,
+    progress: Optional[Callable[[dict[str, Any]], Any]] = None,
 ) -> Tuple[Vertices, Faces, dict[str, Any]]: ...

@@ -9,6 +9,7 @@ use crate::geom::{angle_between, doubled_area_vector, is_nld, DVec3};
 use crate::mesh::{EdgeId, FaceId, HalfedgeId, Mesh, VertexId};
 use crate::metrics::{QueryHint, SurfaceDistance};
 use rayon::prelude::*;
+use std::ops::ControlFlow;
 use std::time::Instant;
 
 /// How often (in queue pops) the progress callback runs.
@@ -788,7 +789,7 @@ fn check(mesh: &Mesh, opts: &ConstructOptions, edits: usize) -> Result<(), Const
 pub(super) fn run(
     mesh: &mut Mesh,
     opts: &ConstructOptions,
-    progress: &mut dyn FnMut(Progress),
+    progress: &mut dyn FnMut(Progress) -> ControlFlow<()>,
 ) -> Result<ConstructReport, ConstructError> {
     let t_measure = Instant::now();
     if !(opts.max_hausdorff_rel >= 0.0 && opts.max_hausdorff_rel.is_finite()) {
@@ -890,11 +891,14 @@ pub(super) fn run(
         while let Some((e, _)) = queue.pop() {
             pops += 1;
             if pops % PROGRESS_EVERY == 0 {
-                progress(Progress {
+                let asked = progress(Progress {
                     pops,
                     queue_len: queue.len(),
                     vertices: mesh.n_vertices(),
                 });
+                if asked.is_break() {
+                    return Err(ConstructError::Cancelled);
+                }
             }
             let e = EdgeId(e);
             if !mesh.is_live_edge(e) {

@@ -198,6 +198,7 @@ pub use report::{ConstructReport, Progress};
 pub use single_precision::{round_to_f32, F32Rounding};
 
 use crate::mesh::{EditError, Mesh, ValidationError};
+use std::ops::ControlFlow;
 
 /// The narrow-triangle threshold `delta` of Algorithm 1 (paper sections 3.2 and 4.2).
 #[derive(Clone, Copy, Debug, PartialEq, Default, serde::Serialize)]
@@ -287,6 +288,9 @@ impl Default for ConstructOptions {
 /// (see [`ConstructReport::stopped_short`]).
 #[derive(Debug, thiserror::Error)]
 pub enum ConstructError {
+    /// The progress callback asked the run to stop ([`construct_with_progress`]).
+    #[error("cancelled")]
+    Cancelled,
     /// An option is out of range.
     #[error("option {name} = {value} is invalid: {why}")]
     InvalidOption {
@@ -364,17 +368,21 @@ pub fn construct(
     mesh: &mut Mesh,
     opts: &ConstructOptions,
 ) -> Result<ConstructReport, ConstructError> {
-    construct_with_progress(mesh, opts, &mut |_| {})
+    construct_with_progress(mesh, opts, &mut |_| ControlFlow::Continue(()))
 }
 
-/// [`construct`], calling `progress` every few thousand queue pops (for progress bars).
+/// [`construct`], calling `progress` every few thousand queue pops (for progress bars). A
+/// callback that returns [`ControlFlow::Break`] stops the run at once (a user's Ctrl-C in a
+/// front end that cannot kill the process): the result is [`ConstructError::Cancelled`] and
+/// `mesh` is left part way, valid (every edit keeps it manifold) but neither the input nor a
+/// finished output.
 ///
 /// # Errors
-/// As [`construct`].
+/// As [`construct`], and [`ConstructError::Cancelled`].
 pub fn construct_with_progress(
     mesh: &mut Mesh,
     opts: &ConstructOptions,
-    progress: &mut dyn FnMut(Progress),
+    progress: &mut dyn FnMut(Progress) -> ControlFlow<()>,
 ) -> Result<ConstructReport, ConstructError> {
     construct::run(mesh, opts, progress)
 }

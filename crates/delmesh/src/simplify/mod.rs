@@ -183,6 +183,7 @@ pub use report::{Phase, Progress, SimplifyReport, TraceRow};
 use crate::geom::DVec3;
 use crate::mesh::{Mesh, ValidationError, VertexId};
 use serde::Serialize;
+use std::ops::ControlFlow;
 
 /// How far to simplify.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize)]
@@ -324,6 +325,9 @@ impl Default for SimplifyOptions {
 /// report says so.
 #[derive(Debug, thiserror::Error)]
 pub enum SimplifyError {
+    /// The progress callback asked the run to stop ([`simplify_with_progress`]).
+    #[error("cancelled")]
+    Cancelled,
     /// An option is out of range.
     #[error("bad option {name}: {reason}")]
     BadOption {
@@ -385,17 +389,22 @@ pub enum SimplifyError {
 /// assert_eq!(report.nld_after, 0);
 /// ```
 pub fn simplify(mesh: &mut Mesh, opts: &SimplifyOptions) -> Result<SimplifyReport, SimplifyError> {
-    simplify_with_progress(mesh, opts, &mut |_| {})
+    simplify_with_progress(mesh, opts, &mut |_| ControlFlow::Continue(()))
 }
 
-/// [`simplify`] with a progress callback, called at every trace row and at the end.
+/// [`simplify`] with a progress callback, called at every trace row (every
+/// [`SimplifyOptions::trace_every`] queue pops, and every 200 ms while the pieces run), at the
+/// start of each later [`Phase`] and at the end. A callback that returns
+/// [`ControlFlow::Break`] stops the run at its next report (a user's Ctrl-C in a front end that
+/// cannot kill the process): the result is [`SimplifyError::Cancelled`] and `mesh` is left part
+/// way, valid (every edit keeps it manifold) but neither the input nor a finished output.
 ///
 /// # Errors
-/// As [`simplify`].
+/// As [`simplify`], and [`SimplifyError::Cancelled`].
 pub fn simplify_with_progress(
     mesh: &mut Mesh,
     opts: &SimplifyOptions,
-    progress: &mut dyn FnMut(Progress),
+    progress: &mut dyn FnMut(Progress) -> ControlFlow<()>,
 ) -> Result<SimplifyReport, SimplifyError> {
     check_options(opts)?;
     if mesh.is_all_degenerate() {
@@ -421,7 +430,7 @@ pub fn simplify_with_progress(
 fn run_bounded_or_not(
     mesh: &mut Mesh,
     opts: &SimplifyOptions,
-    progress: &mut dyn FnMut(Progress),
+    progress: &mut dyn FnMut(Progress) -> ControlFlow<()>,
 ) -> Result<SimplifyReport, SimplifyError> {
     let Some(bound) = opts.max_hausdorff_rel else {
         return worker::run(mesh, opts, None, progress);
@@ -499,7 +508,7 @@ fn bounded_run(
     input: &Mesh,
     opts: &SimplifyOptions,
     bound: f64,
-    progress: &mut dyn FnMut(Progress),
+    progress: &mut dyn FnMut(Progress) -> ControlFlow<()>,
 ) -> Result<SimplifyReport, SimplifyError> {
     // The shape bound's per-face estimate is not a proof: on non-Delaunay inputs (bunny.off,
     // decimated-knight.off) the exact distance at the end came out up to 30% above it. Then
@@ -543,7 +552,7 @@ fn construct_first(
     opts: &SimplifyOptions,
     bound: f64,
     direct: &SimplifyReport,
-    progress: &mut dyn FnMut(Progress),
+    progress: &mut dyn FnMut(Progress) -> ControlFlow<()>,
 ) -> Result<Option<SimplifyReport>, SimplifyError> {
     let t0 = std::time::Instant::now();
     // The construction never moves a boundary vertex, but knows nothing of feature edges: their
@@ -561,15 +570,25 @@ fn construct_first(
             v
         })
         .unwrap_or_default();
-    let built = crate::delaunay::construct(
-        mesh,
-        &crate::delaunay::ConstructOptions {
-            max_hausdorff_rel: CONSTRUCT_FIRST_SHARE * bound,
-            check_invariants: opts.check_invariants,
-            pinned,
-            ..Default::default()
-        },
-    )?;
+    let construct_opts = crate::delaunay::ConstructOptions {
+        max_hausdorff_rel: CONSTRUCT_FIRST_SHARE * bound,
+        check_invariants: opts.check_invariants,
+        pinned,
+        ..Default::default()
+    };
+    let built = crate::delaunay::construct_with_progress(mesh, &construct_opts, &mut |p| {
+        progress(Progress {
+            phase: Phase::Constructing,
+            step: p.pops,
+            vertices: p.vertices,
+            target: direct.target,
+            nld_edges: direct.nld_before,
+        })
+    })
+    .map_err(|e| match e {
+        crate::delaunay::ConstructError::Cancelled => SimplifyError::Cancelled,
+        other => other.into(),
+    })?;
     if built.nld_after > 0 {
         return Ok(None);
     }

@@ -21,6 +21,9 @@ pub struct TraceRow {
 #[serde(rename_all = "snake_case")]
 #[non_exhaustive]
 pub enum Phase {
+    /// Under a shape bound, when the direct run left NLD edges: the input made Delaunay first
+    /// (`step` counts the construction's queue pops, `nld_edges` is the input's count).
+    Constructing,
     /// The removal loop (and its insertions), the pieces' loops included.
     Removing,
     /// The tangential relaxation (`SimplifyOptions::relax_angles`).
@@ -36,6 +39,7 @@ pub enum Phase {
 impl std::fmt::Display for Phase {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.write_str(match self {
+            Phase::Constructing => "making the input Delaunay",
             Phase::Removing => "removing",
             Phase::Relaxing => "relaxing angles",
             Phase::Fitting => "fitting vertices",

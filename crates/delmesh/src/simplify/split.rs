@@ -101,7 +101,8 @@ use crate::mesh::{FaceId, Mesh, VertexId};
 use crate::IndexedMesh;
 use rayon::prelude::*;
 use rustc_hash::{FxHashMap as HashMap, FxHashSet as HashSet};
-use std::sync::atomic::{AtomicI64, AtomicUsize, Ordering};
+use std::ops::ControlFlow;
+use std::sync::atomic::{AtomicBool, AtomicI64, AtomicUsize, Ordering};
 use std::sync::mpsc;
 use std::time::Duration;
 
@@ -196,7 +197,7 @@ pub(super) fn remove_in_pieces(
     target: usize,
     features: Option<&HashSet<(u32, u32)>>,
     nld_before: usize,
-    progress: &mut dyn FnMut(Progress),
+    progress: &mut dyn FnMut(Progress) -> ControlFlow<()>,
 ) -> Result<Option<PiecesDone>, SimplifyError> {
     if !splits(mesh, opts, target) {
         return Ok(None);
@@ -297,7 +298,7 @@ fn plan(mesh: &Mesh, max_piece: usize) -> Option<Plan> {
 fn run_pieces(
     ctx: &PieceCtx<'_>,
     owned: &[Vec<u32>],
-    progress: &mut dyn FnMut(Progress),
+    progress: &mut dyn FnMut(Progress) -> ControlFlow<()>,
 ) -> Result<Option<Vec<PieceOut>>, SimplifyError> {
     let built: Vec<Option<(Mesh, Built)>> = owned
         .par_iter()
@@ -342,7 +343,7 @@ fn run_pieces(
         workers.drain(..).map(|(w, _)| w).collect(),
         &limits,
         progress,
-    );
+    )?;
     let mut pieces = Vec::with_capacity(built.len());
     for ((mesh, b), out) in meshes.into_iter().zip(built).zip(loops) {
         let Some(out) = out else {
@@ -373,32 +374,41 @@ type LoopOut = Result<(usize, Counters, Option<HashSet<(u32, u32)>>), SimplifyEr
 /// `ThreadPool::install`) the calling thread helps run the pieces instead and reports nothing
 /// until they are done. `None` for a result that did not come back (not seen: a panic in a
 /// piece is re-raised at the end of the scope, as with `par_iter`; the waiting loop ends when
-/// every sender is gone, so it cannot hang on a panicked piece).
+/// every sender is gone, so it cannot hang on a panicked piece). A callback that asks to stop
+/// stops every piece at its next publication: [`SimplifyError::Cancelled`].
 fn run_loops(
     ctx: &PieceCtx<'_>,
     workers: Vec<Worker<'_>>,
     limits: &[LoopLimits],
-    progress: &mut dyn FnMut(Progress),
-) -> Vec<Option<LoopOut>> {
+    progress: &mut dyn FnMut(Progress) -> ControlFlow<()>,
+) -> Result<Vec<Option<LoopOut>>, SimplifyError> {
     let n = workers.len();
     let removed = AtomicI64::new(0);
     let popped = AtomicUsize::new(0);
+    // Set when the callback asks to stop: each piece's loop stops at its next publication.
+    let cancelled = AtomicBool::new(false);
     let (tx, rx) = mpsc::channel::<(usize, LoopOut)>();
     let mut outs: Vec<Option<LoopOut>> = (0..n).map(|_| None).collect();
-    let report = |progress: &mut dyn FnMut(Progress)| {
+    let report = |progress: &mut dyn FnMut(Progress) -> ControlFlow<()>| {
+        if cancelled.load(Ordering::Relaxed) {
+            return;
+        }
         let gone = removed.load(Ordering::Relaxed).max(0) as usize;
-        progress(Progress {
+        let asked = progress(Progress {
             phase: Phase::Removing,
             step: popped.load(Ordering::Relaxed),
             vertices: ctx.mesh.n_vertices().saturating_sub(gone),
             target: ctx.target,
             nld_edges: ctx.nld_before,
         });
+        if asked.is_break() {
+            cancelled.store(true, Ordering::Relaxed);
+        }
     };
     rayon::in_place_scope(|s| {
         for (p, (mut w, lim)) in workers.into_iter().zip(limits).enumerate() {
             let tx = tx.clone();
-            let (removed, popped) = (&removed, &popped);
+            let (removed, popped, cancelled) = (&removed, &popped, &cancelled);
             s.spawn(move |_| {
                 let (mut steps, mut last) = (0usize, (0usize, w.mesh.n_vertices()));
                 let mut publish = |q: Progress| {
@@ -412,7 +422,14 @@ fn run_loops(
                     &mut steps,
                     &mut Vec::new(),
                     PROGRESS_EVERY,
-                    &mut publish,
+                    &mut |q| {
+                        publish(q);
+                        if cancelled.load(Ordering::Relaxed) {
+                            ControlFlow::Break(())
+                        } else {
+                            ControlFlow::Continue(())
+                        }
+                    },
                 )
                 .map(|_| {
                     // The last pops since the last publication: the pieces' phase then ends
@@ -453,7 +470,10 @@ fn run_loops(
     for (p, out) in rx.try_iter() {
         outs[p] = Some(out);
     }
-    outs
+    if cancelled.load(Ordering::Relaxed) {
+        return Err(SimplifyError::Cancelled);
+    }
+    Ok(outs)
 }
 
 /// A piece's removal weight ([`shares`]): the sum over its queued vertices of their initial
@@ -1054,9 +1074,12 @@ mod tests {
             0,
         );
         let mut reports = Vec::new();
-        let pieces = run_pieces(&ctx, &plan.owned, &mut |p| reports.push(p))
-            .expect("no invariant broken")
-            .expect("every piece builds");
+        let pieces = run_pieces(&ctx, &plan.owned, &mut |p| {
+            reports.push(p);
+            ControlFlow::Continue(())
+        })
+        .expect("no invariant broken")
+        .expect("every piece builds");
         // Removed share of the owned vertices, for the pieces wholly on either side.
         let (mut flat, mut bumpy) = (Vec::new(), Vec::new());
         for (piece, owned) in pieces.iter().zip(&plan.owned) {
@@ -1123,7 +1146,7 @@ mod tests {
             ..Default::default()
         };
         let ctx = plan.ctx(&mesh, None, &opts, sc, mesh.n_vertices() / 5, 0);
-        let pieces = run_pieces(&ctx, &plan.owned, &mut |_| {})
+        let pieces = run_pieces(&ctx, &plan.owned, &mut |_| ControlFlow::Continue(()))
             .expect("no invariant broken")
             .expect("every piece builds");
         let done = stitch(&ctx, &plan.owned, pieces).expect("the pieces stitch");
@@ -1132,7 +1155,7 @@ mod tests {
         assert_eq!(done.mesh.euler_characteristic(), 2);
         // Two pieces' outputs exchanged: their faces no longer meet the band, and the stitch
         // must say so (the run then falls back to the serial loop) instead of panicking.
-        let mut pieces = run_pieces(&ctx, &plan.owned, &mut |_| {})
+        let mut pieces = run_pieces(&ctx, &plan.owned, &mut |_| ControlFlow::Continue(()))
             .expect("no invariant broken")
             .expect("every piece builds");
         pieces.swap(0, 1);
@@ -1191,7 +1214,7 @@ mod tests {
                 target,
                 0,
             );
-            let pieces = run_pieces(&ctx, &plan.owned, &mut |_| {})
+            let pieces = run_pieces(&ctx, &plan.owned, &mut |_| ControlFlow::Continue(()))
                 .expect("no invariant broken")
                 .expect("every piece builds");
             let done = stitch(&ctx, &plan.owned, pieces).expect("the pieces stitch");

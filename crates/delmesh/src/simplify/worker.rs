@@ -19,6 +19,7 @@ use crate::metrics::SurfaceDistance;
 use glam::DVec2;
 use rayon::prelude::*;
 use rustc_hash::{FxHashMap as HashMap, FxHashSet as HashSet};
+use std::ops::ControlFlow;
 use std::time::Instant;
 
 mod border;
@@ -2304,16 +2305,30 @@ fn push_trace_row(
     trace: &mut Vec<TraceRow>,
     row: TraceRow,
     target: usize,
-    progress: &mut dyn FnMut(Progress),
-) {
+    progress: &mut dyn FnMut(Progress) -> ControlFlow<()>,
+) -> Result<(), SimplifyError> {
     trace.push(row);
-    progress(Progress {
-        phase: Phase::Removing,
-        step: row.step,
-        vertices: row.vertices,
-        target,
-        nld_edges: row.nld_edges,
-    });
+    report_progress(
+        progress,
+        Progress {
+            phase: Phase::Removing,
+            step: row.step,
+            vertices: row.vertices,
+            target,
+            nld_edges: row.nld_edges,
+        },
+    )
+}
+
+/// Reports `p`, and turns the callback's request to stop into [`SimplifyError::Cancelled`].
+pub(super) fn report_progress(
+    progress: &mut dyn FnMut(Progress) -> ControlFlow<()>,
+    p: Progress,
+) -> Result<(), SimplifyError> {
+    match progress(p) {
+        ControlFlow::Continue(()) => Ok(()),
+        ControlFlow::Break(()) => Err(SimplifyError::Cancelled),
+    }
 }
 
 #[cfg(test)]
@@ -2375,7 +2390,7 @@ pub(super) fn removal_loop(
     step: &mut usize,
     trace: &mut Vec<TraceRow>,
     trace_every: usize,
-    progress: &mut dyn FnMut(Progress),
+    progress: &mut dyn FnMut(Progress) -> ControlFlow<()>,
 ) -> Result<Option<String>, SimplifyError> {
     let LoopLimits {
         target,
@@ -2390,15 +2405,16 @@ pub(super) fn removal_loop(
     let trace_row = |trace: &mut Vec<TraceRow>,
                      step: usize,
                      w: &Worker<'_>,
-                     progress: &mut dyn FnMut(Progress)| {
+                     progress: &mut dyn FnMut(Progress) -> ControlFlow<()>| {
         if trace_every > 0 && step % trace_every == 0 {
             let row = TraceRow {
                 step,
                 vertices: w.mesh.n_vertices(),
                 nld_edges: w.nld.len(),
             };
-            push_trace_row(trace, row, target, progress);
+            push_trace_row(trace, row, target, progress)?;
         }
+        Ok::<(), SimplifyError>(())
     };
     #[cfg(test)]
     let mut checked_at = usize::MAX;
@@ -2512,7 +2528,7 @@ pub(super) fn removal_loop(
                         w.requeue(u);
                     }
                 }
-                trace_row(trace, *step, w, progress);
+                trace_row(trace, *step, w, progress)?;
                 continue;
             }
         }
@@ -2604,7 +2620,7 @@ pub(super) fn removal_loop(
             // At the target with NLD edges elsewhere: wait for an insertion to make room.
             w.deferred.push(v);
         }
-        trace_row(trace, *step, w, progress);
+        trace_row(trace, *step, w, progress)?;
     };
     Ok(stopped_short)
 }
@@ -2621,7 +2637,7 @@ pub(super) fn run(
     mesh: &mut Mesh,
     opts: &SimplifyOptions,
     removal_bound: Option<f64>,
-    progress: &mut dyn FnMut(Progress),
+    progress: &mut dyn FnMut(Progress) -> ControlFlow<()>,
 ) -> Result<SimplifyReport, SimplifyError> {
     let t0 = Instant::now();
     // The removals' estimate may run under a tighter bound than the one the exact measurement
@@ -2685,7 +2701,7 @@ pub(super) fn run(
                 vertices: mesh.n_vertices(),
                 nld_edges: nld_init.len(),
             };
-            push_trace_row(&mut trace, row, target, progress);
+            push_trace_row(&mut trace, row, target, progress)?;
         }
         let mut w = Worker::new(mesh, &removal_opts, scales, features, nld_init, Vec::new());
         w.counts.add(&piece_counters);
@@ -2717,17 +2733,18 @@ pub(super) fn run(
     }
     let loop_ms = t0.elapsed().as_secs_f64() * 1e3;
     let mut phase = |phase: Phase, w: &Worker<'_>| {
-        progress(Progress {
+        let p = Progress {
             phase,
             step,
             vertices: w.mesh.n_vertices(),
             target,
             nld_edges: w.nld.len(),
-        })
+        };
+        report_progress(progress, p)
     };
     let mut relax = super::relax::RelaxOutcome::default();
     if opts.relax_angles {
-        phase(Phase::Relaxing, &w);
+        phase(Phase::Relaxing, &w)?;
         let params = super::relax::RelaxParams {
             features: w.features.as_ref(),
             h_abs,
@@ -2743,7 +2760,7 @@ pub(super) fn run(
     let on_input = super::fit::ON_INPUT_REL * diag;
     let mut fit = super::fit::FitOutcome::default();
     if opts.fit_vertices {
-        phase(Phase::Fitting, &w);
+        phase(Phase::Fitting, &w)?;
         let params = super::fit::FitParams {
             features: w.features.as_ref(),
             h_abs,
@@ -2754,7 +2771,7 @@ pub(super) fn run(
     let mut exchange = super::exchange::ExchangeOutcome::default();
     // The fit found the output on the input (and moved nothing since): no spot to exchange.
     if opts.exchange_vertices && stopped_short.is_none() && !fit.on_input {
-        phase(Phase::Exchanging, &w);
+        phase(Phase::Exchanging, &w)?;
         exchange = super::exchange::exchange(
             &mut w,
             &input,
@@ -2796,13 +2813,16 @@ pub(super) fn run(
     if trace.last() != Some(&last) {
         trace.push(last);
     }
-    progress(Progress {
-        phase: Phase::Measuring,
-        step,
-        vertices: vertices_out,
-        target,
-        nld_edges: nld_after,
-    });
+    report_progress(
+        progress,
+        Progress {
+            phase: Phase::Measuring,
+            step,
+            vertices: vertices_out,
+            target,
+            nld_edges: nld_after,
+        },
+    )?;
     // The input's metrics and hierarchy serve every comparison below (up to four, one per
     // undo); both were computed during the removals.
     // The report needs `delta_r` and the Hausdorff distance, not the mean distance: the
@@ -3125,7 +3145,9 @@ mod tests {
         let limits = LoopLimits::new(target, n, nld_before, false);
         let (mut step, mut trace) = (0, Vec::new());
         CHECK_STALE_EVERY.with(|c| c.set(check_stale_every));
-        let stopped = removal_loop(&mut w, &limits, &mut step, &mut trace, 0, &mut |_| {});
+        let stopped = removal_loop(&mut w, &limits, &mut step, &mut trace, 0, &mut |_| {
+            ControlFlow::Continue(())
+        });
         CHECK_STALE_EVERY.with(|c| c.set(0));
         LoopRun {
             nld_before,
