@@ -384,7 +384,7 @@ pub fn construct_with_progress(
     opts: &ConstructOptions,
     progress: &mut dyn FnMut(Progress) -> ControlFlow<()>,
 ) -> Result<ConstructReport, ConstructError> {
-    construct::run(mesh, opts, progress)
+    crate::mesh::near_origin(mesh, |mesh| construct::run(mesh, opts, progress))
 }
 
 /// The mean and the shortest edge length of a mesh (0 for an empty one).

@@ -34,11 +34,13 @@ mod build;
 mod compact;
 mod edit;
 mod error;
+mod frame;
 mod ids;
 mod validate;
 
 pub use compact::CompactMaps;
 pub use error::{BuildError, EditError, ValidationError};
+pub(crate) use frame::near_origin;
 pub use ids::{EdgeId, Element, FaceId, HalfedgeId, VertexId};
 
 use crate::geom::DVec3;

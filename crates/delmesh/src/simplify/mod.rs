@@ -412,7 +412,8 @@ pub fn simplify_with_progress(
             faces: mesh.n_faces(),
         });
     }
-    let mut report = run_bounded_or_not(mesh, opts, progress)?;
+    let mut report =
+        crate::mesh::near_origin(mesh, |mesh| run_bounded_or_not(mesh, opts, progress))?;
     // Growing is the surprise a user needs explained: the Delaunay property comes first.
     if report.vertices_out > report.vertices_in {
         if let Some(why) = &mut report.stopped_short {

@@ -1,0 +1,117 @@
+//! Meshes far from the origin (georeferenced scans, parts placed in an assembly) are made
+//! Delaunay and simplified as they would be at the origin: the same output, shifted.
+
+mod simplify_fixtures;
+use delmesh::delaunay::{construct, ConstructOptions};
+use delmesh::simplify::{simplify, SimplifyOptions, Target};
+use delmesh::IndexedMesh;
+use simplify_fixtures::*;
+
+/// A 2-unit object 4000 km from the origin in metres (UTM-like coordinates).
+const OFFSET: [f64; 3] = [512_345.0, 4_123_456.0, 87.0];
+
+fn translated(m: &IndexedMesh, by: [f64; 3]) -> IndexedMesh {
+    let mut out = m.clone();
+    for p in &mut out.positions {
+        for (c, t) in p.iter_mut().zip(by) {
+            *c += t;
+        }
+    }
+    out
+}
+
+/// `m` on a grid of 2^-20 with its bounding box centred on the origin exactly, so that
+/// adding an integer offset below 2^32 is exact and gives a box centred on that offset.
+fn centred_on_a_grid(m: &IndexedMesh) -> IndexedMesh {
+    let step = (-20f64).exp2();
+    let mut out = m.clone();
+    for p in &mut out.positions {
+        *p = p.map(|c| (c / step).round() * step);
+    }
+    for axis in 0..3 {
+        let (lo, hi) = out
+            .positions
+            .iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), p| {
+                (lo.min(p[axis]), hi.max(p[axis]))
+            });
+        let centre = 0.5 * (lo + hi);
+        for p in &mut out.positions {
+            p[axis] -= centre;
+        }
+    }
+    out
+}
+
+/// A scan in georeferenced coordinates (UTM metres: a 2 m object 4000 km from the origin) is
+/// simplified as it would be at the origin: the same output, shifted, and the vertices it keeps
+/// are its own, bit for bit. (At these offsets volumes summed about the origin lose their
+/// digits: the bunny's delta_r at 20% was 0.0098 there against 0.0002 at the origin.)
+#[test]
+fn a_mesh_far_from_the_origin_simplifies_as_near_it() {
+    let offset = OFFSET;
+    let near = centred_on_a_grid(&jitter(&uv_sphere(16, 32), 0.02, 7));
+    let far = translated(&near, offset);
+    let run = |m: &IndexedMesh, o: &SimplifyOptions| {
+        let mut mesh = build(m);
+        let r = simplify(&mut mesh, o).expect("runs");
+        assert!(r.reached && r.nld_after == 0);
+        (r, mesh.to_indexed())
+    };
+    let o = SimplifyOptions {
+        target: Target::Ratio(0.2),
+        check_invariants: true,
+        ..Default::default()
+    };
+    let ((rn, on), (rf, of)) = (run(&near, &o), run(&far, &o));
+    assert_eq!(on.triangles, of.triangles, "the same connectivity");
+    assert_eq!(translated(&on, offset).positions, of.positions);
+    assert_eq!(
+        (rn.delta_r, rn.hausdorff_rel, rn.min_angle_after_deg),
+        (rf.delta_r, rf.hausdorff_rel, rf.min_angle_after_deg)
+    );
+    // Neither fitted nor relaxed, every output vertex is an input vertex.
+    let o = SimplifyOptions {
+        fit_vertices: false,
+        relax_angles: false,
+        exchange_vertices: false,
+        ..o
+    };
+    let (_, out) = run(&far, &o);
+    let input: std::collections::HashSet<[u64; 3]> =
+        far.positions.iter().map(|p| p.map(f64::to_bits)).collect();
+    assert!(out
+        .positions
+        .iter()
+        .all(|p| input.contains(&p.map(f64::to_bits))));
+}
+
+/// The construction too: the same output, shifted (a perturbed sphere, so that it inserts,
+/// flips and collapses).
+#[test]
+fn a_mesh_far_from_the_origin_is_made_delaunay_as_near_it() {
+    let near = centred_on_a_grid(&jitter(&uv_sphere(16, 32), 0.05, 3));
+    let far = translated(&near, OFFSET);
+    let run = |m: &IndexedMesh| {
+        let mut mesh = build(m);
+        let opts = ConstructOptions {
+            check_invariants: true,
+            ..Default::default()
+        };
+        let r = construct(&mut mesh, &opts).expect("runs");
+        assert!(r.is_complete(), "{}", r.summary());
+        (r, mesh.to_indexed())
+    };
+    let ((rn, on), (rf, of)) = (run(&near), run(&far));
+    assert!(
+        rn.nld_before > 0 && rn.insertions + rn.collapses > 0,
+        "{}",
+        rn.summary()
+    );
+    assert_eq!(on.triangles, of.triangles, "the same connectivity");
+    assert_eq!(translated(&on, OFFSET).positions, of.positions);
+    assert_eq!(
+        (rn.insertions, rn.collapses, rn.hausdorff_rel),
+        (rf.insertions, rf.collapses, rf.hausdorff_rel)
+    );
+}
