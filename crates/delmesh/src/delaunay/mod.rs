@@ -377,6 +377,9 @@ pub fn construct(
 /// `mesh` is left part way, valid (every edit keeps it manifold) but neither the input nor a
 /// finished output.
 ///
+/// A mesh far from the origin (more than 4 bounding-box diagonals) is worked on shifted near
+/// it, by a shift that is exact both ways: the vertices the run keeps come back bit for bit.
+///
 /// # Errors
 /// As [`construct`], and [`ConstructError::Cancelled`].
 pub fn construct_with_progress(

@@ -399,6 +399,9 @@ pub fn simplify(mesh: &mut Mesh, opts: &SimplifyOptions) -> Result<SimplifyRepor
 /// cannot kill the process): the result is [`SimplifyError::Cancelled`] and `mesh` is left part
 /// way, valid (every edit keeps it manifold) but neither the input nor a finished output.
 ///
+/// A mesh far from the origin (more than 4 bounding-box diagonals) is worked on shifted near
+/// it, by a shift that is exact both ways: the vertices the run keeps come back bit for bit.
+///
 /// # Errors
 /// As [`simplify`], and [`SimplifyError::Cancelled`].
 pub fn simplify_with_progress(
