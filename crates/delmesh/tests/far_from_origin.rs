@@ -3,12 +3,15 @@
 
 mod simplify_fixtures;
 use delmesh::delaunay::{construct, ConstructOptions};
+use delmesh::metrics::{compare, CompareOptions};
 use delmesh::simplify::{simplify, SimplifyOptions, Target};
 use delmesh::IndexedMesh;
 use simplify_fixtures::*;
 
 /// A 2-unit object 4000 km from the origin in metres (UTM-like coordinates).
 const OFFSET: [f64; 3] = [512_345.0, 4_123_456.0, 87.0];
+/// The grid the test meshes are put on: coarser than the spacing of f64s at 1e12.
+const GRID: f64 = 1.0 / 4096.0;
 
 fn translated(m: &IndexedMesh, by: [f64; 3]) -> IndexedMesh {
     let mut out = m.clone();
@@ -20,10 +23,10 @@ fn translated(m: &IndexedMesh, by: [f64; 3]) -> IndexedMesh {
     out
 }
 
-/// `m` on a grid of 2^-20 with its bounding box centred on the origin exactly, so that
-/// adding an integer offset below 2^32 is exact and gives a box centred on that offset.
-fn centred_on_a_grid(m: &IndexedMesh) -> IndexedMesh {
-    let step = (-20f64).exp2();
+/// `m` on a grid of `step` (a power of two) with its bounding box centred on the origin
+/// exactly, so that adding an integer offset whose spacing of f64s is at most `step` is exact
+/// and gives a box centred on that offset.
+fn centred_on_a_grid(m: &IndexedMesh, step: f64) -> IndexedMesh {
     let mut out = m.clone();
     for p in &mut out.positions {
         *p = p.map(|c| (c / step).round() * step);
@@ -50,7 +53,7 @@ fn centred_on_a_grid(m: &IndexedMesh) -> IndexedMesh {
 #[test]
 fn a_mesh_far_from_the_origin_simplifies_as_near_it() {
     let offset = OFFSET;
-    let near = centred_on_a_grid(&jitter(&uv_sphere(16, 32), 0.02, 7));
+    let near = centred_on_a_grid(&jitter(&uv_sphere(16, 32), 0.02, 7), GRID);
     let far = translated(&near, offset);
     let run = |m: &IndexedMesh, o: &SimplifyOptions| {
         let mut mesh = build(m);
@@ -90,7 +93,7 @@ fn a_mesh_far_from_the_origin_simplifies_as_near_it() {
 /// flips and collapses).
 #[test]
 fn a_mesh_far_from_the_origin_is_made_delaunay_as_near_it() {
-    let near = centred_on_a_grid(&jitter(&uv_sphere(16, 32), 0.05, 3));
+    let near = centred_on_a_grid(&jitter(&uv_sphere(16, 32), 0.05, 3), GRID);
     let far = translated(&near, OFFSET);
     let run = |m: &IndexedMesh| {
         let mut mesh = build(m);
@@ -114,4 +117,38 @@ fn a_mesh_far_from_the_origin_is_made_delaunay_as_near_it() {
         (rn.insertions, rn.collapses, rn.hausdorff_rel),
         (rf.insertions, rf.collapses, rf.hausdorff_rel)
     );
+}
+
+/// The comparison of two meshes far out gives what it gives near the origin, to the bit: its
+/// samples are taken near the origin. (At 1e12 a mesh measured 1.1e-4 of its diagonal from
+/// itself, 1.1e-10 at the offset above.)
+#[test]
+fn a_comparison_far_from_the_origin_measures_as_near_it() {
+    let reference = centred_on_a_grid(&jitter(&uv_sphere(16, 32), 0.02, 7), GRID);
+    // Shrunk about the origin and put back on the grid: its box stays centred there.
+    let mut mesh = reference.clone();
+    for p in &mut mesh.positions {
+        *p = p.map(|c| (0.995 * c / GRID).round() * GRID);
+    }
+    let opts = CompareOptions::default();
+    let near = compare(&mesh, &reference, &opts);
+    assert!(near.hausdorff_rel > 1e-3, "{near:?}");
+    for offset in [OFFSET, [1e12, -1e12, 5e11]] {
+        let far = compare(
+            &translated(&mesh, offset),
+            &translated(&reference, offset),
+            &opts,
+        );
+        assert_eq!(
+            (far.hausdorff, far.mean_distance, far.delta_r),
+            (near.hausdorff, near.mean_distance, near.delta_r),
+            "{offset:?}"
+        );
+        let itself = compare(
+            &translated(&reference, offset),
+            &translated(&reference, offset),
+            &opts,
+        );
+        assert!(itself.hausdorff_rel < 1e-15, "{offset:?}: {itself:?}");
+    }
 }

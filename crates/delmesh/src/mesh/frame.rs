@@ -8,43 +8,60 @@
 
 use super::Mesh;
 use crate::geom::DVec3;
+use crate::IndexedMesh;
 
 /// An axis is shifted when its box centre is farther from 0 than this many bounding-box
 /// diagonals (a loss of about two bits and more); nearer, the run is left as it is.
 const FAR_DIAGONALS: f64 = 4.0;
 
+/// The shift that brings `points` near the origin: per axis whose box centre is more than
+/// [`FAR_DIAGONALS`] diagonals from 0, that centre rounded to a multiple of the spacing of
+/// `f64`s at the axis' largest magnitude; 0 on the other axes.
+///
+/// Exact both ways: on a shifted axis every coordinate `x` has the shift's sign and
+/// `|x| > 3.5 * extent >= |x - shift|`, and `x` and the shift are both multiples of the
+/// spacing at `x`, so `x - shift` is a representable multiple of it and `(x - shift) + shift`
+/// is `x` again.
+pub(crate) fn origin_shift(points: impl IntoIterator<Item = DVec3>) -> DVec3 {
+    let mut lo = DVec3::splat(f64::INFINITY);
+    let mut hi = DVec3::splat(f64::NEG_INFINITY);
+    for p in points {
+        lo = lo.min(p);
+        hi = hi.max(p);
+    }
+    let diag = (hi - lo).length();
+    if !(diag.is_finite() && diag > 0.0) {
+        return DVec3::ZERO;
+    }
+    let axis = |lo: f64, hi: f64| {
+        let centre = 0.5 * lo + 0.5 * hi;
+        if centre.abs() <= FAR_DIAGONALS * diag {
+            return 0.0;
+        }
+        let largest = lo.abs().max(hi.abs());
+        // The power of two at or below `largest`, times 2^-52: the spacing there.
+        let spacing = f64::from_bits(largest.to_bits() & 0x7ff0_0000_0000_0000) * f64::EPSILON;
+        (centre / spacing).round() * spacing
+    };
+    DVec3::new(axis(lo.x, hi.x), axis(lo.y, hi.y), axis(lo.z, hi.z))
+}
+
+/// `m` with `by` added to every position.
+pub(crate) fn shifted(m: &IndexedMesh, by: DVec3) -> IndexedMesh {
+    IndexedMesh {
+        positions: m
+            .positions
+            .iter()
+            .map(|p| (DVec3::from_array(*p) + by).to_array())
+            .collect(),
+        triangles: m.triangles.clone(),
+    }
+}
+
 impl Mesh {
-    /// The shift that brings the mesh near the origin: per axis whose box centre is more than
-    /// [`FAR_DIAGONALS`] diagonals from 0, that centre rounded to a multiple of the spacing of
-    /// `f64`s at the axis' largest magnitude; 0 on the other axes.
-    ///
-    /// Exact both ways: on a shifted axis every coordinate `x` has the shift's sign and
-    /// `|x| > 3.5 * extent >= |x - shift|`, and `x` and the shift are both multiples of the
-    /// spacing at `x`, so `x - shift` is a representable multiple of it and `(x - shift) +
-    /// shift` is `x` again.
+    /// [`origin_shift`] of the live vertices.
     pub(crate) fn origin_shift(&self) -> DVec3 {
-        let mut lo = DVec3::splat(f64::INFINITY);
-        let mut hi = DVec3::splat(f64::NEG_INFINITY);
-        for v in self.vertices() {
-            let p = self.position(v);
-            lo = lo.min(p);
-            hi = hi.max(p);
-        }
-        let diag = (hi - lo).length();
-        if !(diag.is_finite() && diag > 0.0) {
-            return DVec3::ZERO;
-        }
-        let axis = |lo: f64, hi: f64| {
-            let centre = 0.5 * lo + 0.5 * hi;
-            if centre.abs() <= FAR_DIAGONALS * diag {
-                return 0.0;
-            }
-            let largest = lo.abs().max(hi.abs());
-            // The power of two at or below `largest`, times 2^-52: the spacing there.
-            let spacing = f64::from_bits(largest.to_bits() & 0x7ff0_0000_0000_0000) * f64::EPSILON;
-            (centre / spacing).round() * spacing
-        };
-        DVec3::new(axis(lo.x, hi.x), axis(lo.y, hi.y), axis(lo.z, hi.z))
+        origin_shift(self.vertices().map(|v| self.position(v)))
     }
 
     /// Adds `by` to every live vertex's position.
@@ -72,7 +89,6 @@ pub(crate) fn near_origin<T>(mesh: &mut Mesh, work: impl FnOnce(&mut Mesh) -> T)
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::IndexedMesh;
 
     fn tetrahedron_at(offset: [f64; 3], size: f64) -> Mesh {
         let corners = [

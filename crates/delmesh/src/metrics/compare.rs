@@ -8,6 +8,7 @@
 
 use super::{compute, is_valid_triangle, par_chunked, Metrics, QueryHint, Sum, SurfaceDistance};
 use crate::geom::{v3, DVec3};
+use crate::mesh::{origin_shift, shifted};
 use crate::IndexedMesh;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -96,6 +97,27 @@ pub fn compare(mesh: &IndexedMesh, reference: &IndexedMesh, opts: &CompareOption
 /// [`compare`] for callers that already hold both meshes' [`Metrics`] (from [`compute`] on
 /// these same arrays), which it would otherwise compute again.
 pub fn compare_with_metrics(
+    mesh: &IndexedMesh,
+    m: &Metrics,
+    reference: &IndexedMesh,
+    r: &Metrics,
+    opts: &CompareOptions,
+) -> Comparison {
+    // The samples are barycentric combinations of corners: far from the origin they land off
+    // the surface by the spacing of f64s there (a mesh 1e12 from the origin measured 1.1e-4 of
+    // its diagonal from itself). Near it, by an exact shift, they do not; `m` and `r` do not
+    // depend on the shift.
+    let all = mesh.positions.iter().chain(&reference.positions);
+    let shift = origin_shift(all.map(|p| DVec3::from_array(*p)));
+    if shift != DVec3::ZERO {
+        let (mesh, reference) = (shifted(mesh, -shift), shifted(reference, -shift));
+        return compare_built(&mesh, m, &reference, r, opts);
+    }
+    compare_built(mesh, m, reference, r, opts)
+}
+
+/// [`compare_with_metrics`] once near the origin: both hierarchies built here.
+fn compare_built(
     mesh: &IndexedMesh,
     m: &Metrics,
     reference: &IndexedMesh,
