@@ -3,7 +3,7 @@
 
 mod simplify_fixtures;
 use delmesh::delaunay::{construct, ConstructOptions};
-use delmesh::metrics::{compare, CompareOptions};
+use delmesh::metrics::{self, compare, CompareOptions};
 use delmesh::simplify::{simplify, SimplifyOptions, Target};
 use delmesh::IndexedMesh;
 use simplify_fixtures::*;
@@ -47,9 +47,10 @@ fn centred_on_a_grid(m: &IndexedMesh, step: f64) -> IndexedMesh {
 }
 
 /// A scan in georeferenced coordinates (UTM metres: a 2 m object 4000 km from the origin) is
-/// simplified as it would be at the origin: the same output, shifted, and the vertices it keeps
-/// are its own, bit for bit. (At these offsets volumes summed about the origin lose their
-/// digits: the bunny's delta_r at 20% was 0.0098 there against 0.0002 at the origin.)
+/// simplified as it would be at the origin: the same output, shifted, the vertices it keeps
+/// its own bit for bit, and a report that holds where its user gets it. (At these offsets
+/// volumes summed about the origin lose their digits: the bunny's delta_r at 20% was 0.0098
+/// there against 0.0002 at the origin.)
 #[test]
 fn a_mesh_far_from_the_origin_simplifies_as_near_it() {
     let offset = OFFSET;
@@ -67,12 +68,19 @@ fn a_mesh_far_from_the_origin_simplifies_as_near_it() {
         ..Default::default()
     };
     let ((rn, on), (rf, of)) = (run(&near, &o), run(&far, &o));
-    assert_eq!(on.triangles, of.triangles, "the same connectivity");
-    assert_eq!(translated(&on, offset).positions, of.positions);
-    assert_eq!(
-        (rn.delta_r, rn.hausdorff_rel, rn.min_angle_after_deg),
-        (rf.delta_r, rf.hausdorff_rel, rf.min_angle_after_deg)
+    assert!(on.triangles == of.triangles, "the same connectivity");
+    assert!(
+        translated(&on, offset).positions == of.positions,
+        "the same positions"
     );
+    assert_eq!(
+        (rn.delta_r, rn.min_angle_after_deg, rn.collapses),
+        (rf.delta_r, rf.min_angle_after_deg, rf.collapses)
+    );
+    // The far report adds how far the rounding back moved a vertex (about 1e-10 here).
+    let added = rf.hausdorff_rel - rn.hausdorff_rel;
+    assert!((0.0..1e-8).contains(&added), "{added}");
+    assert_eq!(metrics::compute(&of).nld_edges, 0);
     // Neither fitted nor relaxed, every output vertex is an input vertex.
     let o = SimplifyOptions {
         fit_vertices: false,
@@ -89,8 +97,9 @@ fn a_mesh_far_from_the_origin_simplifies_as_near_it() {
         .all(|p| input.contains(&p.map(f64::to_bits))));
 }
 
-/// The construction too: the same output, shifted (a perturbed sphere, so that it inserts,
-/// flips and collapses).
+/// The construction too does the work it does near the origin; its new vertices, rounded to
+/// the coarser f64s out there, tip nearly cocircular edges, which are mended: the output is
+/// Delaunay where its user gets it, and as close to the input as the report says.
 #[test]
 fn a_mesh_far_from_the_origin_is_made_delaunay_as_near_it() {
     let near = centred_on_a_grid(&jitter(&uv_sphere(16, 32), 0.05, 3), GRID);
@@ -111,11 +120,21 @@ fn a_mesh_far_from_the_origin_is_made_delaunay_as_near_it() {
         "{}",
         rn.summary()
     );
-    assert_eq!(on.triangles, of.triangles, "the same connectivity");
-    assert_eq!(translated(&on, OFFSET).positions, of.positions);
     assert_eq!(
-        (rn.insertions, rn.collapses, rn.hausdorff_rel),
-        (rf.insertions, rf.collapses, rf.hausdorff_rel)
+        (rn.insertions, rn.collapses, rn.flips),
+        (rf.insertions, rf.collapses, rf.flips)
+    );
+    assert_eq!(on.positions.len(), of.positions.len());
+    assert!(
+        on.triangles != of.triangles,
+        "no edge was mended: the test lost its point"
+    );
+    assert_eq!(metrics::compute(&of).nld_edges, 0);
+    let h = compare(&of, &far, &CompareOptions::default()).hausdorff_rel;
+    let reported = rf.hausdorff_rel.expect("measured");
+    assert!(
+        h <= reported * 1.01 + 1e-9,
+        "{h} measured, {reported} reported"
     );
 }
 

@@ -189,7 +189,7 @@ mod construct;
 pub mod insertion;
 mod queue;
 mod report;
-mod single_precision;
+pub(crate) mod single_precision;
 
 pub(crate) use construct::is_coplanar;
 pub use construct::{insert_on_edge, InsertOutcome, InsertParams, Inserted};
@@ -387,7 +387,32 @@ pub fn construct_with_progress(
     opts: &ConstructOptions,
     progress: &mut dyn FnMut(Progress) -> ControlFlow<()>,
 ) -> Result<ConstructReport, ConstructError> {
-    crate::mesh::near_origin(mesh, |mesh| construct::run(mesh, opts, progress))
+    let (report, back) =
+        crate::mesh::near_origin(mesh, |mesh| construct::run(mesh, opts, progress));
+    let mut report = report?;
+    if let Some(back) = back {
+        report.nld_after = back.nld;
+        // The distance measured near the origin, plus the farthest the way back moved a vertex.
+        report.hausdorff_rel = report.hausdorff_rel.map(|h| h + back.moved_rel);
+        note_way_back(&mut report.stopped_short, back);
+    }
+    Ok(report)
+}
+
+/// Adds to `why` (a run's reason for stopping short) the edges that the way back from near
+/// the origin left NLD ([`crate::mesh::near_origin`]), if any.
+pub(crate) fn note_way_back(why: &mut Option<String>, back: crate::mesh::BackInPlace) {
+    if back.tipped == 0 {
+        return;
+    }
+    let note = format!(
+        "rounding to the mesh's own coordinates, far from the origin, left {} edges NLD",
+        back.tipped
+    );
+    *why = Some(match why.take() {
+        Some(why) => format!("{why}; {note}"),
+        None => note,
+    });
 }
 
 /// The mean and the shortest edge length of a mesh (0 for an empty one).

@@ -37,6 +37,10 @@
 //! 600 000 flips, and leaves 1 468 edges NLD instead of 10 923, at the fans' apexes, where
 //! single precision puts rim points on a line (degenerate or folded faces, which neither a flip
 //! nor a move of four steps mends).
+//!
+//! The same mend serves the way back from near the origin (`mesh::near_origin`), whose
+//! rounding to the coarser `f64`s far out can tip edges the same way: there the grid is the
+//! `f64`s, and a nudge moves a vertex by `f64` steps ([`mend_f64_rounding`]).
 
 use crate::geom::{v3, DVec3};
 use crate::mesh::{EdgeId, Mesh, VertexId};
@@ -83,16 +87,50 @@ fn ends(mesh: &Mesh, e: EdgeId) -> (u32, u32) {
 /// [module docs](self)). Edges that were NLD before are neither mended nor counted: a mesh that
 /// was not Delaunay keeps what it had.
 pub fn round_to_f32(mesh: &mut Mesh) -> F32Rounding {
-    let was: Pairs = mesh
-        .edges()
-        .filter(|&e| edge_is_nld(mesh, e))
-        .map(|e| ends(mesh, e))
-        .collect();
+    let was = nld_pairs(mesh);
     let vertices: Vec<VertexId> = mesh.vertices().collect();
     for &v in &vertices {
         let p = mesh.position(v).to_array().map(|c| c as f32 as f64);
         mesh.set_position(v, v3(p));
     }
+    mend(mesh, &was, Grid::F32)
+}
+
+/// The edges of `mesh` that are NLD now, by their ends.
+pub(crate) fn nld_pairs(mesh: &Mesh) -> HashSet<(u32, u32)> {
+    mesh.edges()
+        .filter(|&e| edge_is_nld(mesh, e))
+        .map(|e| ends(mesh, e))
+        .collect()
+}
+
+/// Mends the edges that a rounding of `mesh`'s positions to other `f64`s made NLD (the way
+/// back from near the origin, `mesh::near_origin`) as [`round_to_f32`] does, moving vertices
+/// by `f64` steps; `was` are the edges NLD before the rounding.
+pub(crate) fn mend_f64_rounding(mesh: &mut Mesh, was: &HashSet<(u32, u32)>) -> F32Rounding {
+    mend(mesh, was, Grid::F64)
+}
+
+/// The positions a rounding left the vertices on.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Grid {
+    F32,
+    F64,
+}
+
+impl Grid {
+    /// The next position on the grid above (`up`) or below `c`, a position on it.
+    fn step(self, c: f64, up: bool) -> f64 {
+        match self {
+            Grid::F32 => f64::from(f32_step(c as f32, up)),
+            Grid::F64 => f64_step(c, up),
+        }
+    }
+}
+
+/// Works through the edges a rounding to `grid` made NLD (those not in `was`), as Lawson's
+/// flips do: see the [module docs](self).
+fn mend(mesh: &mut Mesh, was: &Pairs, grid: Grid) -> F32Rounding {
     let tipped = |mesh: &Mesh| -> Vec<EdgeId> {
         mesh.edges()
             .filter(|&e| edge_is_nld(mesh, e) && !was.contains(&ends(mesh, e)))
@@ -114,7 +152,7 @@ pub fn round_to_f32(mesh: &mut Mesh) -> F32Rounding {
         }
         // A flat edge is flipped first: the surface stays where the rounding put it.
         if outcome.flipped < budget
-            && (is_flat(mesh, e) || flip_is_within_rounding(mesh, e))
+            && (is_flat(mesh, e) || flip_is_within_rounding(mesh, e, grid))
             && mesh.flip(e).is_ok()
         {
             outcome.flipped += 1;
@@ -128,7 +166,7 @@ pub fn round_to_f32(mesh: &mut Mesh) -> F32Rounding {
                     }
                 }
             }
-        } else if nudge_for(mesh, e, &was) {
+        } else if nudge_for(mesh, e, was, grid) {
             outcome.nudged += 1;
         }
     }
@@ -155,7 +193,7 @@ fn is_flat(mesh: &Mesh, e: EdgeId) -> bool {
 /// quad's largest coordinate of each other, and its faces are not folded. A curved grid of
 /// cocircular quads (a UV sphere's, a cylinder's) has edges tilted by 1e-6 to 2e-6 rad after
 /// the rounding, above [`FLAT_RAD`], whose flip moves the surface by less than one step.
-fn flip_is_within_rounding(mesh: &Mesh, e: EdgeId) -> bool {
+fn flip_is_within_rounding(mesh: &Mesh, e: EdgeId, grid: Grid) -> bool {
     let [i, j] = mesh.edge_vertices(e);
     let [Some(k), Some(g)] = mesh.opposite_vertices(e) else {
         return false;
@@ -169,7 +207,11 @@ fn flip_is_within_rounding(mesh: &Mesh, e: EdgeId) -> bool {
         .iter()
         .map(|p| p.abs().max_element())
         .fold(0.0, f64::max);
-    let step = f64::from(f32_step(scale as f32, true)) - f64::from(scale as f32);
+    let on_grid = match grid {
+        Grid::F32 => f64::from(scale as f32),
+        Grid::F64 => scale,
+    };
+    let step = grid.step(on_grid, true) - on_grid;
     let gap = (pk - pi).dot(across).abs();
     !folded && across.length() > 0.0 && gap <= ROUNDING_GAP_ULPS * step * across.length()
 }
@@ -190,38 +232,41 @@ fn f32_step(c: f32, up: bool) -> f32 {
     f32::from_bits(if (c > 0.0) == up { bits + 1 } else { bits - 1 })
 }
 
-/// `c` moved by `k` `f32` steps, up for `k > 0`.
-fn f32_steps(c: f32, k: i32) -> f32 {
-    (0..k.unsigned_abs()).fold(c, |x, _| f32_step(x, k > 0))
+/// The next `f64` above (`up`) or below `c`, for a finite `c`.
+fn f64_step(c: f64, up: bool) -> f64 {
+    if c == 0.0 {
+        let tiny = f64::from_bits(1);
+        return if up { tiny } else { -tiny };
+    }
+    let bits = c.to_bits();
+    f64::from_bits(if (c > 0.0) == up { bits + 1 } else { bits - 1 })
 }
 
-/// The `f32` positions `r` steps from `p` (the largest coordinate offset `r` steps; every
-/// offset from `-r` to `r` in the others).
-fn shell(p: DVec3, r: i32) -> impl Iterator<Item = DVec3> {
-    let p = p.to_array().map(|c| c as f32);
+/// The grid positions `r` steps from `p`, a position on it (the largest coordinate offset `r`
+/// steps; every offset from `-r` to `r` in the others).
+fn shell(p: DVec3, r: i32, grid: Grid) -> impl Iterator<Item = DVec3> {
+    let p = p.to_array();
+    let steps = move |c: f64, k: i32| (0..k.unsigned_abs()).fold(c, |x, _| grid.step(x, k > 0));
     let side = -r..=r;
     side.clone()
         .flat_map(move |i| side.clone().map(move |j| (i, j)))
         .flat_map(move |(i, j)| (-r..=r).map(move |k| [i, j, k]))
         .filter(move |o| o.iter().any(|c| c.abs() == r))
-        .map(move |o| {
-            let q: [f64; 3] = std::array::from_fn(|a| f64::from(f32_steps(p[a], o[a])));
-            v3(q)
-        })
+        .map(move |o| v3(std::array::from_fn(|a| steps(p[a], o[a]))))
 }
 
-/// Moves one vertex of NLD edge `e` (its ends, then its apexes) to the nearest `f32` position
+/// Moves one vertex of NLD edge `e` (its ends, then its apexes) to the nearest grid position
 /// found, at most [`MAX_STEPS`] steps away per coordinate, where `e` and every edge of the
 /// vertex's faces are locally Delaunay (but the ones in `was`) and none of its faces is
 /// degenerate. Whether one was moved.
-fn nudge_for(mesh: &mut Mesh, e: EdgeId, was: &Pairs) -> bool {
+fn nudge_for(mesh: &mut Mesh, e: EdgeId, was: &Pairs, grid: Grid) -> bool {
     let [i, j] = mesh.edge_vertices(e);
     let [k, g] = mesh.opposite_vertices(e);
     let corners: Vec<VertexId> = [Some(i), Some(j), k, g].into_iter().flatten().collect();
     for r in 1..=MAX_STEPS {
         for &v in &corners {
             let home = mesh.position(v);
-            for p in shell(home, r) {
+            for p in shell(home, r, grid) {
                 mesh.set_position(v, p);
                 if !edge_is_nld(mesh, e) && star_is_sound(mesh, v, was) {
                     return true;

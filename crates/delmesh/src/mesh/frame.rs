@@ -6,7 +6,8 @@
 //! and its inverse are exact for every input coordinate: the vertices a run keeps come back
 //! bit for bit.
 
-use super::Mesh;
+use super::{Mesh, VertexId};
+use crate::delaunay::single_precision;
 use crate::geom::DVec3;
 use crate::IndexedMesh;
 
@@ -73,17 +74,55 @@ impl Mesh {
     }
 }
 
+/// What the way back from near the origin did ([`near_origin`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) struct BackInPlace {
+    /// NLD edges of the mesh in its own coordinates, the ones its user gets.
+    pub nld: usize,
+    /// Of those, the edges the rounding back made NLD and no mend fixed.
+    pub tipped: usize,
+    /// The farthest a vertex moved from where the work left it (the rounding, a mend's
+    /// nudge), as a fraction of the bounding-box diagonal before the work: no point of the
+    /// surface moved farther.
+    pub moved_rel: f64,
+}
+
 /// Runs `work` on `mesh` shifted by [`Mesh::origin_shift`], then shifts it back, whatever
-/// `work` returned (an error leaves the mesh where it was found too).
-pub(crate) fn near_origin<T>(mesh: &mut Mesh, work: impl FnOnce(&mut Mesh) -> T) -> T {
+/// `work` returned (an error leaves the mesh where it was found too); with what the way back
+/// did, when the mesh was shifted.
+///
+/// The vertices `work` kept come back bit for bit; the ones it placed are rounded to the
+/// coarser `f64`s out there, which can tip a nearly cocircular edge over `pi + 1e-9` (a
+/// bunny's construction 4e6 from the origin: 1 edge) or back under it. The tipped edges are
+/// mended as the single-precision output is (a flip within the rounding's distance, or a
+/// vertex moved by a few `f64` steps; `delaunay::single_precision`), and the NLD edges counted
+/// again where the user gets them.
+pub(crate) fn near_origin<T>(
+    mesh: &mut Mesh,
+    work: impl FnOnce(&mut Mesh) -> T,
+) -> (T, Option<BackInPlace>) {
     let shift = mesh.origin_shift();
     if shift == DVec3::ZERO {
-        return work(mesh);
+        return (work(mesh), None);
     }
+    let diag = mesh.bounding_box_diagonal();
     mesh.translate(-shift);
     let out = work(mesh);
+    let was = single_precision::nld_pairs(mesh);
+    let left: Vec<(VertexId, DVec3)> = mesh.vertices().map(|v| (v, mesh.position(v))).collect();
     mesh.translate(shift);
-    out
+    let mended = single_precision::mend_f64_rounding(mesh, &was);
+    // `x - shift` is exact out there, so the distances are the ones near the origin.
+    let moved = left
+        .iter()
+        .map(|&(v, p)| ((mesh.position(v) - shift) - p).length())
+        .fold(0.0, f64::max);
+    let back = BackInPlace {
+        nld: single_precision::nld_pairs(mesh).len(),
+        tipped: mended.nld_left,
+        moved_rel: moved / diag,
+    };
+    (out, Some(back))
 }
 
 #[cfg(test)]
@@ -132,7 +171,7 @@ mod tests {
                     "{offset:?}: {shift}"
                 );
             }
-            let inside = near_origin(&mut mesh, |m| {
+            let (inside, _) = near_origin(&mut mesh, |m| {
                 m.vertices()
                     .map(|v| m.position(v))
                     .fold(0.0f64, |a, p| a.max(p.abs().max_element()))

@@ -40,7 +40,7 @@ mod validate;
 
 pub use compact::CompactMaps;
 pub use error::{BuildError, EditError, ValidationError};
-pub(crate) use frame::{near_origin, origin_shift, shifted};
+pub(crate) use frame::{near_origin, origin_shift, shifted, BackInPlace};
 pub use ids::{EdgeId, Element, FaceId, HalfedgeId, VertexId};
 
 use crate::geom::DVec3;

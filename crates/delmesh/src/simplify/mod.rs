@@ -415,8 +415,19 @@ pub fn simplify_with_progress(
             faces: mesh.n_faces(),
         });
     }
-    let mut report =
-        crate::mesh::near_origin(mesh, |mesh| run_bounded_or_not(mesh, opts, progress))?;
+    let (report, back) =
+        crate::mesh::near_origin(mesh, |mesh| run_bounded_or_not(mesh, opts, progress));
+    let mut report = report?;
+    if let Some(back) = back {
+        report.nld_after = back.nld;
+        report.reached &= back.nld == 0;
+        // The distance measured near the origin, plus the farthest the way back moved a vertex.
+        report.hausdorff_rel += back.moved_rel;
+        if let Some(bound) = opts.max_hausdorff_rel {
+            report.above_bound |= report.hausdorff_rel > bound;
+        }
+        crate::delaunay::note_way_back(&mut report.stopped_short, back);
+    }
     // Growing is the surprise a user needs explained: the Delaunay property comes first.
     if report.vertices_out > report.vertices_in {
         if let Some(why) = &mut report.stopped_short {
