@@ -4,6 +4,7 @@
 
 use std::ops::ControlFlow;
 use std::path::PathBuf;
+use std::sync::{mpsc, Arc};
 use std::time::{Duration, Instant};
 
 use delmesh::delaunay::{self, ConstructError, ConstructOptions, Delta};
@@ -121,6 +122,44 @@ impl Watch {
         }
     }
 }
+
+/// Runs `work`, which the core cannot stop part way, on a thread of its own while this one
+/// takes the GIL back every [`POLL`] to run Python's signal handlers: a Ctrl-C raises
+/// `KeyboardInterrupt` at once, and the work is left to finish on its own and dropped.
+fn interruptible<T: Send + 'static>(
+    py: Python<'_>,
+    work: impl FnOnce() -> T + Send + 'static,
+) -> PyResult<T> {
+    let (tx, rx) = mpsc::channel();
+    std::thread::Builder::new()
+        .name("delmesh".into())
+        .spawn(move || {
+            if tx.send(work()).is_err() {
+                // The receiver is gone only after a Ctrl-C: nobody wants the result then.
+            }
+        })
+        .map_err(|e| DelmeshError::new_err(format!("could not start a thread: {e}")))?;
+    let mut rx = rx;
+    loop {
+        // The receiver goes along and back: it may be used from one thread at a time only.
+        let (got, back) = py.detach(move || (rx.recv_timeout(POLL), rx));
+        rx = back;
+        match got {
+            Ok(out) => return Ok(out),
+            Err(mpsc::RecvTimeoutError::Timeout) => py.check_signals()?,
+            // The work panicked (its message is on standard error): a bug, as a panic is.
+            Err(mpsc::RecvTimeoutError::Disconnected) => {
+                return Err(pyo3::panic::PanicException::new_err(
+                    "delmesh panicked (a bug; its message is on standard error)",
+                ))
+            }
+        }
+    }
+}
+
+/// Below this many vertices a heat query runs on the calling thread: a thread of its own
+/// would cost more than the query, which ends before a Ctrl-C matters.
+const INTERRUPTIBLE_QUERY_VERTICES: usize = 100_000;
 
 /// Maps a core error to the Python exception class a user would catch.
 fn to_py(err: delmesh::Error) -> PyErr {
@@ -260,7 +299,7 @@ fn metrics_json(
         samples: samples.unwrap_or(defaults.samples),
         seed: seed.unwrap_or(defaults.seed),
     };
-    let report = py.detach(|| Report::new(&mesh, reference.as_ref(), &options));
+    let report = interruptible(py, move || Report::new(&mesh, reference.as_ref(), &options))?;
     to_json(&report)
 }
 
@@ -493,7 +532,7 @@ fn boundary_from_name(name: &str) -> PyResult<Boundary> {
 /// A heat-method geodesic distance solver: factors once, answers many sources.
 #[pyclass(module = "delmesh._delmesh", name = "HeatSolver")]
 struct PyHeatSolver {
-    solver: HeatSolver,
+    solver: Arc<HeatSolver>,
 }
 
 #[pymethods]
@@ -512,9 +551,8 @@ impl PyHeatSolver {
             t_coef,
             boundary: boundary_from_name(boundary)?,
         };
-        let solver = py
-            .detach(|| HeatSolver::new(&mesh, &options))
-            .map_err(|e| match e {
+        let solver =
+            interruptible(py, move || HeatSolver::new(&mesh, &options))?.map_err(|e| match e {
                 // The library's Display spells 1e-300 out in 300 digits.
                 HeatError::InvalidTimeCoefficient { t_coef } => {
                     let (lo, hi) = T_COEF_RANGE;
@@ -524,7 +562,9 @@ impl PyHeatSolver {
                 }
                 other => to_py(other.into()),
             })?;
-        Ok(Self { solver })
+        Ok(Self {
+            solver: Arc::new(solver),
+        })
     }
 
     /// Distance from the nearest of the source vertices, one value per vertex.
@@ -534,9 +574,13 @@ impl PyHeatSolver {
         sources: Vec<i64>,
     ) -> PyResult<Bound<'py, PyArray1<f64>>> {
         let sources = vertex_sources(sources, self.solver.n_vertices())?;
-        let d = py
-            .detach(|| self.solver.distance(&sources))
-            .map_err(|e| to_py(e.into()))?;
+        let d = if self.solver.n_vertices() < INTERRUPTIBLE_QUERY_VERTICES {
+            py.detach(|| self.solver.distance(&sources))
+        } else {
+            let solver = Arc::clone(&self.solver);
+            interruptible(py, move || solver.distance(&sources))?
+        }
+        .map_err(|e| to_py(e.into()))?;
         Ok(d.into_pyarray(py))
     }
 }

@@ -417,3 +417,30 @@ def test_ctrl_c_interrupts_a_long_simplification():
     )
     assert out.returncode == 0, out.stderr
     assert out.stdout.split() == ["interrupted", "removing", "True"], out.stdout
+
+
+_INTERRUPTED_COMPARISON = """
+import os, signal, threading, time, delmesh
+V, F = delmesh.generate("perturbed-icosphere", faces=2000, seed=1)
+threading.Timer(0.5, lambda: os.kill(os.getpid(), signal.SIGINT)).start()
+start = time.perf_counter()
+try:
+    # 100 million samples per surface: about a minute of queries.
+    delmesh.metrics(V, F, ref=(V, F), samples=100_000_000)
+    print("finished")
+except KeyboardInterrupt:
+    print("interrupted", time.perf_counter() - start < 10)
+"""
+
+
+def test_ctrl_c_interrupts_a_long_comparison():
+    """The comparison cannot stop part way: it runs on a thread of its own, and Ctrl-C raises
+    KeyboardInterrupt in the calling thread at once (the heat solver's calls do the same)."""
+    import subprocess
+    import sys
+
+    out = subprocess.run(
+        [sys.executable, "-c", _INTERRUPTED_COMPARISON], capture_output=True, text=True, timeout=60
+    )
+    assert out.returncode == 0, out.stderr
+    assert out.stdout.split() == ["interrupted", "True"], out.stdout
