@@ -50,8 +50,9 @@ create_exception!(
     "Faces that cannot form a manifold mesh."
 );
 
-/// The most samples a comparison takes: beyond it the comparison runs for minutes, outside
-/// the GIL, deaf to Ctrl-C. Checked by the Python layer with the other counts.
+/// The most samples a comparison takes: beyond it the comparison runs for minutes (a Ctrl-C
+/// returns at once, but the work goes on unseen until it ends). Checked by the Python layer
+/// with the other counts.
 const MAX_SAMPLES: usize = 100_000_000;
 
 type Arrays<'py> = (Bound<'py, PyArray2<f64>>, Bound<'py, PyArray2<i64>>);
