@@ -184,11 +184,9 @@ fn small_shared_meshes_with_per_edit_validation() {
     }
 }
 
-#[test]
-fn progress_is_reported_during_long_runs() {
-    use delmesh::delaunay::{construct_with_progress, Progress};
+/// A construction of several progress reports: 40k faces, by the insertion path.
+fn a_long_construction() -> (Mesh, ConstructOptions) {
     let input = gen(Kind::PerturbedIcosphere, 40_000, 5);
-    let mut m = Mesh::from_indexed(&input).expect("valid");
     let opts = ConstructOptions {
         check_invariants: false,
         measure_hausdorff: false,
@@ -196,6 +194,13 @@ fn progress_is_reported_during_long_runs() {
         flip_near_coplanar: false,
         ..Default::default()
     };
+    (Mesh::from_indexed(&input).expect("valid"), opts)
+}
+
+#[test]
+fn progress_is_reported_during_long_runs() {
+    use delmesh::delaunay::{construct_with_progress, Progress};
+    let (mut m, opts) = a_long_construction();
     let mut seen: Vec<Progress> = Vec::new();
     let r = construct_with_progress(&mut m, &opts, &mut |p| {
         seen.push(p);
@@ -214,13 +219,7 @@ fn progress_is_reported_during_long_runs() {
 #[test]
 fn a_callback_that_asks_to_stop_cancels_the_construction() {
     use delmesh::delaunay::{construct_with_progress, ConstructError};
-    let input = gen(Kind::PerturbedIcosphere, 40_000, 5);
-    let mut m = Mesh::from_indexed(&input).expect("valid");
-    let opts = ConstructOptions {
-        measure_hausdorff: false,
-        flip_near_coplanar: false,
-        ..Default::default()
-    };
+    let (mut m, opts) = a_long_construction();
     let mut reports = 0;
     let out = construct_with_progress(&mut m, &opts, &mut |_| {
         reports += 1;
