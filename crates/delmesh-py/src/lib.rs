@@ -134,6 +134,8 @@ fn interruptible<T: Send + 'static>(
     let (tx, rx) = mpsc::channel();
     std::thread::Builder::new()
         .name("delmesh".into())
+        // As much stack as the main thread the work used to run on (8 MiB on Linux), and more.
+        .stack_size(16 << 20)
         .spawn(move || {
             if tx.send(work()).is_err() {
                 // The receiver is gone only after a Ctrl-C: nobody wants the result then.
