@@ -4,6 +4,7 @@
 
 use std::ops::ControlFlow;
 use std::path::PathBuf;
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{mpsc, Arc};
 use std::time::{Duration, Instant};
 
@@ -61,19 +62,22 @@ type Arrays<'py> = (Bound<'py, PyArray2<f64>>, Bound<'py, PyArray2<i64>>);
 /// (Ctrl-C raises `KeyboardInterrupt` there) and the caller's `progress` callable.
 const POLL: Duration = Duration::from_millis(100);
 
-/// The core's progress callback for a call made outside the GIL ([`POLL`]): an exception from
-/// a signal handler or from `progress` stops the run at the core's next report, and is what the
-/// call raises.
+/// The core's progress callback for a call run by [`interruptible`]: it ends the run at the
+/// core's next report once the calling thread has seen a Ctrl-C (`stop`), and calls the
+/// caller's `progress` every [`POLL`] (and at each new phase), whose exception ends the run too
+/// and is what the call raises.
 struct Watch {
     progress: Option<Py<PyAny>>,
+    stop: Arc<AtomicBool>,
     last: Option<Instant>,
     raised: Option<PyErr>,
 }
 
 impl Watch {
-    fn new(progress: Option<Py<PyAny>>) -> Self {
+    fn new(progress: Option<Py<PyAny>>, stop: Arc<AtomicBool>) -> Self {
         Self {
             progress,
+            stop,
             last: None,
             raised: None,
         }
@@ -86,22 +90,18 @@ impl Watch {
         urgent: bool,
         info: impl FnOnce(Python<'_>) -> PyResult<Bound<'_, PyDict>>,
     ) -> ControlFlow<()> {
-        if self.raised.is_some() {
+        if self.raised.is_some() || self.stop.load(Ordering::Relaxed) {
             return ControlFlow::Break(());
         }
+        let Some(progress) = &self.progress else {
+            return ControlFlow::Continue(());
+        };
         let now = Instant::now();
         if !urgent && self.last.is_some_and(|t| now - t < POLL) {
             return ControlFlow::Continue(());
         }
         self.last = Some(now);
-        let outcome = Python::attach(|py| {
-            py.check_signals()?;
-            if let Some(progress) = &self.progress {
-                progress.call1(py, (info(py)?,))?;
-            }
-            Ok::<(), PyErr>(())
-        });
-        match outcome {
+        match Python::attach(|py| progress.call1(py, (info(py)?,)).map(drop)) {
             Ok(()) => ControlFlow::Continue(()),
             Err(e) => {
                 self.raised = Some(e);
@@ -110,8 +110,7 @@ impl Watch {
         }
     }
 
-    /// The call's result, unless an exception stopped it (or came at its last report: a
-    /// Ctrl-C is honoured even when the run was about to end).
+    /// The call's result, unless `progress` raised.
     fn finish<T>(
         self,
         result: Result<T, delmesh::Error>,
@@ -124,20 +123,23 @@ impl Watch {
     }
 }
 
-/// Runs `work`, which the core cannot stop part way, on a thread of its own while this one
-/// takes the GIL back every [`POLL`] to run Python's signal handlers: a Ctrl-C raises
-/// `KeyboardInterrupt` at once, and the work is left to finish on its own and dropped.
+/// Runs `work` on a thread of its own while this one takes the GIL back every [`POLL`] to run
+/// Python's signal handlers. A Ctrl-C raises `KeyboardInterrupt` at once; the work gets the
+/// flag it raises (`stop`), which a [`Watch`] turns into the end of the run at its next report,
+/// and work that cannot stop part way is left to finish on its own and dropped.
 fn interruptible<T: Send + 'static>(
     py: Python<'_>,
-    work: impl FnOnce() -> T + Send + 'static,
+    work: impl FnOnce(Arc<AtomicBool>) -> T + Send + 'static,
 ) -> PyResult<T> {
+    let stop = Arc::new(AtomicBool::new(false));
     let (tx, rx) = mpsc::channel();
+    let flag = Arc::clone(&stop);
     std::thread::Builder::new()
         .name("delmesh".into())
         // As much stack as the main thread the work used to run on (8 MiB on Linux), and more.
         .stack_size(16 << 20)
         .spawn(move || {
-            if tx.send(work()).is_err() {
+            if tx.send(work(flag)).is_err() {
                 // The receiver is gone only after a Ctrl-C: nobody wants the result then.
             }
         })
@@ -149,7 +151,12 @@ fn interruptible<T: Send + 'static>(
         rx = back;
         match got {
             Ok(out) => return Ok(out),
-            Err(mpsc::RecvTimeoutError::Timeout) => py.check_signals()?,
+            Err(mpsc::RecvTimeoutError::Timeout) => {
+                if let Err(e) = py.check_signals() {
+                    stop.store(true, Ordering::Relaxed);
+                    return Err(e);
+                }
+            }
             // The work panicked (its message is on standard error): a bug, as a panic is.
             Err(mpsc::RecvTimeoutError::Disconnected) => {
                 return Err(pyo3::panic::PanicException::new_err(
@@ -302,7 +309,9 @@ fn metrics_json(
         samples: samples.unwrap_or(defaults.samples),
         seed: seed.unwrap_or(defaults.seed),
     };
-    let report = interruptible(py, move || Report::new(&mesh, reference.as_ref(), &options))?;
+    let report = interruptible(py, move |_| {
+        Report::new(&mesh, reference.as_ref(), &options)
+    })?;
     to_json(&report)
 }
 
@@ -393,21 +402,25 @@ fn construct<'py>(
         check_invariants: false,
         ..defaults
     };
-    let mut watch = Watch::new(progress);
-    let result = py.detach(|| -> Result<_, delmesh::Error> {
-        let mut mesh = Mesh::from_indexed(&indexed)?;
-        let report = delaunay::construct_with_progress(&mut mesh, &options, &mut |p| {
-            watch.poll(false, |py| {
-                let info = PyDict::new(py);
-                info.set_item("pops", p.pops)?;
-                info.set_item("queue_len", p.queue_len)?;
-                info.set_item("vertices", p.vertices)?;
-                Ok(info)
-            })
-        })?;
-        Ok((mesh.to_indexed(), report))
-    });
-    let (out, report) = watch.finish(result, |err| match (&err, options.delta) {
+    let delta = options.delta;
+    let (result, watch) = interruptible(py, move |stop| {
+        let mut watch = Watch::new(progress, stop);
+        let result = (|| -> Result<_, delmesh::Error> {
+            let mut mesh = Mesh::from_indexed(&indexed)?;
+            let report = delaunay::construct_with_progress(&mut mesh, &options, &mut |p| {
+                watch.poll(false, |py| {
+                    let info = PyDict::new(py);
+                    info.set_item("pops", p.pops)?;
+                    info.set_item("queue_len", p.queue_len)?;
+                    info.set_item("vertices", p.vertices)?;
+                    Ok(info)
+                })
+            })?;
+            Ok((mesh.to_indexed(), report))
+        })();
+        (result, watch)
+    })?;
+    let (out, report) = watch.finish(result, |err| match (&err, delta) {
         // A finite factor can still overflow once multiplied by the mesh's length.
         (
             delmesh::Error::Construct(ConstructError::InvalidOption {
@@ -479,27 +492,30 @@ fn simplify<'py>(
         }
         other => to_py(other.into()),
     })?;
-    let mut watch = Watch::new(progress);
-    let mut phase = None;
-    let result = py.detach(|| -> Result<_, delmesh::Error> {
-        let mut mesh = Mesh::from_indexed(&indexed)?;
-        let report = simplify_with_progress(&mut mesh, &options, &mut |p| {
-            let urgent = phase.replace(p.phase) != Some(p.phase);
-            watch.poll(urgent, |py| {
-                let info = PyDict::new(py);
-                // The report's spelling of the phase ("removing", "fitting", ...).
-                let name = serde_json::to_value(p.phase)
-                    .map_err(|e| DelmeshError::new_err(e.to_string()))?;
-                info.set_item("phase", name.as_str())?;
-                info.set_item("step", p.step)?;
-                info.set_item("vertices", p.vertices)?;
-                info.set_item("target", p.target)?;
-                info.set_item("nld_edges", p.nld_edges)?;
-                Ok(info)
-            })
-        })?;
-        Ok((mesh.to_indexed(), report))
-    });
+    let (result, watch) = interruptible(py, move |stop| {
+        let mut watch = Watch::new(progress, stop);
+        let mut phase = None;
+        let result = (|| -> Result<_, delmesh::Error> {
+            let mut mesh = Mesh::from_indexed(&indexed)?;
+            let report = simplify_with_progress(&mut mesh, &options, &mut |p| {
+                let urgent = phase.replace(p.phase) != Some(p.phase);
+                watch.poll(urgent, |py| {
+                    let info = PyDict::new(py);
+                    // The report's spelling of the phase ("removing", "fitting", ...).
+                    let name = serde_json::to_value(p.phase)
+                        .map_err(|e| DelmeshError::new_err(e.to_string()))?;
+                    info.set_item("phase", name.as_str())?;
+                    info.set_item("step", p.step)?;
+                    info.set_item("vertices", p.vertices)?;
+                    info.set_item("target", p.target)?;
+                    info.set_item("nld_edges", p.nld_edges)?;
+                    Ok(info)
+                })
+            })?;
+            Ok((mesh.to_indexed(), report))
+        })();
+        (result, watch)
+    })?;
     let (out, report) = watch.finish(result, to_py)?;
     Ok((arrays_from_mesh(py, &out)?, to_json(&report)?))
 }
@@ -555,7 +571,7 @@ impl PyHeatSolver {
             boundary: boundary_from_name(boundary)?,
         };
         let solver =
-            interruptible(py, move || HeatSolver::new(&mesh, &options))?.map_err(|e| match e {
+            interruptible(py, move |_| HeatSolver::new(&mesh, &options))?.map_err(|e| match e {
                 // The library's Display spells 1e-300 out in 300 digits.
                 HeatError::InvalidTimeCoefficient { t_coef } => {
                     let (lo, hi) = T_COEF_RANGE;
@@ -581,7 +597,7 @@ impl PyHeatSolver {
             py.detach(|| self.solver.distance(&sources))
         } else {
             let solver = Arc::clone(&self.solver);
-            interruptible(py, move || solver.distance(&sources))?
+            interruptible(py, move |_| solver.distance(&sources))?
         }
         .map_err(|e| to_py(e.into()))?;
         Ok(d.into_pyarray(py))

@@ -407,8 +407,8 @@ except KeyboardInterrupt:
 
 
 def test_ctrl_c_interrupts_a_long_simplification():
-    """Ctrl-C raises KeyboardInterrupt during the removals, not after the whole run (the call
-    runs outside the GIL, and takes it back to run the signal handlers)."""
+    """Ctrl-C raises KeyboardInterrupt during the removals, not after the whole run (the run
+    goes on a thread of its own, the calling thread runs the signal handlers)."""
     import subprocess
     import sys
 

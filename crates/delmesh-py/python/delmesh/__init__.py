@@ -217,7 +217,8 @@ def construct(
     (``nld_before``, ``nld_after``, ``insertions``, ``collapses``, ``hausdorff_rel``, ...);
     ``info["stopped_short"]`` says why, if a bound stopped it before every edge was Delaunay.
     ``progress``, if given, is called about every 0.1 s with a dict (``pops``, ``queue_len``,
-    ``vertices``); an exception it raises stops the run and propagates, as Ctrl-C does.
+    ``vertices``); an exception it raises stops the run and propagates. Ctrl-C raises
+    ``KeyboardInterrupt`` within about 0.1 s, and the run stops at its next report.
     """
     V, F = _mesh(V, F)
     (V2, F2), report = _delmesh.construct(
@@ -361,9 +362,10 @@ def simplify(
     ``progress``, if given, is called with a dict (``phase``: ``"removing"``, ``"relaxing"``,
     ``"fitting"``, ``"exchanging"``, ``"measuring"``, or ``"constructing"`` when the input is
     made Delaunay first; ``step``, ``vertices``, ``target``, ``nld_edges``) at each new phase
-    and about every 0.1 s while one runs; an exception it raises stops the run and propagates,
-    as Ctrl-C does (``KeyboardInterrupt``, within about 0.2 s during the removals; the phases
-    after them are not interrupted and take about a second per million input faces).
+    and about every 0.1 s while one runs; an exception it raises stops the run and propagates.
+    Ctrl-C raises ``KeyboardInterrupt`` within about 0.1 s; the run itself, on a thread of its
+    own, stops at its next report (the phases after the removals report only when they start,
+    and take about a second per million input faces).
     """
     V, F = _mesh(V, F)
     (V2, F2), report = _delmesh.simplify(
