@@ -75,7 +75,7 @@ pub struct F32Rounding {
 }
 
 /// The edges that were NLD before the rounding, by their ends: left as they are.
-type Pairs = HashSet<(u32, u32)>;
+pub(crate) type Pairs = HashSet<(u32, u32)>;
 
 fn ends(mesh: &Mesh, e: EdgeId) -> (u32, u32) {
     let [a, b] = mesh.edge_vertices(e);
@@ -97,7 +97,7 @@ pub fn round_to_f32(mesh: &mut Mesh) -> F32Rounding {
 }
 
 /// The edges of `mesh` that are NLD now, by their ends.
-pub(crate) fn nld_pairs(mesh: &Mesh) -> HashSet<(u32, u32)> {
+pub(crate) fn nld_pairs(mesh: &Mesh) -> Pairs {
     mesh.edges()
         .filter(|&e| edge_is_nld(mesh, e))
         .map(|e| ends(mesh, e))
@@ -107,7 +107,7 @@ pub(crate) fn nld_pairs(mesh: &Mesh) -> HashSet<(u32, u32)> {
 /// Mends the edges that a rounding of `mesh`'s positions to other `f64`s made NLD (the way
 /// back from near the origin, `mesh::near_origin`) as [`round_to_f32`] does, moving vertices
 /// by `f64` steps; `was` are the edges NLD before the rounding.
-pub(crate) fn mend_f64_rounding(mesh: &mut Mesh, was: &HashSet<(u32, u32)>) -> F32Rounding {
+pub(crate) fn mend_f64_rounding(mesh: &mut Mesh, was: &Pairs) -> F32Rounding {
     mend(mesh, was, Grid::F64)
 }
 

@@ -2321,7 +2321,7 @@ fn push_trace_row(
 }
 
 /// Reports `p`, and turns the callback's request to stop into [`SimplifyError::Cancelled`].
-pub(super) fn report_progress(
+fn report_progress(
     progress: &mut dyn FnMut(Progress) -> ControlFlow<()>,
     p: Progress,
 ) -> Result<(), SimplifyError> {
