@@ -157,3 +157,34 @@ fn the_angle_lift_brings_rounded_cube_up_to_the_floor() {
         check(&format!("{name} without"), &input, &plain, &r0);
     }
 }
+
+#[test]
+fn the_refit_lets_the_exchange_work_where_the_removals_spent_the_error_evenly() {
+    // bumpy.off at 50%: the removal loop leaves its largest distances spread over the bumps,
+    // and every removal's unfitted patch is above the level the fitted output has. Without
+    // the refit and the slack (`exchange::REMOVAL_SLACK`) the exchange made no exchange
+    // (0.278% of the diagonal either way); with them it moves vertices to the bumps
+    // (0.226%; docs/simplification.md, "The exchange's refit").
+    let Some(dir) = shared_meshes() else {
+        return;
+    };
+    let input = read_shared(&dir.join("bumpy.off"));
+    let checked = SimplifyOptions {
+        check_invariants: true,
+        ..Default::default()
+    };
+    let (mesh, r) = run(&input, 0.5, checked);
+    let (plain, r0) = run(&input, 0.5, off());
+    check("bumpy 0.5", &input, &mesh, &r);
+    check("bumpy 0.5 without", &input, &plain, &r0);
+    assert!(r.exchanges > 0, "{}", r.summary());
+    assert!(
+        r.hausdorff_rel < 0.9 * r0.hausdorff_rel,
+        "Hausdorff {} against {} without the exchange",
+        r.hausdorff_rel,
+        r0.hausdorff_rel
+    );
+    // The exchanges keep the smallest angle (they never make a face sharper than the mesh's
+    // sharpest).
+    assert!(r.min_angle_after_deg >= r0.min_angle_after_deg - 1e-9);
+}

@@ -10,22 +10,36 @@
 //! move of the existing vertices brings the tip back; a vertex there does.
 //!
 //! ```text
-//! M, spots <- measure: input vertices to the output, and the centroid, edge midpoints and
-//!             corners of each output face to the input; spots = the samples within
-//!             SPOT_FRACTION of the largest distance M, the farthest per output face
+//! M, spots <- measure: input vertices and the centroid and edge midpoints of input faces to
+//!             the output, and the centroid, edge midpoints and corners of each output face
+//!             to the input; spots = the samples within SPOT_FRACTION of the largest
+//!             distance M, the farthest per output face (input face samples are not spots)
 //! if M is within fit::ON_INPUT_REL of the diagonal: stop (the output is on the input)
-//! repeat at most MAX_ROUNDS times:
+//! slack <- 1
+//! until MAX_ROUNDS rounds are kept:
 //!     for each spot (at most MAX_SPOTS):
 //!         split the free edge of the spot's face nearest the spot (the far edge itself when
 //!         the farthest sample was an edge midpoint), put the new vertex on the spot (an
 //!         input vertex), restore the Delaunay property around it by Lawson flips
 //!         remove the cheapest queued vertex (the removal loop's own queue, patch and checks)
-//!         away from every spot whose patch stays within LEVEL_FRACTION * M of the input
+//!         away from every spot whose patch stays within slack * LEVEL_FRACTION * M of the
+//!         input
 //!         any check failing: the insertion is undone (flips back, the vertex removed)
+//!     no exchange made: slack <- the next of REMOVAL_SLACK (none left, or no fit: stop),
+//!         and the round again
+//!     slack above 1: fit the whole mesh again (the vertex fit)
 //!     measure again: keep the round if M did not grow and the excess of the distances over
 //!     SPOT_FRACTION * M shrank; otherwise restore the mesh as it was before the round, stop
 //! if M did not drop over the kept rounds: restore the mesh as it was before the step
 //! ```
+//!
+//! The slack: a removal's patch is not fitted yet when it is checked, and the fit then splits
+//! its error on both sides of the input, so a patch held to the level before its fit is held
+//! tighter than the output will be. On `bumpy.off` at 50% the loop had spent the error evenly
+//! and every removal the queue offered was refused at slack 1: no exchange. A round that can
+//! make none is tried again with removals up to 1.15, then 1.3 times the level, and fitted
+//! again before it is measured (docs/simplification.md, "The exchange's refit"). Where
+//! removals pass at 1 the rounds are as they were, without a refit.
 //!
 //! The excess criterion lets a round count when several spots share the largest distance
 //! (three symmetric bump tips on `bumpy.off`), each round lowering some of them; the final test
@@ -83,13 +97,14 @@
 //!
 //! # Performance
 //! A measurement builds a [`SurfaceDistance`] of the output (`O(m log m)`) and runs one exact
-//! closest-point query per input vertex, four per output face and one per output vertex (the
-//! faces' corners), in parallel, capped at about [`MEASURE_CAP`] each way by a stride; a
+//! closest-point query per input vertex, four per input face, four per output face and one per
+//! output vertex (the faces' corners), in parallel, capped at about [`MEASURE_CAP`] each kind
+//! by a stride; a
 //! face's samples after the first climb from the triangle the one before found
 //! ([`SurfaceDistance::closest_point_near`], the fresh answer, ties included); the step builds
-//! one over the input, and clones the mesh once per round (the snapshot). Each exchange is a
-//! bounded number of flips ([`MAX_FLIPS`]) and queue pops ([`MAX_POPS`]). Measured in
-//! docs/simplification.md.
+//! one over the input, and clones the mesh once per round (the snapshot). Each round with a
+//! slack above 1 fits the whole mesh again (as much as the fit after the removals). Each exchange is a bounded number of flips
+//! ([`MAX_FLIPS`]) and queue pops ([`MAX_POPS`]). Measured in docs/simplification.md.
 
 use super::bound::point_triangle_distance;
 use super::worker::{edge_is_nld, is_fan_centre, pair, Worker};
@@ -115,6 +130,14 @@ pub const SPOT_FRACTION: f64 = 0.9;
 pub const LEVEL_FRACTION: f64 = 0.97;
 /// A round is kept only when it lowers the measured maximum by at least this fraction.
 pub const MIN_GAIN: f64 = 1e-3;
+/// How far a removal's patch may reach, as multiples of the round's level, tried in turn: a
+/// round that can make no exchange (every removal refused) is tried again at the next, and a
+/// round above 1 is fitted again before it is measured. The patch of a removal is not fitted
+/// when it is checked, and the fit splits an error on both sides of the input, so a level that
+/// holds the unfitted patch is stricter than what the output will have: on `bumpy.off` at 50%
+/// every removal the queue offered was refused at 1 (docs/simplification.md, "The exchange's
+/// refit").
+pub const REMOVAL_SLACK: [f64; 3] = [1.0, 1.15, 1.3];
 /// About the most closest-point queries of one measurement in each direction (input vertices
 /// to the output; samples of the output faces to the input): larger meshes are measured at a
 /// stride, so that a measurement costs about as much as 1/8 of the removal loop at 1M faces.
@@ -175,7 +198,8 @@ fn nearest_corner(input: &IndexedMesh, t: u32, q: DVec3, taken: &[DVec3]) -> Opt
 struct Measured {
     /// The largest distance found.
     max: f64,
-    /// Every distance measured (input vertices, then output faces' largest sample).
+    /// Every distance measured (input vertices, then output faces' largest sample, then input
+    /// faces' largest sample).
     all: Vec<f64>,
     /// The spots above that level, farthest first, one per output face.
     spots: Vec<Spot>,
@@ -201,8 +225,9 @@ impl Measured {
     }
 }
 
-/// Measures the output against the input: input vertices to the output, output face centroids
-/// to the input; spots within `SPOT_FRACTION` of the largest distance.
+/// Measures the output against the input: input vertices and input face samples to the
+/// output, output face samples to the input; spots within `SPOT_FRACTION` of the largest
+/// distance.
 fn measure(mesh: &Mesh, input: &IndexedMesh, input_dist: &SurfaceDistance) -> Measured {
     let out = mesh.to_indexed();
     let face_ids: Vec<FaceId> = mesh.faces().collect();
@@ -275,10 +300,33 @@ fn measure(mesh: &Mesh, input: &IndexedMesh, input_dist: &SurfaceDistance) -> Me
             far
         })
         .collect();
+    // The input's faces too (centroid and edge midpoints, the largest per face): on a coarse
+    // input a ridge between input vertices can be farther from the output than any of them,
+    // and a round judged by the vertices alone was kept while the exact distance grew. Not
+    // spots (a vertex goes on an input vertex); they count in the maximum and the excess.
+    let face_stride = (4 * input.triangles.len()).div_ceil(MEASURE_CAP).max(1);
+    let in_faces: Vec<f64> = (0..input.triangles.len())
+        .into_par_iter()
+        .step_by(face_stride)
+        .map(|t| {
+            let p = input.triangles[t].map(|i| v3(input.positions[i as usize]));
+            let c = (p[0] + p[1] + p[2]) / 3.0;
+            [
+                c,
+                (p[0] + p[1]) * 0.5,
+                (p[1] + p[2]) * 0.5,
+                (p[2] + p[0]) * 0.5,
+            ]
+            .iter()
+            .map(|&x| dist.distance(x))
+            .fold(0.0, f64::max)
+        })
+        .collect();
     let max = to_out
         .iter()
         .map(|x| x.0)
         .chain(to_in.iter().map(|x| x.0))
+        .chain(in_faces.iter().copied())
         .fold(0.0, f64::max);
     let mut near_start = vec![0u32; mesh.face_capacity() + 1];
     for &(_, _, t) in &to_out {
@@ -299,6 +347,7 @@ fn measure(mesh: &Mesh, input: &IndexedMesh, input_dist: &SurfaceDistance) -> Me
         .iter()
         .map(|x| x.0)
         .chain(to_in.iter().map(|x| x.0))
+        .chain(in_faces.iter().copied())
         .collect();
     let mut spots: Vec<Spot> = to_out
         .iter()
@@ -369,12 +418,18 @@ struct Probe<'a> {
     /// The smallest angle a new face may have (radians): the mesh's smallest angle when the
     /// step starts, so that the step never lowers it.
     min_angle: f64,
+    /// The largest distance a removal's patch may have to the input.
+    remove_level: f64,
 }
 
 impl Probe<'_> {
     /// Whether a sample of triangle `t` (centroid, edge midpoints, the points halfway between
     /// them and the corners) is farther than `level` from the input.
     fn exceeds(&self, t: [DVec3; 3]) -> bool {
+        self.exceeds_at(t, self.level)
+    }
+
+    fn exceeds_at(&self, t: [DVec3; 3], level: f64) -> bool {
         let c = (t[0] + t[1] + t[2]) / 3.0;
         let mut samples = [c; 10];
         for i in 0..3 {
@@ -384,7 +439,7 @@ impl Probe<'_> {
         }
         samples
             .iter()
-            .any(|&p| self.input.closest_point_within(p, self.level).is_none())
+            .any(|&p| self.input.closest_point_within(p, level).is_none())
     }
 }
 
@@ -667,10 +722,9 @@ impl Worker<'_> {
     fn removal_is_close(&self, v: VertexId, patch: &[[VertexId; 3]], probe: &Probe<'_>) -> bool {
         let mesh: &Mesh = self.mesh;
         let tris: Vec<[DVec3; 3]> = patch.iter().map(|t| t.map(|x| mesh.position(x))).collect();
-        if tris
-            .iter()
-            .any(|&t| min_angle(t[0], t[1], t[2]) < probe.min_angle || probe.exceeds(t))
-        {
+        if tris.iter().any(|&t| {
+            min_angle(t[0], t[1], t[2]) < probe.min_angle || probe.exceeds_at(t, probe.remove_level)
+        }) {
             return false;
         }
         let mut around: Vec<[DVec3; 3]> = tris.clone();
@@ -685,7 +739,7 @@ impl Worker<'_> {
         let far = |p: DVec3| {
             around
                 .iter()
-                .all(|&t| point_triangle_distance(p, t) > probe.level)
+                .all(|&t| point_triangle_distance(p, t) > probe.remove_level)
         };
         let own = (v.index() < probe.input_mesh.positions.len())
             .then(|| v3(probe.input_mesh.positions[v.index()]));
@@ -756,7 +810,9 @@ impl Worker<'_> {
 
 /// Runs the exchange rounds on the worker's mesh (the removal loop must have reached its
 /// target with no NLD edge). With `keep_start`, the outcome keeps the mesh before the step when
-/// exchanges were kept.
+/// exchanges were kept. `refit` fits the whole mesh again (the vertex fit; `None` when the run
+/// does not fit): it runs after each round whose removals took the slack of
+/// [`REMOVAL_SLACK`], before the round is measured; without it there is no slack.
 pub(super) fn exchange(
     w: &mut Worker<'_>,
     input: &IndexedMesh,
@@ -764,6 +820,7 @@ pub(super) fn exchange(
     keep_start: bool,
     on_input: f64,
     step: usize,
+    mut refit: Option<&mut dyn FnMut(&mut Mesh)>,
 ) -> Result<ExchangeOutcome, SimplifyError> {
     let t0 = Instant::now();
     let mut now = measure(w.mesh, input, input_dist);
@@ -787,31 +844,52 @@ pub(super) fn exchange(
             .reduce(|| f64::MAX, f64::min)
     };
     let mut start = Some(snapshot(w));
-    for round in 0..MAX_ROUNDS {
-        if now.spots.is_empty() {
-            break;
-        }
+    // Without a refit a patch above the level stays there: no slack.
+    let slacks: &[f64] = if refit.is_some() {
+        &REMOVAL_SLACK
+    } else {
+        &[1.0]
+    };
+    let mut slack = 0;
+    let mut kept = 0;
+    while kept < MAX_ROUNDS && !now.spots.is_empty() {
         outcome.rounds += 1;
-        // The first round's snapshot is the start's.
-        let before_round = (round > 0).then(|| snapshot(w));
+        let level = LEVEL_FRACTION * now.max;
         let probe = Probe {
             input: input_dist,
             input_mesh: input,
             measured: &now,
-            level: LEVEL_FRACTION * now.max,
+            level,
             min_angle: start_angle,
+            remove_level: level * slacks[slack],
         };
+        // The first kept round's snapshot is the start's.
+        let before_round = (kept > 0).then(|| snapshot(w));
         let made = exchange_round(w, &now.spots, &probe, step)?;
+        if made == 0 {
+            // Every removal refused, or every insertion (the mesh is as it was): try a larger
+            // slack.
+            slack += 1;
+            if slack == slacks.len() {
+                break;
+            }
+            continue;
+        }
+        if slacks[slack] > 1.0 {
+            if let Some(refit) = refit.as_mut() {
+                refit(w.mesh);
+            }
+        }
         // Kept when the largest distance does not grow and the excess above the round's level
         // shrinks: several spots may share the largest distance, and each round lowers some.
-        let next =
-            (made > 0 && w.mesh.n_vertices() == n0).then(|| measure(w.mesh, input, input_dist));
+        let next = (w.mesh.n_vertices() == n0).then(|| measure(w.mesh, input, input_dist));
         match next {
             Some(m)
                 if m.max <= now.max
                     && m.excess(now.max) < now.excess(now.max) * (1.0 - MIN_GAIN) =>
             {
                 outcome.exchanges += made;
+                kept += 1;
                 now = m;
             }
             _ => {
@@ -1054,6 +1132,7 @@ pub(super) fn lift_angles(
             measured: &now,
             level: (LEVEL_FRACTION * now.max).max(on_input),
             min_angle: faces.get(k).map_or(floor, |x| x.0.min(floor)),
+            remove_level: (LEVEL_FRACTION * now.max).max(on_input),
         };
         let spots: Vec<Spot> = faces[..k]
             .iter()
@@ -1155,6 +1234,39 @@ mod tests {
         // triangle nearest the midpoint has an end of the chord and the bottom as corners, at
         // the same distance from the midpoint's foot.)
         assert_eq!(first.target, v3([0.0, 0.0, 0.0]));
+    }
+
+    #[test]
+    fn measure_sees_an_input_ridge_between_its_vertices() {
+        // The chord case turned over: the input is one triangle spanning a valley z = |x|, and
+        // the output is the valley. Every input vertex lies on the output, and every output
+        // sample is within 0.1 of the input's steep triangle; the input's edge (A, B) crosses
+        // above the valley's bottom, its midpoint 1/sqrt(2) from the output. Measured at the
+        // input's vertices alone, that distance went unseen.
+        let input = IndexedMesh {
+            positions: vec![[-1.0, 0.0, 1.0], [1.0, 0.0, 1.0], [0.0, 0.1, 0.0]],
+            triangles: vec![[0, 1, 2]],
+        };
+        let valley = IndexedMesh {
+            positions: vec![
+                [-1.0, 0.0, 1.0],
+                [0.0, 0.0, 0.0],
+                [1.0, 0.0, 1.0],
+                [-1.0, 0.1, 1.0],
+                [0.0, 0.1, 0.0],
+                [1.0, 0.1, 1.0],
+            ],
+            triangles: vec![[0, 1, 4], [0, 4, 3], [1, 2, 5], [1, 5, 4]],
+        };
+        let output = Mesh::from_indexed(&valley).expect("the valley builds");
+        let m = measure(&output, &input, &SurfaceDistance::new(&input));
+        let ridge = output_distance(&valley, v3([0.0, 0.0, 1.0]));
+        assert!((ridge - 0.5f64.sqrt()).abs() < 1e-12, "ridge {ridge}");
+        assert!((m.max - ridge).abs() < 1e-12, "max {} ridge {ridge}", m.max);
+        // The excess counts it; spots stay at input vertices and output samples, all far
+        // below the maximum here, so there is none.
+        assert!(m.excess(m.max) > 0.0);
+        assert!(m.spots.is_empty(), "{:?}", m.spots);
     }
 
     fn output_distance(mesh: &IndexedMesh, p: DVec3) -> f64 {
