@@ -164,7 +164,7 @@ fn the_refit_lets_the_exchange_work_where_the_removals_spent_the_error_evenly() 
     // and every removal's unfitted patch is above the level the fitted output has. Without
     // the refit and the slack (`exchange::REMOVAL_SLACK`) the exchange made no exchange
     // (0.278% of the diagonal either way); with them it moves vertices to the bumps
-    // (0.226%; docs/simplification.md, "The exchange's refit").
+    // (0.218%; docs/simplification.md, "The exchange's refit").
     let Some(dir) = shared_meshes() else {
         return;
     };

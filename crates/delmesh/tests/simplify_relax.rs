@@ -12,21 +12,10 @@ use delmesh::IndexedMesh;
 use simplify_fixtures::*;
 
 fn run(input: &IndexedMesh, ratio: f64, relax: bool, bound: Option<f64>) -> (Mesh, SimplifyReport) {
-    run_with(input, ratio, relax, bound, true)
-}
-
-fn run_with(
-    input: &IndexedMesh,
-    ratio: f64,
-    relax: bool,
-    bound: Option<f64>,
-    exchange: bool,
-) -> (Mesh, SimplifyReport) {
     let mut mesh = build(input);
     let opts = SimplifyOptions {
         target: Target::Ratio(ratio),
         relax_angles: relax,
-        exchange_vertices: exchange,
         max_hausdorff_rel: bound,
         trace_every: 0,
         ..Default::default()
@@ -36,14 +25,10 @@ fn run_with(
 }
 
 /// Both runs reach the target, stay valid and Delaunay; the relaxed one has a larger smallest
-/// angle and a Hausdorff distance at most `factor` times the other's. The vertex exchange
-/// after the fit is off in both: it answers small differences of its input with different
-/// exchanges (bunny at 20%: 5 without the relaxation, 1 with it; 0.622% and 0.688% of the
-/// diagonal, against 0.664% and 0.690% without the exchange), so it would measure itself, not
-/// the relaxation.
+/// angle and a Hausdorff distance at most `factor` times the other's.
 fn compare(name: &str, input: &IndexedMesh, ratio: f64, factor: f64) {
-    let (plain, r0) = run_with(input, ratio, false, None, false);
-    let (mesh, r1) = run_with(input, ratio, true, None, false);
+    let (plain, r0) = run(input, ratio, false, None);
+    let (mesh, r1) = run(input, ratio, true, None);
     for (m, r, what) in [(&plain, &r0, "without"), (&mesh, &r1, "with")] {
         m.validate()
             .unwrap_or_else(|e| panic!("{name} {what} relaxation: invalid: {e}"));

@@ -25,8 +25,8 @@
 //!         away from every spot whose patch stays within slack * LEVEL_FRACTION * M of the
 //!         input
 //!         any check failing: the insertion is undone (flips back, the vertex removed)
-//!     no exchange made: slack <- the next of REMOVAL_SLACK (none left, or no fit: stop),
-//!         and the round again
+//!     no exchange made: stop if a round was kept; else slack <- the next of REMOVAL_SLACK
+//!         (none left, or no fit: stop), and the round again
 //!     slack above 1: fit the whole mesh again (the vertex fit)
 //!     measure again: keep the round if M did not grow and the excess of the distances over
 //!     SPOT_FRACTION * M shrank; otherwise restore the mesh as it was before the round, stop
@@ -36,8 +36,8 @@
 //! The slack: a removal's patch is not fitted yet when it is checked, and the fit then splits
 //! its error on both sides of the input, so a patch held to the level before its fit is held
 //! tighter than the output will be. On `bumpy.off` at 50% the loop had spent the error evenly
-//! and every removal the queue offered was refused at slack 1: no exchange. A round that can
-//! make none is tried again with removals up to 1.15, then 1.3 times the level, and fitted
+//! and every removal the queue offered was refused at slack 1: no exchange. A first round that
+//! can make none is tried again with removals up to 1.15, then 1.3 times the level, and fitted
 //! again before it is measured (docs/simplification.md, "The exchange's refit"). Where
 //! removals pass at 1 the rounds are as they were, without a refit.
 //!
@@ -131,8 +131,8 @@ pub const LEVEL_FRACTION: f64 = 0.97;
 /// A round is kept only when it lowers the measured maximum by at least this fraction.
 pub const MIN_GAIN: f64 = 1e-3;
 /// How far a removal's patch may reach, as multiples of the round's level, tried in turn: a
-/// round that can make no exchange (every removal refused) is tried again at the next, and a
-/// round above 1 is fitted again before it is measured. The patch of a removal is not fitted
+/// first round that can make no exchange (every removal refused) is tried again at the next,
+/// and a round above 1 is fitted again before it is measured. The patch of a removal is not fitted
 /// when it is checked, and the fit splits an error on both sides of the input, so a level that
 /// holds the unfitted patch is stricter than what the output will have: on `bumpy.off` at 50%
 /// every removal the queue offered was refused at 1 (docs/simplification.md, "The exchange's
@@ -225,10 +225,15 @@ impl Measured {
     }
 }
 
-/// Measures the output against the input: input vertices and input face samples to the
-/// output, output face samples to the input; spots within `SPOT_FRACTION` of the largest
-/// distance.
-fn measure(mesh: &Mesh, input: &IndexedMesh, input_dist: &SurfaceDistance) -> Measured {
+/// Measures the output against the input: input vertices (and with `input_faces` input face
+/// samples) to the output, output face samples to the input; spots within `SPOT_FRACTION` of
+/// the largest distance.
+fn measure(
+    mesh: &Mesh,
+    input: &IndexedMesh,
+    input_dist: &SurfaceDistance,
+    input_faces: bool,
+) -> Measured {
     let out = mesh.to_indexed();
     let face_ids: Vec<FaceId> = mesh.faces().collect();
     let faces: Vec<[VertexId; 3]> = face_ids.iter().map(|&f| mesh.face_vertices(f)).collect();
@@ -300,12 +305,19 @@ fn measure(mesh: &Mesh, input: &IndexedMesh, input_dist: &SurfaceDistance) -> Me
             far
         })
         .collect();
-    // The input's faces too (centroid and edge midpoints, the largest per face): on a coarse
-    // input a ridge between input vertices can be farther from the output than any of them,
-    // and a round judged by the vertices alone was kept while the exact distance grew. Not
-    // spots (a vertex goes on an input vertex); they count in the maximum and the excess.
+    // The input's faces too (centroid and edge midpoints, the largest per face) once removals
+    // take the slack: on a coarse input a ridge between input vertices can be farther from the
+    // output than any of them, and such a round judged by the vertices alone was kept while the
+    // exact distance grew. Not spots (a vertex goes on an input vertex); they count in the
+    // maximum and the excess. Not always: near a CAD fan each query tests thousands of slivers
+    // (the 100k-face CAD box's step took twice as long).
     let face_stride = (4 * input.triangles.len()).div_ceil(MEASURE_CAP).max(1);
-    let in_faces: Vec<f64> = (0..input.triangles.len())
+    let n_faces = if input_faces {
+        input.triangles.len()
+    } else {
+        0
+    };
+    let in_faces: Vec<f64> = (0..n_faces)
         .into_par_iter()
         .step_by(face_stride)
         .map(|t| {
@@ -823,8 +835,8 @@ pub(super) fn exchange(
     mut refit: Option<&mut dyn FnMut(&mut Mesh)>,
 ) -> Result<ExchangeOutcome, SimplifyError> {
     let t0 = Instant::now();
-    let mut now = measure(w.mesh, input, input_dist);
-    let start_max = now.max;
+    let mut now = measure(w.mesh, input, input_dist, false);
+    let mut start_max = now.max;
     let mut outcome = ExchangeOutcome::default();
     if now.max <= on_input {
         // The output lies on the input (see `fit::ON_INPUT_REL`): no spot worth a vertex.
@@ -865,13 +877,32 @@ pub(super) fn exchange(
         };
         // The first kept round's snapshot is the start's.
         let before_round = (kept > 0).then(|| snapshot(w));
-        let made = exchange_round(w, &now.spots, &probe, step)?;
+        let RoundMade {
+            exchanges: made,
+            no_removal,
+        } = exchange_round(w, &now.spots, &probe, step)?;
         if made == 0 {
-            // Every removal refused, or every insertion (the mesh is as it was): try a larger
-            // slack.
+            // Every removal refused, or every insertion (the mesh is as it was). Before any
+            // exchange, the removals may have spent the error evenly: where an insertion
+            // passed and no removal did, try a larger slack. After kept rounds the step is
+            // done (each try above 1 costs a fit).
             slack += 1;
-            if slack == slacks.len() {
+            if kept > 0 || no_removal == 0 || slack == slacks.len() {
+                // As a refused round: the mesh as it was (the undone insertions may have
+                // moved its slots).
+                if let Some(s) = before_round.or_else(|| start.take()) {
+                    restore(w, s);
+                }
                 break;
+            }
+            if let Some(s) = start.clone() {
+                restore(w, s);
+            }
+            if slack == 1 {
+                // From here on the input's faces are measured too (see `measure`); the mesh
+                // is still the step's start.
+                now = measure(w.mesh, input, input_dist, true);
+                start_max = now.max;
             }
             continue;
         }
@@ -882,7 +913,8 @@ pub(super) fn exchange(
         }
         // Kept when the largest distance does not grow and the excess above the round's level
         // shrinks: several spots may share the largest distance, and each round lowers some.
-        let next = (w.mesh.n_vertices() == n0).then(|| measure(w.mesh, input, input_dist));
+        let next =
+            (w.mesh.n_vertices() == n0).then(|| measure(w.mesh, input, input_dist, slack > 0));
         match next {
             Some(m)
                 if m.max <= now.max
@@ -938,13 +970,22 @@ fn restore(w: &mut Worker<'_>, snapshot: Snapshot) {
     w.counts.collapses = collapses;
 }
 
-/// One exchange per spot where it passes every check. Returns how many were made.
+/// What a round of exchanges did.
+#[derive(Clone, Copy, Debug, Default)]
+struct RoundMade {
+    /// Exchanges made.
+    exchanges: usize,
+    /// Insertions undone because no removal passed (a larger slack may pass one).
+    no_removal: usize,
+}
+
+/// One exchange per spot where it passes every check.
 fn exchange_round(
     w: &mut Worker<'_>,
     spots: &[Spot],
     probe: &Probe<'_>,
     step: usize,
-) -> Result<usize, SimplifyError> {
+) -> Result<RoundMade, SimplifyError> {
     // Every spot's face and its ring: removals there would undo the round's work.
     let mut protected: HashSet<u32> = HashSet::default();
     for s in spots {
@@ -955,7 +996,7 @@ fn exchange_round(
             }
         }
     }
-    let mut made = 0;
+    let mut made = RoundMade::default();
     for spot in spots {
         if spot.at.is_some() && !is_sharper_than(w.mesh, spot.face, probe.min_angle) {
             // An earlier exchange of the round replaced or lifted the sharp face.
@@ -981,16 +1022,17 @@ fn exchange_round(
         w.touch(&changed);
         if w.remove_cheapest(&protected, probe, step)? {
             w.validate(step)?;
-            made += 1;
+            made.exchanges += 1;
         } else {
             let changed = w.changed_around(&ins);
             if !w.undo_insert(&ins) {
                 // Not expected (the flips and the split are undone exactly): report nothing
                 // made, and the caller restores its snapshot.
-                return Ok(0);
+                return Ok(RoundMade::default());
             }
             w.validate(step)?;
             w.touch(&changed);
+            made.no_removal += 1;
         }
     }
     Ok(made)
@@ -1116,7 +1158,7 @@ pub(super) fn lift_angles(
         return Ok(outcome);
     }
     let n0 = w.mesh.n_vertices();
-    let mut now = measure(w.mesh, input, input_dist);
+    let mut now = measure(w.mesh, input, input_dist, false);
     let mut start = Some(snapshot(w));
     for round in 0..LIFT_ROUNDS {
         let k = faces.len().min(MAX_SPOTS);
@@ -1138,12 +1180,12 @@ pub(super) fn lift_angles(
             .iter()
             .filter_map(|x| circumcentre_spot(w, input, input_dist, x.1, snap))
             .collect();
-        let made = exchange_round(w, &spots, &probe, step)?;
+        let made = exchange_round(w, &spots, &probe, step)?.exchanges;
         // The angles first: they are a scan, the distance a measurement.
         let next = (made > 0 && w.mesh.n_vertices() == n0)
             .then(|| sharp_faces(w.mesh, floor))
             .filter(|f| better(progress(f), progress(&faces)))
-            .map(|f| (measure(w.mesh, input, input_dist), f))
+            .map(|f| (measure(w.mesh, input, input_dist, false), f))
             .filter(|(m, _)| m.max <= now.max.max(on_input));
         match next {
             Some((m, f)) => {
@@ -1182,7 +1224,7 @@ mod tests {
         input.positions[tip] = input.positions[tip].map(|c| c * 1.3);
         let output = Mesh::from_indexed(&sphere).expect("sphere builds");
         let input_dist = SurfaceDistance::new(&input);
-        let m = measure(&output, &input, &input_dist);
+        let m = measure(&output, &input, &input_dist, false);
         let tip_p = v3(input.positions[tip]);
         let d_tip = output_distance(&sphere, tip_p);
         assert!((m.max - d_tip).abs() < 1e-12, "max {} tip {}", m.max, d_tip);
@@ -1193,7 +1235,7 @@ mod tests {
         assert!(m.excess(m.max) > 0.0);
         assert!(m.spots.iter().all(|s| (s.target - tip_p).length() < 0.5));
         // Measured against itself, nothing is far.
-        let same = measure(&output, &sphere, &SurfaceDistance::new(&sphere));
+        let same = measure(&output, &sphere, &SurfaceDistance::new(&sphere), false);
         assert!(same.max < 1e-12);
     }
 
@@ -1219,7 +1261,7 @@ mod tests {
             triangles: vec![[0, 1, 2]],
         };
         let mesh = Mesh::from_indexed(&output).expect("one triangle builds");
-        let m = measure(&mesh, &input, &SurfaceDistance::new(&input));
+        let m = measure(&mesh, &input, &SurfaceDistance::new(&input), false);
         let first = m.spots.first().expect("a spot");
         assert!((m.max - 0.5f64.sqrt()).abs() < 1e-12, "max {}", m.max);
         let [x, y] = first.edge.expect("the farthest sample is an edge midpoint");
@@ -1242,7 +1284,8 @@ mod tests {
         // the output is the valley. Every input vertex lies on the output, and every output
         // sample is within 0.1 of the input's steep triangle; the input's edge (A, B) crosses
         // above the valley's bottom, its midpoint 1/sqrt(2) from the output. Measured at the
-        // input's vertices alone, that distance went unseen.
+        // input's vertices alone (the step's measure until removals take a slack), that
+        // distance goes unseen.
         let input = IndexedMesh {
             positions: vec![[-1.0, 0.0, 1.0], [1.0, 0.0, 1.0], [0.0, 0.1, 0.0]],
             triangles: vec![[0, 1, 2]],
@@ -1259,10 +1302,12 @@ mod tests {
             triangles: vec![[0, 1, 4], [0, 4, 3], [1, 2, 5], [1, 5, 4]],
         };
         let output = Mesh::from_indexed(&valley).expect("the valley builds");
-        let m = measure(&output, &input, &SurfaceDistance::new(&input));
+        let m = measure(&output, &input, &SurfaceDistance::new(&input), true);
         let ridge = output_distance(&valley, v3([0.0, 0.0, 1.0]));
         assert!((ridge - 0.5f64.sqrt()).abs() < 1e-12, "ridge {ridge}");
         assert!((m.max - ridge).abs() < 1e-12, "max {} ridge {ridge}", m.max);
+        let vertices_only = measure(&output, &input, &SurfaceDistance::new(&input), false);
+        assert!(vertices_only.max < 0.1, "max {}", vertices_only.max);
         // The excess counts it; spots stay at input vertices and output samples, all far
         // below the maximum here, so there is none.
         assert!(m.excess(m.max) > 0.0);
