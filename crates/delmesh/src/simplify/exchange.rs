@@ -10,10 +10,11 @@
 //! move of the existing vertices brings the tip back; a vertex there does.
 //!
 //! ```text
-//! M, spots <- measure: input vertices and the centroid and edge midpoints of input faces to
-//!             the output, and the centroid, edge midpoints and corners of each output face
-//!             to the input; spots = the samples within SPOT_FRACTION of the largest
-//!             distance M, the farthest per output face (input face samples are not spots)
+//! M, spots <- measure: input vertices (and under a slack, below, the centroid and edge
+//!             midpoints of input faces) to the output, and the centroid, edge midpoints and
+//!             corners of each output face to the input; spots = the samples within
+//!             SPOT_FRACTION of the largest distance M, the farthest per output face (input
+//!             face samples are not spots)
 //! if M is within fit::ON_INPUT_REL of the diagonal: stop (the output is on the input)
 //! slack <- 1
 //! until MAX_ROUNDS rounds are kept:
@@ -25,9 +26,10 @@
 //!         away from every spot whose patch stays within slack * LEVEL_FRACTION * M of the
 //!         input
 //!         any check failing: the insertion is undone (flips back, the vertex removed)
-//!     no exchange made: stop if a round was kept; else slack <- the next of REMOVAL_SLACK
-//!         (none left, or no fit: stop), and the round again
-//!     slack above 1: fit the whole mesh again (the vertex fit)
+//!     no exchange made: stop if a round was kept or no insertion passed; else slack <- the
+//!         next of REMOVAL_SLACK (none left, or no fit: stop), and the round again
+//!     slack above 1: fit the whole mesh again (the vertex fit); from then on the measure also
+//!         takes the input's face samples, the step's start measured again that way
 //!     measure again: keep the round if M did not grow and the excess of the distances over
 //!     SPOT_FRACTION * M shrank; otherwise restore the mesh as it was before the round, stop
 //! if M did not drop over the kept rounds: restore the mesh as it was before the step
@@ -36,8 +38,8 @@
 //! The slack: a removal's patch is not fitted yet when it is checked, and the fit then splits
 //! its error on both sides of the input, so a patch held to the level before its fit is held
 //! tighter than the output will be. On `bumpy.off` at 50% the loop had spent the error evenly
-//! and every removal the queue offered was refused at slack 1: no exchange. A first round that
-//! can make none is tried again with removals up to 1.15, then 1.3 times the level, and fitted
+//! and every removal the queue offered was refused at slack 1: no exchange. A first round whose
+//! insertions pass but no removal does is tried again with removals up to 1.15, then 1.3 times the level, and fitted
 //! again before it is measured (docs/simplification.md, "The exchange's refit"). Where
 //! removals pass at 1 the rounds are as they were, without a refit.
 //!
@@ -131,8 +133,8 @@ pub const LEVEL_FRACTION: f64 = 0.97;
 /// A round is kept only when it lowers the measured maximum by at least this fraction.
 pub const MIN_GAIN: f64 = 1e-3;
 /// How far a removal's patch may reach, as multiples of the round's level, tried in turn: a
-/// first round that can make no exchange (every removal refused) is tried again at the next,
-/// and a round above 1 is fitted again before it is measured. The patch of a removal is not fitted
+/// first round whose insertions pass but no removal does is tried again at the next, and a
+/// round above 1 is fitted again before it is measured. The patch of a removal is not fitted
 /// when it is checked, and the fit splits an error on both sides of the input, so a level that
 /// holds the unfitted patch is stricter than what the output will have: on `bumpy.off` at 50%
 /// every removal the queue offered was refused at 1 (docs/simplification.md, "The exchange's
@@ -305,8 +307,8 @@ fn measure(
             far
         })
         .collect();
-    // The input's faces too (centroid and edge midpoints, the largest per face) once removals
-    // take the slack: on a coarse input a ridge between input vertices can be farther from the
+    // The input's faces too (centroid and edge midpoints, the largest per face) once a round
+    // with the slack made exchanges: on a coarse input a ridge between input vertices can be farther from the
     // output than any of them, and such a round judged by the vertices alone was kept while the
     // exact distance grew. Not spots (a vertex goes on an input vertex); they count in the
     // maximum and the excess. Not always: near a CAD fan each query tests thousands of slivers
@@ -864,6 +866,8 @@ pub(super) fn exchange(
     };
     let mut slack = 0;
     let mut kept = 0;
+    // Whether the measure takes the input's faces (once a round has taken the slack).
+    let mut faces = false;
     while kept < MAX_ROUNDS && !now.spots.is_empty() {
         outcome.rounds += 1;
         let level = LEVEL_FRACTION * now.max;
@@ -898,23 +902,25 @@ pub(super) fn exchange(
             if let Some(s) = start.clone() {
                 restore(w, s);
             }
-            if slack == 1 {
-                // From here on the input's faces are measured too (see `measure`); the mesh
-                // is still the step's start.
-                now = measure(w.mesh, input, input_dist, true);
-                start_max = now.max;
-            }
             continue;
         }
         if slacks[slack] > 1.0 {
             if let Some(refit) = refit.as_mut() {
                 refit(w.mesh);
             }
+            if !faces {
+                // From here on the input's faces are measured too (see `measure`), the
+                // step's start first (no round is kept yet).
+                if let Some((start_mesh, ..)) = &start {
+                    now = measure(start_mesh, input, input_dist, true);
+                    start_max = now.max;
+                }
+                faces = true;
+            }
         }
         // Kept when the largest distance does not grow and the excess above the round's level
         // shrinks: several spots may share the largest distance, and each round lowers some.
-        let next =
-            (w.mesh.n_vertices() == n0).then(|| measure(w.mesh, input, input_dist, slack > 0));
+        let next = (w.mesh.n_vertices() == n0).then(|| measure(w.mesh, input, input_dist, faces));
         match next {
             Some(m)
                 if m.max <= now.max
