@@ -39,9 +39,9 @@
 //! its error on both sides of the input, so a patch held to the level before its fit is held
 //! tighter than the output will be. On `bumpy.off` at 50% the loop had spent the error evenly
 //! and every removal the queue offered was refused at slack 1: no exchange. A first round whose
-//! insertions pass but no removal does is tried again with removals up to 1.15, then 1.3 times the level, and fitted
-//! again before it is measured (docs/simplification.md, "The exchange's refit"). Where
-//! removals pass at 1 the rounds are as they were, without a refit.
+//! insertions pass but no removal does is tried again with removals up to 1.15, then 1.3 times
+//! the level, and fitted again before it is measured (docs/simplification.md, "The exchange's
+//! refit"). Where removals pass at 1 the rounds are as they were, without a refit.
 //!
 //! The excess criterion lets a round count when several spots share the largest distance
 //! (three symmetric bump tips on `bumpy.off`), each round lowering some of them; the final test
@@ -101,12 +101,12 @@
 //! A measurement builds a [`SurfaceDistance`] of the output (`O(m log m)`) and runs one exact
 //! closest-point query per input vertex, four per input face, four per output face and one per
 //! output vertex (the faces' corners), in parallel, capped at about [`MEASURE_CAP`] each kind
-//! by a stride; a
-//! face's samples after the first climb from the triangle the one before found
-//! ([`SurfaceDistance::closest_point_near`], the fresh answer, ties included); the step builds
-//! one over the input, and clones the mesh once per round (the snapshot). Each round with a
-//! slack above 1 fits the whole mesh again (as much as the fit after the removals). Each exchange is a bounded number of flips
-//! ([`MAX_FLIPS`]) and queue pops ([`MAX_POPS`]). Measured in docs/simplification.md.
+//! by a stride (the input faces only under a slack); a face's samples after the first climb
+//! from the triangle the one before found ([`SurfaceDistance::closest_point_near`], the fresh
+//! answer, ties included); the step builds one over the input, and clones the mesh once per
+//! round (the snapshot). Each round with a slack above 1 fits the whole mesh again (as much as
+//! the fit after the removals). Each exchange is a bounded number of flips ([`MAX_FLIPS`]) and
+//! queue pops ([`MAX_POPS`]). Measured in docs/simplification.md.
 
 use super::bound::point_triangle_distance;
 use super::worker::{edge_is_nld, is_fan_centre, pair, Worker};
@@ -308,11 +308,11 @@ fn measure(
         })
         .collect();
     // The input's faces too (centroid and edge midpoints, the largest per face) once a round
-    // with the slack made exchanges: on a coarse input a ridge between input vertices can be farther from the
-    // output than any of them, and such a round judged by the vertices alone was kept while the
-    // exact distance grew. Not spots (a vertex goes on an input vertex); they count in the
-    // maximum and the excess. Not always: near a CAD fan each query tests thousands of slivers
-    // (the 100k-face CAD box's step took twice as long).
+    // with the slack made exchanges: on a coarse input a ridge between input vertices can be
+    // farther from the output than any of them, and such a round judged by the vertices alone
+    // was kept while the exact distance grew. Not spots (a vertex goes on an input vertex);
+    // they count in the maximum and the excess. Not always: near a CAD fan each query tests
+    // thousands of slivers (the 100k-face CAD box's step took twice as long).
     let face_stride = (4 * input.triangles.len()).div_ceil(MEASURE_CAP).max(1);
     let n_faces = if input_faces {
         input.triangles.len()
@@ -866,7 +866,7 @@ pub(super) fn exchange(
     };
     let mut slack = 0;
     let mut kept = 0;
-    // Whether the measure takes the input's faces (once a round has taken the slack).
+    // Whether the measure takes the input's faces (once a round with the slack made exchanges).
     let mut faces = false;
     while kept < MAX_ROUNDS && !now.spots.is_empty() {
         outcome.rounds += 1;
@@ -1251,21 +1251,8 @@ mod tests {
         // input, its edge (A, B) crosses above the valley's bottom. The farthest sample (output
         // to input) is that edge's midpoint, 1/sqrt(2) from the input, and the spot names the
         // edge to split (not the edge nearest to the target, which is another one).
-        let input = IndexedMesh {
-            positions: vec![
-                [-1.0, 0.0, 1.0],
-                [0.0, 0.0, 0.0],
-                [1.0, 0.0, 1.0],
-                [-1.0, 0.1, 1.0],
-                [0.0, 0.1, 0.0],
-                [1.0, 0.1, 1.0],
-            ],
-            triangles: vec![[0, 1, 4], [0, 4, 3], [1, 2, 5], [1, 5, 4]],
-        };
-        let output = IndexedMesh {
-            positions: vec![[-1.0, 0.0, 1.0], [1.0, 0.0, 1.0], [0.0, 0.1, 0.0]],
-            triangles: vec![[0, 1, 2]],
-        };
+        let input = valley();
+        let output = valley_span();
         let mesh = Mesh::from_indexed(&output).expect("one triangle builds");
         let m = measure(&mesh, &input, &SurfaceDistance::new(&input), false);
         let first = m.spots.first().expect("a spot");
@@ -1292,11 +1279,24 @@ mod tests {
         // above the valley's bottom, its midpoint 1/sqrt(2) from the output. Measured at the
         // input's vertices alone (the step's measure until removals take a slack), that
         // distance goes unseen.
-        let input = IndexedMesh {
-            positions: vec![[-1.0, 0.0, 1.0], [1.0, 0.0, 1.0], [0.0, 0.1, 0.0]],
-            triangles: vec![[0, 1, 2]],
-        };
-        let valley = IndexedMesh {
+        let input = valley_span();
+        let out = valley();
+        let output = Mesh::from_indexed(&out).expect("the valley builds");
+        let m = measure(&output, &input, &SurfaceDistance::new(&input), true);
+        let ridge = output_distance(&out, v3([0.0, 0.0, 1.0]));
+        assert!((ridge - 0.5f64.sqrt()).abs() < 1e-12, "ridge {ridge}");
+        assert!((m.max - ridge).abs() < 1e-12, "max {} ridge {ridge}", m.max);
+        let vertices_only = measure(&output, &input, &SurfaceDistance::new(&input), false);
+        assert!(vertices_only.max < 0.1, "max {}", vertices_only.max);
+        // The excess counts it; spots stay at input vertices and output samples, all far
+        // below the maximum here, so there is none.
+        assert!(m.excess(m.max) > 0.0);
+        assert!(m.spots.is_empty(), "{:?}", m.spots);
+    }
+
+    /// A valley z = |x|, a strip 0.1 wide in y.
+    fn valley() -> IndexedMesh {
+        IndexedMesh {
             positions: vec![
                 [-1.0, 0.0, 1.0],
                 [0.0, 0.0, 0.0],
@@ -1306,18 +1306,15 @@ mod tests {
                 [1.0, 0.1, 1.0],
             ],
             triangles: vec![[0, 1, 4], [0, 4, 3], [1, 2, 5], [1, 5, 4]],
-        };
-        let output = Mesh::from_indexed(&valley).expect("the valley builds");
-        let m = measure(&output, &input, &SurfaceDistance::new(&input), true);
-        let ridge = output_distance(&valley, v3([0.0, 0.0, 1.0]));
-        assert!((ridge - 0.5f64.sqrt()).abs() < 1e-12, "ridge {ridge}");
-        assert!((m.max - ridge).abs() < 1e-12, "max {} ridge {ridge}", m.max);
-        let vertices_only = measure(&output, &input, &SurfaceDistance::new(&input), false);
-        assert!(vertices_only.max < 0.1, "max {}", vertices_only.max);
-        // The excess counts it; spots stay at input vertices and output samples, all far
-        // below the maximum here, so there is none.
-        assert!(m.excess(m.max) > 0.0);
-        assert!(m.spots.is_empty(), "{:?}", m.spots);
+        }
+    }
+
+    /// One triangle with its corners on [`valley`], its edge (A, B) spanning the valley.
+    fn valley_span() -> IndexedMesh {
+        IndexedMesh {
+            positions: vec![[-1.0, 0.0, 1.0], [1.0, 0.0, 1.0], [0.0, 0.1, 0.0]],
+            triangles: vec![[0, 1, 2]],
+        }
     }
 
     fn output_distance(mesh: &IndexedMesh, p: DVec3) -> f64 {
