@@ -439,11 +439,7 @@ struct Probe<'a> {
 impl Probe<'_> {
     /// Whether a sample of triangle `t` (centroid, edge midpoints, the points halfway between
     /// them and the corners) is farther than `level` from the input.
-    fn exceeds(&self, t: [DVec3; 3]) -> bool {
-        self.exceeds_at(t, self.level)
-    }
-
-    fn exceeds_at(&self, t: [DVec3; 3], level: f64) -> bool {
+    fn exceeds(&self, t: [DVec3; 3], level: f64) -> bool {
         let c = (t[0] + t[1] + t[2]) / 3.0;
         let mut samples = [c; 10];
         for i in 0..3 {
@@ -653,7 +649,7 @@ impl Worker<'_> {
                     && (mesh.is_degenerate_triangle(p, q, r)
                         || n.dot(n_ref) <= 0.0
                         || min_angle(p, q, r) < probe.min_angle
-                        || probe.exceeds([p, q, r]))
+                        || probe.exceeds([p, q, r], probe.level))
                 {
                     return false;
                 }
@@ -737,7 +733,7 @@ impl Worker<'_> {
         let mesh: &Mesh = self.mesh;
         let tris: Vec<[DVec3; 3]> = patch.iter().map(|t| t.map(|x| mesh.position(x))).collect();
         if tris.iter().any(|&t| {
-            min_angle(t[0], t[1], t[2]) < probe.min_angle || probe.exceeds_at(t, probe.remove_level)
+            min_angle(t[0], t[1], t[2]) < probe.min_angle || probe.exceeds(t, probe.remove_level)
         }) {
             return false;
         }
@@ -824,9 +820,9 @@ impl Worker<'_> {
 
 /// Runs the exchange rounds on the worker's mesh (the removal loop must have reached its
 /// target with no NLD edge). With `keep_start`, the outcome keeps the mesh before the step when
-/// exchanges were kept. `refit` fits the whole mesh again (the vertex fit; `None` when the run
-/// does not fit): it runs after each round whose removals took the slack of
-/// [`REMOVAL_SLACK`], before the round is measured; without it there is no slack.
+/// exchanges were kept. With `refit` (the run fits its vertices), a round whose removals took
+/// the slack of [`REMOVAL_SLACK`] is fitted again (`fit::fit`, as after the removals) before it
+/// is measured; without it there is no slack.
 pub(super) fn exchange(
     w: &mut Worker<'_>,
     input: &IndexedMesh,
@@ -834,7 +830,7 @@ pub(super) fn exchange(
     keep_start: bool,
     on_input: f64,
     step: usize,
-    mut refit: Option<&mut dyn FnMut(&mut Mesh)>,
+    refit: bool,
 ) -> Result<ExchangeOutcome, SimplifyError> {
     let t0 = Instant::now();
     let mut now = measure(w.mesh, input, input_dist, false);
@@ -859,11 +855,7 @@ pub(super) fn exchange(
     };
     let mut start = Some(snapshot(w));
     // Without a refit a patch above the level stays there: no slack.
-    let slacks: &[f64] = if refit.is_some() {
-        &REMOVAL_SLACK
-    } else {
-        &[1.0]
-    };
+    let slacks: &[f64] = if refit { &REMOVAL_SLACK } else { &[1.0] };
     let mut slack = 0;
     let mut kept = 0;
     // Whether the measure takes the input's faces (once a round with the slack made exchanges).
@@ -905,9 +897,12 @@ pub(super) fn exchange(
             continue;
         }
         if slacks[slack] > 1.0 {
-            if let Some(refit) = refit.as_mut() {
-                refit(w.mesh);
-            }
+            let params = super::fit::FitParams {
+                features: w.features.as_ref(),
+                h_abs: w.h_abs,
+                on_input,
+            };
+            super::fit::fit(w.mesh, input, input_dist, &params);
             if !faces {
                 // From here on the input's faces are measured too (see `measure`), the
                 // step's start first (no round is kept yet).

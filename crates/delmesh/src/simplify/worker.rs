@@ -2772,17 +2772,6 @@ pub(super) fn run(
     // The fit found the output on the input (and moved nothing since): no spot to exchange.
     if opts.exchange_vertices && stopped_short.is_none() && !fit.on_input {
         phase(Phase::Exchanging, &w)?;
-        // A round whose removals took the slack is fitted again before it is measured, as
-        // the removals' output was (`exchange::REMOVAL_SLACK`).
-        let features = w.features.clone();
-        let mut refit = |mesh: &mut Mesh| {
-            let params = super::fit::FitParams {
-                features: features.as_ref(),
-                h_abs,
-                on_input,
-            };
-            super::fit::fit(mesh, &input, &input_dist, &params);
-        };
         exchange = super::exchange::exchange(
             &mut w,
             &input,
@@ -2790,8 +2779,7 @@ pub(super) fn run(
             opts.max_hausdorff_rel.is_some(),
             on_input,
             step,
-            opts.fit_vertices
-                .then_some(&mut refit as &mut dyn FnMut(&mut Mesh)),
+            opts.fit_vertices,
         )?;
     }
     let mut lift = super::exchange::LiftOutcome::default();
