@@ -194,7 +194,7 @@ def test_bools_are_not_numbers(call, message):
 
 def test_simplify_flags_must_be_bools():
     V, F = delmesh.generate("icosphere", faces=80)
-    for flag in ["fit", "relax", "lock_boundary", "exchange"]:
+    for flag in ["fit", "relax", "lock_boundary", "exchange", "quality_retry"]:
         with pytest.raises(TypeError, match=flag):
             delmesh.simplify(V, F, ratio=0.5, **{flag: "no"})
         with pytest.raises(TypeError, match=flag):
@@ -230,6 +230,48 @@ def test_simplify_exchange_keyword():
     assert off["exchanges"] == 0 and on["exchanges"] > 0
     assert len(V2) == len(V1) and delmesh.metrics(V2, F2)["nld_edges"] == 0
     assert on["hausdorff_rel"] < off["hausdorff_rel"]
+
+
+def _grid_cube(n):
+    """The unit cube, each face an n x n grid of squares split in two, outward."""
+    index, V, F = {}, [], []
+
+    def vid(p):
+        if p not in index:
+            index[p] = len(V)
+            V.append([c / n for c in p])
+        return index[p]
+
+    for a in range(3):
+        b, c = (a + 1) % 3, (a + 2) % 3
+        for side in (0, n):
+            for u in range(n):
+                for v in range(n):
+                    def at(du, dv):
+                        p = [0, 0, 0]
+                        p[a], p[b], p[c] = side, u + du, v + dv
+                        return vid(tuple(p))
+
+                    q = [at(0, 0), at(1, 0), at(1, 1), at(0, 1)]
+                    if side == n:
+                        F += [[q[0], q[1], q[2]], [q[0], q[2], q[3]]]
+                    else:
+                        F += [[q[0], q[2], q[1]], [q[0], q[3], q[2]]]
+    return np.array(V, dtype=float), np.array(F)
+
+
+def test_simplify_quality_retry_keyword():
+    # A gridded cube's creases go down to about 11 degrees under the default floor; the retry
+    # with the floor at 15 degrees keeps its output (docs/simplification.md, "The quality retry").
+    V, F = _grid_cube(20)
+    V1, F1, off = delmesh.simplify(V, F, ratio=0.5, quality_retry=False)
+    V2, F2, on = delmesh.simplify(V, F, ratio=0.5)
+    assert off["quality_retry_floor_deg"] is None and not off["quality_retry_kept"]
+    assert on["quality_retry_floor_deg"] == 15.0 and on["quality_retry_kept"]
+    a_off = delmesh.metrics(V1, F1)["min_angle_deg"]
+    m = delmesh.metrics(V2, F2)
+    assert m["min_angle_deg"] > a_off and m["nld_edges"] == 0 and len(V2) == len(V1)
+    assert on["hausdorff_rel"] <= 1.01 * off["hausdorff_rel"] + 1e-12
 
 
 def test_simplify_angle_lift_reaches_the_floor_on_rounded_cube():

@@ -10,11 +10,15 @@ use delmesh::simplify::{simplify, SimplifyOptions, SimplifyReport, Target};
 use delmesh::IndexedMesh;
 use simplify_fixtures::*;
 
+/// `input` simplified to `ratio` under `opts`, without the quality retry: these tests compare
+/// one run with the exchange against one without, and the retry would pick between two runs on
+/// each side (bumpy 50% without the exchange keeps its retry, with it not).
 fn run(input: &IndexedMesh, ratio: f64, opts: SimplifyOptions) -> (Mesh, SimplifyReport) {
     let mut mesh = build(input);
     let opts = SimplifyOptions {
         target: Target::Ratio(ratio),
         trace_every: 0,
+        quality_retry: false,
         ..opts
     };
     let report = simplify(&mut mesh, &opts).expect("simplify");

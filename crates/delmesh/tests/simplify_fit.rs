@@ -203,47 +203,6 @@ fn a_fit_that_undoes_itself_still_keeps_the_area_to_volume_ratio() {
     assert!(r1.hausdorff_rel <= 1.1 * r0.hausdorff_rel);
 }
 
-/// The unit cube with each face a grid of `n x n` squares, each split in two (closed, genus 0,
-/// outward): every removal inside a face or along an edge is coplanar.
-fn grid_cube(n: u32) -> IndexedMesh {
-    let mut index = std::collections::HashMap::new();
-    let mut positions = Vec::new();
-    let mut id = |p: [u32; 3]| {
-        *index.entry(p).or_insert_with(|| {
-            positions.push(p.map(|c| c as f64 / n as f64));
-            positions.len() as u32 - 1
-        })
-    };
-    let mut triangles = Vec::new();
-    for a in 0..3 {
-        let (b, c) = ((a + 1) % 3, (a + 2) % 3);
-        for side in [0, n] {
-            for u in 0..n {
-                for v in 0..n {
-                    let at = |du: u32, dv: u32| {
-                        let mut p = [0; 3];
-                        p[a] = side;
-                        p[b] = u + du;
-                        p[c] = v + dv;
-                        p
-                    };
-                    let q = [at(0, 0), at(1, 0), at(1, 1), at(0, 1)].map(&mut id);
-                    // Counter-clockwise in (b, c) faces +a: reversed on the side at 0.
-                    if side == n {
-                        triangles.extend([[q[0], q[1], q[2]], [q[0], q[2], q[3]]]);
-                    } else {
-                        triangles.extend([[q[0], q[2], q[1]], [q[0], q[3], q[2]]]);
-                    }
-                }
-            }
-        }
-    }
-    IndexedMesh {
-        positions,
-        triangles,
-    }
-}
-
 #[test]
 fn an_output_on_the_input_is_neither_fitted_nor_exchanged() {
     let input = grid_cube(24);

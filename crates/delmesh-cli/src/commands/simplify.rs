@@ -61,6 +61,12 @@ pub struct SimplifyArgs {
     /// In [0, 30].
     #[arg(long, value_name = "DEG", default_value_t = 10.0)]
     min_angle: f64,
+    /// Skip the quality retry: without --max-hausdorff, an output whose smallest angle fell
+    /// below 0.8 of the input's (and that above --min-angle) is simplified again with the floor
+    /// there, and the second output kept when it has larger angles, reaches the target and is
+    /// no farther from the input (not in the paper).
+    #[arg(long)]
+    no_quality_retry: bool,
     /// Let boundary vertices be removed too, along the boundary (by default every boundary
     /// vertex is kept).
     #[arg(long)]
@@ -92,6 +98,7 @@ pub fn run(args: SimplifyArgs) -> Result<ExitCode, Error> {
         relax_angles: !args.no_relax,
         exchange_vertices: !args.no_exchange,
         min_angle_deg: args.min_angle,
+        quality_retry: !args.no_quality_retry,
         lock_boundary: !args.unlock_boundary,
         ..SimplifyOptions::default()
     };

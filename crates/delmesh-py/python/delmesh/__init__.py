@@ -333,6 +333,7 @@ def simplify(
     relax: bool = True,
     lock_boundary: bool = True,
     exchange: bool = True,
+    quality_retry: bool = True,
     progress: Optional[Callable[[dict], Any]] = None,
 ) -> Tuple[np.ndarray, np.ndarray, dict]:
     """Simplifies ``(V, F)`` to ``target_vertices`` (or ``ratio`` of its vertices) keeping it a
@@ -359,6 +360,12 @@ def simplify(
     inserts vertices where the output is farthest from the input and removes as many
     elsewhere (``info["exchanges"]`` counts them), and the angle lift that does the same at
     the circumcentres of triangles sharper than ``min_angle`` (``info["angle_lifts"]``).
+    ``quality_retry=False`` skips the quality retry: without ``max_hausdorff``, an output
+    whose smallest angle fell below 0.8 of the input's (and that above ``min_angle``) is
+    simplified again with the floor there, and the second output kept when it has larger
+    angles, reaches the target and is no farther from the input
+    (``info["quality_retry_floor_deg"]``, ``info["quality_retry_kept"]``; ``progress`` then
+    sees the phases twice).
     ``progress``, if given, is called with a dict (``phase``: ``"removing"``, ``"relaxing"``,
     ``"fitting"``, ``"exchanging"``, ``"measuring"``, or ``"constructing"`` when the input is
     made Delaunay first; ``step``, ``vertices``, ``target``, ``nld_edges``) at each new phase
@@ -381,6 +388,7 @@ def simplify(
         relax,
         lock_boundary,
         exchange,
+        quality_retry,
         _callable("progress", progress),
     )
     return V2, F2, json.loads(report)

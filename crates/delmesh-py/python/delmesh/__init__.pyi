@@ -71,5 +71,6 @@ def simplify(
     relax: bool = True,
     lock_boundary: bool = True,
     exchange: bool = True,
+    quality_retry: bool = True,
     progress: Optional[Callable[[dict[str, Any]], Any]] = None,
 ) -> Tuple[Vertices, Faces, dict[str, Any]]: ...

@@ -115,6 +115,16 @@
 //!   [`SimplifyReport::min_angle_floor_deg`] reports the floor the removals kept (the option,
 //!   or the sharpest patch angle of a removal taken below it), `floor_breaks` how many were.
 //!   Under a shape bound the floor stays hard: never deferred, never lowered.
+//!   **The quality retry** ([`SimplifyOptions::quality_retry`], default on): a greedy run on a
+//!   well-shaped input can still end far below the input's own smallest angle (fandisk at 50%:
+//!   10.3 degrees from 18.4). Without a shape bound, when the output's smallest angle is below
+//!   [`QUALITY_RETRY_SHARE`] (0.8) of the input's, capped at [`QUALITY_RETRY_MAX_DEG`] (15), and
+//!   that is above the floor, the input is simplified again with the floor there; the second
+//!   output is kept only when it reaches the target with no more NLD edges, a larger smallest
+//!   angle, a Hausdorff distance within [`QUALITY_RETRY_TOLERANCE`] (1%) of the first's and no
+//!   worse `delta_r` (or below 1e-3), else the first output stays, bit for bit. It costs a
+//!   second run where it applies and nothing elsewhere (docs/simplification.md, "The quality
+//!   retry": fandisk 50% 10.34 -> 15.24 degrees at a smaller distance).
 //! - **Vertex fitting (not in the paper; issue 4).** After the loop, [`fit`] moves the free
 //!   vertices along their normals by a least-squares fit of samples of both surfaces, each move
 //!   checked to keep the mesh Delaunay, proper, and its smallest angle; boundary and feature
@@ -270,6 +280,17 @@ pub struct SimplifyOptions {
     /// circumcentres of faces sharper than `min_angle_deg` (the angle lift; the report's
     /// `angle_lifts`), kept only when the exact distance did not grow. Not in the paper.
     pub exchange_vertices: bool,
+    /// Keep more of a well-shaped input's triangle quality (default `true`; not in the paper):
+    /// without a shape bound, when the output's smallest angle is below
+    /// [`QUALITY_RETRY_SHARE`] of the input's (at most [`QUALITY_RETRY_MAX_DEG`]) and that is
+    /// above `min_angle_deg`, the input is
+    /// simplified again with the floor there, and the second output is kept when it reaches
+    /// the target with no more NLD edges, has a larger smallest angle and is no farther from
+    /// the input (within [`QUALITY_RETRY_TOLERANCE`]; `delta_r` no higher unless below the
+    /// angle lift's 1e-3). Otherwise the first output stays. The report's
+    /// `quality_retry_floor_deg` and `quality_retry_kept` say what ran. See the module docs,
+    /// "The quality retry".
+    pub quality_retry: bool,
     /// The removals of a mesh with more vertices than `split_above_vertices` (and than this)
     /// run first on independent pieces of at most this many vertices, in parallel, before the
     /// whole mesh's loop finishes (default [`SPLIT_PIECE_VERTICES`]; 0: never). The pieces
@@ -312,6 +333,7 @@ impl Default for SimplifyOptions {
             min_angle_deg: 10.0,
             relax_angles: true,
             exchange_vertices: true,
+            quality_retry: true,
             split_piece_vertices: SPLIT_PIECE_VERTICES,
             split_above_vertices: SPLIT_ABOVE_VERTICES,
             bound_retries: BOUND_RETRIES,
@@ -448,7 +470,7 @@ fn run_bounded_or_not(
     progress: &mut dyn FnMut(Progress) -> ControlFlow<()>,
 ) -> Result<SimplifyReport, SimplifyError> {
     let Some(bound) = opts.max_hausdorff_rel else {
-        return worker::run(mesh, opts, None, progress);
+        return unbounded_run(mesh, opts, progress);
     };
     let input = mesh.clone();
     let report = bounded_run(mesh, &input, opts, bound, progress)?;
@@ -502,6 +524,82 @@ fn run_bounded_or_not(
             })
         }
     }
+}
+
+/// The share of the input's smallest angle that the quality retry keeps
+/// ([`SimplifyOptions::quality_retry`]). Measured on the shared meshes whose input is
+/// well-shaped (docs/simplification.md, "The quality retry"): 0.75 kept fandisk's retries at
+/// 13.9 and 11.2 degrees (the second run farther at 20%), 0.8 at 15.2 degrees both.
+pub const QUALITY_RETRY_SHARE: f64 = 0.8;
+
+/// The highest floor the quality retry asks for, in degrees: the benchmark's mark of a poor
+/// triangle (bench/simplify/results.md, "< 15 deg %"). An output whose smallest angle is above it
+/// is well-shaped whatever the input's was (an icosphere's 54-degree input would otherwise ask
+/// for 43 degrees, and a second run that is never kept).
+pub const QUALITY_RETRY_MAX_DEG: f64 = 15.0;
+
+/// How much farther from the input (relative Hausdorff distance) the quality retry's output
+/// may be and still be kept: the greedy order moves the distance by more than this between
+/// nearby floors, so 1% is "no farther" at the precision the floor can choose.
+pub const QUALITY_RETRY_TOLERANCE: f64 = 0.01;
+
+/// [`worker::run`] without a shape bound, then the quality retry when it applies
+/// ([`SimplifyOptions::quality_retry`]).
+fn unbounded_run(
+    mesh: &mut Mesh,
+    opts: &SimplifyOptions,
+    progress: &mut dyn FnMut(Progress) -> ControlFlow<()>,
+) -> Result<SimplifyReport, SimplifyError> {
+    // The run takes the input's arrays anyway; kept, they rebuild the input for the retry (the
+    // same mesh as `mesh` when it was built from arrays), at no cost where none runs.
+    let t0 = std::time::Instant::now();
+    let input = mesh.to_indexed();
+    let first = worker::run_on(mesh, &input, t0, opts, None, progress)?;
+    let floor = (QUALITY_RETRY_SHARE * first.min_angle_before_deg).min(QUALITY_RETRY_MAX_DEG);
+    // Only a floor above the option's can change the removals (0 turns the floor off).
+    let applies = opts.quality_retry && opts.min_angle_deg > 0.0 && floor > opts.min_angle_deg;
+    if !(applies && first.reached && first.min_angle_after_deg < floor) {
+        return Ok(first);
+    }
+    let t1 = std::time::Instant::now();
+    let Ok(rebuilt) = Mesh::from_indexed(&input) else {
+        // (Not seen: the arrays of a built mesh build again.) No retry then.
+        return Ok(first);
+    };
+    let first_mesh = std::mem::replace(mesh, rebuilt);
+    let retry_opts = SimplifyOptions {
+        min_angle_deg: floor,
+        ..opts.clone()
+    };
+    let second = worker::run_on(mesh, &input, t1, &retry_opts, None, progress)?;
+    let time_ms = first.time_ms + second.time_ms;
+    let kept = retry_is_kept(&first, &second);
+    if !kept {
+        *mesh = first_mesh;
+    }
+    Ok(SimplifyReport {
+        time_ms,
+        quality_retry_floor_deg: Some(floor),
+        quality_retry_kept: kept,
+        ..if kept { second } else { first }
+    })
+}
+
+/// Whether the quality retry's report `second` is kept over the first run's `first`: the target
+/// reached with no more NLD edges, a larger smallest angle, no farther from the input than
+/// [`QUALITY_RETRY_TOLERANCE`] allows, and `delta_r` no higher than the first's unless below
+/// the angle lift's [`exchange::LIFT_DELTA_R`].
+fn retry_is_kept(first: &SimplifyReport, second: &SimplifyReport) -> bool {
+    let delta_r_kept = match (first.delta_r, second.delta_r) {
+        (Some(a), Some(b)) => b <= a.max(exchange::LIFT_DELTA_R),
+        (None, None) => true,
+        _ => false,
+    };
+    second.reached
+        && second.nld_after <= first.nld_after
+        && second.min_angle_after_deg > first.min_angle_after_deg
+        && second.hausdorff_rel <= first.hausdorff_rel * (1.0 + QUALITY_RETRY_TOLERANCE)
+        && delta_r_kept
 }
 
 /// Whether a run that fails under `opts` is tried again on the input made Delaunay by the

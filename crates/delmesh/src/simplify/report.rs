@@ -150,6 +150,15 @@ pub struct SimplifyReport {
     /// exact distance at the end was above `max_hausdorff_rel` (at most
     /// [`super::BOUND_RETRIES`]; `time_ms` counts every run). This report is the last run's.
     pub bound_retries: usize,
+    /// The floor (degrees) of the quality retry, when one ran
+    /// ([`super::SimplifyOptions::quality_retry`]): the run again from the input with the
+    /// floor at [`super::QUALITY_RETRY_SHARE`] of the input's smallest angle, because the first
+    /// output lost more than that. `None` when none ran.
+    pub quality_retry_floor_deg: Option<f64>,
+    /// Whether this report and the output are the quality retry's (kept when it reached the
+    /// target with no more NLD edges, a larger smallest angle, and no more distance or
+    /// `delta_r`; see [`super::SimplifyOptions::quality_retry`]). `time_ms` counts both runs.
+    pub quality_retry_kept: bool,
     /// Whether `hausdorff_rel` is still above `max_hausdorff_rel` after the runs again (the
     /// Delaunay property's insertions alone can move the surface that far).
     pub above_bound: bool,
@@ -208,6 +217,16 @@ impl SimplifyReport {
             s.push_str(&format!(
                 "; the input was made Delaunay first ({} insertions, {} collapses and {} flips in all)",
                 self.insertions, self.collapses, self.flips
+            ));
+        }
+        if let Some(floor) = self.quality_retry_floor_deg {
+            s.push_str(&format!(
+                "; simplified again with a {floor:.1}-degree quality floor ({})",
+                if self.quality_retry_kept {
+                    "kept"
+                } else {
+                    "not kept: the first output was as good"
+                }
             ));
         }
         if let Some(why) = &self.stopped_short {

@@ -2640,13 +2640,27 @@ pub(super) fn run(
     progress: &mut dyn FnMut(Progress) -> ControlFlow<()>,
 ) -> Result<SimplifyReport, SimplifyError> {
     let t0 = Instant::now();
+    let input = mesh.to_indexed();
+    run_on(mesh, &input, t0, opts, removal_bound, progress)
+}
+
+/// [`run`] with the input's arrays (`mesh.to_indexed()`) from the caller, which keeps them for
+/// a run again (the quality retry); `t0` is when the caller started taking them (`time_ms`
+/// counts from there).
+pub(super) fn run_on(
+    mesh: &mut Mesh,
+    input: &crate::IndexedMesh,
+    t0: Instant,
+    opts: &SimplifyOptions,
+    removal_bound: Option<f64>,
+    progress: &mut dyn FnMut(Progress) -> ControlFlow<()>,
+) -> Result<SimplifyReport, SimplifyError> {
     // The removals' estimate may run under a tighter bound than the one the exact measurement
     // at the end is held to (a run again, see `super::simplify_with_progress`).
     let removal_opts = SimplifyOptions {
         max_hausdorff_rel: removal_bound.or(opts.max_hausdorff_rel),
         ..opts.clone()
     };
-    let input = mesh.to_indexed();
     let vertices_in = mesh.n_vertices();
     let target = opts.target.count(vertices_in);
     let scales = Scales::of(mesh);
@@ -2675,8 +2689,8 @@ pub(super) fn run(
     let (mut w, stopped_short, input_dist, input_metrics) = std::thread::scope(|scope| {
         let built = scope.spawn(|| {
             (
-                SurfaceDistance::new(&input),
-                crate::metrics::compute(&input),
+                SurfaceDistance::new(input),
+                crate::metrics::compute(input),
             )
         });
         let t_pieces = Instant::now();
@@ -2750,7 +2764,7 @@ pub(super) fn run(
             h_abs,
             input_dist: Some(&input_dist),
         };
-        relax = super::relax::relax(w.mesh, &input, &params);
+        relax = super::relax::relax(w.mesh, input, &params);
     } else {
         let m = min_angle_deg(w.mesh);
         relax.min_angle_before_deg = m;
@@ -2766,7 +2780,7 @@ pub(super) fn run(
             h_abs,
             on_input,
         };
-        fit = super::fit::fit(w.mesh, &input, &input_dist, &params);
+        fit = super::fit::fit(w.mesh, input, &input_dist, &params);
     }
     let mut exchange = super::exchange::ExchangeOutcome::default();
     // The fit found the output on the input (and moved nothing since): no spot to exchange.
@@ -2774,7 +2788,7 @@ pub(super) fn run(
         phase(Phase::Exchanging, &w)?;
         exchange = super::exchange::exchange(
             &mut w,
-            &input,
+            input,
             &input_dist,
             opts.max_hausdorff_rel.is_some(),
             on_input,
@@ -2786,7 +2800,7 @@ pub(super) fn run(
     if opts.exchange_vertices && stopped_short.is_none() && opts.min_angle_deg > 0.0 {
         lift = super::exchange::lift_angles(
             &mut w,
-            &input,
+            input,
             &input_dist,
             opts.min_angle_deg.to_radians(),
             !opts.fit_vertices && !opts.relax_angles,
@@ -2837,7 +2851,7 @@ pub(super) fn run(
         let (_, hausdorff_rel) = crate::metrics::hausdorff_with_parts(
             &output,
             &dm,
-            &input,
+            input,
             &input_dist,
             input_metrics.bbox_diagonal,
             &crate::metrics::CompareOptions::default(),
@@ -2934,6 +2948,8 @@ pub(super) fn run(
         angle_lifts: lift.exchanges,
         lift_ms: lift.ms,
         bound_retries: 0,
+        quality_retry_floor_deg: None,
+        quality_retry_kept: false,
         above_bound: false,
         constructed_first: false,
         fit_moved: fit.moved,
