@@ -116,6 +116,19 @@ fn run_retry(input: &IndexedMesh, ratio: f64, floor: f64, retry: bool) -> (Mesh,
     (mesh, report)
 }
 
+/// The shared mesh `name` at 50% with the default floor, without the quality retry and with
+/// it; `None` (after a SKIP line) when the shared meshes are absent.
+fn without_and_with_the_retry(
+    name: &str,
+) -> Option<((Mesh, SimplifyReport), (Mesh, SimplifyReport))> {
+    let input = read_shared(&shared_meshes()?.join(name));
+    let floor = SimplifyOptions::default().min_angle_deg;
+    Some((
+        run_retry(&input, 0.5, floor, false),
+        run_retry(&input, 0.5, floor, true),
+    ))
+}
+
 #[test]
 fn the_quality_retry_keeps_a_well_shaped_cad_part_well_shaped() {
     // A gridded cube (45-degree right triangles, every removal coplanar or along an edge): the
@@ -154,11 +167,9 @@ fn a_quality_retry_that_is_not_better_leaves_the_first_output() {
     // bumpy.off at 50%: the first output's 10.7 degrees are below the retry's 15 (its input
     // has 36), but the retry's output is farther from the input (measured 0.243% against
     // 0.218% of the diagonal): the first output stays, bit for bit.
-    let Some(dir) = shared_meshes() else { return };
-    let input = read_shared(&dir.join("bumpy.off"));
-    let floor = SimplifyOptions::default().min_angle_deg;
-    let (first, r_first) = run_retry(&input, 0.5, floor, false);
-    let (out, r) = run_retry(&input, 0.5, floor, true);
+    let Some(((first, r_first), (out, r))) = without_and_with_the_retry("bumpy.off") else {
+        return;
+    };
     assert_eq!(r.quality_retry_floor_deg, Some(15.0));
     assert!(!r.quality_retry_kept, "{}", r.summary());
     assert_eq!(out.to_indexed(), first.to_indexed());
@@ -170,11 +181,9 @@ fn a_quality_retry_that_is_not_better_leaves_the_first_output() {
 fn the_quality_retry_lifts_fandisk_above_the_best_qem_angle() {
     // Issue 4's goal row: fandisk at 50% above the best QEM tool's smallest angle (14.5
     // degrees in the issue's table, 13.56 in bench/simplify/results.md), no farther.
-    let Some(dir) = shared_meshes() else { return };
-    let input = read_shared(&dir.join("fandisk.off"));
-    let floor = SimplifyOptions::default().min_angle_deg;
-    let (_, r_first) = run_retry(&input, 0.5, floor, false);
-    let (out, r) = run_retry(&input, 0.5, floor, true);
+    let Some(((_, r_first), (out, r))) = without_and_with_the_retry("fandisk.off") else {
+        return;
+    };
     assert!(r.quality_retry_kept, "{}", r.summary());
     assert!(r.min_angle_after_deg > 14.5, "{}", r.min_angle_after_deg);
     assert!(r.hausdorff_rel <= r_first.hausdorff_rel * 1.01);

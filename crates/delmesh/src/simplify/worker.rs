@@ -2687,12 +2687,7 @@ pub(super) fn run_on(
     let mut piece_counters = Counters::default();
     let (mut pieces, mut pieces_ms) = (0, 0.0);
     let (mut w, stopped_short, input_dist, input_metrics) = std::thread::scope(|scope| {
-        let built = scope.spawn(|| {
-            (
-                SurfaceDistance::new(input),
-                crate::metrics::compute(input),
-            )
-        });
+        let built = scope.spawn(|| (SurfaceDistance::new(input), crate::metrics::compute(input)));
         let t_pieces = Instant::now();
         if let Some(done) = super::split::remove_in_pieces(
             mesh,
