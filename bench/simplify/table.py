@@ -7,19 +7,28 @@ times = {}
 if os.path.exists(os.path.join(out, "qem_times.jsonl")):
     for t in map(json.loads, open(os.path.join(out, "qem_times.jsonl"))):
         times[(t["mesh"], t["ratio"], t["tool"])] = t["time_ms"]
+def certified(m):
+    """The certified upper bound as a table cell (% of the diagonal), `*` when not converged."""
+    if "hausdorff_certified_upper_rel" not in m:
+        return ""
+    star = "" if m["hausdorff_certified_converged"] else "*"
+    return f"{100*m['hausdorff_certified_upper_rel']:.3f}{star}"
 print("# Simplification benchmark (measured)\n")
 print("Command: `bash bench/simplify/run.sh` (release build; QEM tools installed by the script into")
 print("`bench/.venv`). Every output is measured by the same code (`delmesh::metrics::compute` and")
 print("`compare` against the input): NLD = interior edges with opposite angles > pi + 1e-9,")
-print("delta_r = |r - r_in| / r_in (r = area / volume), Hausdorff and mean distance (over the samples")
-print("of both surfaces) as % of the input's bbox diagonal, < 15 deg = % of triangles whose smallest")
+print("delta_r = |r - r_in| / r_in (r = area / volume), Hausdorff (sampled: the largest distance of")
+print("the samples of both surfaces, a lower bound) and mean distance (over the same samples) as % of")
+print("the input's bbox diagonal; certified Hausdorff = the upper bound of")
+print("`delmesh::metrics::certified_hausdorff`, at most 0.1% above the true distance (`*`: a work cap")
+print("was reached and the bound is loose; docs/metrics.md); < 15 deg = % of triangles whose smallest")
 print("angle is below 15 degrees.\n")
-print("| mesh | ratio | tool | vertices | NLD | min angle (deg) | < 15 deg % | delta_r | Hausdorff % | mean distance % | time ms |")
-print("|---|---|---|---|---|---|---|---|---|---|---|")
+print("| mesh | ratio | tool | vertices | NLD | min angle (deg) | < 15 deg % | delta_r | Hausdorff % (sampled) | certified Hausdorff % | mean distance % | time ms |")
+print("|---|---|---|---|---|---|---|---|---|---|---|---|")
 for m in sorted(meas, key=lambda m: (m["mesh"], -m["ratio"], m["tool"])):
     t = ours[(m["mesh"], m["ratio"])]["time_ms"] if m["tool"] == "delmesh" else times.get((m["mesh"], m["ratio"], m["tool"]))
     ts = f"{t:.0f}" if t is not None else ""
-    print(f"| {m['mesh']} | {m['ratio']} | {m['tool']} | {m['vertices']} | {m['nld_edges']} | {m['min_angle_deg']:.2f} | {100*m['frac_min_angle_below_15']:.1f} | {m['delta_r']:.5f} | {100*m['hausdorff_rel']:.3f} | {100*m['mean_distance_rel']:.4f} | {ts} |")
+    print(f"| {m['mesh']} | {m['ratio']} | {m['tool']} | {m['vertices']} | {m['nld_edges']} | {m['min_angle_deg']:.2f} | {100*m['frac_min_angle_below_15']:.1f} | {m['delta_r']:.5f} | {100*m['hausdorff_rel']:.3f} | {certified(m)} | {100*m['mean_distance_rel']:.4f} | {ts} |")
 
 lp = os.path.join(out, "large.jsonl")
 if os.path.exists(lp):
@@ -79,9 +88,9 @@ if os.path.exists(cp):
 # this run per column): Hausdorff <= 1.5x best QEM and a larger minimum angle on every row,
 # delta_r no worse than best QEM on the closed meshes with more than 2000 input vertices, 0 NLD.
 print("\n## Against the goals (computed by table.py from the rows above)\n")
-print("| mesh | ratio | Hausdorff / best QEM (<= 1.5) | delta_r ours / best QEM (goal if > 2000 V) | min angle ours / best QEM | NLD |")
-print("|---|---|---|---|---|---|")
-met = {"hausdorff": [0, 0], "delta_r": [0, 0], "angle": [0, 0]}
+print("| mesh | ratio | Hausdorff / best QEM (<= 1.5) | certified Hausdorff / best QEM (<= 1.5) | delta_r ours / best QEM (goal if > 2000 V) | min angle ours / best QEM | NLD |")
+print("|---|---|---|---|---|---|---|")
+met = {"hausdorff": [0, 0], "certified": [0, 0], "delta_r": [0, 0], "angle": [0, 0]}
 rows = {}
 for m in meas:
     rows.setdefault((m["mesh"], m["ratio"]), {})[m["tool"]] = m
@@ -95,6 +104,15 @@ for (mesh, ratio), tools in sorted(rows.items(), key=lambda kv: (kv[0][0], -kv[0
     a_best = max(t["min_angle_deg"] for t in qem)
     h_ratio = ours_m["hausdorff_rel"] / h_best if h_best > 0 else float("inf")
     h_ok = ours_m["hausdorff_rel"] <= 1.5 * h_best
+    key = "hausdorff_certified_upper_rel"
+    if all(key in t for t in qem + [ours_m]):
+        c_best = min(t[key] for t in qem)
+        c_ratio = ours_m[key] / c_best if c_best > 0 else float("inf")
+        c_ok = ours_m[key] <= 1.5 * c_best
+        met["certified"][0] += c_ok; met["certified"][1] += 1
+        c_cell = f"{c_ratio:.2f}x ({'met' if c_ok else 'not met'})"
+    else:
+        c_cell = ""
     v_in = ours.get((mesh, ratio), {}).get("vertices_in", 0)
     d_goal = v_in > 2000
     d_ok = ours_m["delta_r"] <= d_best
@@ -105,9 +123,10 @@ for (mesh, ratio), tools in sorted(rows.items(), key=lambda kv: (kv[0][0], -kv[0
         met["delta_r"][0] += d_ok; met["delta_r"][1] += 1
     yes = lambda ok: "met" if ok else "not met"
     d_cell = f"{ours_m['delta_r']:.5f} / {d_best:.5f}" + (f" ({yes(d_ok)})" if d_goal else " (no goal)")
-    print(f"| {mesh} | {ratio} | {h_ratio:.2f}x ({yes(h_ok)}) | {d_cell} | {ours_m['min_angle_deg']:.2f} / {a_best:.2f} ({yes(a_ok)}) | {ours_m['nld_edges']} |")
+    print(f"| {mesh} | {ratio} | {h_ratio:.2f}x ({yes(h_ok)}) | {c_cell} | {d_cell} | {ours_m['min_angle_deg']:.2f} / {a_best:.2f} ({yes(a_ok)}) | {ours_m['nld_edges']} |")
 print()
-print(f"Rows meeting the goal: Hausdorff {met['hausdorff'][0]} of {met['hausdorff'][1]}, "
+print(f"Rows meeting the goal: Hausdorff {met['hausdorff'][0]} of {met['hausdorff'][1]} "
+      f"(certified {met['certified'][0]} of {met['certified'][1]}), "
       f"delta_r {met['delta_r'][0]} of {met['delta_r'][1]}, min angle {met['angle'][0]} of {met['angle'][1]}.")
 if os.path.exists(lp):
     large = list(map(json.loads, open(lp)))

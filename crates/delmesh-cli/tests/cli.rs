@@ -94,6 +94,56 @@ fn generate_inspect_convert_round_trip() {
 }
 
 #[test]
+fn inspect_certifies_the_hausdorff_distance_on_request() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let sphere = generated(dir.path(), "icosphere", 1280, "sphere.off");
+    let bumpy = generated(dir.path(), "perturbed-icosphere", 1280, "bumpy.off");
+    let out = delmesh()
+        .arg("inspect")
+        .arg(&bumpy)
+        .arg("--ref")
+        .arg(&sphere)
+        .args(["--certified", "--json"])
+        .output()
+        .expect("runs");
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let json: serde_json::Value = serde_json::from_slice(&out.stdout).expect("valid JSON");
+    let num = |k: &str| json[k].as_f64().unwrap_or_else(|| panic!("{k} in {json}"));
+    assert_eq!(json["hausdorff_certified_converged"], true);
+    let (lower, upper) = (
+        num("hausdorff_certified_lower"),
+        num("hausdorff_certified_upper"),
+    );
+    assert!(
+        lower > 0.0 && lower <= upper && upper <= lower * 1.001 + 1e-15,
+        "{json}"
+    );
+    // The sampled estimate is a distance that was measured: never above the certified bound.
+    assert!(num("hausdorff") <= upper * (1.0 + 1e-12), "{json}");
+    let text = delmesh()
+        .arg("inspect")
+        .arg(&bumpy)
+        .arg("--ref")
+        .arg(&sphere)
+        .arg("--certified")
+        .output()
+        .expect("runs");
+    let text = String::from_utf8_lossy(&text.stdout);
+    assert!(text.contains("certified Hausdorff: between"), "{text}");
+    // Without a reference there is nothing to certify: a usage error.
+    delmesh()
+        .arg("inspect")
+        .arg(&bumpy)
+        .arg("--certified")
+        .assert()
+        .code(2);
+}
+
+#[test]
 fn outputs_are_never_clobbered() {
     let dir = tempfile::tempdir().expect("tempdir");
     let out = dir.path().join("s.obj");

@@ -288,7 +288,8 @@ fn write_mesh(
 }
 
 #[pyfunction]
-#[pyo3(signature = (v, f, ref_v=None, ref_f=None, samples=None, seed=None))]
+#[pyo3(signature = (v, f, ref_v=None, ref_f=None, samples=None, seed=None, certified=false))]
+#[allow(clippy::too_many_arguments)] // the Python keywords, one by one
 fn metrics_json(
     py: Python<'_>,
     v: PyReadonlyArray2<'_, f64>,
@@ -297,6 +298,7 @@ fn metrics_json(
     ref_f: Option<PyReadonlyArray2<'_, i64>>,
     samples: Option<usize>,
     seed: Option<u64>,
+    certified: bool,
 ) -> PyResult<String> {
     let mesh = mesh_from_arrays(&v, &f)?;
     let reference = match (ref_v, ref_f) {
@@ -310,7 +312,11 @@ fn metrics_json(
         seed: seed.unwrap_or(defaults.seed),
     };
     let report = interruptible(py, move |_| {
-        Report::new(&mesh, reference.as_ref(), &options)
+        let report = Report::new(&mesh, reference.as_ref(), &options);
+        match (&reference, certified) {
+            (Some(r), true) => report.with_certified(&mesh, r),
+            _ => report,
+        }
     })?;
     to_json(&report)
 }

@@ -395,6 +395,22 @@ def test_metrics_refuses_an_unbounded_sample_count():
         delmesh.metrics(V, F, ref=(V, F), samples=10**12)
 
 
+def test_metrics_certifies_the_hausdorff_distance_on_request():
+    V, F = delmesh.generate("perturbed-icosphere", faces=1280, seed=2)
+    RV, RF = delmesh.generate("icosphere", faces=1280)
+    m = delmesh.metrics(V, F, ref=(RV, RF), certified=True)
+    assert m["hausdorff_certified_converged"] is True
+    lower, upper = m["hausdorff_certified_lower"], m["hausdorff_certified_upper"]
+    assert 0 < lower <= upper <= lower * 1.001 + 1e-15
+    assert m["hausdorff"] <= upper * (1 + 1e-12)
+    assert m["hausdorff_certified_upper_rel"] == pytest.approx(upper / delmesh.metrics(RV, RF)["bbox_diagonal"])
+    assert "hausdorff_certified_upper" not in delmesh.metrics(V, F, ref=(RV, RF))
+    with pytest.raises(delmesh.DelmeshError, match="needs ref"):
+        delmesh.metrics(V, F, certified=True)
+    with pytest.raises(TypeError, match="certified"):
+        delmesh.metrics(V, F, ref=(RV, RF), certified="yes")
+
+
 def test_simplify_reports_progress_through_each_phase():
     V, F = delmesh.generate("perturbed-icosphere", faces=4000, seed=1)
     seen = []

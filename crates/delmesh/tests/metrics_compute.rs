@@ -356,6 +356,7 @@ fn empty_mesh_gives_zeros_and_no_volume() {
         let json = Report {
             metrics: m,
             comparison: None,
+            certified: None,
         }
         .to_json()
         .expect("serialises");
@@ -479,6 +480,7 @@ fn report_json_has_the_documented_top_level_keys() {
     let alone = serde_json::to_value(Report {
         metrics: compute(&cube),
         comparison: None,
+        certified: None,
     })
     .expect("serialises");
     assert!(alone.get("hausdorff").is_none());

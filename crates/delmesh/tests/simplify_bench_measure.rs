@@ -46,6 +46,7 @@ fn bench_measure() {
         let output = read_shared(&f);
         let m = delmesh::metrics::compute(&output);
         let c = delmesh::metrics::compare(&output, &input, &Default::default());
+        let h = delmesh::metrics::certified_hausdorff(&output, &input);
         println!(
             "MEASURE {}",
             serde_json::json!({
@@ -54,6 +55,9 @@ fn bench_measure() {
                 "frac_min_angle_below_15": m.frac_min_angle_below_15,
                 "delta_r": c.delta_r.unwrap_or(f64::NAN), "hausdorff_rel": c.hausdorff_rel,
                 "mean_distance_rel": c.mean_distance_rel,
+                "hausdorff_certified_lower_rel": h.lower_rel,
+                "hausdorff_certified_upper_rel": h.upper_rel,
+                "hausdorff_certified_converged": h.converged,
             })
         );
     }

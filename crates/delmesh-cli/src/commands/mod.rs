@@ -39,6 +39,10 @@ enum Command {
         /// A reference mesh to compare with (delta_r, Hausdorff, mean distance).
         #[arg(long = "ref", value_name = "REF")]
         reference: Option<PathBuf>,
+        /// With --ref: also certify the Hausdorff distance (a lower and an upper bound within
+        /// 0.1% of each other, found by subdividing the triangles; slower than the estimate).
+        #[arg(long, requires = "reference")]
+        certified: bool,
         /// Print the metrics as JSON (schema: docs/metrics.md).
         #[arg(long)]
         json: bool,
@@ -114,6 +118,7 @@ pub fn run(cli: Cli) -> Result<ExitCode, Error> {
         Command::Inspect {
             mesh,
             reference,
+            certified,
             json,
             input,
         } => {
@@ -122,7 +127,10 @@ pub fn run(cli: Cli) -> Result<ExitCode, Error> {
                 Some(path) => Some(load(&path, &input)?),
                 None => None,
             };
-            let report = Report::new(&target, reference.as_ref(), &CompareOptions::default());
+            let mut report = Report::new(&target, reference.as_ref(), &CompareOptions::default());
+            if let (true, Some(r)) = (certified, &reference) {
+                report = report.with_certified(&target, r);
+            }
             print_report(&report, json);
         }
         Command::Generate {
@@ -392,6 +400,18 @@ fn print_report(report: &Report, json: bool) {
                  reference's bbox diagonal, area change {area_change}",
                 100.0 * c.hausdorff_rel,
                 100.0 * c.mean_distance_rel,
+            );
+        }
+        if let Some(h) = &report.certified {
+            let loose = if h.converged {
+                ""
+            } else {
+                " (not converged: a work cap was reached, the upper bound is loose)"
+            };
+            println!(
+                "certified Hausdorff: between {:.4}% and {:.4}% of the reference's bbox diagonal{loose}",
+                100.0 * h.lower_rel,
+                100.0 * h.upper_rel,
             );
         }
     }

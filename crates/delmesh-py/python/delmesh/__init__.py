@@ -165,22 +165,29 @@ def metrics(
     ref: Optional[Tuple[Any, Any]] = None,
     samples: Optional[int] = None,
     seed: Optional[int] = None,
+    certified: bool = False,
 ) -> dict:
     """Measures a mesh; with ``ref=(V_ref, F_ref)`` also its distance to a reference.
 
-    Returns the same dictionary as ``delmesh inspect --json`` (keys: docs/metrics.md).
+    Returns the same dictionary as ``delmesh inspect --json`` (keys: docs/metrics.md). With
+    ``certified=True`` (and ``ref``) it also has the certified Hausdorff distance
+    (``hausdorff_certified_lower``/``_upper`` and their ``_rel``, ``_converged``), as
+    ``inspect --certified``: slower than the sampled ``hausdorff``, which it bounds from above.
     """
     V, F = _mesh(V, F)
     samples = _count("samples", samples, int(_delmesh.MAX_SAMPLES))
     seed = _count("seed", seed, _UINT64_MAX)
     if ref is None:
-        return json.loads(_delmesh.metrics_json(V, F, None, None, samples, seed))
+        if certified is True or isinstance(certified, np.bool_) and certified:
+            raise DelmeshError("certified=True needs ref=(V_ref, F_ref): there is nothing to certify")
+        # Not bool(): the binding takes only bools, and says so.
+        return json.loads(_delmesh.metrics_json(V, F, None, None, samples, seed, certified))
     try:
         RV, RF = ref
     except (TypeError, ValueError):
         raise MeshArrayError("ref must be a (V, F) pair") from None
     RV, RF = _mesh(RV, RF, "ref ")
-    return json.loads(_delmesh.metrics_json(V, F, RV, RF, samples, seed))
+    return json.loads(_delmesh.metrics_json(V, F, RV, RF, samples, seed, certified))
 
 
 def generate(

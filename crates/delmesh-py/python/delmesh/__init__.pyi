@@ -22,6 +22,7 @@ def metrics(
     ref: Optional[Tuple[npt.ArrayLike, npt.ArrayLike]] = None,
     samples: Optional[int] = None,
     seed: Optional[int] = None,
+    certified: bool = False,
 ) -> dict[str, Any]: ...
 def generate(
     kind: str, faces: Optional[int] = None, seed: Optional[int] = None, perturb: Optional[float] = None

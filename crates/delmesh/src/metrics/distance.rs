@@ -282,6 +282,26 @@ impl SurfaceDistance {
             .map(|(q, d2, slot)| (q, d2.sqrt(), self.ids[slot]))
     }
 
+    /// The distance from `p` to the mesh's triangle `tri`, by the same point-triangle test as
+    /// the queries (so it equals their distance when `tri` is their answer); `None` when `tri`
+    /// is not in the hierarchy (out of range, or left out).
+    pub fn triangle_distance(&self, p: DVec3, tri: u32) -> Option<f64> {
+        let slot = *self.slot_of.get(tri as usize)?;
+        let [a, b, c] = *self.corners.get(slot as usize)?;
+        Some(
+            (closest_point_on_triangle(p, a, b, c) - p)
+                .length_squared()
+                .sqrt(),
+        )
+    }
+
+    /// The corners of the mesh's triangle `tri` as the hierarchy holds them; `None` when `tri`
+    /// is not in it.
+    pub fn triangle_corners(&self, tri: u32) -> Option<[DVec3; 3]> {
+        let slot = *self.slot_of.get(tri as usize)?;
+        self.corners.get(slot as usize).copied()
+    }
+
     /// [`closest_point`](Self::closest_point) with a known upper bound on the distance (say,
     /// the distance to a triangle found by an earlier, nearby query): subtrees farther than
     /// `bound` are never entered. The answer is the same as `closest_point`'s, triangle included

@@ -17,6 +17,7 @@
 
 mod compare;
 mod distance;
+mod hausdorff;
 mod topology;
 
 pub use compare::{
@@ -24,6 +25,9 @@ pub use compare::{
     CompareOptions, Comparison, MAX_AUTO_SAMPLES, MIN_AUTO_SAMPLES,
 };
 pub use distance::{QueryHint, SurfaceDistance, LEAF_SIZE};
+pub use hausdorff::{
+    certified_hausdorff, one_sided, CertifiedHausdorff, OneSided, HAUSDORFF_TOLERANCE,
+};
 
 use crate::geom::{
     is_nld, shape_quality, signed_volume, triangle_angles, v3, DVec3, NLD_TOLERANCE,
@@ -127,6 +131,10 @@ pub struct Report {
     /// The comparison with the reference, when there is one.
     #[serde(flatten)]
     pub comparison: Option<Comparison>,
+    /// The certified Hausdorff distance to the reference, when asked for
+    /// ([`Report::with_certified`]).
+    #[serde(flatten)]
+    pub certified: Option<CertifiedHausdorff>,
 }
 
 impl Report {
@@ -138,6 +146,16 @@ impl Report {
         Self {
             metrics,
             comparison,
+            certified: None,
+        }
+    }
+
+    /// The report with the certified Hausdorff distance between `mesh` and `reference`
+    /// ([`certified_hausdorff`]; slower than the comparison's estimate).
+    pub fn with_certified(self, mesh: &IndexedMesh, reference: &IndexedMesh) -> Self {
+        Self {
+            certified: Some(certified_hausdorff(mesh, reference)),
+            ..self
         }
     }
 

@@ -652,7 +652,7 @@ fn above(hausdorff_rel: f64, bound: f64) -> bool {
 }
 
 /// The fraction of the shape bound the construction may spend making the input Delaunay
-/// before the simplification spends the rest ([`construct_first`]).
+/// before the simplification spends the rest (`construct_first`).
 pub const CONSTRUCT_FIRST_SHARE: f64 = 0.5;
 
 /// `mesh` (a copy of `input`) made Delaunay by the construction under `CONSTRUCT_FIRST_SHARE` of
