@@ -62,6 +62,25 @@ fn demo_json_has_the_documented_keys() {
     );
 }
 
+/// `delmesh inspect MESH --ref REFERENCE --json EXTRA..`, which must succeed, as JSON.
+fn inspect_json(mesh: &Path, reference: &Path, extra: &[&str]) -> serde_json::Value {
+    let out = delmesh()
+        .arg("inspect")
+        .arg(mesh)
+        .arg("--ref")
+        .arg(reference)
+        .arg("--json")
+        .args(extra)
+        .output()
+        .expect("runs");
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    serde_json::from_slice(&out.stdout).expect("valid JSON")
+}
+
 #[test]
 fn generate_inspect_convert_round_trip() {
     let dir = tempfile::tempdir().expect("tempdir");
@@ -74,20 +93,7 @@ fn generate_inspect_convert_round_trip() {
         .arg(&ply)
         .assert()
         .success();
-    let out = delmesh()
-        .arg("inspect")
-        .arg(&ply)
-        .arg("--ref")
-        .arg(&off)
-        .arg("--json")
-        .output()
-        .expect("runs");
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let json: serde_json::Value = serde_json::from_slice(&out.stdout).expect("valid JSON");
+    let json = inspect_json(&ply, &off, &[]);
     assert_eq!(json["euler_characteristic"], 0);
     assert!(json["hausdorff_rel"].as_f64().expect("number") < 1e-12);
     assert!(json["delta_r"].as_f64().expect("number") < 1e-12);
@@ -98,20 +104,7 @@ fn inspect_certifies_the_hausdorff_distance_on_request() {
     let dir = tempfile::tempdir().expect("tempdir");
     let sphere = generated(dir.path(), "icosphere", 1280, "sphere.off");
     let bumpy = generated(dir.path(), "perturbed-icosphere", 1280, "bumpy.off");
-    let out = delmesh()
-        .arg("inspect")
-        .arg(&bumpy)
-        .arg("--ref")
-        .arg(&sphere)
-        .args(["--certified", "--json"])
-        .output()
-        .expect("runs");
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let json: serde_json::Value = serde_json::from_slice(&out.stdout).expect("valid JSON");
+    let json = inspect_json(&bumpy, &sphere, &["--certified"]);
     let num = |k: &str| json[k].as_f64().unwrap_or_else(|| panic!("{k} in {json}"));
     assert_eq!(json["hausdorff_certified_converged"], true);
     let (lower, upper) = (

@@ -27,6 +27,17 @@ fn dense_max(from: &IndexedMesh, to: &SurfaceDistance, k: usize) -> f64 {
     max
 }
 
+/// `input` simplified to `ratio` with the default options.
+fn simplified(input: &IndexedMesh, ratio: f64) -> IndexedMesh {
+    let mut mesh = delmesh::mesh::Mesh::from_indexed(input).expect("builds");
+    let opts = SimplifyOptions {
+        target: Target::Ratio(ratio),
+        ..Default::default()
+    };
+    simplify(&mut mesh, &opts).expect("simplifies");
+    mesh.to_indexed()
+}
+
 /// Checks the certified bounds of `mesh` against `reference` with dense samples both ways.
 fn check_bounds(mesh: &IndexedMesh, reference: &IndexedMesh, k: usize) -> (f64, f64) {
     let h = certified_hausdorff(mesh, reference);
@@ -52,16 +63,7 @@ fn bounds_hold_against_dense_samples_on_generated_meshes() {
     let sphere = icosphere(3);
     check_bounds(&perturb(&sphere, 0.3, 7), &sphere, 8);
     let bumpy = jitter(&icosphere(3), 0.01, 5);
-    let mut mesh = delmesh::mesh::Mesh::from_indexed(&bumpy).expect("builds");
-    simplify(
-        &mut mesh,
-        &SimplifyOptions {
-            target: Target::Ratio(0.2),
-            ..Default::default()
-        },
-    )
-    .expect("simplifies");
-    let (upper, dense) = check_bounds(&mesh.to_indexed(), &bumpy, 12);
+    let (upper, dense) = check_bounds(&simplified(&bumpy, 0.2), &bumpy, 12);
     assert!(upper > 0.0 && dense > 0.0);
 }
 
@@ -99,16 +101,7 @@ fn the_certified_distance_finds_what_the_samples_miss() {
     // (0.1968%). The search must find farther points than the samples did.
     let Some(dir) = shared_meshes() else { return };
     let input = read_shared(&dir.join("fertility.off"));
-    let mut mesh = delmesh::mesh::Mesh::from_indexed(&input).expect("builds");
-    simplify(
-        &mut mesh,
-        &SimplifyOptions {
-            target: Target::Ratio(0.5),
-            ..Default::default()
-        },
-    )
-    .expect("simplifies");
-    let output = mesh.to_indexed();
+    let output = simplified(&input, 0.5);
     let sampled = compare(&output, &input, &Default::default());
     let h = certified_hausdorff(&output, &input);
     assert!(h.converged, "{h:?}");

@@ -192,7 +192,7 @@ pub fn delta_r(m: &Metrics, r: &Metrics) -> Option<f64> {
 }
 
 /// `x` as a fraction of `diag`: 0 for 0, infinite for anything else when `diag` is 0.
-fn relative(x: f64, diag: f64) -> f64 {
+pub(super) fn relative(x: f64, diag: f64) -> f64 {
     if diag > 0.0 {
         x / diag
     } else if x == 0.0 {

@@ -69,6 +69,7 @@
 //! on the benchmark's shared meshes, 8.7 s on a 1M-face sphere against its simplification to
 //! 10% (the sampled estimate: 0.9 s), and no convergence on CAD fans of slivers.
 
+use super::compare::relative;
 use super::{is_valid_triangle, par_chunked, SurfaceDistance};
 use crate::geom::{v3, DVec3};
 use crate::mesh::{origin_shift, shifted};
@@ -153,15 +154,7 @@ pub fn certified_hausdorff(mesh: &IndexedMesh, reference: &IndexedMesh) -> Certi
         || one_sided(&reference, &mesh, &dm),
     );
     let diag = super::compute(&reference).bbox_diagonal;
-    let rel = |x: f64| {
-        if diag > 0.0 {
-            x / diag
-        } else if x == 0.0 {
-            0.0
-        } else {
-            f64::INFINITY
-        }
-    };
+    let rel = |x: f64| relative(x, diag);
     let (lower, upper) = (a.lower.max(b.lower), a.upper.max(b.upper));
     CertifiedHausdorff {
         lower,
