@@ -372,13 +372,14 @@ fn piece_bound(to: &Target<'_>, p: &[Probe; 3], level: f64) -> f64 {
         .fold(0.0, f64::max);
     let mut best = far + longest * COVER_PER_EDGE;
     let near = [p[0].near, p[1].near, p[2].near];
-    for (k, &t) in near.iter().enumerate() {
-        if near[..k].contains(&t) {
-            continue;
-        }
+    let mut distinct = near;
+    distinct.sort_unstable();
+    let count = dedup_sorted(&mut distinct);
+    let distinct = &distinct[..count];
+    for &t in distinct {
         let mut worst = 0.0f64;
-        for (i, q) in p.iter().enumerate() {
-            let d = if i == k {
+        for q in p {
+            let d = if q.near == t {
                 q.d
             } else {
                 to.dist.triangle_distance(q.p, t).unwrap_or(f64::INFINITY)
@@ -393,9 +394,9 @@ fn piece_bound(to: &Target<'_>, p: &[Probe; 3], level: f64) -> f64 {
     if best <= level {
         return best;
     }
-    for (i, j) in [(0, 1), (1, 2), (0, 2)] {
-        if near[i] != near[j] && !(i == 0 && j == 2 && near[1] == near[0]) {
-            if let Some(ub) = pair_bound(to.dist, p, near[i], near[j], best) {
+    for (i, &s) in distinct.iter().enumerate() {
+        for &t in &distinct[i + 1..] {
+            if let Some(ub) = pair_bound(to.dist, p, s, t, best) {
                 best = best.min(ub);
             }
         }
@@ -417,6 +418,18 @@ fn piece_bound(to: &Target<'_>, p: &[Probe; 3], level: f64) -> f64 {
         }
     }
     best
+}
+
+/// Moves the distinct values of the sorted `a` to its front; returns how many there are.
+fn dedup_sorted(a: &mut [u32; 3]) -> usize {
+    let mut n = 1;
+    for i in 1..3 {
+        if a[i] != a[n - 1] {
+            a[n] = a[i];
+            n += 1;
+        }
+    }
+    n
 }
 
 /// Stars of more triangles than this are not tried as a flat patch (a CAD fan's centre: every
