@@ -111,3 +111,28 @@ fn the_certified_distance_finds_what_the_samples_miss() {
         sampled.hausdorff_rel
     );
 }
+
+#[test]
+fn a_shape_bound_holds_by_the_certified_distance() {
+    // fertility.off at 20% under 0.16% of the diagonal: the sampled final measurement passed an
+    // output at 0.168% (reported 0.136%); the certified one near the bound keeps the promise.
+    let Some(dir) = shared_meshes() else { return };
+    let input = read_shared(&dir.join("fertility.off"));
+    let bound = 0.0016;
+    let mut mesh = delmesh::mesh::Mesh::from_indexed(&input).expect("builds");
+    let opts = SimplifyOptions {
+        target: Target::Ratio(0.2),
+        max_hausdorff_rel: Some(bound),
+        ..Default::default()
+    };
+    let report = simplify(&mut mesh, &opts).expect("simplifies");
+    assert!(!report.above_bound, "{}", report.summary());
+    let h = certified_hausdorff(&mesh.to_indexed(), &input);
+    assert!(h.converged, "{h:?}");
+    assert!(h.upper_rel <= bound, "{h:?} above {bound}");
+    assert!(
+        report.hausdorff_rel >= h.lower_rel * (1.0 - 1e-9),
+        "{h:?} {}",
+        report.hausdorff_rel
+    );
+}

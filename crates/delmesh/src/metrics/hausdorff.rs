@@ -149,11 +149,23 @@ pub fn certified_hausdorff(mesh: &IndexedMesh, reference: &IndexedMesh) -> Certi
         || SurfaceDistance::new(&mesh),
         || SurfaceDistance::new(&reference),
     );
-    let (a, b) = rayon::join(
-        || one_sided(&mesh, &reference, &dr),
-        || one_sided(&reference, &mesh, &dm),
-    );
     let diag = super::compute(&reference).bbox_diagonal;
+    certified_with_parts(&mesh, &dm, &reference, &dr, diag)
+}
+
+/// [`certified_hausdorff`] for callers that hold both hierarchies (built on these arrays) and
+/// the diagonal `diag` that the relative values divide by; no shift.
+pub fn certified_with_parts(
+    mesh: &IndexedMesh,
+    dm: &SurfaceDistance,
+    reference: &IndexedMesh,
+    dr: &SurfaceDistance,
+    diag: f64,
+) -> CertifiedHausdorff {
+    let (a, b) = rayon::join(
+        || one_sided(mesh, reference, dr),
+        || one_sided(reference, mesh, dm),
+    );
     let rel = |x: f64| relative(x, diag);
     let (lower, upper) = (a.lower.max(b.lower), a.upper.max(b.upper));
     CertifiedHausdorff {

@@ -26,7 +26,8 @@ pub use compare::{
 };
 pub use distance::{QueryHint, SurfaceDistance, LEAF_SIZE};
 pub use hausdorff::{
-    certified_hausdorff, one_sided, CertifiedHausdorff, OneSided, HAUSDORFF_TOLERANCE,
+    certified_hausdorff, certified_with_parts, one_sided, CertifiedHausdorff, OneSided,
+    HAUSDORFF_TOLERANCE,
 };
 
 use crate::geom::{

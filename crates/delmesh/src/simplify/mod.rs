@@ -651,6 +651,13 @@ fn above(hausdorff_rel: f64, bound: f64) -> bool {
     hausdorff_rel > bound + 1e-12
 }
 
+/// Under a shape bound, an output whose sampled distance is above this share of the bound is
+/// measured again by the certified distance ([`crate::metrics::certified_hausdorff`]), which
+/// then decides: on the 40 outputs of the simplification benchmark (ours and three QEM tools'),
+/// the sampled distance was at least 0.71 of the certified one, and on CAD fans far below any
+/// bound the certified one costs seconds per measurement without converging.
+pub const CERTIFY_ABOVE_SHARE: f64 = 0.5;
+
 /// The fraction of the shape bound the construction may spend making the input Delaunay
 /// before the simplification spends the rest (`construct_first`).
 pub const CONSTRUCT_FIRST_SHARE: f64 = 0.5;

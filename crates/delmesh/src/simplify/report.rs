@@ -117,7 +117,10 @@ pub struct SimplifyReport {
     /// `None` for meshes with a boundary, whose volume is not defined.
     pub delta_r: Option<f64>,
     /// Symmetric Hausdorff distance between input and output, as a fraction of the input's
-    /// bounding-box diagonal, measured at the end.
+    /// bounding-box diagonal, measured at the end: sampled ([`crate::metrics::compare`]'s
+    /// estimate, a lower bound), and under a shape bound, once that is above
+    /// [`super::CERTIFY_ABOVE_SHARE`] of the bound, certified
+    /// ([`crate::metrics::certified_hausdorff`]: its upper bound where it converged).
     pub hausdorff_rel: f64,
     /// Wall time of the simplification itself, in milliseconds, relaxation and vertex fitting
     /// included.

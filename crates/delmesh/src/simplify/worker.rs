@@ -2843,14 +2843,31 @@ pub(super) fn run_on(
             || crate::metrics::compute(&output),
             || SurfaceDistance::new(&output),
         );
-        let (_, hausdorff_rel) = crate::metrics::hausdorff_with_parts(
+        let diag = input_metrics.bbox_diagonal;
+        let (_, sampled) = crate::metrics::hausdorff_with_parts(
             &output,
             &dm,
             input,
             &input_dist,
-            input_metrics.bbox_diagonal,
+            diag,
             &crate::metrics::CompareOptions::default(),
         );
+        // Under a shape bound the bound is a promise, and the sampled distance is a lower bound
+        // that fell up to 41% short: near the bound the certified one decides (its upper bound;
+        // where a work cap stopped it, the farthest point it found). docs/simplification.md,
+        // "The shape bound, certified".
+        let hausdorff_rel = match opts.max_hausdorff_rel {
+            Some(bound) if sampled > super::CERTIFY_ABOVE_SHARE * bound => {
+                let h =
+                    crate::metrics::certified_with_parts(&output, &dm, input, &input_dist, diag);
+                sampled.max(if h.converged {
+                    h.upper_rel
+                } else {
+                    h.lower_rel
+                })
+            }
+            _ => sampled,
+        };
         Shape {
             delta_r: crate::metrics::delta_r(&m, &input_metrics),
             hausdorff_rel,
