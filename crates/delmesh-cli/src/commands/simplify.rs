@@ -31,8 +31,9 @@ pub struct SimplifyArgs {
     ratio: Option<f64>,
     /// Refuse removals that would move the surface further than this fraction of the
     /// bounding-box diagonal from the input (finite, >= 0; default: no bound). The distance is
-    /// measured exactly at the end; above the bound, the run starts again from the input with
-    /// a tighter estimate (up to 3 times; a warning if it is still above).
+    /// measured at the end (certified to 0.1% once above half the bound); above the bound, the
+    /// run starts again from the input with a tighter estimate (up to 3 times; a warning if it
+    /// is still above).
     #[arg(long, value_name = "H")]
     max_hausdorff: Option<f64>,
     /// Lock vertices on edges whose dihedral angle exceeds this many degrees, in (0, 180)

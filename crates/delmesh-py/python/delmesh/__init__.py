@@ -347,8 +347,9 @@ def simplify(
     Delaunay mesh (the paper's Algorithm 2); returns ``(V, F, info)``.
 
     ``max_hausdorff`` bounds how far the surface may move (fraction of the bounding-box
-    diagonal; measured exactly at the end, and when above it the run starts again from the
-    input with a tighter estimate, ``info["bound_retries"]`` times, at most 3;
+    diagonal; measured at the end, certified to 0.1% once above half the bound, and when above
+    it the run starts again from the input with a tighter estimate, ``info["bound_retries"]``
+    times, at most 3;
     ``info["above_bound"]`` if it still is; on a non-Delaunay input whose run leaves NLD edges
     or more vertices than the input, the input made Delaunay first is tried too and the better
     kept, ``info["constructed_first"]``); ``feature_angle`` (degrees) locks vertices on

@@ -227,8 +227,8 @@ pub struct SimplifyOptions {
     /// How many vertices to keep.
     pub target: Target,
     /// Refuse any removal that would move the surface further than this fraction of the input's
-    /// bounding-box diagonal from the input (estimated per face during the run, measured exactly
-    /// at the end). `None`: no bound.
+    /// bounding-box diagonal from the input (estimated per face during the run, measured at the
+    /// end, certified once above [`CERTIFY_ABOVE_SHARE`] of the bound). `None`: no bound.
     pub max_hausdorff_rel: Option<f64>,
     /// Edges whose dihedral angle (between face normals) exceeds this, in degrees, are feature
     /// edges: their corners are locked and their lines are kept. `None`: no features.
