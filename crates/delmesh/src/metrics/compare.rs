@@ -107,13 +107,24 @@ pub fn compare_with_metrics(
     // the surface by the spacing of f64s there (a mesh 1e12 from the origin measured 1.1e-4 of
     // its diagonal from itself). Near it, by an exact shift, they do not; `m` and `r` do not
     // depend on the shift.
+    near_origin(mesh, reference, |mesh, reference| {
+        compare_built(mesh, m, reference, r, opts)
+    })
+}
+
+/// `f` of `mesh` and `reference` moved near the origin together by an exact shift
+/// ([`origin_shift`]), or of the arrays as they are when they need none.
+pub(super) fn near_origin<T>(
+    mesh: &IndexedMesh,
+    reference: &IndexedMesh,
+    f: impl FnOnce(&IndexedMesh, &IndexedMesh) -> T,
+) -> T {
     let all = mesh.positions.iter().chain(&reference.positions);
     let shift = origin_shift(all.map(|p| DVec3::from_array(*p)));
     if shift != DVec3::ZERO {
-        let (mesh, reference) = (shifted(mesh, -shift), shifted(reference, -shift));
-        return compare_built(&mesh, m, &reference, r, opts);
+        return f(&shifted(mesh, -shift), &shifted(reference, -shift));
     }
-    compare_built(mesh, m, reference, r, opts)
+    f(mesh, reference)
 }
 
 /// [`compare_with_metrics`] once near the origin: both hierarchies built here.

@@ -286,8 +286,7 @@ impl SurfaceDistance {
     /// the queries (so it equals their distance when `tri` is their answer); `None` when `tri`
     /// is not in the hierarchy (out of range, or left out).
     pub fn triangle_distance(&self, p: DVec3, tri: u32) -> Option<f64> {
-        let slot = *self.slot_of.get(tri as usize)?;
-        let [a, b, c] = *self.corners.get(slot as usize)?;
+        let [a, b, c] = self.triangle_corners(tri)?;
         Some(
             (closest_point_on_triangle(p, a, b, c) - p)
                 .length_squared()

@@ -69,10 +69,9 @@
 //! on the benchmark's shared meshes, 8.7 s on a 1M-face sphere against its simplification to
 //! 10% (the sampled estimate: 0.9 s), and no convergence on CAD fans of slivers.
 
-use super::compare::relative;
+use super::compare::{near_origin, relative};
 use super::{is_valid_triangle, par_chunked, SurfaceDistance};
 use crate::geom::{v3, DVec3};
-use crate::mesh::{origin_shift, shifted};
 use crate::IndexedMesh;
 use serde::Serialize;
 
@@ -136,21 +135,16 @@ pub struct CertifiedHausdorff {
 /// # Performance
 /// Both hierarchies and one query per vertex each way, plus the splits: on the benchmark's
 /// simplified shared meshes 0.1 to 0.4 s on two cores, on a 1M-face sphere against its
-/// simplification to 10% about 6 s (docs/metrics.md, "The certified Hausdorff distance").
+/// simplification to 10% about 9 s (docs/metrics.md, "The certified Hausdorff distance").
 pub fn certified_hausdorff(mesh: &IndexedMesh, reference: &IndexedMesh) -> CertifiedHausdorff {
-    let all = mesh.positions.iter().chain(&reference.positions);
-    let shift = origin_shift(all.map(|p| DVec3::from_array(*p)));
-    let (mesh, reference) = if shift != DVec3::ZERO {
-        (shifted(mesh, -shift), shifted(reference, -shift))
-    } else {
-        (mesh.clone(), reference.clone())
-    };
-    let (dm, dr) = rayon::join(
-        || SurfaceDistance::new(&mesh),
-        || SurfaceDistance::new(&reference),
-    );
-    let diag = super::compute(&reference).bbox_diagonal;
-    certified_with_parts(&mesh, &dm, &reference, &dr, diag)
+    near_origin(mesh, reference, |mesh, reference| {
+        let (dm, dr) = rayon::join(
+            || SurfaceDistance::new(mesh),
+            || SurfaceDistance::new(reference),
+        );
+        let diag = super::compute(reference).bbox_diagonal;
+        certified_with_parts(mesh, &dm, reference, &dr, diag)
+    })
 }
 
 /// [`certified_hausdorff`] for callers that hold both hierarchies (built on these arrays) and
@@ -235,8 +229,9 @@ impl<'a> Target<'a> {
 }
 
 /// The certified largest distance from the valid triangles of `from` (and their vertices) to the
-/// surface `to` (whose hierarchy is `to_dist`); see the module docs of `metrics::hausdorff` (the source). 0 when `from` has
-/// no valid triangle with finite corners, infinite when `to` is empty and `from` is not.
+/// surface `to` (whose hierarchy is `to_dist`), by the branch and bound of the module docs of
+/// `metrics::hausdorff` (in its source). 0 when `from` has no valid triangle with finite
+/// corners, infinite when `to` is empty and `from` is not.
 pub fn one_sided(from: &IndexedMesh, to: &IndexedMesh, to_dist: &SurfaceDistance) -> OneSided {
     let pos = &from.positions;
     let n = pos.len();
@@ -300,14 +295,10 @@ pub fn one_sided(from: &IndexedMesh, to: &IndexedMesh, to_dist: &SurfaceDistance
         let mut part = start;
         let mut budget = CHUNK_BUDGET_PER_TRIANGLE * range.len();
         for t in &tris[range] {
-            let Some(corners) = t
-                .iter()
-                .map(|&i| probes[i as usize])
-                .collect::<Option<Vec<_>>>()
-            else {
+            let [Some(a), Some(b), Some(c)] = t.map(|i| probes[i as usize]) else {
                 continue;
             };
-            let r = triangle(&target, [corners[0], corners[1], corners[2]], lower, budget);
+            let r = triangle(&target, [a, b, c], lower, budget);
             budget -= r.splits;
             part = merge(part, r);
         }
@@ -570,8 +561,8 @@ fn vertex_bound(to: &Target<'_>, p: &[Probe; 3], v: u32, best: f64) -> f64 {
 /// `best`.
 fn pair_bound(to: &SurfaceDistance, p: &[Probe; 3], s: u32, t: u32, best: f64) -> Option<f64> {
     let (cs, ct) = (to.triangle_corners(s)?, to.triangle_corners(t)?);
-    let shared: Vec<usize> = (0..3).filter(|&k| ct.contains(&cs[k])).collect();
-    let [k0, k1] = shared[..] else {
+    let mut shared = (0..3).filter(|&k| ct.contains(&cs[k]));
+    let (Some(k0), Some(k1), None) = (shared.next(), shared.next(), shared.next()) else {
         return None;
     };
     let (a, b) = (cs[k0], cs[k1]);
