@@ -805,6 +805,12 @@ fn simplify_meets_the_target_and_writes_trace_and_report() {
     assert_eq!(unexchanged["exchanges"], 0);
     assert_eq!(unexchanged["reached"], true);
     assert!(json["exchanges"].as_u64().is_some(), "{json}");
+    // --no-polish: the peak polish moves nothing and reports so.
+    let unpolished = simplify_half_with("--no-polish", "unpolished");
+    assert_eq!(unpolished["polish_moved"], 0);
+    assert_eq!(unpolished["reached"], true);
+    assert!(json["polish_moved"].as_u64().is_some(), "{json}");
+    assert!(json["polish_ms"].as_f64().is_some(), "{json}");
     // Neither or both of --vertices and --ratio is a usage error.
     delmesh()
         .arg("simplify")

@@ -444,7 +444,7 @@ fn construct<'py>(
 }
 
 #[pyfunction]
-#[pyo3(signature = (v, f, target_vertices=None, ratio=None, max_hausdorff=None, feature_angle=None, fit=true, min_angle=10.0, relax=true, lock_boundary=true, exchange=true, quality_retry=true, progress=None))]
+#[pyo3(signature = (v, f, target_vertices=None, ratio=None, max_hausdorff=None, feature_angle=None, fit=true, min_angle=10.0, relax=true, lock_boundary=true, exchange=true, quality_retry=true, polish=true, progress=None))]
 #[allow(clippy::too_many_arguments)]
 fn simplify<'py>(
     py: Python<'py>,
@@ -460,6 +460,7 @@ fn simplify<'py>(
     lock_boundary: bool,
     exchange: bool,
     quality_retry: bool,
+    polish: bool,
     progress: Option<Py<PyAny>>,
 ) -> PyResult<(Arrays<'py>, String)> {
     let indexed = mesh_from_arrays(&v, &f)?;
@@ -484,6 +485,7 @@ fn simplify<'py>(
         lock_boundary,
         exchange_vertices: exchange,
         quality_retry,
+        polish_peaks: polish,
         ..SimplifyOptions::default()
     };
     delmesh::simplify::check_options(&options).map_err(|err| match err {

@@ -194,7 +194,7 @@ def test_bools_are_not_numbers(call, message):
 
 def test_simplify_flags_must_be_bools():
     V, F = delmesh.generate("icosphere", faces=80)
-    for flag in ["fit", "relax", "lock_boundary", "exchange", "quality_retry"]:
+    for flag in ["fit", "relax", "lock_boundary", "exchange", "quality_retry", "polish"]:
         with pytest.raises(TypeError, match=flag):
             delmesh.simplify(V, F, ratio=0.5, **{flag: "no"})
         with pytest.raises(TypeError, match=flag):
@@ -230,6 +230,20 @@ def test_simplify_exchange_keyword():
     assert off["exchanges"] == 0 and on["exchanges"] > 0
     assert len(V2) == len(V1) and delmesh.metrics(V2, F2)["nld_edges"] == 0
     assert on["hausdorff_rel"] < off["hausdorff_rel"]
+
+
+def test_simplify_polish_keyword():
+    # The peak polish (docs/simplification.md, "The peak polish"): on a perturbed torus at 20%
+    # it lowers the certified distance; polish=False moves nothing.
+    V, F = delmesh.generate("perturbed-torus", faces=4000)
+    V1, F1, off = delmesh.simplify(V, F, ratio=0.2, polish=False, quality_retry=False)
+    V2, F2, on = delmesh.simplify(V, F, ratio=0.2, quality_retry=False)
+    assert off["polish_moved"] == 0 and on["polish_moved"] > 0
+    assert len(V2) == len(V1) and delmesh.metrics(V2, F2)["nld_edges"] == 0
+    certified = lambda V_, F_: delmesh.metrics(V_, F_, ref=(V, F), certified=True)
+    assert certified(V2, F2)["hausdorff_certified_upper_rel"] < 0.95 * certified(V1, F1)[
+        "hausdorff_certified_upper_rel"
+    ]
 
 
 def _grid_cube(n):
@@ -420,7 +434,7 @@ def test_simplify_reports_progress_through_each_phase():
     assert phases[-1] == "measuring"
     # Each later phase is reported when it starts, in order.
     later = [p for p in phases if p != "removing"]
-    assert later == ["relaxing", "fitting", "exchanging", "measuring"]
+    assert later == ["relaxing", "fitting", "exchanging", "polishing", "measuring"]
     assert seen[-1]["vertices"] == info["vertices_out"] == seen[-1]["target"]
     assert set(seen[0]) == {"phase", "step", "vertices", "target", "nld_edges"}
 

@@ -286,6 +286,7 @@ fn progress_names_each_phase_in_order() {
         Phase::Relaxing,
         Phase::Fitting,
         Phase::Exchanging,
+        Phase::Polishing,
         Phase::Measuring,
     ];
     for (later, expected) in [
@@ -317,6 +318,7 @@ fn progress_names_each_phase_in_order() {
             Phase::Relaxing,
             Phase::Fitting,
             Phase::Exchanging,
+            Phase::Polishing,
             Phase::Measuring,
         ] {
             assert!(

@@ -4,7 +4,8 @@
 //! `DELMESH_BENCH_MESHES=a.off,b.obj` to choose the meshes, `DELMESH_BENCH_OUT=dir` to write
 //! the outputs as OFF for the external comparison, `DELMESH_BENCH_NO_FIT=1` to run without the
 //! vertex fitting (`fit_vertices = false`), `DELMESH_BENCH_NO_EXCHANGE=1` to run without the vertex
-//! exchange (`exchange_vertices = false`), `DELMESH_BENCH_MIN_ANGLE=deg` to set the triangle
+//! exchange (`exchange_vertices = false`), `DELMESH_BENCH_NO_POLISH=1` to run without the peak
+//! polish (`polish_peaks = false`), `DELMESH_BENCH_MIN_ANGLE=deg` to set the triangle
 //! quality floor (`min_angle_deg`; 0 turns it off).
 
 mod simplify_fixtures;
@@ -30,6 +31,7 @@ fn bench_rows() {
     let out_dir = std::env::var("DELMESH_BENCH_OUT").ok();
     let fit_vertices = std::env::var("DELMESH_BENCH_NO_FIT").is_err();
     let exchange_vertices = std::env::var("DELMESH_BENCH_NO_EXCHANGE").is_err();
+    let polish_peaks = std::env::var("DELMESH_BENCH_NO_POLISH").is_err();
     let min_angle_deg = std::env::var("DELMESH_BENCH_MIN_ANGLE")
         .ok()
         .and_then(|s| s.parse::<f64>().ok())
@@ -49,6 +51,7 @@ fn bench_rows() {
                 trace_every: 0,
                 fit_vertices,
                 exchange_vertices,
+                polish_peaks,
                 min_angle_deg,
                 ..Default::default()
             };

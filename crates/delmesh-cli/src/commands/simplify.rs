@@ -55,6 +55,11 @@ pub struct SimplifyArgs {
     /// --min-angle (not in the paper).
     #[arg(long)]
     no_exchange: bool,
+    /// Skip the peak polish that, after the exchange, moves the vertices around the farthest
+    /// spots along their normals to lower the largest distance from the input (with the
+    /// fit only; not in the paper).
+    #[arg(long)]
+    no_polish: bool,
     /// Avoid removals that create a triangle sharper than this many degrees (unless the star
     /// already had a sharper one); 0 turns the check off. Without --max-hausdorff it is soft:
     /// such a removal is deferred and taken only when every other costs far more (the
@@ -98,6 +103,7 @@ pub fn run(args: SimplifyArgs) -> Result<ExitCode, Error> {
         fit_vertices: !args.no_fit,
         relax_angles: !args.no_relax,
         exchange_vertices: !args.no_exchange,
+        polish_peaks: !args.no_polish,
         min_angle_deg: args.min_angle,
         quality_retry: !args.no_quality_retry,
         lock_boundary: !args.unlock_boundary,

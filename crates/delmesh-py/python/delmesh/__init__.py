@@ -341,6 +341,7 @@ def simplify(
     lock_boundary: bool = True,
     exchange: bool = True,
     quality_retry: bool = True,
+    polish: bool = True,
     progress: Optional[Callable[[dict], Any]] = None,
 ) -> Tuple[np.ndarray, np.ndarray, dict]:
     """Simplifies ``(V, F)`` to ``target_vertices`` (or ``ratio`` of its vertices) keeping it a
@@ -374,8 +375,11 @@ def simplify(
     angles, reaches the target and is no farther from the input
     (``info["quality_retry_floor_deg"]``, ``info["quality_retry_kept"]``; ``progress`` then
     sees the phases twice).
+    ``polish=False`` skips the peak polish that, after the exchange, moves the vertices around
+    the farthest spots along their normals to lower the largest distance
+    (``info["polish_moved"]``; not in the paper).
     ``progress``, if given, is called with a dict (``phase``: ``"removing"``, ``"relaxing"``,
-    ``"fitting"``, ``"exchanging"``, ``"measuring"``, or ``"constructing"`` when the input is
+    ``"fitting"``, ``"exchanging"``, ``"polishing"``, ``"measuring"``, or ``"constructing"`` when the input is
     made Delaunay first; ``step``, ``vertices``, ``target``, ``nld_edges``) at each new phase
     and about every 0.1 s while one runs; an exception it raises stops the run and propagates.
     Ctrl-C raises ``KeyboardInterrupt`` within about 0.1 s; the run itself, on a thread of its
@@ -397,6 +401,7 @@ def simplify(
         lock_boundary,
         exchange,
         quality_retry,
+        polish,
         _callable("progress", progress),
     )
     return V2, F2, json.loads(report)

@@ -73,5 +73,6 @@ def simplify(
     lock_boundary: bool = True,
     exchange: bool = True,
     quality_retry: bool = True,
+    polish: bool = True,
     progress: Optional[Callable[[dict[str, Any]], Any]] = None,
 ) -> Tuple[Vertices, Faces, dict[str, Any]]: ...

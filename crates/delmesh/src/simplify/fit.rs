@@ -168,7 +168,7 @@ pub const SMOOTH_ALPHA: f64 = 0.3;
 /// undone.
 pub const RATIO_TOLERANCE: f64 = 0.1;
 /// Offsets are clamped to this fraction of the vertex's shortest spoke.
-const MAX_OFFSET_REL: f64 = 0.25;
+pub(super) const MAX_OFFSET_REL: f64 = 0.25;
 /// Face centroids join the samples below this many input vertices per output vertex.
 const CENTROIDS_BELOW: usize = 8;
 /// The most samples of the distance estimates before and after fitting.
@@ -271,13 +271,13 @@ fn min_angle(a: DVec3, b: DVec3, c: DVec3) -> f64 {
 
 /// Per-face state before fitting: unit normal and angle floor, and the floor's tangent for
 /// [`has_angle_below`] (indexed by face id).
-struct FaceStart {
+pub(super) struct FaceStart {
     normal: Vec<DVec3>,
     floor: Vec<f64>,
     tan_floor: Vec<f64>,
 }
 
-fn face_start(mesh: &Mesh) -> FaceStart {
+pub(super) fn face_start(mesh: &Mesh) -> FaceStart {
     // Per face slot, in parallel: the unit normal and the smallest angle of a live face; a dead
     // slot (most of them: the capacity is the input's) gets no trigonometry and is never read.
     let per_face: Vec<(DVec3, f64)> = (0..mesh.face_capacity() as u32)
@@ -316,7 +316,13 @@ fn face_start(mesh: &Mesh) -> FaceStart {
 }
 
 /// Whether `v` may move to `p`: the checks of the [module docs](self).
-fn move_ok(mesh: &Mesh, start: &FaceStart, cos_turn: f64, v: VertexId, p: DVec3) -> bool {
+pub(super) fn move_ok(
+    mesh: &Mesh,
+    start: &FaceStart,
+    cos_turn: f64,
+    v: VertexId,
+    p: DVec3,
+) -> bool {
     star_move_ok(mesh, &start.normal, cos_turn, v, p, |f, pu, pw| {
         let fi = f.index();
         !has_angle_below(p, pu, pw, start.floor[fi], start.tan_floor[fi])
@@ -647,7 +653,7 @@ impl Corners {
 }
 
 /// Total area and enclosed (signed) volume of `mesh`, as `metrics` computes them.
-fn area_volume(mesh: &Mesh) -> (f64, f64) {
+pub(super) fn area_volume(mesh: &Mesh) -> (f64, f64) {
     mesh.faces().fold((0.0, 0.0), |(a, v), f| {
         let [p, q, r] = mesh.face_positions(f);
         (
@@ -658,7 +664,7 @@ fn area_volume(mesh: &Mesh) -> (f64, f64) {
 }
 
 /// Total area and enclosed (signed) volume of the valid triangles of `input`.
-fn input_area_volume(input: &IndexedMesh) -> (f64, f64) {
+pub(super) fn input_area_volume(input: &IndexedMesh) -> (f64, f64) {
     let n = input.positions.len();
     input
         .triangles
@@ -700,18 +706,18 @@ fn smooth_offsets(mesh: &Mesh, fixed: &[bool], t: &mut [f64], prev: &mut Vec<f64
 }
 
 /// The state every move reads: the checks' reference, the clamp, and the undo record.
-struct Mover<'a> {
-    fixed: &'a [bool],
-    start: FaceStart,
-    cos_turn: f64,
-    h_abs: f64,
-    original: Vec<Option<DVec3>>,
+pub(super) struct Mover<'a> {
+    pub(super) fixed: &'a [bool],
+    pub(super) start: FaceStart,
+    pub(super) cos_turn: f64,
+    pub(super) h_abs: f64,
+    pub(super) original: Vec<Option<DVec3>>,
 }
 
 impl Mover<'_> {
     /// Moves each free vertex `v` by `t_v` along `normal_v`, in vertex order, each move clamped
     /// and checked against the mesh as it is now, halved up to [`MAX_HALVINGS`] times.
-    fn apply(&mut self, mesh: &mut Mesh, t: &[f64], normal: &[DVec3]) {
+    pub(super) fn apply(&mut self, mesh: &mut Mesh, t: &[f64], normal: &[DVec3]) {
         for v in mesh.vertices().collect::<Vec<_>>() {
             let tv = t[v.index()];
             if self.fixed[v.index()] || tv == 0.0 || !tv.is_finite() {
@@ -744,7 +750,7 @@ impl Mover<'_> {
 /// faces `(v, b, c)`), the offsets `t = -f g / |g|^2` are the smallest (Euclidean) offsets that
 /// bring the linearised `f` to 0. Sets `t` and `normal`; false when there is nothing to do (no
 /// volume, or `f` or `g` zero).
-fn ratio_step(
+pub(super) fn ratio_step(
     mesh: &Mesh,
     faces: &[[VertexId; 3]],
     fixed: &[bool],
@@ -789,6 +795,21 @@ fn ratio_step(
     true
 }
 
+/// The vertices that never move (indexed by vertex slot; dead slots fixed): boundary vertices
+/// (even without `lock_boundary`: such meshes are refused anyway) and every vertex on a feature
+/// edge of `features`.
+pub(super) fn fixed_vertices(mesh: &Mesh, features: Option<&HashSet<(u32, u32)>>) -> Vec<bool> {
+    let mut fixed = vec![true; mesh.vertex_capacity()];
+    for v in mesh.vertices() {
+        let on_feature = features.is_some_and(|fs| {
+            mesh.one_ring(v)
+                .any(|u| fs.contains(&(v.0.min(u.0), v.0.max(u.0))))
+        });
+        fixed[v.index()] = on_feature || mesh.is_boundary_vertex(v);
+    }
+    fixed
+}
+
 /// The fit parameters from the simplifier.
 pub(super) struct FitParams<'a> {
     /// Feature edges of the output (vertex pairs): their vertices never move.
@@ -811,17 +832,8 @@ pub(super) fn fit(
 ) -> FitOutcome {
     let t0 = Instant::now();
     let cap = mesh.vertex_capacity();
-    let mut fixed = vec![true; cap];
-    let mut closed = true;
-    for v in mesh.vertices() {
-        closed &= !mesh.is_boundary_vertex(v);
-        let on_feature = params.features.is_some_and(|fs| {
-            mesh.one_ring(v)
-                .any(|u| fs.contains(&(v.0.min(u.0), v.0.max(u.0))))
-        });
-        // Boundary vertices stay even without `lock_boundary` (such meshes are refused anyway).
-        fixed[v.index()] = on_feature || mesh.is_boundary_vertex(v);
-    }
+    let fixed = fixed_vertices(mesh, params.features);
+    let closed = !mesh.vertices().any(|v| mesh.is_boundary_vertex(v));
     if mesh.vertices().all(|v| fixed[v.index()]) {
         // Nothing can move (a CAD part with features: every vertex on a feature line): the
         // outcome the rounds would reach, without their queries (2 s on the 1M CAD box).

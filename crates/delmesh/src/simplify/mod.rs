@@ -150,6 +150,19 @@
 //!   vertex at their circumcentre (Delaunay refinement's point) and a removal elsewhere; it is
 //!   undone when the output ends farther from the input (docs/simplification.md, The angle
 //!   lift). [`SimplifyOptions::exchange_vertices`]` = false` turns both off.
+//! - **Peak polish (not in the paper; issue 4).** Last, with the fit, [`polish`] moves the
+//!   vertices around the farthest spots along their normals, each to the offset that lowers its
+//!   star's largest distance to the input (a minimax search over the star's edges, measured by
+//!   golden-section steps along each, and the input samples nearest its faces). The fit is a
+//!   least-squares fit and leaves its largest distances on output edges that cut across a
+//!   ridge or a valley. Every move passes the fit's checks and keeps `r`; the step is undone
+//!   when the simplifier's sampled distance ends above its start, and under a shape bound when
+//!   the final measurement breaks it. It does not run above about 95 000 input faces (it needs
+//!   every sample). It lowered the certified Hausdorff distance on 6 of the 10 shared rows and
+//!   kept it on the others: fertility 50% 0.197% -> 0.162%, elephant 50% 0.145% -> 0.113% of
+//!   the diagonal
+//!   (docs/simplification.md, The peak polish). [`SimplifyOptions::polish_peaks`]` = false`
+//!   turns it off.
 //!
 //! # Performance
 //!
@@ -179,6 +192,7 @@ pub mod fit;
 pub mod layout;
 mod moved;
 pub mod patch;
+pub mod polish;
 pub mod predicates;
 pub mod queue;
 pub mod relax;
@@ -280,6 +294,13 @@ pub struct SimplifyOptions {
     /// circumcentres of faces sharper than `min_angle_deg` (the angle lift; the report's
     /// `angle_lifts`), kept only when the exact distance did not grow. Not in the paper.
     pub exchange_vertices: bool,
+    /// With `fit_vertices`, after the exchange, move the vertices around the farthest spots
+    /// along their normals, each to the offset that lowers the largest distance of its star
+    /// (default `true`; see [`polish`]): the least-squares fit leaves its largest distances on
+    /// output edges that cut across a ridge or a valley. Every move passes the fit's checks
+    /// (Delaunay, angle floor, no fold); under `max_hausdorff_rel` the step is undone when the
+    /// exact distance at the end breaks the bound. Not in the paper.
+    pub polish_peaks: bool,
     /// Keep more of a well-shaped input's triangle quality (default `true`; not in the paper):
     /// without a shape bound, when the output's smallest angle is below
     /// [`QUALITY_RETRY_SHARE`] of the input's (at most [`QUALITY_RETRY_MAX_DEG`]) and that is
@@ -333,6 +354,7 @@ impl Default for SimplifyOptions {
             min_angle_deg: 10.0,
             relax_angles: true,
             exchange_vertices: true,
+            polish_peaks: true,
             quality_retry: true,
             split_piece_vertices: SPLIT_PIECE_VERTICES,
             split_above_vertices: SPLIT_ABOVE_VERTICES,

@@ -32,6 +32,8 @@ pub enum Phase {
     Fitting,
     /// The vertex exchange (`SimplifyOptions::exchange_vertices`).
     Exchanging,
+    /// The peak polish (`SimplifyOptions::polish_peaks`).
+    Polishing,
     /// The final exact measurement against the input (NLD edges, `delta_r`, Hausdorff).
     Measuring,
 }
@@ -44,6 +46,7 @@ impl std::fmt::Display for Phase {
             Phase::Relaxing => "relaxing angles",
             Phase::Fitting => "fitting vertices",
             Phase::Exchanging => "exchanging vertices",
+            Phase::Polishing => "polishing peaks",
             Phase::Measuring => "measuring",
         })
     }
@@ -141,6 +144,11 @@ pub struct SimplifyReport {
     pub exchanges: usize,
     /// Wall time of the exchange step, in milliseconds (part of `time_ms`).
     pub exchange_ms: f64,
+    /// Vertices moved by the peak polish ([`super::SimplifyOptions::polish_peaks`]); 0
+    /// without it or when it was undone.
+    pub polish_moved: usize,
+    /// Wall time of the peak polish, in milliseconds (part of `time_ms`).
+    pub polish_ms: f64,
     /// Angle lifts kept (with [`super::SimplifyOptions::exchange_vertices`] and a quality
     /// floor): exchanges that replaced a face sharper than the floor by inserting a vertex at
     /// its circumcentre and removed the cheapest removable vertex elsewhere; 0 when no face

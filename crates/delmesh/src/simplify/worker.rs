@@ -2803,36 +2803,6 @@ pub(super) fn run_on(
             step,
         )?;
     }
-    let time_ms = t0.elapsed().as_secs_f64() * 1e3;
-    let t1 = Instant::now();
-    let nld_after = nld_pairs(w.mesh).len();
-    // A run stopped above the target (a budget) still tracks the edges its edits fixed.
-    w.drop_stale_nld();
-    if opts.check_invariants && nld_after != w.nld.len() {
-        return Err(SimplifyError::NldMismatch {
-            tracked: w.nld.len(),
-            counted: nld_after,
-        });
-    }
-    let vertices_out = w.mesh.n_vertices();
-    let last = TraceRow {
-        step,
-        vertices: vertices_out,
-        nld_edges: nld_after,
-    };
-    if trace.last() != Some(&last) {
-        trace.push(last);
-    }
-    report_progress(
-        progress,
-        Progress {
-            phase: Phase::Measuring,
-            step,
-            vertices: vertices_out,
-            target,
-            nld_edges: nld_after,
-        },
-    )?;
     // The input's metrics and hierarchy serve every comparison below (up to four, one per
     // undo); both were computed during the removals.
     // The report needs `delta_r` and the Hausdorff distance, not the mean distance: the
@@ -2873,7 +2843,8 @@ pub(super) fn run_on(
             hausdorff_rel,
         }
     };
-    let mut cmp = compare(w.mesh);
+    // The lift's measurement of the output, while nothing has moved since.
+    let mut measured = None;
     if let Some((start, collapses)) = lift.start.take() {
         // The lift trades no distance for angles, and little of `r`: undone when the exact
         // measurement finds the output farther from the input than before it, or its
@@ -2881,6 +2852,7 @@ pub(super) fn run_on(
         // since the undos below restore the fit's and the relaxation's positions, under which
         // the lift's new faces were never checked.
         let before = compare(&start);
+        let cmp = compare(w.mesh);
         if cmp.hausdorff_rel > before.hausdorff_rel
             || opts
                 .max_hausdorff_rel
@@ -2893,8 +2865,64 @@ pub(super) fn run_on(
             *w.mesh = start;
             w.counts.collapses = collapses;
             lift.exchanges = 0;
-            cmp = before;
+            measured = Some(before);
+        } else {
+            measured = Some(cmp);
         }
+    }
+    let mut polish = super::polish::PolishOutcome::default();
+    if opts.polish_peaks && opts.fit_vertices && !fit.on_input {
+        phase(Phase::Polishing, &w)?;
+        let sampled = |mesh: &Mesh| {
+            let output = mesh.to_indexed();
+            let dm = SurfaceDistance::new(&output);
+            let opts = crate::metrics::CompareOptions::default();
+            crate::metrics::hausdorff_with_parts(&output, &dm, input, &input_dist, diag, &opts).1
+        };
+        polish = super::polish::polish(w.mesh, input, &input_dist, w.features.as_ref(), &sampled);
+    }
+    let time_ms = t0.elapsed().as_secs_f64() * 1e3;
+    let t1 = Instant::now();
+    let nld_after = nld_pairs(w.mesh).len();
+    // A run stopped above the target (a budget) still tracks the edges its edits fixed.
+    w.drop_stale_nld();
+    if opts.check_invariants && nld_after != w.nld.len() {
+        return Err(SimplifyError::NldMismatch {
+            tracked: w.nld.len(),
+            counted: nld_after,
+        });
+    }
+    let vertices_out = w.mesh.n_vertices();
+    let last = TraceRow {
+        step,
+        vertices: vertices_out,
+        nld_edges: nld_after,
+    };
+    if trace.last() != Some(&last) {
+        trace.push(last);
+    }
+    report_progress(
+        progress,
+        Progress {
+            phase: Phase::Measuring,
+            step,
+            vertices: vertices_out,
+            target,
+            nld_edges: nld_after,
+        },
+    )?;
+    let mut cmp = match measured {
+        Some(m) if polish.moved == 0 => m,
+        _ => compare(w.mesh),
+    };
+    if polish.moved > 0
+        && opts
+            .max_hausdorff_rel
+            .is_some_and(|h| cmp.hausdorff_rel > h)
+    {
+        // Above the bound with the polish: undone first (its moves came last).
+        polish.undo(w.mesh);
+        cmp = compare(w.mesh);
     }
     if let (Some(start), Some(h)) = (exchange.start.take(), opts.max_hausdorff_rel) {
         if cmp.hausdorff_rel > h {
@@ -2957,6 +2985,8 @@ pub(super) fn run_on(
         measure_ms: t1.elapsed().as_secs_f64() * 1e3,
         exchanges: exchange.exchanges,
         exchange_ms: exchange.ms,
+        polish_moved: polish.moved,
+        polish_ms: polish.ms,
         angle_lifts: lift.exchanges,
         lift_ms: lift.ms,
         bound_retries: 0,
