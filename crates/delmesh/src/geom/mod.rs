@@ -144,7 +144,9 @@ pub fn closest_point_on_triangle(p: DVec3, a: DVec3, b: DVec3, c: DVec3) -> DVec
     // The two longest sides' product: the largest of the three pairwise products.
     let longest_two = (ab2 * bc2).max(bc2 * ca2).max(ca2 * ab2);
     if n2 > 1e-8 * longest_two {
-        let q = closest_point_ericson(p, a, b, c);
+        // A needle (sin^2 of its angle below 1e-4) gets its inside answer by projection.
+        let needle = n2 <= 1e-4 * longest_two;
+        let q = closest_point_ericson(p, [a, b, c], needle.then_some((corner, n, n2)));
         if q.is_finite() {
             return q;
         }
@@ -152,9 +154,18 @@ pub fn closest_point_on_triangle(p: DVec3, a: DVec3, b: DVec3, c: DVec3) -> DVec
     closest_point_sliver(p, [a, b, c], corner, n, n2)
 }
 
-/// Ericson's region method; `a`, `b`, `c` must not be nearly collinear.
+/// Ericson's region method; `a`, `b`, `c` must not be nearly collinear. With `needle` (a
+/// corner, the normal from it and its squared length) the answer inside the face is the
+/// projection along that normal: the barycentric form lost 1e-11 on a needle of aspect 300
+/// (a point of the face put that far from its own face), the projection only the rounding of
+/// `p`. Only for needles: elsewhere the two agree to the last bits, and the simplifier's
+/// outputs follow those bits.
 #[inline]
-fn closest_point_ericson(p: DVec3, a: DVec3, b: DVec3, c: DVec3) -> DVec3 {
+fn closest_point_ericson(
+    p: DVec3,
+    [a, b, c]: [DVec3; 3],
+    needle: Option<(DVec3, DVec3, f64)>,
+) -> DVec3 {
     let (ab, ac, ap) = (b - a, c - a, p - a);
     let (d1, d2) = (ab.dot(ap), ac.dot(ap));
     if d1 <= 0.0 && d2 <= 0.0 {
@@ -181,6 +192,9 @@ fn closest_point_ericson(p: DVec3, a: DVec3, b: DVec3, c: DVec3) -> DVec3 {
     let va = d3 * d6 - d5 * d4;
     if va <= 0.0 && (d4 - d3) >= 0.0 && (d5 - d6) >= 0.0 {
         return b + (c - b) * ((d4 - d3) / ((d4 - d3) + (d5 - d6)));
+    }
+    if let Some((corner, n, n2)) = needle {
+        return p - n * (n.dot(p - corner) / n2);
     }
     let den = va + vb + vc;
     a + ab * (vb / den) + ac * (vc / den)
@@ -269,6 +283,27 @@ mod tests {
                 }
             }
         }
+    }
+
+    /// A point inside a needle of aspect about 300 (sin^2 of its angle 4e-6, above the sliver
+    /// path) is its own closest point: the barycentric form put it up to 1.1e-11 away, which
+    /// `metrics_props` found as a mesh 6.7e-12 of its diagonal from itself.
+    #[test]
+    fn a_point_inside_a_needle_is_its_own_closest_point() {
+        let a = DVec3::new(1.4388107646425883, -1.0229662326305344, 1.1575126532152245);
+        let b = DVec3::new(-1.810579588470768, -1.028691278130292, -0.6344979895969998);
+        let c = DVec3::new(1.882887490197366, -1.0271869730489283, 1.405883523879214);
+        let mut worst = 0.0f64;
+        for i in 1..20 {
+            for j in 1..20 - i {
+                let k = 20 - i - j;
+                let p = (a * i as f64 + b * j as f64 + c * k as f64) / 20.0;
+                for [x, y, z] in [[a, b, c], [b, c, a], [c, a, b]] {
+                    worst = worst.max((closest_point_on_triangle(p, x, y, z) - p).length());
+                }
+            }
+        }
+        assert!(worst < 1e-14, "{worst}");
     }
 
     #[test]
