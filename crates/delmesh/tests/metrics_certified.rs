@@ -99,9 +99,18 @@ fn the_certified_distance_finds_what_the_samples_miss() {
     // fertility.off at 50%: the sampled estimate (every vertex and 100 000 random points per
     // surface) measured 0.1798% of the diagonal, the largest distance sits on output edges
     // (0.1968%). The search must find farther points than the samples did.
+    // Without the peak polish, which since session 21 lowers those edges' peaks (0.1602%
+    // certified, 0.1554% sampled: a gap of 3%).
     let Some(dir) = shared_meshes() else { return };
     let input = read_shared(&dir.join("fertility.off"));
-    let output = simplified(&input, 0.5);
+    let mut mesh = delmesh::mesh::Mesh::from_indexed(&input).expect("builds");
+    let opts = SimplifyOptions {
+        target: Target::Ratio(0.5),
+        polish_peaks: false,
+        ..Default::default()
+    };
+    simplify(&mut mesh, &opts).expect("simplifies");
+    let output = mesh.to_indexed();
     let sampled = compare(&output, &input, &Default::default());
     let h = certified_hausdorff(&output, &input);
     assert!(h.converged, "{h:?}");

@@ -159,7 +159,7 @@
 //!   when the simplifier's sampled distance ends above its start, and under a shape bound when
 //!   the final measurement breaks it. It does not run above about 95 000 input faces (it needs
 //!   every sample). It lowered the certified Hausdorff distance on 6 of the 10 shared rows and
-//!   kept it on the others: fertility 50% 0.197% -> 0.162%, elephant 50% 0.145% -> 0.113% of
+//!   kept it on the others: fertility 50% 0.197% -> 0.160%, elephant 50% 0.145% -> 0.113% of
 //!   the diagonal
 //!   (docs/simplification.md, The peak polish). [`SimplifyOptions::polish_peaks`]` = false`
 //!   turns it off.

@@ -143,7 +143,8 @@ pub(super) struct PolishOutcome {
     /// The largest distance the step tracked, before and after (mesh units).
     pub max_before: f64,
     pub max_after: f64,
-    /// Whether the step was undone: the simplifier's sampled distance ended above its start.
+    /// Whether the step was undone: the simplifier's sampled distance ended above its start
+    /// (or, set by the simplifier, the output was above the shape bound with it).
     pub reverted: bool,
     /// Wall time, in milliseconds.
     pub ms: f64,

@@ -149,6 +149,9 @@ pub struct SimplifyReport {
     pub polish_moved: usize,
     /// Wall time of the peak polish, in milliseconds (part of `time_ms`).
     pub polish_ms: f64,
+    /// Whether the peak polish was undone: the simplifier's sampled distance ended above its
+    /// start, or the output was above `max_hausdorff_rel` with it.
+    pub polish_reverted: bool,
     /// Angle lifts kept (with [`super::SimplifyOptions::exchange_vertices`] and a quality
     /// floor): exchanges that replaced a face sharper than the floor by inserting a vertex at
     /// its circumcentre and removed the cheapest removable vertex elsewhere; 0 when no face

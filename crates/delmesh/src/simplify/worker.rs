@@ -2922,6 +2922,7 @@ pub(super) fn run_on(
     {
         // Above the bound with the polish: undone first (its moves came last).
         polish.undo(w.mesh);
+        polish.reverted = true;
         cmp = compare(w.mesh);
     }
     if let (Some(start), Some(h)) = (exchange.start.take(), opts.max_hausdorff_rel) {
@@ -2987,6 +2988,7 @@ pub(super) fn run_on(
         exchange_ms: exchange.ms,
         polish_moved: polish.moved,
         polish_ms: polish.ms,
+        polish_reverted: polish.reverted,
         angle_lifts: lift.exchanges,
         lift_ms: lift.ms,
         bound_retries: 0,
