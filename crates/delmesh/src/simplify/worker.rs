@@ -2915,11 +2915,8 @@ pub(super) fn run_on(
         Some(m) if polish.moved == 0 => m,
         _ => compare(w.mesh),
     };
-    if polish.moved > 0
-        && opts
-            .max_hausdorff_rel
-            .is_some_and(|h| cmp.hausdorff_rel > h)
-    {
+    let above_bound = |c: &Shape| opts.max_hausdorff_rel.is_some_and(|h| c.hausdorff_rel > h);
+    if polish.moved > 0 && above_bound(&cmp) {
         // Above the bound with the polish: undone first (its moves came last).
         polish.undo(w.mesh);
         polish.reverted = true;
@@ -2933,21 +2930,13 @@ pub(super) fn run_on(
             cmp = compare(w.mesh);
         }
     }
-    if fit.moved > 0
-        && opts
-            .max_hausdorff_rel
-            .is_some_and(|h| cmp.hausdorff_rel > h)
-    {
+    if fit.moved > 0 && above_bound(&cmp) {
         // The fit broke the bound: undo it (super::fit, "The shape bound and the fall-back").
         fit.undo(w.mesh);
         fit.reverted = true;
         cmp = compare(w.mesh);
     }
-    if relax.moved > 0
-        && opts
-            .max_hausdorff_rel
-            .is_some_and(|h| cmp.hausdorff_rel > h)
-    {
+    if relax.moved > 0 && above_bound(&cmp) {
         // Still above the bound: undo the relaxation too (super::relax, "What a move must keep").
         relax.undo(w.mesh);
         relax.reverted = true;
