@@ -294,12 +294,14 @@ pub struct SimplifyOptions {
     /// circumcentres of faces sharper than `min_angle_deg` (the angle lift; the report's
     /// `angle_lifts`), kept only when the exact distance did not grow. Not in the paper.
     pub exchange_vertices: bool,
-    /// With `fit_vertices`, after the exchange, move the vertices around the farthest spots
-    /// along their normals, each to the offset that lowers the largest distance of its star
-    /// (default `true`; see [`polish`]): the least-squares fit leaves its largest distances on
-    /// output edges that cut across a ridge or a valley. Every move passes the fit's checks
-    /// (Delaunay, angle floor, no fold); under `max_hausdorff_rel` the step is undone when the
-    /// exact distance at the end breaks the bound. Not in the paper.
+    /// With `fit_vertices`, last (after the exchange and the angle lift), move the vertices
+    /// around the farthest spots along their normals, each to the offset that lowers the
+    /// largest distance of its star (default `true`; see [`polish`]): the least-squares fit
+    /// leaves its largest distances on output edges that cut across a ridge or a valley.
+    /// Every move passes the fit's checks (Delaunay, angle floor, no fold) and keeps `r`; the
+    /// step is undone when the sampled distance ends above its start, and under
+    /// `max_hausdorff_rel` when the exact distance at the end breaks the bound. It does not run
+    /// above about 95 000 input faces. Not in the paper.
     pub polish_peaks: bool,
     /// Keep more of a well-shaped input's triangle quality (default `true`; not in the paper):
     /// without a shape bound, when the output's smallest angle is below

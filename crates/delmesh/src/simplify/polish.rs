@@ -159,7 +159,7 @@ impl PolishOutcome {
     }
 }
 
-/// The input samples (see the [module docs](self)), every `stride`-th face's.
+/// The input samples (see the [module docs](self)): the vertices, then ten points per face.
 fn input_samples(input: &IndexedMesh) -> Vec<DVec3> {
     let n = input.positions.len();
     let mut out: Vec<DVec3> = input.positions.iter().map(|&p| v3(p)).collect();
@@ -180,8 +180,8 @@ fn input_samples(input: &IndexedMesh) -> Vec<DVec3> {
     out
 }
 
-/// The state of the step: per output face (by id) its grid's largest distance and the samples
-/// assigned to it; per sample its distance to its face.
+/// The state of the step: per output face (by id) the largest distance of its edges and inner
+/// points, and the samples assigned to it; per sample its distance to its face.
 struct Tracked {
     samples: Vec<DVec3>,
     sample_d: Vec<f64>,
@@ -294,7 +294,7 @@ impl Tracked {
         }
     }
 
-    /// A face's largest tracked distance: its grid's and its samples'.
+    /// A face's largest tracked distance: its edges' and inner points', and its samples'.
     fn face_value(&self, f: FaceId) -> f64 {
         self.near[f.index()]
             .iter()
