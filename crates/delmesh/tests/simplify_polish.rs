@@ -101,3 +101,23 @@ fn the_polish_keeps_a_shape_bound() {
     let h = certified_hausdorff(&mesh.to_indexed(), &input);
     assert!(h.upper_rel <= bound * (1.0 + 1e-9), "{h:?} {}", r.summary());
 }
+
+#[test]
+fn the_polish_leaves_cad_fans_alone() {
+    // A CAD box's hole is capped by fans of slivers from one vertex: the polish does not run
+    // there (each query near a fan tests thousands of slivers; a 60k-face CAD cylinder took
+    // 23.5 s to move nothing), so the output is the one without it. At 12 000 faces its
+    // output keeps fans of more than 48 spokes (at 4000 faces none, and the polish runs).
+    let input = generated(delmesh::generate::Kind::CadBoxWithHole, 12000);
+    let (plain, _) = run(&input, 0.1, false);
+    let (polished, r) = run(&input, 0.1, true);
+    assert_eq!((r.polish_moved, r.polish_reverted), (0, false));
+    assert_eq!(
+        plain.to_indexed().positions,
+        polished.to_indexed().positions
+    );
+    assert_eq!(
+        plain.to_indexed().triangles,
+        polished.to_indexed().triangles
+    );
+}

@@ -158,9 +158,9 @@
 //!   ridge or a valley. Every move passes the fit's checks and keeps `r`; the step is undone
 //!   when the simplifier's sampled distance ends above its start, and under a shape bound when
 //!   the final measurement breaks it. It does not run above about 95 000 input faces (it needs
-//!   every sample). It lowered the certified Hausdorff distance on 6 of the 10 shared rows and
-//!   kept it on the others: fertility 50% 0.197% -> 0.160%, elephant 50% 0.145% -> 0.113% of
-//!   the diagonal
+//!   every sample) nor on an output with a CAD fan (a vertex of more than 48 spokes). It
+//!   lowered the certified Hausdorff distance on 6 of the 10 shared rows and kept it on the
+//!   others: fertility 50% 0.197% -> 0.160%, elephant 50% 0.145% -> 0.113% of the diagonal
 //!   (docs/simplification.md, The peak polish). [`SimplifyOptions::polish_peaks`]` = false`
 //!   turns it off.
 //!
@@ -301,7 +301,7 @@ pub struct SimplifyOptions {
     /// Every move passes the fit's checks (Delaunay, angle floor, no fold) and keeps `r`; the
     /// step is undone when the sampled distance ends above its start, and under
     /// `max_hausdorff_rel` when the exact distance at the end breaks the bound. It does not run
-    /// above about 95 000 input faces. Not in the paper.
+    /// above about 95 000 input faces, nor on an output with a CAD fan. Not in the paper.
     pub polish_peaks: bool,
     /// Keep more of a well-shaped input's triangle quality (default `true`; not in the paper):
     /// without a shape bound, when the output's smallest angle is below

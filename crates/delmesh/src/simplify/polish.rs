@@ -12,6 +12,7 @@
 //! ```text
 //! if the input has more than SAMPLE_CAP samples, or the output more than SAMPLE_CAP edge and
 //!     face points (below): stop (no stride: see "Every sample or none")
+//! if the output has a CAD fan (a vertex of more than MAX_PATCH_VALENCE spokes): stop
 //! J0 <- judge(mesh)                        (the simplifier's sampled Hausdorff distance)
 //! samples <- input vertices; per input face its centroid, three inner points, and the points a
 //!            sixth and a third along each edge; each assigned to its nearest output face
@@ -81,6 +82,7 @@ use super::bound::point_triangle_distance;
 use super::fit::{area_volume, input_area_volume, ratio_step, Mover, MAX_TURN_DEG};
 use super::fit::{face_start, fixed_vertices, move_ok, FaceStart, MAX_HALVINGS, MAX_OFFSET_REL};
 use super::moved::MovedFrom;
+use super::worker::is_fan_centre;
 use crate::geom::{doubled_area_vector, v3, DVec3};
 use crate::mesh::{EdgeId, FaceId, Mesh, VertexId};
 use crate::metrics::SurfaceDistance;
@@ -712,7 +714,11 @@ pub(super) fn polish(
     // (the 1M-face sphere to 10%: 1.785e-5 -> 1.814e-5 of the diagonal with a stride of 42).
     let queries = (input.positions.len() + SAMPLES_PER_FACE * input.triangles.len())
         .max(FACE_QUERIES * mesh.n_faces());
-    if queries > SAMPLE_CAP || mesh.vertices().all(|v| fixed[v.index()]) {
+    // Nor on CAD fans: each query near their slivers tests thousands of them, and the fan's
+    // centre, which never moves, holds the distance there (a 60k-face CAD cylinder to 10%:
+    // 0.8 s without the step, 23.5 s with it, nothing moved).
+    let fans = mesh.vertices().any(|v| is_fan_centre(mesh, v));
+    if queries > SAMPLE_CAP || fans || mesh.vertices().all(|v| fixed[v.index()]) {
         outcome.ms = t0.elapsed().as_secs_f64() * 1e3;
         return outcome;
     }
