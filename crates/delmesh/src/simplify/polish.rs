@@ -521,7 +521,8 @@ fn best_offset(
         .iter()
         .map(|&u| (u - star.p0).length())
         .fold(f64::INFINITY, f64::min);
-    // The star's value grows at most by |t| (1-Lipschitz), so no offset beyond it can help.
+    // `v` starts within `f0` of the input, so beyond `2 f0` it alone would be farther than the
+    // star is now; the search stays within `f0` (and the fit's clamp on a move).
     let reach = f0.min(MAX_OFFSET_REL * shortest);
     // NaN (a degenerate star) or 0: nothing to search.
     if reach.is_nan() || reach <= 0.0 {

@@ -2843,6 +2843,7 @@ pub(super) fn run_on(
             hausdorff_rel,
         }
     };
+    let above_bound = |c: &Shape| opts.max_hausdorff_rel.is_some_and(|h| c.hausdorff_rel > h);
     // The lift's measurement of the output, while nothing has moved since.
     let mut measured = None;
     if let Some((start, collapses)) = lift.start.take() {
@@ -2854,9 +2855,7 @@ pub(super) fn run_on(
         let before = compare(&start);
         let cmp = compare(w.mesh);
         if cmp.hausdorff_rel > before.hausdorff_rel
-            || opts
-                .max_hausdorff_rel
-                .is_some_and(|h| cmp.hausdorff_rel > h)
+            || above_bound(&cmp)
             || cmp
                 .delta_r
                 .zip(before.delta_r)
@@ -2915,7 +2914,6 @@ pub(super) fn run_on(
         Some(m) if polish.moved == 0 => m,
         _ => compare(w.mesh),
     };
-    let above_bound = |c: &Shape| opts.max_hausdorff_rel.is_some_and(|h| c.hausdorff_rel > h);
     if polish.moved > 0 && above_bound(&cmp) {
         // Above the bound with the polish: undone first (its moves came last).
         polish.undo(w.mesh);
